@@ -1,0 +1,220 @@
+"""Flight logic: modes, arming, takeoff/land/RTL and set-point following. No I/O.
+
+Times are integer microseconds of vehicle time. Every decision returns a MAV_RESULT and,
+where a real autopilot would say why, a STATUSTEXT line.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from . import kinematics as kin
+from .mav import mavlink as m
+from .modes import GUIDED, HOLD, LAND, RTL, TAKEOFF, Flavour, Mode
+from .params import ParamTable
+
+ACCEPTED, DENIED, FAILED = m.MAV_RESULT_ACCEPTED, m.MAV_RESULT_DENIED, m.MAV_RESULT_FAILED
+TEMPORARILY_REJECTED = m.MAV_RESULT_TEMPORARILY_REJECTED
+FORCE_MAGIC = 21196  # MAV_CMD_COMPONENT_ARM_DISARM param2 that skips checks
+GAIN = 1.0  # 1/s: position error -> velocity; with 0.1 s substeps this is well damped
+SUBSTEP_US = 100_000
+AIRBORNE_M = 0.2
+
+
+@dataclass(frozen=True, slots=True)
+class Setpoint:
+    velocity: tuple[float, float, float] | None
+    position: tuple[float, float, float] | None
+    t_us: int
+
+
+def _p_law(err: float, vmax: float) -> float:
+    return max(-vmax, min(vmax, GAIN * err))
+
+
+class Autopilot:
+    def __init__(self, flavour: Flavour, params: ParamTable) -> None:
+        self.flavour = flavour
+        self.params = params
+        self.mode: Mode = flavour.by_name(flavour.boot)
+        self.armed = False
+        self.landed = True
+        self.takeoff_alt: float | None = None
+        self.hold: tuple[float, float, float] | None = None
+        self.setpoint: Setpoint | None = None
+        self._ground_since_us = 0
+
+    # -- readiness -------------------------------------------------------------------
+    def ready(self, now_us: int) -> bool:
+        """GPS fix and position estimate: what ArduCopter's pre-arm checks wait for."""
+        return now_us >= self.params["SIM_PREARM_S"] * 1e6
+
+    # -- commands ----------------------------------------------------------------------
+    def arm(self, now_us: int, force: bool) -> tuple[int, str | None]:
+        if self.armed:
+            return ACCEPTED, None
+        force = force or self.params["ARMING_CHECK"] == 0
+        if not force and not self.ready(now_us):
+            return FAILED, "Arm: Need Position Estimate"
+        if not force and not self.mode.armable:
+            return FAILED, f"Arm: Mode {self.mode.name} not armable"
+        self.armed = True
+        self._ground_since_us = now_us
+        return ACCEPTED, "Arming motors"
+
+    def disarm(self, force: bool) -> tuple[int, str | None]:
+        if not self.armed:
+            return ACCEPTED, None
+        if not self.landed and not force:
+            return FAILED, "Disarm: vehicle in air (force to override)"
+        self._disarm()
+        return ACCEPTED, "Disarming motors"
+
+    def _disarm(self) -> None:
+        self.armed = False
+        self.takeoff_alt = None
+        self.setpoint = None
+
+    def set_mode(self, custom_mode: int, s: kin.State) -> tuple[int, str | None]:
+        mode = self.flavour.by_custom(custom_mode)
+        if mode is None:
+            return DENIED, f"Mode change to {custom_mode} refused: unknown mode"
+        self._enter(mode, s)
+        return ACCEPTED, None
+
+    def _enter(self, mode: Mode, s: kin.State) -> None:
+        if mode is not self.mode:
+            self.setpoint = None
+            if mode.behaviour != TAKEOFF:
+                self.takeoff_alt = None
+        self.mode = mode
+        self.hold = (s.x, s.y, s.z)
+
+    def takeoff(self, alt_m: float, s: kin.State) -> tuple[int, str | None]:
+        if not math.isfinite(alt_m) or not 0.5 <= alt_m <= 1000.0:
+            return DENIED, "Takeoff: altitude must be in [0.5, 1000] m"
+        if not self.armed:
+            return FAILED, "Takeoff: not armed"
+        if not self.landed:
+            return FAILED, "Takeoff: already flying"
+        takeoff_mode = self.flavour.takeoff
+        if takeoff_mode is None and self.mode.behaviour != GUIDED:
+            return FAILED, f"Takeoff: not in {self.flavour.guided}"
+        if takeoff_mode is not None:
+            self._enter(self.flavour.by_name(takeoff_mode), s)
+        self.takeoff_alt = alt_m
+        self.hold = (s.x, s.y, -alt_m)
+        return ACCEPTED, None
+
+    def land(self, s: kin.State) -> tuple[int, str | None]:
+        self._enter(self.flavour.by_name(self.flavour.land), s)
+        return ACCEPTED, None
+
+    def rtl(self, s: kin.State) -> tuple[int, str | None]:
+        self._enter(self.flavour.by_name(self.flavour.rtl), s)
+        return ACCEPTED, None
+
+    def set_target(self, sp: Setpoint) -> int:
+        """Velocity/position set-point; obeyed only in the guided (offboard) mode."""
+        if self.mode.behaviour != GUIDED:
+            return TEMPORARILY_REJECTED
+        self.setpoint = sp
+        return ACCEPTED
+
+    # -- control law -------------------------------------------------------------------
+    def target(self, now_us: int, s: kin.State) -> tuple[tuple[float, float, float], bool]:
+        """Commanded velocity (NED) now, and whether it depends on position (needs substeps)."""
+        p = self.params
+        if not self.armed or (self.landed and self.takeoff_alt is None):
+            return (0.0, 0.0, 0.0), False
+        up, dn = p["WPNAV_SPEED_UP"] / 100.0, p["WPNAV_SPEED_DN"] / 100.0
+        vmax = p["WPNAV_SPEED"] / 100.0
+        if self.takeoff_alt is not None:
+            hx, hy, _ = self.hold or (s.x, s.y, 0.0)
+            vz = -max(0.3, min(up, GAIN * (self.takeoff_alt + s.z)))
+            return (_p_law(hx - s.x, vmax), _p_law(hy - s.y, vmax), vz), True
+        behaviour = self.mode.behaviour
+        if behaviour == GUIDED and self.setpoint is not None:
+            sp = self.setpoint
+            if sp.position is not None:
+                tx, ty, tz = sp.position
+                vx, vy = kin.clip_xy(GAIN * (tx - s.x), GAIN * (ty - s.y), vmax)
+                return (vx, vy, max(-up, min(dn, GAIN * (tz - s.z)))), True
+            if now_us - sp.t_us < p["GUID_TIMEOUT"] * 1e6:
+                return sp.velocity, False
+        if behaviour == LAND:
+            hx, hy, _ = self.hold or (s.x, s.y, 0.0)
+            rate = p["LAND_SPEED"] / 100.0 if -s.z < 10.0 else dn
+            return (_p_law(hx - s.x, vmax), _p_law(hy - s.y, vmax), rate), True
+        if behaviour == RTL:
+            return self._rtl_target(s, vmax, up, dn), True
+        hx, hy, hz = self.hold or (s.x, s.y, s.z)
+        return (_p_law(hx - s.x, vmax), _p_law(hy - s.y, vmax), max(-up, min(dn, GAIN * (hz - s.z)))), True
+
+    def _rtl_target(self, s: kin.State, vmax: float, up: float, dn: float) -> tuple[float, float, float]:
+        rtl_alt = max(self.params["RTL_ALT"] / 100.0, 0.0)
+        dist = math.hypot(s.x, s.y)
+        if dist <= 1.0:
+            return (_p_law(-s.x, vmax), _p_law(-s.y, vmax), self.params["LAND_SPEED"] / 100.0)
+        if -s.z < rtl_alt - 0.5:
+            return (0.0, 0.0, -up)
+        vx, vy = kin.clip_xy(-GAIN * s.x, -GAIN * s.y, vmax)
+        return (vx, vy, max(-up, min(dn, GAIN * (-rtl_alt - s.z))))
+
+    # -- transitions ---------------------------------------------------------------------
+    def update(self, now_us: int, s: kin.State) -> list[str]:
+        """Apply what time and motion decide: takeoff done, touchdown, timeouts."""
+        said: list[str] = []
+        alt = -s.z
+        if self.landed and alt > AIRBORNE_M:
+            self.landed = False
+        if self.takeoff_alt is not None and alt >= self.takeoff_alt - 0.1:
+            self.hold = (s.x, s.y, -self.takeoff_alt)
+            self.takeoff_alt = None
+            if self.mode.behaviour == TAKEOFF:
+                self.mode = self.flavour.by_name(self.flavour.hold)
+        sp = self.setpoint
+        if (
+            sp is not None
+            and sp.velocity is not None
+            and now_us - sp.t_us >= self.params["GUID_TIMEOUT"] * 1e6
+        ):
+            self.setpoint = None
+            self.hold = (s.x, s.y, s.z)
+        if not self.landed and alt <= 0.02 and s.vz >= 0.0 and self.takeoff_alt is None:
+            self.landed = True
+            self._ground_since_us = now_us
+            if self.armed and self.mode.behaviour in (LAND, RTL):
+                self._disarm()
+                said.append("Disarming motors")
+        delay = self.params["DISARM_DELAY"]
+        if (
+            self.armed
+            and self.landed
+            and self.takeoff_alt is None
+            and delay > 0
+            and now_us - self._ground_since_us >= delay * 1e6
+        ):
+            self._disarm()
+            said.append("Disarming motors")
+        return said
+
+    def next_event_us(self, now_us: int) -> float:
+        """The next instant a timer of ``update`` fires, strictly after ``now_us``."""
+        times = [self.params["SIM_PREARM_S"] * 1e6]
+        sp = self.setpoint
+        if sp is not None and sp.velocity is not None:
+            times.append(sp.t_us + self.params["GUID_TIMEOUT"] * 1e6)
+        if self.armed and self.landed and self.takeoff_alt is None and self.params["DISARM_DELAY"] > 0:
+            times.append(self._ground_since_us + self.params["DISARM_DELAY"] * 1e6)
+        return min((math.ceil(t) for t in times if t > now_us), default=math.inf)
+
+    def landed_state(self) -> int:
+        if self.takeoff_alt is not None:
+            return m.MAV_LANDED_STATE_TAKEOFF
+        if self.landed:
+            return m.MAV_LANDED_STATE_ON_GROUND
+        if self.mode.behaviour == LAND:
+            return m.MAV_LANDED_STATE_LANDING
+        return m.MAV_LANDED_STATE_IN_AIR

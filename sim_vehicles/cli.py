@@ -1,0 +1,108 @@
+"""``sim-vehicles``: host N simulated MAVLink vehicles on UDP until interrupted."""
+
+from __future__ import annotations
+
+import argparse
+import asyncio
+import json
+import signal
+import sys
+
+from .geo import Home
+from .modes import FLAVOURS
+from .params import SPECS
+from .server import Fleet, FleetConfig
+
+
+def parse_out(url: str) -> tuple[str, int]:
+    """``udpout:HOST:PORT`` (or ``HOST:PORT``) -> (host, port)."""
+    body = url.split(":", 1)[1] if url.startswith(("udpout:", "udp:")) else url
+    host, _, port = body.rpartition(":")
+    if not host or not port.isdigit() or not 1 <= int(port) <= 65535:
+        raise argparse.ArgumentTypeError(f"--out wants udpout:HOST:PORT, got {url!r}")
+    return host, int(port)
+
+
+def _home(text: str) -> Home:
+    try:
+        lat, lon, alt = (float(x) for x in text.split(","))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"--home wants LAT,LON,ALT, got {text!r}") from None
+    if not (-90 <= lat <= 90 and -180 <= lon <= 180 and -500 <= alt <= 9000):
+        raise argparse.ArgumentTypeError(f"--home out of range: {text!r}")
+    return Home(lat, lon, alt)
+
+
+def _param(text: str) -> tuple[str, float]:
+    name, sep, value = text.partition("=")
+    names = {s.name for s in SPECS}
+    if not sep or name not in names:
+        raise argparse.ArgumentTypeError(f"--param wants NAME=VALUE with NAME one of {sorted(names)}, got {text!r}")
+    try:
+        return name, float(value)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"--param {name}: {value!r} is not a number") from None
+
+
+def _positive(kind):
+    def check(text: str):
+        try:
+            v = kind(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{text!r} is not a {kind.__name__}") from None
+        if not v > 0 or v != v:
+            raise argparse.ArgumentTypeError(f"must be positive, got {text!r}")
+        return v
+
+    return check
+
+
+class OneLineParser(argparse.ArgumentParser):
+    """Bad values get one line naming the option, not a usage dump."""
+
+    def error(self, message: str):
+        self.exit(2, f"{self.prog}: error: {message} (see --help)\n")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = OneLineParser(prog="sim-vehicles", description=__doc__)
+    p.add_argument("--count", type=_positive(int), default=4, help="number of vehicles (system ids 1..N)")
+    p.add_argument("--base-port", type=_positive(int), default=14560, help="vehicle k listens on P+k-1")
+    p.add_argument("--host", default="127.0.0.1", help="address the vehicle sockets bind")
+    p.add_argument("--out", type=parse_out, action="append", default=[], help="also stream to udpout:HOST:PORT")
+    p.add_argument("--speedup", type=_positive(float), default=1.0, help="simulated seconds per wall second")
+    p.add_argument("--lockstep", action="store_true", help="time advances only on request (see README)")
+    p.add_argument("--clock-port", type=_positive(int), default=None, help="lockstep simulator port (default P-1)")
+    p.add_argument("--seed", type=int, default=0, help="sensor-noise seed")
+    p.add_argument("--flavour", choices=sorted(FLAVOURS), default="ardupilot")
+    p.add_argument("--home", type=_home, default=Home(), help="LAT,LON,ALT of home (AMSL m)")
+    p.add_argument("--param", type=_param, action="append", default=[], help="NAME=VALUE override, repeatable")
+    return p
+
+
+async def _serve(cfg: FleetConfig) -> dict:
+    async with Fleet(cfg) as fleet:
+        loop = asyncio.get_running_loop()
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            loop.add_signal_handler(sig, fleet.stop)
+        last = cfg.base_port + cfg.count - 1
+        clock = f"; lockstep clock on {cfg.host}:{cfg.resolved_clock_port}" if cfg.lockstep else ""
+        print(f"sim-vehicles: {cfg.count} {cfg.flavour} vehicles on {cfg.host}:{cfg.base_port}-{last}{clock}", flush=True)
+        await fleet.run()
+        return fleet.summary()
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        cfg = FleetConfig(
+            count=args.count, host=args.host, base_port=args.base_port, outs=tuple(args.out),
+            speedup=args.speedup, lockstep=args.lockstep, clock_port=args.clock_port, seed=args.seed,
+            flavour=args.flavour, home=args.home, params=tuple(args.param),
+        )
+        summary = asyncio.run(_serve(cfg))
+    except (ValueError, OSError) as exc:
+        print(f"sim-vehicles: error: {exc}", file=sys.stderr)
+        return 2
+    print(json.dumps(summary), file=sys.stderr, flush=True)
+    return 0

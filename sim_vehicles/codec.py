@@ -1,0 +1,93 @@
+"""Frames <-> messages for one MAVLink endpoint, one UDP datagram at a time (sans-IO).
+
+pymavlink's parser is a byte stream: a truncated frame would swallow the start of the next
+datagram. On UDP each datagram stands alone, so the parser state is reset per datagram and
+whatever is left over is counted as truncated.
+"""
+
+from __future__ import annotations
+
+from collections import Counter
+from dataclasses import dataclass, field
+
+from .mav import mavlink
+
+_V1 = mavlink.PROTOCOL_MARKER_V1
+
+
+@dataclass
+class RejectCounts:
+    """Frames dropped by reason. ``total`` is what a fuzz test checks against."""
+
+    by_reason: Counter = field(default_factory=Counter)
+
+    def add(self, reason: str, n: int = 1) -> None:
+        self.by_reason[reason] += n
+
+    @property
+    def total(self) -> int:
+        return sum(self.by_reason.values())
+
+
+def _reason(bad: mavlink.MAVLink_bad_data) -> str:
+    text = str(bad.reason).lower()
+    if "crc" in text:
+        return "bad_crc"
+    if "prefix" in text:
+        return "garbage"
+    if "signature" in text:
+        return "bad_signature"
+    if "incompat" in text:
+        return "bad_flags"
+    return "malformed"
+
+
+class FrameCodec:
+    """Decodes datagrams into accepted MAVLink 2 messages and packs outgoing messages.
+
+    ``encode`` stamps this endpoint's system/component id and sequence number, so the
+    same sequence of calls always yields the same bytes.
+    """
+
+    def __init__(self, sysid: int, compid: int) -> None:
+        self._mav = mavlink.MAVLink(None, srcSystem=sysid, srcComponent=compid)
+        self._mav.robust_parsing = True
+        self.rejects = RejectCounts()
+        self.frames_in = 0
+        self.frames_out = 0
+        self.bytes_in = 0
+        self.bytes_out = 0
+
+    def decode(self, datagram: bytes) -> list[mavlink.MAVLink_message]:
+        mav = self._mav
+        mav.buf = bytearray()
+        mav.buf_index = 0
+        mav.expected_length = mavlink.HEADER_LEN_V1 + 2
+        mav.have_prefix_error = False
+        self.bytes_in += len(datagram)
+        try:
+            parsed = mav.parse_buffer(datagram) or []
+        except Exception:  # pymavlink raises odd types on pathological input
+            self.rejects.add("malformed")
+            return []
+        if mav.buf_len() > 0:
+            self.rejects.add("truncated")
+        out = []
+        for msg in parsed:
+            if isinstance(msg, mavlink.MAVLink_bad_data):
+                self.rejects.add(_reason(msg))
+            elif isinstance(msg, mavlink.MAVLink_unknown):
+                self.rejects.add("unknown_msgid")
+            elif msg.get_msgbuf()[0] == _V1:
+                self.rejects.add("mavlink1")
+            else:
+                self.frames_in += 1
+                out.append(msg)
+        return out
+
+    def encode(self, msg: mavlink.MAVLink_message) -> bytes:
+        buf = msg.pack(self._mav)
+        self._mav.seq = (self._mav.seq + 1) % 256
+        self.frames_out += 1
+        self.bytes_out += len(buf)
+        return buf

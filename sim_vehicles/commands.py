@@ -1,0 +1,113 @@
+"""COMMAND_LONG / COMMAND_INT handling: one function per command, each -> MAV_RESULT.
+
+Every parameter a command relies on is checked before anything changes; NaN or
+out-of-range values are DENIED and never reach the autopilot or the kinematics.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import TYPE_CHECKING, Callable
+
+from .autopilot import ACCEPTED, DENIED, FAILED, FORCE_MAGIC
+from .mav import mavlink as m
+from .streams import STREAMABLE
+from .telemetry import BUILDERS
+
+if TYPE_CHECKING:
+    from .vehicle import Vehicle
+
+Result = tuple[int, str | None]
+UNSUPPORTED = m.MAV_RESULT_UNSUPPORTED
+
+
+def _finite(*xs: float) -> bool:
+    return all(math.isfinite(x) for x in xs)
+
+
+def arm_disarm(v: Vehicle, p: list[float]) -> Result:
+    if not _finite(p[0], p[1]) or p[0] not in (0.0, 1.0):
+        return DENIED, "Arm: param1 must be 0 or 1"
+    force = int(p[1]) == FORCE_MAGIC
+    return v.autopilot.arm(v.now_us, force) if p[0] == 1.0 else v.autopilot.disarm(force)
+
+
+def do_set_mode(v: Vehicle, p: list[float]) -> Result:
+    if not _finite(p[0], p[1], p[2] if v.autopilot.flavour.name == "px4" else 0.0):
+        return DENIED, "Mode: parameters must be finite"
+    if not int(p[0]) & m.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED:
+        return DENIED, "Mode: only custom modes are supported"
+    return v.autopilot.set_mode(v.autopilot.flavour.custom_from_command(p[1], p[2]), v.state)
+
+
+def nav_takeoff(v: Vehicle, p: list[float]) -> Result:
+    alt = p[6]
+    if v.autopilot.flavour.name == "px4":
+        # PX4 reads param7 as AMSL and NaN as "use the default altitude".
+        alt = 2.5 if math.isnan(alt) else alt - v.home.alt_m
+    return v.autopilot.takeoff(alt, v.state)
+
+
+def nav_land(v: Vehicle, p: list[float]) -> Result:
+    return v.autopilot.land(v.state)
+
+
+def nav_rtl(v: Vehicle, p: list[float]) -> Result:
+    return v.autopilot.rtl(v.state)
+
+
+def set_message_interval(v: Vehicle, p: list[float]) -> Result:
+    if not _finite(p[0], p[1]):
+        return DENIED, "Interval: parameters must be finite"
+    msg_id, interval = int(p[0]), p[1]
+    if msg_id not in STREAMABLE:
+        return DENIED, f"Interval: message {msg_id} is not streamed"
+    if interval == 0:
+        v.streams.set(msg_id, v.streams.defaults_us.get(msg_id), v.now_us)
+    elif interval == -1:
+        v.streams.set(msg_id, None, v.now_us)
+    elif 0 < interval <= 60e6:
+        v.streams.set(msg_id, int(interval), v.now_us)
+    else:
+        return DENIED, "Interval: must be -1, 0 or (0, 60e6] us"
+    return ACCEPTED, None
+
+
+def request_message(v: Vehicle, p: list[float]) -> Result:
+    if not _finite(p[0]):
+        return DENIED, None
+    msg_id = int(p[0])
+    if msg_id not in BUILDERS:
+        return DENIED, f"Request: message {msg_id} not available"
+    return v.emit_now(msg_id), None
+
+
+def get_home_position(v: Vehicle, p: list[float]) -> Result:
+    return v.emit_now(m.MAVLINK_MSG_ID_HOME_POSITION), None
+
+
+def request_autopilot_capabilities(v: Vehicle, p: list[float]) -> Result:
+    return v.emit_now(m.MAVLINK_MSG_ID_AUTOPILOT_VERSION), None
+
+
+HANDLERS: dict[int, Callable[[Vehicle, list[float]], Result]] = {
+    m.MAV_CMD_COMPONENT_ARM_DISARM: arm_disarm,
+    m.MAV_CMD_DO_SET_MODE: do_set_mode,
+    m.MAV_CMD_NAV_TAKEOFF: nav_takeoff,
+    m.MAV_CMD_NAV_LAND: nav_land,
+    m.MAV_CMD_NAV_RETURN_TO_LAUNCH: nav_rtl,
+    m.MAV_CMD_SET_MESSAGE_INTERVAL: set_message_interval,
+    m.MAV_CMD_REQUEST_MESSAGE: request_message,
+    m.MAV_CMD_GET_HOME_POSITION: get_home_position,
+    m.MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES: request_autopilot_capabilities,
+}
+
+
+def handle(v: Vehicle, command: int, params: list[float]) -> Result:
+    fn = HANDLERS.get(command)
+    if fn is None:
+        return UNSUPPORTED, None
+    return fn(v, params)
+
+
+__all__ = ["handle", "HANDLERS", "FAILED"]

@@ -1,0 +1,78 @@
+"""Point-mass kinematics: pure functions over an immutable state.
+
+The vehicle tracks a commanded velocity with bounded acceleration. For a constant target
+velocity that motion has a closed form, so ``step`` is exact for any ``dt``: lockstep can
+jump straight to the next telemetry instant instead of integrating in small steps.
+Axes are local NED in metres (z down, so altitude is ``-z``).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+
+@dataclass(frozen=True, slots=True)
+class State:
+    x: float = 0.0
+    y: float = 0.0
+    z: float = 0.0
+    vx: float = 0.0
+    vy: float = 0.0
+    vz: float = 0.0
+    #: Last horizontal acceleration, for the attitude a real multirotor would show.
+    ax: float = 0.0
+    ay: float = 0.0
+
+
+@dataclass(frozen=True, slots=True)
+class Limits:
+    accel_xy: float = 5.0
+    """Horizontal acceleration bound, m/s^2."""
+    accel_z: float = 3.0
+    """Vertical acceleration bound, m/s^2."""
+
+
+def _approach(v: tuple[float, ...], vt: tuple[float, ...], a: float, dt: float):
+    """Move velocity ``v`` toward ``vt`` at acceleration ``a`` for ``dt``.
+
+    Returns (displacement, new velocity, applied acceleration).
+    """
+    dv = [t - c for t, c in zip(vt, v)]
+    gap = math.sqrt(sum(d * d for d in dv))
+    if gap == 0.0:
+        return [c * dt for c in v], list(v), [0.0] * len(v)
+    unit = [d / gap for d in dv]
+    t_reach = gap / a
+    if dt >= t_reach:
+        disp = [c * t_reach + 0.5 * a * u * t_reach**2 + t * (dt - t_reach) for c, u, t in zip(v, unit, vt)]
+        return disp, list(vt), [a * u for u in unit]
+    disp = [c * dt + 0.5 * a * u * dt * dt for c, u in zip(v, unit)]
+    return disp, [c + a * u * dt for c, u in zip(v, unit)], [a * u for u in unit]
+
+
+def step(s: State, v_target: tuple[float, float, float], limits: Limits, dt: float) -> State:
+    """Advance ``dt`` seconds toward a constant target velocity (vx, vy, vz) in NED.
+
+    The ground (z = 0) is a floor: nothing sinks below it.
+    """
+    if dt <= 0.0:
+        return s
+    (dx, dy), (vx, vy), (ax, ay) = _approach((s.vx, s.vy), v_target[:2], limits.accel_xy, dt)
+    (dz,), (vz,), _ = _approach((s.vz,), v_target[2:], limits.accel_z, dt)
+    z = s.z + dz
+    if z > 0.0:
+        z, vz = 0.0, min(vz, 0.0)
+    return State(s.x + dx, s.y + dy, z, vx, vy, vz, ax, ay)
+
+
+def speed_xy(s: State) -> float:
+    return math.hypot(s.vx, s.vy)
+
+
+def clip_xy(vx: float, vy: float, vmax: float) -> tuple[float, float]:
+    """Scale a horizontal vector down to at most ``vmax``, keeping its direction."""
+    n = math.hypot(vx, vy)
+    if n <= vmax or n == 0.0:
+        return vx, vy
+    return vx * vmax / n, vy * vmax / n

@@ -1,0 +1,77 @@
+"""The parameter table a vehicle serves over the MAVLink parameter protocol.
+
+Names follow ArduCopter where the meaning matches; SIM_* are the simulator's own.
+Values travel as float (C-cast encoding, as ArduPilot does); each has a valid range and a
+PARAM_SET outside it is refused by echoing the unchanged value.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from .mav import mavlink
+
+REAL32 = mavlink.MAV_PARAM_TYPE_REAL32
+INT32 = mavlink.MAV_PARAM_TYPE_INT32
+
+
+@dataclass(frozen=True, slots=True)
+class ParamSpec:
+    name: str
+    default: float
+    lo: float
+    hi: float
+    kind: int = REAL32
+    doc: str = ""
+    read_only: bool = False
+
+
+SPECS: tuple[ParamSpec, ...] = (
+    ParamSpec("SYSID_THISMAV", 1, 1, 255, INT32, "This vehicle's MAVLink system id", read_only=True),
+    ParamSpec("SYSID_MYGCS", 255, 1, 255, INT32, "Ground station system id"),
+    ParamSpec("ARMING_CHECK", 1, 0, 1, INT32, "Pre-arm checks: 1 = on, 0 = skipped"),
+    ParamSpec("WPNAV_SPEED", 1000, 20, 2000, REAL32, "Speed toward position targets and home, cm/s"),
+    ParamSpec("WPNAV_SPEED_UP", 250, 10, 1000, REAL32, "Climb rate for takeoff and RTL, cm/s"),
+    ParamSpec("WPNAV_SPEED_DN", 150, 10, 500, REAL32, "Descent rate toward position targets, cm/s"),
+    ParamSpec("LAND_SPEED", 50, 30, 200, REAL32, "Final descent rate, cm/s"),
+    ParamSpec("RTL_ALT", 1500, 200, 8000, REAL32, "Return altitude, cm"),
+    ParamSpec("DISARM_DELAY", 10, 0, 127, INT32, "Auto-disarm on the ground after, s (0 = never)"),
+    ParamSpec("GUID_TIMEOUT", 3, 0.1, 5, REAL32, "Stop if no velocity set-point for, s"),
+    ParamSpec("BATT_CAPACITY", 5000, 100, 100000, INT32, "Battery capacity, mAh"),
+    ParamSpec("SIM_SPEED_MAX", 15, 1, 40, REAL32, "Largest accepted horizontal speed set-point, m/s"),
+    ParamSpec("SIM_ACCEL_XY", 8, 0.5, 20, REAL32, "Horizontal acceleration bound, m/s/s"),
+    ParamSpec("SIM_ACCEL_Z", 4, 0.5, 20, REAL32, "Vertical acceleration bound, m/s/s"),
+    ParamSpec("SIM_HOVER_W", 180, 10, 5000, REAL32, "Hover power, W"),
+    ParamSpec("SIM_PREARM_S", 2, 0, 120, REAL32, "Time after boot until GPS and EKF are ready, s"),
+    ParamSpec("SIM_GPS_NOISE", 0.3, 0, 10, REAL32, "Std of raw GPS position noise, m"),
+    ParamSpec("SIM_FENCE_RAD", 5000, 10, 100000, REAL32, "Largest accepted distance of a target from home, m"),
+)
+
+
+class ParamTable:
+    def __init__(self, overrides: dict[str, float] | None = None) -> None:
+        self.specs = SPECS
+        self.index = {s.name: i for i, s in enumerate(SPECS)}
+        self.values = [float(s.default) for s in SPECS]
+        for name, v in (overrides or {}).items():
+            self.values[self.index[name]] = float(v)
+
+    def __len__(self) -> int:
+        return len(self.specs)
+
+    def __getitem__(self, name: str) -> float:
+        return self.values[self.index[name]]
+
+    def set(self, name: str, value: float) -> str | None:
+        """Set a value; returns None on success, else the reason it was refused."""
+        i = self.index.get(name)
+        if i is None:
+            return f"unknown parameter {name}"
+        s = self.specs[i]
+        if s.read_only:
+            return f"{name} is read-only"
+        if not math.isfinite(value) or not s.lo <= value <= s.hi:
+            return f"{name} must be in [{s.lo:g}, {s.hi:g}]"
+        self.values[i] = float(round(value)) if s.kind == INT32 else float(value)
+        return None

@@ -1,0 +1,260 @@
+"""asyncio UDP host for a whole fleet in one process: the thin adapter around the cores.
+
+Vehicle k listens on ``host:base_port+k-1`` and streams to every address that talked to it
+in the last ``PEER_TIMEOUT_S`` (at most ``MAX_PEERS``), plus the fixed ``--out`` addresses,
+as ArduPilot SITL does. In lockstep the simulator component listens on ``clock_port``.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import socket
+import time
+from collections import OrderedDict
+from dataclasses import dataclass, field
+
+from .clock import LockstepClock, RealTimeClock, parse_advance
+from .codec import FrameCodec
+from .geo import Home
+from .mav import CMD_LOCKSTEP_ADVANCE, SIM_COMPID, SIM_SYSID, mavlink as m
+from .modes import FLAVOURS
+from .vehicle import COMPID, Vehicle
+
+PEER_TIMEOUT_S = 60.0
+MAX_PEERS = 8
+IDLE_TICK_S = 0.02
+LOCKSTEP_EPOCH_US = 1_767_225_600_000_000  # 2026-01-01T00:00Z: a fixed epoch keeps lockstep byte-identical
+
+
+@dataclass(frozen=True)
+class FleetConfig:
+    count: int = 4
+    """Number of vehicles; vehicle k (1..count) has system id k."""
+    host: str = "127.0.0.1"
+    """Address every vehicle socket binds."""
+    base_port: int = 14560
+    """Vehicle k listens on base_port + k - 1."""
+    outs: tuple[tuple[str, int], ...] = ()
+    """Addresses every vehicle streams to unasked (SITL's --out)."""
+    speedup: float = 1.0
+    lockstep: bool = False
+    clock_port: int | None = None
+    """Port of the simulator component in lockstep; default base_port - 1."""
+    seed: int = 0
+    flavour: str = "ardupilot"
+    home: Home = field(default_factory=Home)
+    params: tuple[tuple[str, float], ...] = ()
+    """Parameter overrides applied to every vehicle."""
+
+    def __post_init__(self) -> None:
+        if not 1 <= self.count <= 250:
+            raise ValueError(f"count must be in [1, 250], got {self.count}")
+        if self.flavour not in FLAVOURS:
+            raise ValueError(f"flavour must be one of {sorted(FLAVOURS)}, got {self.flavour!r}")
+        if not 1 <= self.base_port <= 65535 - self.count + 1:
+            raise ValueError(f"base port {self.base_port} leaves no room for {self.count} vehicles")
+        if self.lockstep and not 1 <= self.resolved_clock_port <= 65535:
+            raise ValueError(f"clock port {self.resolved_clock_port} is not a valid port")
+        if not self.speedup > 0:
+            raise ValueError(f"speedup must be positive, got {self.speedup}")
+
+    @property
+    def resolved_clock_port(self) -> int:
+        return self.clock_port if self.clock_port is not None else self.base_port - 1
+
+
+def _bound_socket(host: str, port: int) -> socket.socket:
+    sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    try:
+        sock.bind((host, port))
+    except OSError as exc:
+        sock.close()
+        raise OSError(exc.errno, f"cannot bind UDP {host}:{port}: {exc.strerror}") from None
+    sock.setblocking(False)
+    return sock
+
+
+class _Endpoint(asyncio.DatagramProtocol):
+    def __init__(self, on_datagram) -> None:
+        self.on_datagram = on_datagram
+        self.transport: asyncio.DatagramTransport | None = None
+
+    def connection_made(self, transport) -> None:
+        self.transport = transport
+
+    def datagram_received(self, data: bytes, addr) -> None:
+        self.on_datagram(data, addr)
+
+    def error_received(self, exc) -> None:
+        pass  # ICMP port-unreachable from a peer that went away: not our failure
+
+
+class Slot:
+    """One vehicle with its codec, socket and peers."""
+
+    def __init__(self, vehicle: Vehicle) -> None:
+        self.vehicle = vehicle
+        self.codec = FrameCodec(vehicle.sysid, COMPID)
+        self.endpoint: _Endpoint | None = None
+        self.sock: socket.socket | None = None
+        self.peers: OrderedDict[tuple, float] = OrderedDict()
+
+
+class Fleet:
+    """Hosts the vehicles on UDP; ``async with Fleet(cfg) as fleet: await fleet.run()``."""
+
+    def __init__(self, cfg: FleetConfig) -> None:
+        self.cfg = cfg
+        self.clock = LockstepClock() if cfg.lockstep else RealTimeClock(cfg.speedup)
+        epoch = LOCKSTEP_EPOCH_US if cfg.lockstep else int(time.time() * 1e6)
+        flavour = FLAVOURS[cfg.flavour]
+        self.slots = [
+            Slot(Vehicle(k, flavour=flavour, home=cfg.home, seed=cfg.seed, params=dict(cfg.params), epoch_unix_us=epoch))
+            for k in range(1, cfg.count + 1)
+        ]
+        self.sim_codec = FrameCodec(SIM_SYSID, SIM_COMPID)
+        self._sim_endpoint: _Endpoint | None = None
+        self._wake = asyncio.Event()
+        self._stopped = asyncio.Event()
+        self.errors: list[str] = []
+
+    async def __aenter__(self) -> Fleet:
+        loop = asyncio.get_running_loop()
+        try:
+            for i, slot in enumerate(self.slots):
+                slot.sock = _bound_socket(self.cfg.host, self.cfg.base_port + i)
+                _, slot.endpoint = await loop.create_datagram_endpoint(
+                    lambda s=slot: _Endpoint(lambda d, a, s=s: self._on_vehicle_datagram(s, d, a)),
+                    sock=slot.sock,
+                )
+            if self.cfg.lockstep:
+                _, self._sim_endpoint = await loop.create_datagram_endpoint(
+                    lambda: _Endpoint(self._on_sim_datagram),
+                    sock=_bound_socket(self.cfg.host, self.cfg.resolved_clock_port),
+                )
+        except OSError:
+            self.close()
+            raise
+        return self
+
+    async def __aexit__(self, *exc) -> None:
+        self.close()
+
+    def close(self) -> None:
+        self.stop()
+        for ep in [s.endpoint for s in self.slots] + [self._sim_endpoint]:
+            if ep is not None and ep.transport is not None:
+                ep.transport.close()
+
+    def stop(self) -> None:
+        self._stopped.set()
+        self._wake.set()
+
+    # -- I/O -------------------------------------------------------------------------------
+    def _flush(self, slot: Slot, now_us: int) -> None:
+        msgs = slot.vehicle.tick(now_us)
+        if not msgs or slot.endpoint is None or slot.endpoint.transport is None:
+            return
+        wall = time.monotonic()
+        while slot.peers and wall - next(iter(slot.peers.values())) > PEER_TIMEOUT_S:
+            slot.peers.popitem(last=False)
+        dests = list(dict.fromkeys([*self.cfg.outs, *slot.peers]))
+        tx = slot.endpoint.transport
+        for msg in msgs:
+            buf = slot.codec.encode(msg)
+            for addr in dests:
+                tx.sendto(buf, addr)
+
+    def _on_vehicle_datagram(self, slot: Slot, data: bytes, addr) -> None:
+        # No routing between vehicles: pymavlink's udpin and QGC send each frame to every
+        # peer, so the addressed vehicle gets its own copy; forwarding would duplicate it.
+        msgs = slot.codec.decode(data)
+        if not msgs:
+            return  # garbage does not make a peer
+        slot.peers.pop(addr, None)
+        slot.peers[addr] = time.monotonic()
+        while len(slot.peers) > MAX_PEERS:
+            slot.peers.popitem(last=False)
+        now = self.clock.now_us()
+        for msg in msgs:
+            try:
+                slot.vehicle.receive(msg, now)
+            except Exception as exc:  # a client must never take the fleet down
+                slot.vehicle.ignored["handler_error"] += 1
+                self.errors.append(f"vehicle {slot.vehicle.sysid}: {type(exc).__name__}: {exc}")
+        self._flush(slot, now)
+        self._wake.set()
+
+    def _on_sim_datagram(self, data: bytes, addr) -> None:
+        for msg in self.sim_codec.decode(data):
+            dt_us, result = parse_advance(msg)
+            if dt_us is None and result == m.MAV_RESULT_UNSUPPORTED and msg.get_type() != "COMMAND_LONG":
+                continue
+            if dt_us is not None:
+                self.advance(dt_us)
+            ack = m.MAVLink_command_ack_message(
+                getattr(msg, "command", 0), result, 0, self.clock.now_us() // 1000,
+                msg.get_srcSystem(), msg.get_srcComponent(),
+            )
+            self._sim_endpoint.transport.sendto(self.sim_codec.encode(ack), addr)
+
+    def _drain_pending(self) -> None:
+        """Read what already waits on every vehicle socket, so a frame the client sent before
+        its advance request takes effect before the step (exact on loopback, where a
+        datagram is queued by the time sendto returns)."""
+        for slot in self.slots:
+            while slot.sock is not None:
+                try:
+                    data, addr = slot.sock.recvfrom(65536)
+                except (BlockingIOError, InterruptedError):
+                    break
+                except OSError:
+                    break
+                self._on_vehicle_datagram(slot, data, addr)
+
+    def advance(self, dt_us: int) -> int:
+        """Lockstep: move every vehicle to now + dt and send what fell due, then return now."""
+        self._drain_pending()
+        now = self.clock.advance(dt_us)
+        for slot in self.slots:
+            self._flush(slot, now)
+        return now
+
+    async def run(self) -> None:
+        """Real time: wake for each vehicle's next event. Lockstep: wait for advances."""
+        if self.cfg.lockstep:
+            await self._stopped.wait()
+            return
+        while not self._stopped.is_set():
+            now = self.clock.now_us()
+            nxt = float("inf")
+            for slot in self.slots:
+                if slot.vehicle.next_event_us() <= now:
+                    self._flush(slot, now)
+                nxt = min(nxt, slot.vehicle.next_event_us())
+            self._wake.clear()
+            try:
+                await asyncio.wait_for(self._wake.wait(), min(self.clock.wall_seconds_until(nxt), IDLE_TICK_S))
+            except asyncio.TimeoutError:
+                pass
+
+    def summary(self) -> dict:
+        return {
+            "vehicles": [
+                {
+                    "sysid": s.vehicle.sysid,
+                    "frames_in": s.codec.frames_in,
+                    "frames_out": s.codec.frames_out,
+                    "bytes_in": s.codec.bytes_in,
+                    "bytes_out": s.codec.bytes_out,
+                    "rejected": dict(s.codec.rejects.by_reason),
+                    "ignored": dict(s.vehicle.ignored),
+                }
+                for s in self.slots
+            ],
+            "sim_component": {"frames_in": self.sim_codec.frames_in, "rejected": dict(self.sim_codec.rejects.by_reason)},
+            "handler_errors": self.errors[-20:],
+        }
+
+
+__all__ = ["Fleet", "FleetConfig", "CMD_LOCKSTEP_ADVANCE"]

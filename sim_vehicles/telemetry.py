@@ -1,0 +1,172 @@
+"""Telemetry messages built from a vehicle's state: what its state reads like on the wire.
+
+Until the position estimate is ready the vehicle behaves like ArduCopter before EKF origin:
+GLOBAL_POSITION_INT carries lat/lon 0 and LOCAL_POSITION_NED and HOME_POSITION are withheld.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import TYPE_CHECKING
+
+from . import battery as bat
+from . import kinematics as kin
+from .geo import ned_to_geodetic
+from .mav import mavlink as m
+
+if TYPE_CHECKING:
+    from .vehicle import Vehicle
+
+_SENSORS = (
+    m.MAV_SYS_STATUS_SENSOR_3D_GYRO
+    | m.MAV_SYS_STATUS_SENSOR_3D_ACCEL
+    | m.MAV_SYS_STATUS_SENSOR_3D_MAG
+    | m.MAV_SYS_STATUS_SENSOR_ABSOLUTE_PRESSURE
+    | m.MAV_SYS_STATUS_SENSOR_MOTOR_OUTPUTS
+    | m.MAV_SYS_STATUS_AHRS
+    | m.MAV_SYS_STATUS_SENSOR_BATTERY
+)
+_GPS = m.MAV_SYS_STATUS_SENSOR_GPS
+_PREARM = m.MAV_SYS_STATUS_PREARM_CHECK
+U16_MAX = 65535
+
+
+def heartbeat(v: Vehicle) -> m.MAVLink_message:
+    ap = v.autopilot
+    base = m.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED | m.MAV_MODE_FLAG_STABILIZE_ENABLED | m.MAV_MODE_FLAG_MANUAL_INPUT_ENABLED
+    if ap.mode.behaviour == "guided":
+        base |= m.MAV_MODE_FLAG_GUIDED_ENABLED
+    if ap.armed:
+        base |= m.MAV_MODE_FLAG_SAFETY_ARMED
+    status = m.MAV_STATE_ACTIVE if ap.armed else m.MAV_STATE_STANDBY
+    return m.MAVLink_heartbeat_message(
+        m.MAV_TYPE_QUADROTOR, ap.flavour.autopilot, base, ap.mode.custom_mode, status, 3
+    )
+
+
+def sys_status(v: Vehicle) -> m.MAVLink_message:
+    ready = v.autopilot.ready(v.now_us)
+    present = _SENSORS | _GPS | _PREARM
+    health = _SENSORS | (_GPS | _PREARM if ready else 0)
+    volts = bat.voltage_v(v.battery_params, v.battery)
+    return m.MAVLink_sys_status_message(
+        present, present, health, 0, int(volts * 1000), int(v.power_w / volts * 100),
+        int(100 * bat.remaining_fraction(v.battery_params, v.battery)), 0, 0, 0, 0, 0, 0,
+    )
+
+
+def battery_status(v: Vehicle) -> m.MAVLink_message:
+    p, b = v.battery_params, v.battery
+    volts = bat.voltage_v(p, b)
+    cells = [U16_MAX] * 10
+    cells[0] = int(volts * 1000)
+    return m.MAVLink_battery_status_message(
+        0, m.MAV_BATTERY_FUNCTION_ALL, m.MAV_BATTERY_TYPE_LIPO, 32767, cells,
+        int(v.power_w / volts * 100), int(b.charge_mah), int(b.energy_j / 100.0),
+        int(100 * bat.remaining_fraction(p, b)),
+    )
+
+
+def _geodetic(v: Vehicle) -> tuple[int, int, int]:
+    s = v.state
+    lat, lon, alt = ned_to_geodetic(v.home, s.x, s.y, s.z)
+    return int(round(lat * 1e7)), int(round(lon * 1e7)), int(round(alt * 1000))
+
+
+def global_position_int(v: Vehicle) -> m.MAVLink_message:
+    s = v.state
+    lat, lon, alt = _geodetic(v) if v.autopilot.ready(v.now_us) else (0, 0, 0)
+    hdg = int(round(math.degrees(v.yaw) % 360 * 100)) % 36000
+    return m.MAVLink_global_position_int_message(
+        v.now_us // 1000, lat, lon, alt, int(round(-s.z * 1000)),
+        int(round(s.vx * 100)), int(round(s.vy * 100)), int(round(s.vz * 100)), hdg,
+    )
+
+
+def local_position_ned(v: Vehicle) -> m.MAVLink_message | None:
+    if not v.autopilot.ready(v.now_us):
+        return None
+    s = v.state
+    return m.MAVLink_local_position_ned_message(v.now_us // 1000, s.x, s.y, s.z, s.vx, s.vy, s.vz)
+
+
+def attitude(v: Vehicle) -> m.MAVLink_message:
+    s = v.state
+    c, sn = math.cos(v.yaw), math.sin(v.yaw)
+    fwd, right = s.ax * c + s.ay * sn, -s.ax * sn + s.ay * c
+    pitch = -math.atan2(fwd, bat.G)
+    roll = math.atan2(right, bat.G)
+    return m.MAVLink_attitude_message(v.now_us // 1000, roll, pitch, v.yaw, 0.0, 0.0, 0.0)
+
+
+def gps_raw_int(v: Vehicle) -> m.MAVLink_message:
+    s = v.state
+    if not v.autopilot.ready(v.now_us):
+        return m.MAVLink_gps_raw_int_message(v.now_us, 1, 0, 0, 0, U16_MAX, U16_MAX, 0, 0, 0)
+    sigma = v.params["SIM_GPS_NOISE"]
+    n, e = v.rng.gauss(0.0, sigma), v.rng.gauss(0.0, sigma)
+    lat, lon, alt = ned_to_geodetic(v.home, s.x + n, s.y + e, s.z)
+    cog = int(round(math.degrees(math.atan2(s.vy, s.vx)) % 360 * 100)) % 36000
+    return m.MAVLink_gps_raw_int_message(
+        v.now_us, m.GPS_FIX_TYPE_3D_FIX, int(round(lat * 1e7)), int(round(lon * 1e7)),
+        int(round(alt * 1000)), 70, 120, int(round(kin.speed_xy(s) * 100)), cog, 12,
+    )
+
+
+def home_position(v: Vehicle) -> m.MAVLink_message | None:
+    if not v.autopilot.ready(v.now_us):
+        return None
+    h = v.home
+    return m.MAVLink_home_position_message(
+        int(round(h.lat_deg * 1e7)), int(round(h.lon_deg * 1e7)), int(round(h.alt_m * 1000)),
+        0.0, 0.0, 0.0, [1.0, 0.0, 0.0, 0.0], 0.0, 0.0, 0.0, v.now_us,
+    )
+
+
+def extended_sys_state(v: Vehicle) -> m.MAVLink_message:
+    return m.MAVLink_extended_sys_state_message(m.MAV_VTOL_STATE_UNDEFINED, v.autopilot.landed_state())
+
+
+def system_time(v: Vehicle) -> m.MAVLink_message:
+    unix = v.epoch_unix_us + v.now_us if v.epoch_unix_us else 0
+    return m.MAVLink_system_time_message(unix, v.now_us // 1000)
+
+
+def vfr_hud(v: Vehicle) -> m.MAVLink_message:
+    s = v.state
+    spd = kin.speed_xy(s)
+    hdg = int(math.degrees(v.yaw) % 360)
+    throttle = int(min(100, 100 * v.power_w / (2 * v.battery_params.hover_w)))
+    return m.MAVLink_vfr_hud_message(spd, spd, hdg, throttle, v.home.alt_m - s.z, -s.vz)
+
+
+def autopilot_version(v: Vehicle) -> m.MAVLink_message:
+    caps = (
+        m.MAV_PROTOCOL_CAPABILITY_MAVLINK2
+        | m.MAV_PROTOCOL_CAPABILITY_COMMAND_INT
+        | m.MAV_PROTOCOL_CAPABILITY_SET_POSITION_TARGET_LOCAL_NED
+        | m.MAV_PROTOCOL_CAPABILITY_SET_POSITION_TARGET_GLOBAL_INT
+        | m.MAV_PROTOCOL_CAPABILITY_PARAM_FLOAT
+        | m.MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_C_CAST
+        | m.MAV_PROTOCOL_CAPABILITY_MISSION_INT
+    )
+    sw = (4 << 24) | (5 << 16) | (0 << 8) | m.FIRMWARE_VERSION_TYPE_OFFICIAL
+    return m.MAVLink_autopilot_version_message(
+        caps, sw, 0, 0, 0, [0] * 8, [0] * 8, [0] * 8, 0, 0, 0x4D54_0000 + v.sysid
+    )
+
+
+BUILDERS = {
+    m.MAVLINK_MSG_ID_HEARTBEAT: heartbeat,
+    m.MAVLINK_MSG_ID_SYS_STATUS: sys_status,
+    m.MAVLINK_MSG_ID_BATTERY_STATUS: battery_status,
+    m.MAVLINK_MSG_ID_GLOBAL_POSITION_INT: global_position_int,
+    m.MAVLINK_MSG_ID_LOCAL_POSITION_NED: local_position_ned,
+    m.MAVLINK_MSG_ID_ATTITUDE: attitude,
+    m.MAVLINK_MSG_ID_GPS_RAW_INT: gps_raw_int,
+    m.MAVLINK_MSG_ID_HOME_POSITION: home_position,
+    m.MAVLINK_MSG_ID_EXTENDED_SYS_STATE: extended_sys_state,
+    m.MAVLINK_MSG_ID_SYSTEM_TIME: system_time,
+    m.MAVLINK_MSG_ID_VFR_HUD: vfr_hud,
+    m.MAVLINK_MSG_ID_AUTOPILOT_VERSION: autopilot_version,
+}

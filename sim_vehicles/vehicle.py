@@ -1,0 +1,164 @@
+"""A simulated vehicle as a sans-IO MAVLink endpoint: ``receive(msg, now_us)``, ``tick(now_us)``.
+
+Nothing here touches a socket or a clock. Time is an argument (integer µs since boot), so
+the same inputs always give the same outputs: that is what makes lockstep deterministic.
+Physics advances event to event (telemetry due, a timer of the autopilot), in 0.1 s
+substeps only while the control law depends on position.
+"""
+
+from __future__ import annotations
+
+import math
+import random
+from collections import Counter
+
+from . import battery as bat
+from . import commands
+from . import kinematics as kin
+from . import telemetry
+from .autopilot import ACCEPTED, SUBSTEP_US, Autopilot
+from .geo import Home
+from .mav import mavlink as m
+from .modes import ARDUPILOT, Flavour
+from .params import ParamTable
+from .services import DISPATCH
+from .streams import HEARTBEAT, StreamSchedule
+
+COMPID = m.MAV_COMP_ID_AUTOPILOT1
+HEARTBEAT_US = 1_000_000
+
+#: PX4 streams on its own; ArduPilot sends only heartbeats until a ground station asks.
+PX4_DEFAULT_HZ = {
+    m.MAVLINK_MSG_ID_SYS_STATUS: 1,
+    m.MAVLINK_MSG_ID_BATTERY_STATUS: 1,
+    m.MAVLINK_MSG_ID_GLOBAL_POSITION_INT: 5,
+    m.MAVLINK_MSG_ID_LOCAL_POSITION_NED: 5,
+    m.MAVLINK_MSG_ID_ATTITUDE: 10,
+    m.MAVLINK_MSG_ID_GPS_RAW_INT: 1,
+    m.MAVLINK_MSG_ID_HOME_POSITION: 0.5,
+    m.MAVLINK_MSG_ID_EXTENDED_SYS_STATE: 1,
+    m.MAVLINK_MSG_ID_SYSTEM_TIME: 1,
+    m.MAVLINK_MSG_ID_VFR_HUD: 4,
+}
+
+
+class Vehicle:
+    def __init__(
+        self,
+        sysid: int,
+        *,
+        flavour: Flavour = ARDUPILOT,
+        home: Home = Home(),
+        seed: int = 0,
+        params: dict[str, float] | None = None,
+        epoch_unix_us: int = 0,
+    ) -> None:
+        if not 1 <= sysid <= 255:
+            raise ValueError(f"system id must be in [1, 255], got {sysid}")
+        self.sysid = sysid
+        self.home = home
+        self.epoch_unix_us = epoch_unix_us
+        self.params = ParamTable({"SYSID_THISMAV": sysid, **(params or {})})
+        self.autopilot = Autopilot(flavour, self.params)
+        self.state = kin.State()
+        self.battery = bat.BatteryState()
+        self.power_w = 0.0
+        self.yaw = 0.0
+        self.rng = random.Random(f"{seed}:{sysid}")
+        defaults = {HEARTBEAT: HEARTBEAT_US}
+        if flavour.name == "px4":
+            defaults |= {k: int(1e6 / hz) for k, hz in PX4_DEFAULT_HZ.items()}
+        self.streams = StreamSchedule(defaults)
+        self.now_us = 0
+        self.ignored: Counter = Counter()
+        """Well-formed frames not for us (foreign target) or not understood, by reason."""
+        self._out: list[m.MAVLink_message] = []
+        self._deferred: list[m.MAVLink_message] = []
+
+    # -- the sans-IO surface --------------------------------------------------------------
+    def receive(self, msg: m.MAVLink_message, now_us: int) -> None:
+        self._advance(now_us)
+        handler = DISPATCH.get(msg.get_msgId())
+        if handler is None:
+            self.ignored[f"unhandled:{msg.get_type()}"] += 1
+            return
+        tgt = getattr(msg, "target_system", 0)
+        comp = getattr(msg, "target_component", 0)
+        if tgt not in (0, self.sysid) or comp not in (0, COMPID):
+            self.ignored["foreign_target"] += 1
+            return
+        handler(self, msg)
+
+    def tick(self, now_us: int) -> list[m.MAVLink_message]:
+        self._advance(now_us)
+        out, self._out = self._out + self._deferred, []
+        self._deferred = []
+        return out
+
+    def next_event_us(self) -> float:
+        """When ``tick`` next has something to say, absent new input."""
+        return min(self.streams.next_due_us(), self.autopilot.next_event_us(self.now_us))
+
+    # -- time ------------------------------------------------------------------------------
+    def _advance(self, now_us: int) -> None:
+        while True:
+            for msg_id in self.streams.pop_due(self.now_us):
+                self._queue(msg_id)
+            if self.now_us >= now_us:
+                return
+            t_next = min(now_us, self.streams.next_due_us(), self.autopilot.next_event_us(self.now_us))
+            v_target, substeps = self.autopilot.target(self.now_us, self.state)
+            if substeps:
+                t_next = min(t_next, self.now_us + SUBSTEP_US)
+            self._integrate(int(t_next) - self.now_us, v_target)
+            self.now_us = int(t_next)
+            for text in self.autopilot.update(self.now_us, self.state):
+                self.statustext(text, m.MAV_SEVERITY_INFO)
+
+    def _integrate(self, dt_us: int, v_target: tuple[float, float, float]) -> None:
+        dt = dt_us / 1e6
+        p = self.params
+        vx, vy = kin.clip_xy(v_target[0], v_target[1], p["SIM_SPEED_MAX"])
+        before = self.state
+        self.state = kin.step(before, (vx, vy, v_target[2]), kin.Limits(p["SIM_ACCEL_XY"], p["SIM_ACCEL_Z"]), dt)
+        s = self.state
+        if kin.speed_xy(s) > 0.5:
+            self.yaw = math.atan2(s.vy, s.vx)
+        bp = self.battery_params
+        mid_speed = 0.5 * (kin.speed_xy(before) + kin.speed_xy(s))
+        self.power_w = bat.power_w(bp, self.autopilot.armed, mid_speed, -0.5 * (before.vz + s.vz))
+        self.battery = bat.drain(bp, self.battery, self.power_w, dt)
+
+    @property
+    def battery_params(self) -> bat.BatteryParams:
+        return bat.BatteryParams(capacity_mah=self.params["BATT_CAPACITY"], hover_w=self.params["SIM_HOVER_W"])
+
+    # -- output ----------------------------------------------------------------------------
+    def _queue(self, msg_id: int) -> bool:
+        msg = telemetry.BUILDERS[msg_id](self)
+        if msg is not None:
+            self._out.append(msg)
+        return msg is not None
+
+    def emit_now(self, msg_id: int) -> int:
+        """One message on request, sent after the ACK as ArduPilot does; FAILED if it has
+        no valid content yet (HOME_POSITION before the position estimate)."""
+        msg = telemetry.BUILDERS[msg_id](self)
+        if msg is None:
+            return commands.FAILED
+        self._deferred.append(msg)
+        return ACCEPTED
+
+    def send(self, msg: m.MAVLink_message) -> None:
+        self._out.append(msg)
+
+    def statustext(self, text: str, severity: int) -> None:
+        self.send(m.MAVLink_statustext_message(severity, text.encode()[:50]))
+
+    def ack(self, msg, command: int, result: int, text: str | None = None) -> None:
+        self.send(
+            m.MAVLink_command_ack_message(command, result, 0, 0, msg.get_srcSystem(), msg.get_srcComponent())
+        )
+        if text:
+            self.statustext(text, m.MAV_SEVERITY_INFO if result == ACCEPTED else m.MAV_SEVERITY_CRITICAL)
+

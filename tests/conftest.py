@@ -1,0 +1,154 @@
+"""Fixtures: a real sim_vehicles process on free loopback ports, and pymavlink clients."""
+
+from __future__ import annotations
+
+import os
+import socket
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+os.environ.setdefault("MAVLINK20", "1")  # pymavlink's mavutil reads this at import
+from pymavlink import mavutil  # noqa: E402
+
+ROOT = Path(__file__).resolve().parents[1]
+HOST = "127.0.0.1"
+
+
+_cursor = [20000 + (os.getpid() * 97) % 30000]
+
+
+def free_port_range(n: int) -> int:
+    """A P such that UDP P-1..P+n-1 are free now; successive calls never overlap."""
+    for _ in range(2000):
+        p = _cursor[0] + 1
+        _cursor[0] = p + n + 1 if p + n + 1 < 60000 else 20000
+        socks = []
+        try:
+            for port in range(p - 1, p + n):
+                s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+                socks.append(s)
+                s.bind((HOST, port))
+            return p
+        except OSError:
+            continue
+        finally:
+            for s in socks:
+                s.close()
+    raise RuntimeError("no free UDP port range on loopback")
+
+
+def free_port() -> int:
+    return free_port_range(1)
+
+
+class FleetProcess:
+    def __init__(self, count: int, *args: str) -> None:
+        self.count = count
+        self.base_port = free_port_range(count)
+        self.clock_port = self.base_port - 1
+        cmd = [sys.executable, "-m", "sim_vehicles", "--count", str(count), "--base-port", str(self.base_port), *args]
+        self.proc = subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        line = self.proc.stdout.readline()
+        if not line.startswith("sim-vehicles:"):
+            self.proc.kill()
+            raise RuntimeError(f"fleet did not start: {line!r} {self.proc.stderr.read()}")
+        self.banner = line
+
+    def url(self, k: int) -> str:
+        return f"udpout:{HOST}:{self.base_port + k - 1}"
+
+    def alive(self) -> bool:
+        return self.proc.poll() is None
+
+    def stop(self) -> str:
+        """Stop with SIGTERM; returns its stderr (the JSON summary)."""
+        if self.proc.poll() is None:
+            self.proc.terminate()
+        try:
+            _, err = self.proc.communicate(timeout=10)
+        except subprocess.TimeoutExpired:
+            self.proc.kill()
+            _, err = self.proc.communicate()
+        return err
+
+
+@pytest.fixture
+def fleet_factory():
+    made: list[FleetProcess] = []
+
+    def make(count: int = 1, *args: str) -> FleetProcess:
+        f = FleetProcess(count, *args)
+        made.append(f)
+        return f
+
+    yield make
+    for f in made:
+        f.stop()
+
+
+def connect(url: str, source_system: int = 255, source_component: int = 190):
+    """A pymavlink ground-station connection that has seen the vehicle's heartbeat."""
+    conn = mavutil.mavlink_connection(url, source_system=source_system, source_component=source_component, dialect="ardupilotmega")
+    deadline = time.monotonic() + 10
+    while time.monotonic() < deadline:
+        conn.mav.heartbeat_send(mavutil.mavlink.MAV_TYPE_GCS, mavutil.mavlink.MAV_AUTOPILOT_INVALID, 0, 0, 0)
+        hb = conn.recv_match(type="HEARTBEAT", blocking=True, timeout=0.5)
+        if hb is not None and hb.get_srcComponent() == 1:
+            return conn
+    conn.close()
+    raise TimeoutError(f"no heartbeat from {url}")
+
+
+def wait_msg(conn, mtype, timeout: float = 5.0, cond=None):
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        msg = conn.recv_match(type=mtype, blocking=True, timeout=max(0.01, deadline - time.monotonic()))
+        if msg is not None and (cond is None or cond(msg)):
+            return msg
+    raise TimeoutError(f"no {mtype} within {timeout}s")
+
+
+def command(conn, cmd: int, *params: float, target: int = 1, timeout: float = 3.0):
+    """COMMAND_LONG and its COMMAND_ACK (retried as a GCS does)."""
+    p = list(params) + [0.0] * (7 - len(params))
+    for _ in range(3):
+        conn.mav.command_long_send(target, 1, cmd, 0, *p)
+        try:
+            return wait_msg(conn, "COMMAND_ACK", timeout / 3, lambda a: a.command == cmd)
+        except TimeoutError:
+            continue
+    raise TimeoutError(f"no COMMAND_ACK for {cmd}")
+
+
+def latest(conn, mtype, timeout: float = 5.0, cond=None):
+    """The newest queued message of a type (drains older ones), waiting if none is queued."""
+    last = None
+    while True:
+        msg = conn.recv_match(type=mtype, blocking=False)
+        if msg is None:
+            break
+        if cond is None or cond(msg):
+            last = msg
+    return last if last is not None else wait_msg(conn, mtype, timeout, cond)
+
+
+def arm_with_retry(conn, timeout: float = 10.0) -> float:
+    """Arm as a careful GCS does: retry while pre-arm checks fail. Returns seconds taken."""
+    t0 = time.monotonic()
+    while time.monotonic() - t0 < timeout:
+        if command(conn, mavutil.mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 1).result == 0:
+            return time.monotonic() - t0
+        time.sleep(0.25)
+    raise TimeoutError("vehicle refused to arm")
+
+
+def drain(conn) -> int:
+    """Discard whatever is queued; returns how many messages that was."""
+    n = 0
+    while conn.recv_match(blocking=False) is not None:
+        n += 1
+    return n

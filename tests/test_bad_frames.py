@@ -1,0 +1,86 @@
+"""Malformed, truncated, bad-CRC, MAVLink 1, unknown and foreign frames: counted, dropped,
+and the streams go on."""
+
+import json
+import math
+import random
+import socket
+import time
+
+from conftest import HOST, command, connect, mavutil, wait_msg
+
+from sim_vehicles.codec import FrameCodec
+
+m = mavutil.mavlink
+
+
+def _frames():
+    enc = FrameCodec(255, 190)
+    good = enc.encode(m.MAVLink_command_long_message(1, 1, m.MAV_CMD_DO_SET_MODE, 0, 1, 4, 0, 0, 0, 0, 0))
+    bad_crc = good[:-1] + bytes([good[-1] ^ 0xFF])
+    v1 = m.MAVLink_heartbeat_message(6, 8, 0, 0, 0, 3).pack(m.MAVLink(None, 255, 190), force_mavlink1=True)
+    # a well-formed MAVLink 2 header with a message id no dialect defines
+    unknown = bytes([0xFD, 2, 0, 0, 0, 255, 190, 0xDE, 0xBC, 0x0A, 1, 2, 0, 0])
+    foreign = enc.encode(m.MAVLink_command_long_message(99, 1, m.MAV_CMD_COMPONENT_ARM_DISARM, 0, 1, 0, 0, 0, 0, 0, 0))
+    return {
+        "garbage": b"\x01\x02hello world\x00" * 3,
+        "truncated": good[: len(good) // 2],
+        "bad_crc": bad_crc,
+        "mavlink1": v1,
+        "unknown_msgid": unknown,
+        "foreign_target": foreign,
+    }
+
+
+def test_codec_reasons_and_recovery():
+    codec = FrameCodec(1, 1)
+    frames = _frames()
+    for reason in ("garbage", "truncated", "bad_crc", "mavlink1", "unknown_msgid"):
+        assert codec.decode(frames[reason]) == []
+        assert codec.rejects.by_reason[reason] == 1, reason
+    # a good frame behind garbage in the same datagram still decodes
+    enc = FrameCodec(255, 190)
+    good = enc.encode(m.MAVLink_heartbeat_message(6, 8, 0, 0, 0, 3))
+    (msg,) = codec.decode(b"\x00\x11garbage" + good)
+    assert msg.get_type() == "HEARTBEAT"
+    # a truncated frame does not swallow the next datagram
+    assert codec.decode(good[:5]) == []
+    assert [x.get_type() for x in codec.decode(good)] == ["HEARTBEAT"]
+
+
+def test_bad_frames_counted_and_streams_unharmed(fleet_factory):
+    fleet = fleet_factory(1)
+    conn = connect(fleet.url(1))
+    command(conn, m.MAV_CMD_SET_MESSAGE_INTERVAL, m.MAVLINK_MSG_ID_ATTITUDE, 100_000)
+    wait_msg(conn, "ATTITUDE")
+    raw = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    frames = _frames()
+    reps = 50
+    t0, n = time.monotonic(), 0
+    for i in range(reps):
+        for data in frames.values():
+            raw.sendto(data, (HOST, fleet.base_port))
+        # oversized noise without frame markers, so it counts as garbage and nothing else
+        noise = random.Random(i).randbytes(3000).replace(b"\xfd", b"\x00").replace(b"\xfe", b"\x00")
+        raw.sendto(noise, (HOST, fleet.base_port))
+        if conn.recv_match(type="ATTITUDE", blocking=True, timeout=0.04):
+            n += 1
+    while time.monotonic() - t0 < 3.0:
+        if conn.recv_match(type="ATTITUDE", blocking=True, timeout=0.2):
+            n += 1
+    rate = n / (time.monotonic() - t0)
+    assert 9.0 <= rate <= 11.0, rate
+    # a NaN set-point is refused with an ACK, never applied
+    conn.mav.set_position_target_local_ned_send(0, 1, 1, 1, 0x0DC7, 0, 0, 0, math.nan, 0, 0, 0, 0, 0, 0, 0)
+    ack = wait_msg(conn, "COMMAND_ACK", cond=lambda a: a.command == m.MAVLINK_MSG_ID_SET_POSITION_TARGET_LOCAL_NED)
+    assert ack.result == m.MAV_RESULT_DENIED
+    hb = wait_msg(conn, "HEARTBEAT", cond=lambda h: h.get_srcComponent() == 1)
+    assert hb.custom_mode == 0 and not hb.base_mode & 128  # foreign frames changed nothing
+    assert fleet.alive()
+    summary = json.loads(fleet.stop().strip().splitlines()[-1])
+    v = summary["vehicles"][0]
+    for reason in ("truncated", "bad_crc", "mavlink1", "unknown_msgid"):
+        assert v["rejected"].get(reason) == reps, (reason, v["rejected"])
+    assert v["rejected"]["garbage"] >= reps
+    assert v["ignored"]["foreign_target"] == reps
+    assert summary["handler_errors"] == []

@@ -1,0 +1,52 @@
+"""MAVSDK 4.x (its own C++ MAVLink stack) sees every vehicle, reads position, arms, takes off."""
+
+import time
+
+from conftest import HOST, free_port
+from mavsdk import ComponentType, Configuration, Mavsdk
+from mavsdk.plugins.action import Action
+from mavsdk.plugins.telemetry import Telemetry
+
+
+def _retry(fn, tries: int = 20, pause: float = 0.5):
+    for i in range(tries):
+        try:
+            return fn()
+        except Exception:
+            if i == tries - 1:
+                raise
+            time.sleep(pause)
+
+
+def test_mavsdk_sees_fleet_and_flies(fleet_factory):
+    port = free_port()
+    fleet = fleet_factory(3, "--out", f"udpout:{HOST}:{port}")
+    sdk = Mavsdk(Configuration.create_with_component_type(ComponentType.GROUND_STATION))
+    try:
+        sdk.add_any_connection(f"udpin://{HOST}:{port}")
+        deadline = time.monotonic() + 15
+        while sdk.system_count() < 3 and time.monotonic() < deadline:
+            time.sleep(0.1)
+        systems = {s.get_system_id(): s for s in sdk.get_systems()}
+        assert sorted(systems) == [1, 2, 3]
+        tels = {k: Telemetry(s) for k, s in systems.items()}
+        for tel in tels.values():
+            _retry(lambda: tel.set_rate_position(5.0))
+        time.sleep(3.0)  # past the 2 s position-estimate delay
+        for tel in tels.values():
+            pos = tel.position()
+            assert abs(pos.latitude_deg - (-35.363262)) < 1e-5 and abs(pos.longitude_deg - 149.165237) < 1e-5
+            assert abs(pos.relative_altitude_m) < 0.1
+        action = Action(systems[2])
+        _retry(action.arm)
+        _retry(lambda: action.set_takeoff_altitude(5.0))
+        _retry(action.takeoff)
+        deadline = time.monotonic() + 15
+        while tels[2].position().relative_altitude_m < 4.5 and time.monotonic() < deadline:
+            time.sleep(0.2)
+        assert tels[2].position().relative_altitude_m > 4.5
+        assert tels[2].armed() and tels[2].in_air()
+        assert tels[1].position().relative_altitude_m < 0.1  # only vehicle 2 was commanded
+    finally:
+        sdk.destroy()
+    assert fleet.alive()
