@@ -19,7 +19,7 @@ import time
 from collections import Counter
 
 sys.path.insert(0, os.path.dirname(__file__))
-from _common import HOST, free_base_port, launch_fleet, median, stop  # noqa: E402
+from _common import HOST, launch_fleet, median  # noqa: E402
 
 os.environ.setdefault("MAVLINK20", "1")
 from pymavlink.dialects.v20 import ardupilotmega as m  # noqa: E402
@@ -29,8 +29,8 @@ RATE_HZ = 10.0
 
 
 def run_once(count: int, window: float, warmup: float = 3.0) -> dict:
-    base = free_base_port(count)
-    fleet = launch_fleet(count, base, core=0)
+    fleet = launch_fleet(count, core=0)
+    base = fleet.base_port
     os.sched_setaffinity(0, {1})
     try:
         sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
@@ -60,7 +60,7 @@ def run_once(count: int, window: float, warmup: float = 3.0) -> dict:
         achieved = sum(counts[i] for i in STREAMS)
         return {"achieved_hz": achieved / window, "requested_hz": requested / window, "ratio": achieved / requested}
     finally:
-        stop(fleet)
+        fleet.stop()
 
 
 def main() -> None:

@@ -16,7 +16,7 @@ import sys
 import time
 
 sys.path.insert(0, os.path.dirname(__file__))
-from _common import HOST, free_base_port, launch_fleet, median, stop  # noqa: E402
+from _common import HOST, launch_fleet, median  # noqa: E402
 
 os.environ.setdefault("MAVLINK20", "1")
 from pymavlink import mavutil  # noqa: E402
@@ -27,8 +27,8 @@ m = mavutil.mavlink
 
 
 def run_once(n: int, slots: int) -> dict:
-    base = free_base_port(n)
-    fleet = launch_fleet(n, base, "--lockstep")
+    fleet = launch_fleet(n, "--lockstep")
+    base = fleet.base_port
     try:
         clock = mavutil.mavlink_connection(f"udpout:{HOST}:{base - 1}", source_system=255, source_component=190)
         vehs = [mavutil.mavlink_connection(f"udpout:{HOST}:{base + k}", source_system=255, source_component=190) for k in range(n)]
@@ -72,7 +72,7 @@ def run_once(n: int, slots: int) -> dict:
         dt = time.perf_counter() - t0
         return {"slots_per_s": slots / dt, "msgs_per_slot": msgs / slots}
     finally:
-        stop(fleet)
+        fleet.stop()
 
 
 def main() -> None:

@@ -17,7 +17,7 @@ def _demo(args) -> int:
     from .demo import fly, summary_table
     from .fleet_process import FleetProcess
 
-    with FleetProcess(args.count, args.base_port, "--speedup", str(args.speedup), "--seed", str(args.seed)) as fleet:
+    with FleetProcess(args.count, "--speedup", str(args.speedup), "--seed", str(args.seed), base_port=args.base_port) as fleet:
         print(fleet.banner, flush=True)
         tracks = fly(fleet.urls, speed=args.speed, leg_s=args.leg_s)
         counters = fleet.stop()
@@ -34,7 +34,7 @@ def build_parser() -> argparse.ArgumentParser:
     sub = p.add_subparsers(dest="command", required=True)
     d = sub.add_parser("demo", help="launch a simulated fleet, fly a square per vehicle, print telemetry")
     d.add_argument("--count", type=int, default=4, choices=range(1, 65), metavar="N", help="vehicles (1-64)")
-    d.add_argument("--base-port", type=int, default=14560)
+    d.add_argument("--base-port", type=int, default=None, help="first vehicle port (default: a free range)")
     d.add_argument("--speedup", type=float, default=5.0, help="simulated seconds per wall second")
     d.add_argument("--speed", type=float, default=8.0, help="leg speed, m/s")
     d.add_argument("--leg-s", type=float, default=5.0, help="leg duration in vehicle time, s")

@@ -3,77 +3,18 @@
 from __future__ import annotations
 
 import os
-import socket
-import subprocess
-import sys
 import time
-from pathlib import Path
 
 import pytest
 
 os.environ.setdefault("MAVLINK20", "1")  # pymavlink's mavutil reads this at import
 from pymavlink import mavutil  # noqa: E402
 
-ROOT = Path(__file__).resolve().parents[1]
-HOST = "127.0.0.1"
-
-
-_cursor = [20000 + (os.getpid() * 97) % 30000]
-
-
-def free_port_range(n: int) -> int:
-    """A P such that UDP P-1..P+n-1 are free now; successive calls never overlap."""
-    for _ in range(2000):
-        p = _cursor[0] + 1
-        _cursor[0] = p + n + 1 if p + n + 1 < 60000 else 20000
-        socks = []
-        try:
-            for port in range(p - 1, p + n):
-                s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-                socks.append(s)
-                s.bind((HOST, port))
-            return p
-        except OSError:
-            continue
-        finally:
-            for s in socks:
-                s.close()
-    raise RuntimeError("no free UDP port range on loopback")
+from mavtwin.fleet_process import HOST, FleetProcess, free_udp_range  # noqa: E402
 
 
 def free_port() -> int:
-    return free_port_range(1)
-
-
-class FleetProcess:
-    def __init__(self, count: int, *args: str) -> None:
-        self.count = count
-        self.base_port = free_port_range(count)
-        self.clock_port = self.base_port - 1
-        cmd = [sys.executable, "-m", "sim_vehicles", "--count", str(count), "--base-port", str(self.base_port), *args]
-        self.proc = subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-        line = self.proc.stdout.readline()
-        if not line.startswith("sim-vehicles:"):
-            self.proc.kill()
-            raise RuntimeError(f"fleet did not start: {line!r} {self.proc.stderr.read()}")
-        self.banner = line
-
-    def url(self, k: int) -> str:
-        return f"udpout:{HOST}:{self.base_port + k - 1}"
-
-    def alive(self) -> bool:
-        return self.proc.poll() is None
-
-    def stop(self) -> str:
-        """Stop with SIGTERM; returns its stderr (the JSON summary)."""
-        if self.proc.poll() is None:
-            self.proc.terminate()
-        try:
-            _, err = self.proc.communicate(timeout=10)
-        except subprocess.TimeoutExpired:
-            self.proc.kill()
-            _, err = self.proc.communicate()
-        return err
+    return free_udp_range(1)
 
 
 @pytest.fixture

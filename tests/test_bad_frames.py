@@ -1,7 +1,6 @@
 """Malformed, truncated, bad-CRC, MAVLink 1, unknown and foreign frames: counted, dropped,
 and the streams go on."""
 
-import json
 import math
 import random
 import socket
@@ -77,7 +76,7 @@ def test_bad_frames_counted_and_streams_unharmed(fleet_factory):
     hb = wait_msg(conn, "HEARTBEAT", cond=lambda h: h.get_srcComponent() == 1)
     assert hb.custom_mode == 0 and not hb.base_mode & 128  # foreign frames changed nothing
     assert fleet.alive()
-    summary = json.loads(fleet.stop().strip().splitlines()[-1])
+    summary = fleet.stop()
     v = summary["vehicles"][0]
     for reason in ("truncated", "bad_crc", "mavlink1", "unknown_msgid"):
         assert v["rejected"].get(reason) == reps, (reason, v["rejected"])

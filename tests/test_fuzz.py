@@ -1,6 +1,5 @@
 """Fuzzing: no input crashes a vehicle, and the streams keep their rates."""
 
-import json
 import math
 import random
 import socket
@@ -61,7 +60,7 @@ def test_udp_fuzz_keeps_stream_rates(fleet_factory):
     rate = n / (time.monotonic() - t0)
     assert 9.0 <= rate <= 11.0, rate
     assert fleet.alive()
-    summary = json.loads(fleet.stop().strip().splitlines()[-1])
+    summary = fleet.stop()
     assert summary["handler_errors"] == []
     dropped = sum(sum(v["rejected"].values()) + v["ignored"].get("foreign_target", 0) for v in summary["vehicles"])
     assert sent > 5000 and dropped > 0.5 * sent
