@@ -47,8 +47,13 @@ class Autopilot:
 
     # -- readiness -------------------------------------------------------------------
     def ready(self, now_us: int) -> bool:
-        """GPS fix and position estimate: what ArduCopter's pre-arm checks wait for."""
+        """Pre-arm checks pass: the EKF uses GPS (ArduCopter refuses to arm before)."""
         return now_us >= self.params["SIM_PREARM_S"] * 1e6
+
+    def position_ready(self, now_us: int) -> bool:
+        """The EKF has an origin: local position and home exist. Real ArduCopter gets here
+        some seconds before it will arm (in the fixture log, about 3.5 s before)."""
+        return now_us >= self.params["SIM_EKF_ORIGIN_S"] * 1e6
 
     # -- commands ----------------------------------------------------------------------
     def arm(self, now_us: int, force: bool) -> tuple[int, str | None]:
@@ -202,7 +207,7 @@ class Autopilot:
 
     def next_event_us(self, now_us: int) -> float:
         """The next instant a timer of ``update`` fires, strictly after ``now_us``."""
-        times = [self.params["SIM_PREARM_S"] * 1e6]
+        times = [self.params["SIM_PREARM_S"] * 1e6, self.params["SIM_EKF_ORIGIN_S"] * 1e6]
         sp = self.setpoint
         if sp is not None and sp.velocity is not None:
             times.append(sp.t_us + self.params["GUID_TIMEOUT"] * 1e6)

@@ -1,5 +1,8 @@
 """Frames <-> messages for one MAVLink endpoint, one UDP datagram at a time (sans-IO).
 
+Both ends of the wire use it (the twin's link too): it holds no simulator state, and it
+lives here because sim_vehicles may not import mavtwin.
+
 pymavlink's parser is a byte stream: a truncated frame would swallow the start of the next
 datagram. On UDP each datagram stands alone, so the parser state is reset per datagram and
 whatever is left over is counted as truncated.
@@ -58,19 +61,22 @@ class FrameCodec:
         self.bytes_in = 0
         self.bytes_out = 0
 
-    def decode(self, datagram: bytes) -> list[mavlink.MAVLink_message]:
+    def decode(self, datagram: bytes, stream: bool = False) -> list[mavlink.MAVLink_message]:
+        """Messages in one datagram. ``stream=True`` (TCP, serial) keeps a partial frame
+        for the next call instead of counting it as truncated."""
         mav = self._mav
-        mav.buf = bytearray()
-        mav.buf_index = 0
-        mav.expected_length = mavlink.HEADER_LEN_V1 + 2
-        mav.have_prefix_error = False
+        if not stream:
+            mav.buf = bytearray()
+            mav.buf_index = 0
+            mav.expected_length = mavlink.HEADER_LEN_V1 + 2
+            mav.have_prefix_error = False
         self.bytes_in += len(datagram)
         try:
             parsed = mav.parse_buffer(datagram) or []
         except Exception:  # pymavlink raises odd types on pathological input
             self.rejects.add("malformed")
             return []
-        if mav.buf_len() > 0:
+        if mav.buf_len() > 0 and not stream:
             self.rejects.add("truncated")
         out = []
         for msg in parsed:

@@ -43,7 +43,8 @@ SPECS: tuple[ParamSpec, ...] = (
     ParamSpec("SIM_ACCEL_XY", 8, 0.5, 20, REAL32, "Horizontal acceleration bound, m/s/s"),
     ParamSpec("SIM_ACCEL_Z", 4, 0.5, 20, REAL32, "Vertical acceleration bound, m/s/s"),
     ParamSpec("SIM_HOVER_W", 180, 10, 5000, REAL32, "Hover power, W"),
-    ParamSpec("SIM_PREARM_S", 2, 0, 120, REAL32, "Time after boot until GPS and EKF are ready, s"),
+    ParamSpec("SIM_EKF_ORIGIN_S", 1, 0, 600, REAL32, "Time after boot until position estimate and home exist, s"),
+    ParamSpec("SIM_PREARM_S", 2, 0, 600, REAL32, "Time after boot until pre-arm checks pass (GPS in use), s"),
     ParamSpec("SIM_GPS_NOISE", 0.3, 0, 10, REAL32, "Std of raw GPS position noise, m"),
     ParamSpec("SIM_FENCE_RAD", 5000, 10, 100000, REAL32, "Largest accepted distance of a target from home, m"),
 )

@@ -1,6 +1,6 @@
 """Telemetry messages built from a vehicle's state: what its state reads like on the wire.
 
-Until the position estimate is ready the vehicle behaves like ArduCopter before EKF origin:
+Until the EKF has an origin (SIM_EKF_ORIGIN_S) the vehicle behaves like ArduCopter before it:
 GLOBAL_POSITION_INT carries lat/lon 0 and LOCAL_POSITION_NED and HOME_POSITION are withheld.
 """
 
@@ -75,7 +75,7 @@ def _geodetic(v: Vehicle) -> tuple[int, int, int]:
 
 def global_position_int(v: Vehicle) -> m.MAVLink_message:
     s = v.state
-    lat, lon, alt = _geodetic(v) if v.autopilot.ready(v.now_us) else (0, 0, 0)
+    lat, lon, alt = _geodetic(v) if v.autopilot.position_ready(v.now_us) else (0, 0, 0)
     hdg = int(round(math.degrees(v.yaw) % 360 * 100)) % 36000
     return m.MAVLink_global_position_int_message(
         v.now_us // 1000, lat, lon, alt, int(round(-s.z * 1000)),
@@ -84,7 +84,7 @@ def global_position_int(v: Vehicle) -> m.MAVLink_message:
 
 
 def local_position_ned(v: Vehicle) -> m.MAVLink_message | None:
-    if not v.autopilot.ready(v.now_us):
+    if not v.autopilot.position_ready(v.now_us):
         return None
     s = v.state
     return m.MAVLink_local_position_ned_message(v.now_us // 1000, s.x, s.y, s.z, s.vx, s.vy, s.vz)
@@ -101,7 +101,7 @@ def attitude(v: Vehicle) -> m.MAVLink_message:
 
 def gps_raw_int(v: Vehicle) -> m.MAVLink_message:
     s = v.state
-    if not v.autopilot.ready(v.now_us):
+    if not v.autopilot.position_ready(v.now_us):
         return m.MAVLink_gps_raw_int_message(v.now_us, 1, 0, 0, 0, U16_MAX, U16_MAX, 0, 0, 0)
     sigma = v.params["SIM_GPS_NOISE"]
     n, e = v.rng.gauss(0.0, sigma), v.rng.gauss(0.0, sigma)
@@ -114,7 +114,7 @@ def gps_raw_int(v: Vehicle) -> m.MAVLink_message:
 
 
 def home_position(v: Vehicle) -> m.MAVLink_message | None:
-    if not v.autopilot.ready(v.now_us):
+    if not v.autopilot.position_ready(v.now_us):
         return None
     h = v.home
     return m.MAVLink_home_position_message(

@@ -18,7 +18,7 @@ def test_demo_flies_every_vehicle_and_reports():
         assert 80 < flown < 120  # four 24 m legs (3 s at 8 m/s), plus takeoff and landing
         assert 4.5 < max_alt < 5.5
         assert energy_kj > 1.0 and battery < 100
-        assert row[-1].startswith("0.0")  # final down = 0: it landed
+        assert abs(float(row[-1].rstrip(")"))) < 0.05  # final down = 0: it landed
     assert re.search(r"fleet traffic: \d+ bytes vehicle->GCS, \d+ bytes GCS->vehicle", r.stdout)
 
 

@@ -12,6 +12,8 @@ from pathlib import Path
 import pytest
 from conftest import HOST, free_port
 
+from sim_vehicles.params import SPECS
+
 os.environ.setdefault("MAVLINK20", "1")
 from pymavlink import mavutil  # noqa: E402
 
@@ -72,7 +74,7 @@ def test_mavproxy_flies_the_fleet(fleet_factory, tmp_path):
     try:
         for k in (1, 2, 3):
             mp.expect(f"Detected vehicle {k}:1")
-        mp.expect("Received 18 parameters")
+        mp.expect(f"Received {len(SPECS)} parameters")
         # MAVProxy asks every detected vehicle for streams when the rate setting changes
         mp.send("set streamrate 5")
         mp.send("vehicle 2")

@@ -1,0 +1,259 @@
+"""A sans-IO ground-station session with one vehicle: bytes in, bytes out, time as argument.
+
+It brings the vehicle up the way real autopilots need (DESIGN §4, issue 3):
+HEARTBEAT -> streams (SET_MESSAGE_INTERVAL, REQUEST_DATA_STREAM fallback, confirmed by
+arrival) -> GUIDED (confirmed by heartbeat) -> arm, retried with bounded back-off while
+pre-arm checks fail -> takeoff right after the arm ACK -> climb -> READY; then it mirrors
+telemetry and sends velocity set-points. ``now`` is the driver's clock in seconds: lockstep
+time, or wall time when free-running.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from enum import Enum
+
+from sim_vehicles.codec import FrameCodec
+from sim_vehicles.mav import mavlink as m
+
+from .traffic import Traffic
+
+GUIDED = 4  # ArduCopter custom mode
+VELOCITY_ONLY = 0x0DC7
+
+
+class Phase(Enum):
+    HEARTBEAT = "waiting for heartbeat"
+    STREAMS = "requesting streams"
+    MODE = "switching to GUIDED"
+    ARM = "arming"
+    TAKEOFF = "taking off"
+    CLIMB = "climbing"
+    READY = "ready"
+    FAILED = "failed"
+
+
+class LinkError(RuntimeError):
+    """A vehicle could not be brought up or was lost; the message says which and why."""
+
+
+@dataclass(frozen=True)
+class SessionConfig:
+    takeoff_alt_m: float = 5.0
+    streams_hz: tuple[tuple[int, float], ...] = (
+        (m.MAVLINK_MSG_ID_LOCAL_POSITION_NED, 4.0),
+        (m.MAVLINK_MSG_ID_GLOBAL_POSITION_INT, 1.0),
+        (m.MAVLINK_MSG_ID_BATTERY_STATUS, 1.0),
+    )
+    """Messages to stream and their rates (Hz of vehicle time)."""
+    gcs_sysid: int = 255
+    gcs_compid: int = 190
+    expect_sysid: int | None = None
+    """Accept only this system id (others are counted as unknown and ignored)."""
+    heartbeat_period_s: float = 1.0
+    lost_after_periods: float = 3.0
+    arm_timeout_s: float = 90.0
+    retry_s: float = 1.0
+    backoff_max_s: float = 4.0
+
+
+@dataclass
+class Mirror:
+    """What telemetry says about the vehicle; nothing else is known."""
+
+    sysid: int | None = None
+    autopilot: int | None = None
+    time_boot_ms: int = -1
+    ned: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    vel: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    position_ms: int = -1
+    lat_deg: float = math.nan
+    lon_deg: float = math.nan
+    alt_m: float = math.nan
+    energy_j: float = 0.0
+    battery_pct: int = -1
+    voltage_v: float = math.nan
+    mode: int | None = None
+    armed: bool = False
+    last_heard: float = -math.inf
+    last_text: str = ""
+    seen: set = field(default_factory=set)
+
+
+class VehicleSession:
+    def __init__(self, cfg: SessionConfig = SessionConfig(), name: str = "vehicle") -> None:
+        self.cfg = cfg
+        self.name = name
+        self.codec = FrameCodec(cfg.gcs_sysid, cfg.gcs_compid)
+        self.traffic = Traffic()
+        self.mirror = Mirror()
+        self.phase = Phase.HEARTBEAT
+        self.error = ""
+        self._out: list[bytes] = []
+        self._next_hb = -math.inf
+        self._next_try = -math.inf
+        self._backoff = 0.5
+        self._phase_since = 0.0
+        self._requested: dict[int, float] = {}
+        self.arm_attempts = 0
+        self._fallback = False
+
+    # -- sans-IO surface -----------------------------------------------------------------
+    def receive_datagram(self, data: bytes, now: float, stream: bool = False) -> None:
+        self.traffic.datagram_in(len(data))
+        for msg in self.codec.decode(data, stream=stream):
+            self._receive(msg, now)
+
+    def datagrams_to_send(self, now: float) -> list[bytes]:
+        self._timers(now)
+        out, self._out = self._out, []
+        return out
+
+    def lost(self, now: float) -> bool:
+        period = self.cfg.heartbeat_period_s * self.cfg.lost_after_periods
+        return self.mirror.sysid is not None and now - self.mirror.last_heard > period
+
+    @property
+    def ready(self) -> bool:
+        return self.phase is Phase.READY
+
+    def send(self, msg) -> None:
+        buf = self.codec.encode(msg)
+        self.traffic.message_out(msg, len(buf))
+        self._out.append(buf)
+
+    def send_velocity(self, vn: float, ve: float, vd: float = 0.0) -> None:
+        if not all(math.isfinite(v) for v in (vn, ve, vd)):
+            raise ValueError(f"{self.name}: velocity set-point must be finite, got {(vn, ve, vd)}")
+        self.send(m.MAVLink_set_position_target_local_ned_message(
+            0, self._sysid, 1, m.MAV_FRAME_LOCAL_NED, VELOCITY_ONLY, 0, 0, 0, vn, ve, vd, 0, 0, 0, 0, 0))
+
+    def send_position(self, n: float, e: float, d: float) -> None:
+        self.send(m.MAVLink_set_position_target_local_ned_message(
+            0, self._sysid, 1, m.MAV_FRAME_LOCAL_NED, 0x0DF8, n, e, d, 0, 0, 0, 0, 0, 0, 0, 0))
+
+    def command(self, cmd: int, *p: float) -> None:
+        p = list(p) + [0.0] * (7 - len(p))
+        self.send(m.MAVLink_command_long_message(self._sysid, 1, cmd, 0, *p))
+
+    @property
+    def _sysid(self) -> int:
+        return self.mirror.sysid or 0
+
+    # -- inbound -------------------------------------------------------------------------
+    def _receive(self, msg, now: float) -> None:
+        mir = self.mirror
+        src = msg.get_srcSystem()
+        if msg.get_type() == "HEARTBEAT" and msg.get_srcComponent() == 1 and mir.sysid is None:
+            if self.cfg.expect_sysid in (None, src) and msg.type != m.MAV_TYPE_GCS:
+                mir.sysid, mir.autopilot = src, msg.autopilot
+        if mir.sysid is None or src != mir.sysid:
+            self.traffic.unknown_system += 1
+            return
+        self.traffic.message_in(msg)
+        mir.last_heard = now
+        kind = msg.get_type()
+        mir.seen.add(kind)
+        if kind == "LOCAL_POSITION_NED":
+            mir.ned, mir.vel = (msg.x, msg.y, msg.z), (msg.vx, msg.vy, msg.vz)
+            mir.position_ms = max(mir.position_ms, msg.time_boot_ms)
+            mir.time_boot_ms = max(mir.time_boot_ms, msg.time_boot_ms)
+        elif kind == "GLOBAL_POSITION_INT":
+            if msg.lat or msg.lon:
+                mir.lat_deg, mir.lon_deg, mir.alt_m = msg.lat / 1e7, msg.lon / 1e7, msg.alt / 1000
+            mir.time_boot_ms = max(mir.time_boot_ms, msg.time_boot_ms)
+        elif kind == "BATTERY_STATUS":
+            if msg.energy_consumed >= 0:
+                mir.energy_j = msg.energy_consumed * 100.0
+            mir.battery_pct = msg.battery_remaining
+            mir.voltage_v = msg.voltages[0] / 1000 if msg.voltages[0] != 65535 else math.nan
+        elif kind == "SYSTEM_TIME":
+            mir.time_boot_ms = max(mir.time_boot_ms, msg.time_boot_ms)
+        elif kind == "HEARTBEAT" and msg.get_srcComponent() == 1:
+            mir.mode, mir.armed = msg.custom_mode, bool(msg.base_mode & m.MAV_MODE_FLAG_SAFETY_ARMED)
+        elif kind == "STATUSTEXT":
+            mir.last_text = msg.text
+        elif kind == "COMMAND_ACK":
+            self._on_ack(msg, now)
+        self._advance(now)
+
+    def _on_ack(self, ack, now: float) -> None:
+        ok = ack.result == m.MAV_RESULT_ACCEPTED
+        if ack.command == m.MAV_CMD_SET_MESSAGE_INTERVAL and not ok:
+            self._fallback = True
+        elif ack.command == m.MAV_CMD_COMPONENT_ARM_DISARM and self.phase is Phase.ARM:
+            if ok:
+                # ArduCopter disarms if the takeoff does not follow within seconds: send it now.
+                self._enter(Phase.TAKEOFF, now)
+                self.command(m.MAV_CMD_NAV_TAKEOFF, 0, 0, 0, 0, 0, 0, self.cfg.takeoff_alt_m)
+                self._next_try = now + self.cfg.retry_s
+            else:
+                self._next_try = now + self._backoff
+                self._backoff = min(self._backoff * 2, self.cfg.backoff_max_s)
+        elif ack.command == m.MAV_CMD_NAV_TAKEOFF and self.phase is Phase.TAKEOFF:
+            if ok:
+                self._enter(Phase.CLIMB, now)
+            else:
+                self._enter(Phase.ARM, now)
+
+    # -- the bring-up state machine --------------------------------------------------------
+    def _enter(self, phase: Phase, now: float) -> None:
+        self.phase = phase
+        self._phase_since = now
+        self._next_try = -math.inf
+
+    def _advance(self, now: float) -> None:
+        mir = self.mirror
+        if self.phase is Phase.HEARTBEAT and mir.sysid is not None:
+            self._enter(Phase.STREAMS, now)
+        if self.phase is Phase.STREAMS and all(m.mavlink_map[i].msgname in mir.seen for i, _ in self.cfg.streams_hz):
+            self._enter(Phase.MODE, now)
+        if self.phase is Phase.MODE and mir.mode == GUIDED:
+            self._enter(Phase.ARM, now)
+        if self.phase is Phase.CLIMB and not mir.armed and mir.mode is not None and now - self._phase_since > 2.0:
+            self._enter(Phase.ARM, now)  # it disarmed on the ground: start again
+        if self.phase is Phase.CLIMB and -mir.ned[2] >= self.cfg.takeoff_alt_m - 0.3:
+            self._enter(Phase.READY, now)
+
+    def _timers(self, now: float) -> None:
+        if now >= self._next_hb:
+            self._next_hb = now + self.cfg.heartbeat_period_s
+            self.send(m.MAVLink_heartbeat_message(m.MAV_TYPE_GCS, m.MAV_AUTOPILOT_INVALID, 0, 0, 0, 3))
+        if self.phase in (Phase.READY, Phase.FAILED, Phase.HEARTBEAT, Phase.CLIMB) or now < self._next_try:
+            return
+        if self.phase is Phase.ARM and now - self._phase_since > self.cfg.arm_timeout_s:
+            self.phase = Phase.FAILED
+            self.error = f"{self.name}: refused to arm for {self.cfg.arm_timeout_s:.0f} s (last: {self.mirror.last_text!r})"
+            return
+        self._next_try = now + self.cfg.retry_s
+        if self.phase is Phase.STREAMS:
+            for msg_id, hz in self.cfg.streams_hz:
+                if m.mavlink_map[msg_id].msgname in self.mirror.seen:
+                    continue
+                # A new request restarts the stream's phase: re-ask only after 3 silent intervals.
+                if now - self._requested.get(msg_id, -math.inf) < max(self.cfg.retry_s, 3.0 / hz):
+                    continue
+                self._requested[msg_id] = now
+                self.command(m.MAV_CMD_SET_MESSAGE_INTERVAL, msg_id, 1e6 / hz)
+                if self._fallback:
+                    self.send(m.MAVLink_request_data_stream_message(self._sysid, 1, _GROUP.get(msg_id, 0), max(1, round(hz)), 1))
+        elif self.phase is Phase.MODE:
+            self.command(m.MAV_CMD_DO_SET_MODE, m.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, GUIDED)
+        elif self.phase is Phase.ARM:
+            self.arm_attempts += 1
+            self.command(m.MAV_CMD_COMPONENT_ARM_DISARM, 1)
+            self._next_try = now + max(self._backoff, self.cfg.retry_s)
+        elif self.phase is Phase.TAKEOFF:
+            self.command(m.MAV_CMD_NAV_TAKEOFF, 0, 0, 0, 0, 0, 0, self.cfg.takeoff_alt_m)
+
+    def next_timer(self) -> float:
+        return min(self._next_hb, self._next_try if self.phase not in (Phase.READY, Phase.FAILED) else math.inf)
+
+
+_GROUP = {
+    m.MAVLINK_MSG_ID_LOCAL_POSITION_NED: m.MAV_DATA_STREAM_POSITION,
+    m.MAVLINK_MSG_ID_GLOBAL_POSITION_INT: m.MAV_DATA_STREAM_POSITION,
+    m.MAVLINK_MSG_ID_BATTERY_STATUS: m.MAV_DATA_STREAM_EXTRA3,
+    m.MAVLINK_MSG_ID_SYSTEM_TIME: m.MAV_DATA_STREAM_EXTRA3,
+}

@@ -1,0 +1,66 @@
+"""Traffic accounting on the wire: the measured synchronisation cost of one vehicle link."""
+
+from __future__ import annotations
+
+from collections import Counter
+from dataclasses import dataclass, field
+
+
+@dataclass
+class Traffic:
+    bytes_in: int = 0
+    """Every byte received from the vehicle's address, good frames or not."""
+    bytes_out: int = 0
+    msgs_in: int = 0
+    msgs_out: int = 0
+    by_type_in: Counter = field(default_factory=Counter)
+    by_type_out: Counter = field(default_factory=Counter)
+    bytes_by_type_in: Counter = field(default_factory=Counter)
+    bytes_by_type_out: Counter = field(default_factory=Counter)
+    lost: int = 0
+    """Frames missing from the vehicle's sequence numbers (gaps; reorders are not loss)."""
+    unknown_system: int = 0
+    """Well-formed frames from a system id other than the vehicle's: counted, ignored."""
+    _last_seq: dict = field(default_factory=dict, repr=False)
+
+    def datagram_in(self, nbytes: int) -> None:
+        self.bytes_in += nbytes
+
+    def message_in(self, msg) -> None:
+        t = msg.get_type()
+        self.msgs_in += 1
+        self.by_type_in[t] += 1
+        self.bytes_by_type_in[t] += len(msg.get_msgbuf())
+        src = (msg.get_srcSystem(), msg.get_srcComponent())
+        seq = msg.get_seq()
+        last = self._last_seq.get(src)
+        if last is not None:
+            gap = (seq - last - 1) & 0xFF
+            if gap < 128:  # a larger "gap" is a late or repeated frame
+                self.lost += gap
+                self._last_seq[src] = seq
+        else:
+            self._last_seq[src] = seq
+
+    def message_out(self, msg, nbytes: int) -> None:
+        t = msg.get_type()
+        self.bytes_out += nbytes
+        self.msgs_out += 1
+        self.by_type_out[t] += 1
+        self.bytes_by_type_out[t] += nbytes
+
+    @property
+    def total_bytes(self) -> int:
+        return self.bytes_in + self.bytes_out
+
+    def as_dict(self) -> dict:
+        return {
+            "bytes_in": self.bytes_in,
+            "bytes_out": self.bytes_out,
+            "msgs_in": self.msgs_in,
+            "msgs_out": self.msgs_out,
+            "lost": self.lost,
+            "unknown_system": self.unknown_system,
+            "by_type_in": dict(self.by_type_in),
+            "by_type_out": dict(self.by_type_out),
+        }

@@ -1,0 +1,237 @@
+"""The physical part of the fleet: K MAVLink vehicles behind sessions, driven slot by slot.
+
+A synchronous facade over the asyncio link: its event loop runs in a background thread, so
+the Gymnasium env can call it from anywhere (a script, a notebook, a vector-env worker).
+Slot timing follows the vehicles' own clocks: in lockstep the twin advances the fleet's
+clock and waits for each vehicle's sample stamped at the slot's end; free-running, it waits
+until each vehicle's time_boot_ms has moved on by tau.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import math
+import threading
+import time
+from dataclasses import replace
+
+from sim_vehicles.mav import mavlink as m
+
+from ..link.lockstep import LockstepClock
+from ..link.session import LinkError, Phase, SessionConfig, VehicleSession
+from ..link.udp import Link, _Datagrams, open_link
+from ..link.urls import parse
+
+
+class VehicleLost(LinkError):
+    """A physical vehicle went silent for 3 heartbeat periods (or missed its slot sample)."""
+
+
+class PhysicalFleet:
+    def __init__(
+        self,
+        urls: list[str],
+        clock_url: str | None = None,
+        cfg: SessionConfig = SessionConfig(),
+        tau_s: float = 1.0,
+        slot_timeout_s: float = 3.0,
+    ) -> None:
+        if not urls:
+            raise ValueError("a physical fleet needs at least one vehicle URL")
+        for u in urls + ([clock_url] if clock_url else []):
+            parse(u)
+        self.urls = list(urls)
+        self.tau_s = tau_s
+        self.slot_timeout_s = slot_timeout_s
+        self.lockstep = clock_url is not None
+        self.clock = LockstepClock() if self.lockstep else None
+        self.sessions = [VehicleSession(replace(cfg, expect_sysid=cfg.expect_sysid), name=f"vehicle at {u}") for u in urls]
+        self._loop = asyncio.new_event_loop()
+        self._thread = threading.Thread(target=self._loop.run_forever, name="mavtwin-link", daemon=True)
+        self._thread.start()
+        self._links: list[Link] = []
+        self._clock_send = None
+        self._closed = False
+        try:
+            self._call(self._open(clock_url), timeout=10)
+        except BaseException:
+            self.close(land=False)
+            raise
+
+    # -- plumbing --------------------------------------------------------------------------
+    def _call(self, coro, timeout: float | None = None):
+        return asyncio.run_coroutine_threadsafe(coro, self._loop).result(timeout)
+
+    def now(self) -> float:
+        """The clock sessions run on: lockstep time in s, or the wall clock."""
+        if self.lockstep:
+            return (self.clock.time_ms or 0) / 1000.0
+        return time.monotonic()
+
+    async def _open(self, clock_url: str | None) -> None:
+        self._changed = asyncio.Event()
+        self._ack = asyncio.Event()
+        for s, u in zip(self.sessions, self.urls):
+            self._links.append(await open_link(u, s, self.now, self._changed.set))
+        if clock_url:
+            cu = parse(clock_url)
+            fleet = self
+
+            class _Clock(_Datagrams):
+                def datagram_received(self, data, addr):
+                    if fleet.clock.receive_datagram(data):
+                        fleet._ack.set()
+
+            transport, _ = await self._loop.create_datagram_endpoint(lambda: _Clock(None), remote_addr=(cu.host, cu.port))
+            self._clock_send = transport.sendto
+            self._clock_transport = transport
+        self._ticker = self._loop.create_task(self._tick())
+
+    async def _tick(self) -> None:
+        while True:  # heartbeats and retries of every session
+            for link in self._links:
+                link.flush()
+            await asyncio.sleep(0.05)
+
+    async def _advance(self, dt_ms: float) -> None:
+        self._ack.clear()
+        self._clock_send(self.clock.advance_request(dt_ms))
+        try:
+            await asyncio.wait_for(self._ack.wait(), self.slot_timeout_s)
+        except asyncio.TimeoutError:
+            raise LinkError("the lockstep clock did not answer: is the fleet running with --lockstep?") from None
+        for link in self._links:
+            link.flush()
+
+    async def _wait(self, cond, timeout_s: float) -> bool:
+        deadline = self._loop.time() + timeout_s
+        while not cond():
+            left = deadline - self._loop.time()
+            if left <= 0:
+                return False
+            self._changed.clear()
+            try:
+                await asyncio.wait_for(self._changed.wait(), min(left, 0.05))
+            except asyncio.TimeoutError:
+                pass
+        return True
+
+    # -- bring-up and homing -----------------------------------------------------------------
+    def bring_up(self, timeout_s: float = 120.0) -> None:
+        """Heartbeat, streams, GUIDED, arm (retried), takeoff: until every vehicle is READY."""
+        self._call(self._bring_up(timeout_s))
+
+    async def _bring_up(self, timeout_s: float) -> None:
+        t0 = time.monotonic()
+        while not all(s.ready for s in self.sessions):
+            failed = [s.error for s in self.sessions if s.phase is Phase.FAILED]
+            if failed:
+                raise LinkError("; ".join(failed))
+            if time.monotonic() - t0 > timeout_s:
+                raise LinkError("bring-up timed out: " + ", ".join(f"{s.name}: {s.phase.value}" for s in self.sessions))
+            if self.lockstep:
+                await self._advance(100)
+                await self._wait(lambda: False, 0.002)  # let this slice's telemetry land
+            else:
+                await self._wait(lambda: all(s.ready for s in self.sessions), 0.1)
+
+    def go_home(self, alt_m: float, tol_m: float = 0.5, timeout_s: float = 120.0) -> None:
+        """Fly every vehicle back over home (the hangar) at ``alt_m`` and wait until it holds."""
+        self._call(self._go_home(alt_m, tol_m, timeout_s))
+
+    async def _go_home(self, alt_m: float, tol_m: float, timeout_s: float) -> None:
+        t0 = time.monotonic()
+
+        def home() -> bool:
+            return all(math.dist(s.mirror.ned, (0.0, 0.0, -alt_m)) < tol_m and math.hypot(*s.mirror.vel[:2]) < 0.3 for s in self.sessions)
+
+        while not home():
+            self._check_alive()
+            if time.monotonic() - t0 > timeout_s:
+                raise LinkError("vehicles did not return home in time")
+            for s, link in zip(self.sessions, self._links):
+                s.send_position(0.0, 0.0, -alt_m)
+                link.flush()
+            if self.lockstep:
+                await self._advance(500)
+                await self._wait(lambda: False, 0.002)
+            else:
+                await self._wait(lambda: False, 0.25)
+
+    def align_streams(self) -> None:
+        """Lockstep: restart the position stream now, so its samples land on slot ends."""
+        if not self.lockstep:
+            return
+        hz = dict(self.sessions[0].cfg.streams_hz).get(m.MAVLINK_MSG_ID_LOCAL_POSITION_NED, 1.0 / self.tau_s)
+
+        async def go():
+            for s, link in zip(self.sessions, self._links):
+                s.command(m.MAV_CMD_SET_MESSAGE_INTERVAL, m.MAVLINK_MSG_ID_LOCAL_POSITION_NED, 1e6 / hz)
+                link.flush()
+
+        self._call(go())
+
+    # -- the slot ------------------------------------------------------------------------------
+    def step(self, velocities_ned: list[tuple[float, float, float]]) -> None:
+        """One slot: a velocity set-point per vehicle, tau of vehicle time, fresh samples."""
+        self._call(self._step(velocities_ned), timeout=self.slot_timeout_s + self.tau_s + 5)
+
+    async def _step(self, velocities_ned) -> None:
+        for s, link, (vn, ve, vd) in zip(self.sessions, self._links, velocities_ned):
+            s.send_velocity(vn, ve, vd)
+            link.flush()
+        tau_ms = round(self.tau_s * 1000)
+        if self.lockstep:
+            await self._advance(tau_ms)
+            ends = [self.clock.time_ms] * len(self.sessions)
+            timeout = self.slot_timeout_s
+        else:
+            ends = [s.mirror.position_ms + tau_ms for s in self.sessions]
+            timeout = self.slot_timeout_s + self.tau_s
+        ok = await self._wait(lambda: all(s.mirror.position_ms >= e for s, e in zip(self.sessions, ends)), timeout)
+        if not ok:
+            late = [s.name for s, e in zip(self.sessions, ends) if s.mirror.position_ms < e]
+            raise VehicleLost(f"no telemetry for the slot from {', '.join(late)} within {timeout:.1f} s: flagged lost")
+        self._check_alive()
+
+    def _check_alive(self) -> None:
+        now = self.now()
+        lost = [s.name for s in self.sessions if s.lost(now)]
+        if lost:
+            raise VehicleLost(f"{', '.join(lost)} silent for {self.sessions[0].cfg.lost_after_periods:g} heartbeat periods: flagged lost")
+
+    # -- reading -------------------------------------------------------------------------------
+    @property
+    def mirrors(self):
+        return [s.mirror for s in self.sessions]
+
+    def traffic_bytes(self) -> int:
+        return sum(s.traffic.total_bytes for s in self.sessions)
+
+    def energy_j(self) -> float:
+        return sum(s.mirror.energy_j for s in self.sessions)
+
+    def close(self, land: bool = True) -> None:
+        if self._closed:
+            return
+        self._closed = True
+
+        async def shut():
+            if land:
+                for s, link in zip(self.sessions, self._links):
+                    if s.mirror.sysid is not None:
+                        s.command(m.MAV_CMD_NAV_LAND)
+                        link.flush()
+            if getattr(self, "_ticker", None):
+                self._ticker.cancel()
+            for link in self._links:
+                link.close()
+            if getattr(self, "_clock_transport", None):
+                self._clock_transport.close()
+
+        try:
+            if self._thread.is_alive():
+                self._call(shut(), timeout=5)
+        finally:
+            self._loop.call_soon_threadsafe(self._loop.stop)
+            self._thread.join(timeout=5)

@@ -1,0 +1,58 @@
+"""Scenario files: every constant of the reference scenario, and errors that name the key."""
+
+import pytest
+
+from mavtwin.scenario import ScenarioError, load
+
+
+def test_paper_scenario_constants():
+    s = load("paper")
+    assert (s.users.count, s.uavs.count) == (100, 4)
+    assert s.channel.power_w == 0.1 and s.channel.noise_dbm_per_hz == -174.0
+    assert s.uavs.height_m == 5.0 and s.uavs.speed_mps == 8.0
+    assert (s.area.width_m, s.area.height_m) == (200.0, 200.0)
+    assert s.episode.slots == 50 and s.episode.tau_s == 1.0
+    assert s.twin.noise_model == "per_pair" and s.costs.beta < 0
+    # SNR at 1 m: g0 p / (sigma^2 B) = 1e-4 * 0.1 / (10^(-20.4) * 1e6)
+    assert s.channel.snr_at_l0 == pytest.approx(1e-5 / (10 ** (-20.4) * 1e6), rel=1e-12)
+
+
+def test_users_drawn_from_seed():
+    s = load("paper")
+    a, b = s.user_xy(), s.user_xy()
+    assert a.shape == (100, 2) and (a == b).all()
+    assert ((a >= 0) & (a <= 200)).all()
+    other = s.replace(users__seed=1).user_xy()
+    assert not (other == a).all()
+
+
+@pytest.mark.parametrize(
+    "body, key",
+    [
+        ("[channel]\ntheta = -1.0\n", "channel.theta"),
+        ("[costs]\nbeta = 0.5\n", "costs.beta"),
+        ("[twin]\nnoise_model = 'sideways'\n", "twin.noise_model"),
+        ("[twin]\ndelta = -0.1\n", "twin.delta"),
+        ("[uavs]\ncount = 'four'\n", "uavs.count"),
+        ("[uavs]\nhangar_xy_m = [500.0, 0.0]\n", "uavs.hangar_xy_m"),
+        ("[episode]\nslots = 0\n", "episode.slots"),
+        ("[area]\nwidth_m = nan\n", "area.width_m"),
+        ("[area]\ncolour = 'red'\n", "area.colour"),
+    ],
+)
+def test_bad_value_names_the_key(tmp_path, body, key):
+    f = tmp_path / "bad.toml"
+    f.write_text(body)
+    with pytest.raises(ScenarioError, match=key.replace(".", r"\.")):
+        load(f)
+
+
+def test_unknown_name_and_broken_file(tmp_path):
+    with pytest.raises(ScenarioError, match="no scenario named 'nope'.*paper"):
+        load("nope")
+    f = tmp_path / "broken.toml"
+    f.write_text("[users\ncount = 3")
+    with pytest.raises(ScenarioError, match="not valid TOML"):
+        load(f)
+    with pytest.raises(ScenarioError, match="cannot read"):
+        load(tmp_path / "missing.toml")

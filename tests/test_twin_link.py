@@ -1,0 +1,92 @@
+"""The twin's link against a simulated fleet over real UDP: mirroring, traffic, bring-up."""
+
+import time
+
+import pytest
+from sim_in_thread import CountingRelay, ThreadFleet
+
+from mavtwin.fleet_process import free_udp_range
+from mavtwin.link.session import Phase, SessionConfig
+from mavtwin.twin.fleet import PhysicalFleet
+from sim_vehicles.mav import mavlink as m
+from sim_vehicles.server import FleetConfig
+
+STREAMS = (
+    (m.MAVLINK_MSG_ID_LOCAL_POSITION_NED, 1.0),
+    (m.MAVLINK_MSG_ID_GLOBAL_POSITION_INT, 1.0),
+    (m.MAVLINK_MSG_ID_BATTERY_STATUS, 1.0),
+)
+
+
+def test_lockstep_mirror_matches_simulator_and_traffic_matches_the_wire():
+    base = free_udp_range(2)
+    # pre-arm checks pass at 6 s, well after the position estimate: the twin must retry arming
+    sim = ThreadFleet(FleetConfig(count=2, base_port=base, lockstep=True, params=(("SIM_PREARM_S", 6.0),)))
+    relays = [CountingRelay(("127.0.0.1", base + k)) for k in range(2)]
+    fleet = None
+    try:
+        fleet = PhysicalFleet(
+            [f"udpout:127.0.0.1:{r.port}" for r in relays],
+            f"udpout:127.0.0.1:{base - 1}",
+            SessionConfig(takeoff_alt_m=5.0, streams_hz=STREAMS),
+            tau_s=1.0,
+        )
+        fleet.bring_up(timeout_s=30)
+        for s in fleet.sessions:
+            # refused while pre-arm checks fail, retried with back-off, then accepted
+            assert s.arm_attempts >= 2 and s.ready
+        assert all(sim.vehicle(k).autopilot.armed for k in (1, 2))
+        fleet.align_streams()
+        for i in range(20):
+            v = [(8.0, 0.0, 0.0), (0.0, -6.0, 0.5)] if i < 10 else [(0.0, 8.0, 0.0), (5.0, 5.0, -0.5)]
+            fleet.step(v)
+            for k, mir in enumerate(fleet.mirrors, 1):
+                s = sim.vehicle(k).state
+                # the twin's sample is stamped at the slot's end and is the simulator's state then
+                assert mir.position_ms == sim.vehicle(k).now_us // 1000 == fleet.clock.time_ms
+                assert mir.ned == pytest.approx((s.x, s.y, s.z), abs=1e-3)
+                assert mir.vel == pytest.approx((s.vx, s.vy, s.vz), abs=1e-3)
+        assert fleet.mirrors[0].ned[0] > 60  # it really flew
+        time.sleep(0.3)  # let the relays finish forwarding
+        for s, r in zip(fleet.sessions, relays):
+            assert s.traffic.bytes_out == r.to_vehicle
+            assert s.traffic.bytes_in == r.to_twin
+            assert s.traffic.lost == 0 and s.traffic.msgs_in > 40
+            assert s.traffic.by_type_out["SET_POSITION_TARGET_LOCAL_NED"] == 20
+        assert fleet.energy_j() > 0
+    finally:
+        if fleet:
+            fleet.close(land=False)
+        for r in relays:
+            r.close()
+        sim.close()
+
+
+def test_free_running_with_speedup(fleet_factory):
+    fleet_proc = fleet_factory(2, "--speedup", "5")
+    fleet = PhysicalFleet(fleet_proc.urls, None, SessionConfig(streams_hz=((m.MAVLINK_MSG_ID_LOCAL_POSITION_NED, 4.0), (m.MAVLINK_MSG_ID_BATTERY_STATUS, 1.0))), tau_s=1.0)
+    try:
+        fleet.bring_up(timeout_s=30)
+        t_vehicle = fleet.mirrors[0].position_ms
+        t0 = time.monotonic()
+        for _ in range(5):
+            fleet.step([(8.0, 0.0, 0.0), (0.0, 8.0, 0.0)])
+        wall = time.monotonic() - t0
+        elapsed_ms = fleet.mirrors[0].position_ms - t_vehicle
+        assert elapsed_ms >= 5000  # slots timed on the vehicle's clock...
+        assert wall < 3.0  # ...which runs 5x faster than the wall
+        assert fleet.mirrors[0].ned[0] > 20 and fleet.mirrors[1].ned[1] > 20
+    finally:
+        fleet.close()
+
+
+def test_bring_up_failure_is_clear(fleet_factory):
+    fleet_proc = fleet_factory(1, "--lockstep", "--param", "SIM_PREARM_S=120")
+    cfg = SessionConfig(arm_timeout_s=5.0)
+    fleet = PhysicalFleet(fleet_proc.urls, f"udpout:127.0.0.1:{fleet_proc.clock_port}", cfg)
+    try:
+        with pytest.raises(Exception, match="refused to arm.*Need Position Estimate"):
+            fleet.bring_up(timeout_s=30)
+        assert fleet.sessions[0].phase is Phase.FAILED
+    finally:
+        fleet.close(land=False)
