@@ -12,9 +12,10 @@ from .scenario import Channel
 
 
 def distance_sq(uav_xy: np.ndarray, users: np.ndarray, height_m: float) -> np.ndarray:
-    """Squared 3-D distance L_ij^2, shape (..., N, M)."""
-    d = users[..., :, None, :] - uav_xy[..., None, :, :]
-    return np.einsum("...k,...k->...", d, d) + height_m * height_m
+    """Squared 3-D distance L_ij^2, shape (..., N, M). Users are (N, 2), shared by the batch."""
+    dx = users[:, 0, None] - uav_xy[..., None, :, 0]
+    dy = users[:, 1, None] - uav_xy[..., None, :, 1]
+    return dx * dx + dy * dy + height_m * height_m
 
 
 def rate_from_dist_sq(l2: np.ndarray, ch: Channel) -> np.ndarray:

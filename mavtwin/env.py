@@ -38,7 +38,7 @@ import numpy as np
 from .batched_env import BatchedMixedFleet, observe
 from .link.session import LinkError, SessionConfig
 from .scenario import Scenario, load
-from .twin.fleet import PhysicalFleet, VehicleLost
+from .twin.fleet import PhysicalFleet
 from sim_vehicles.mav import mavlink as m
 
 
@@ -136,8 +136,8 @@ class MixedFleetEnv(gym.Env[np.ndarray, np.int64]):
         self._lost = None
         if self.fleet is not None:
             try:
+                self.fleet.align_streams()  # before homing, which then advances whole slots
                 self.fleet.go_home(self.sc.uavs.height_m)
-                self.fleet.align_streams()
             except LinkError as exc:
                 self._lost = str(exc)
         return observe(self.core.xy, self.sc)[0], self._info(None)
@@ -149,7 +149,7 @@ class MixedFleetEnv(gym.Env[np.ndarray, np.int64]):
             raise RuntimeError(f"the episode ended with a lost vehicle ({self._lost}); call reset()")
         try:
             out = self.core.step(np.array([action]), physical=self._fly if self.fleet else None)
-        except VehicleLost as exc:
+        except LinkError as exc:  # a lost vehicle, or a lockstep clock that stopped answering
             self._lost = str(exc)
             obs = observe(self.core.xy, self.sc)[0]
             return obs, 0.0, False, True, self._info(None)

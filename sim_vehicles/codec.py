@@ -97,3 +97,23 @@ class FrameCodec:
         self.frames_out += 1
         self.bytes_out += len(buf)
         return buf
+
+
+MAX_DATAGRAM = 1200  # below common path MTUs, as ArduPilot's UDP packets are
+
+
+def coalesce(frames: list[bytes], limit: int = MAX_DATAGRAM) -> list[bytes]:
+    """Pack consecutive frames into datagrams of at most ``limit`` bytes (a frame larger
+    than that travels alone). Fewer datagrams, same bytes, same order."""
+    out: list[bytes] = []
+    cur: list[bytes] = []
+    size = 0
+    for f in frames:
+        if cur and size + len(f) > limit:
+            out.append(b"".join(cur))
+            cur, size = [], 0
+        cur.append(f)
+        size += len(f)
+    if cur:
+        out.append(b"".join(cur))
+    return out

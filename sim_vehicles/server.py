@@ -1,5 +1,6 @@
 """asyncio UDP host for a whole fleet in one process: the thin adapter around the cores.
 
+Frames due together travel in one datagram (up to 1200 bytes), as ArduPilot packs them.
 Vehicle k listens on ``host:base_port+k-1`` and streams to every address that talked to it
 in the last ``PEER_TIMEOUT_S`` (at most ``MAX_PEERS``), plus the fixed ``--out`` addresses,
 as ArduPilot SITL does. In lockstep the simulator component listens on ``clock_port``.
@@ -14,7 +15,7 @@ from collections import OrderedDict
 from dataclasses import dataclass, field
 
 from .clock import LockstepClock, RealTimeClock, parse_advance
-from .codec import FrameCodec
+from .codec import FrameCodec, coalesce
 from .geo import Home
 from .mav import CMD_LOCKSTEP_ADVANCE, SIM_COMPID, SIM_SYSID, mavlink as m
 from .modes import FLAVOURS
@@ -160,8 +161,7 @@ class Fleet:
             slot.peers.popitem(last=False)
         dests = list(dict.fromkeys([*self.cfg.outs, *slot.peers]))
         tx = slot.endpoint.transport
-        for msg in msgs:
-            buf = slot.codec.encode(msg)
+        for buf in coalesce([slot.codec.encode(msg) for msg in msgs]):
             for addr in dests:
                 tx.sendto(buf, addr)
 

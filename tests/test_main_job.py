@@ -26,3 +26,17 @@ def test_bad_cli_value_is_one_line():
     r = subprocess.run([sys.executable, "-m", "mavtwin", "demo", "--count", "0"], capture_output=True, text=True, timeout=60)
     assert r.returncode == 2
     assert len(r.stderr.strip().splitlines()) == 1 and "--count" in r.stderr
+
+
+def test_scenario_command_prints_reference_figures(tmp_path):
+    import json
+
+    r = subprocess.run([sys.executable, "-m", "mavtwin", "scenario", "--json"], capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stderr
+    out = json.loads(r.stdout)
+    assert abs(out["start_sum_rate"] - 1669.54) < 0.01
+    assert 2100 < out["static_bound_per_slot"] < 2130 and 0.92 < out["heuristic_share_of_bound"] < 0.97
+    bad = tmp_path / "bad.toml"
+    bad.write_text("[channel]\ntheta = -2.0\n")
+    r = subprocess.run([sys.executable, "-m", "mavtwin", "scenario", "--scenario", str(bad)], capture_output=True, text=True, timeout=60)
+    assert r.returncode == 1 and "channel.theta" in r.stderr and len(r.stderr.strip().splitlines()) == 1

@@ -9,6 +9,8 @@ from __future__ import annotations
 import asyncio
 from typing import Callable
 
+from sim_vehicles.codec import coalesce
+
 from .session import VehicleSession
 from .urls import parse
 
@@ -44,7 +46,7 @@ class Link:
     def flush(self) -> None:
         if self._send is None:
             return
-        for buf in self.session.datagrams_to_send(self.now()):
+        for buf in coalesce(self.session.datagrams_to_send(self.now())):
             self._send(buf)
 
     def close(self) -> None:

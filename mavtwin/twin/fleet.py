@@ -1,7 +1,9 @@
 """The physical part of the fleet: K MAVLink vehicles behind sessions, driven slot by slot.
 
-A synchronous facade over the asyncio link: its event loop runs in a background thread, so
-the Gymnasium env can call it from anywhere (a script, a notebook, a vector-env worker).
+A synchronous facade over the asyncio link. Free-running, its event loop runs in a
+background thread, so heartbeats go on between calls. In lockstep vehicle time moves only
+inside calls, so the loop runs in the caller's thread: a thread hop costs ~200 us here, a
+fifth of a slot. (A caller that already runs an event loop, a notebook say, gets the thread.)
 Slot timing follows the vehicles' own clocks: in lockstep the twin advances the fleet's
 clock and waits for each vehicle's sample stamped at the slot's end; free-running, it waits
 until each vehicle's time_boot_ms has moved on by tau.
@@ -21,6 +23,14 @@ from ..link.lockstep import LockstepClock
 from ..link.session import LinkError, Phase, SessionConfig, VehicleSession
 from ..link.udp import Link, _Datagrams, open_link
 from ..link.urls import parse
+
+
+def _loop_running_here() -> bool:
+    try:
+        asyncio.get_running_loop()
+        return True
+    except RuntimeError:
+        return False
 
 
 class VehicleLost(LinkError):
@@ -47,8 +57,10 @@ class PhysicalFleet:
         self.clock = LockstepClock() if self.lockstep else None
         self.sessions = [VehicleSession(replace(cfg, expect_sysid=cfg.expect_sysid), name=f"vehicle at {u}") for u in urls]
         self._loop = asyncio.new_event_loop()
-        self._thread = threading.Thread(target=self._loop.run_forever, name="mavtwin-link", daemon=True)
-        self._thread.start()
+        self._thread: threading.Thread | None = None
+        if not self.lockstep or _loop_running_here():
+            self._thread = threading.Thread(target=self._loop.run_forever, name="mavtwin-link", daemon=True)
+            self._thread.start()
         self._links: list[Link] = []
         self._clock_send = None
         self._closed = False
@@ -60,6 +72,8 @@ class PhysicalFleet:
 
     # -- plumbing --------------------------------------------------------------------------
     def _call(self, coro, timeout: float | None = None):
+        if self._thread is None:
+            return self._loop.run_until_complete(coro)  # every wait inside has its own timeout
         return asyncio.run_coroutine_threadsafe(coro, self._loop).result(timeout)
 
     def now(self) -> float:
@@ -69,10 +83,9 @@ class PhysicalFleet:
         return time.monotonic()
 
     async def _open(self, clock_url: str | None) -> None:
-        self._changed = asyncio.Event()
-        self._ack = asyncio.Event()
+        self._waiters: list[tuple] = []
         for s, u in zip(self.sessions, self.urls):
-            self._links.append(await open_link(u, s, self.now, self._changed.set))
+            self._links.append(await open_link(u, s, self.now, self._poke))
         if clock_url:
             cu = parse(clock_url)
             fleet = self
@@ -80,7 +93,7 @@ class PhysicalFleet:
             class _Clock(_Datagrams):
                 def datagram_received(self, data, addr):
                     if fleet.clock.receive_datagram(data):
-                        fleet._ack.set()
+                        fleet._poke()
 
             transport, _ = await self._loop.create_datagram_endpoint(lambda: _Clock(None), remote_addr=(cu.host, cu.port))
             self._clock_send = transport.sendto
@@ -93,28 +106,45 @@ class PhysicalFleet:
                 link.flush()
             await asyncio.sleep(0.05)
 
-    async def _advance(self, dt_ms: float) -> None:
-        self._ack.clear()
-        self._clock_send(self.clock.advance_request(dt_ms))
+    def _poke(self) -> None:
+        """New input arrived: resolve every waiter whose condition now holds."""
+        if not self._waiters:
+            return
+        keep = []
+        for cond, fut in self._waiters:
+            if fut.done():
+                continue
+            if cond():
+                fut.set_result(True)
+            else:
+                keep.append((cond, fut))
+        self._waiters = keep
+
+    async def _until(self, cond, timeout_s: float) -> bool:
+        """True once ``cond()`` holds (checked on every input), False after ``timeout_s``.
+        A future resolved by the input path: asyncio.wait_for per wait costs too much here."""
+        if cond():
+            return True
+        fut = self._loop.create_future()
+        self._waiters.append((cond, fut))
+        timer = self._loop.call_later(timeout_s, lambda: fut.done() or fut.set_result(False))
         try:
-            await asyncio.wait_for(self._ack.wait(), self.slot_timeout_s)
-        except asyncio.TimeoutError:
-            raise LinkError("the lockstep clock did not answer: is the fleet running with --lockstep?") from None
+            return await fut
+        finally:
+            timer.cancel()
+
+    async def _advance(self, dt_ms: float) -> None:
+        n = self.clock.acks
+        self._clock_send(self.clock.advance_request(dt_ms))
+        if not await self._until(lambda: self.clock.acks > n, self.slot_timeout_s):
+            raise LinkError("the lockstep clock did not answer: is the fleet running with --lockstep?")
+
+    def _flush_all(self) -> None:
         for link in self._links:
             link.flush()
 
     async def _wait(self, cond, timeout_s: float) -> bool:
-        deadline = self._loop.time() + timeout_s
-        while not cond():
-            left = deadline - self._loop.time()
-            if left <= 0:
-                return False
-            self._changed.clear()
-            try:
-                await asyncio.wait_for(self._changed.wait(), min(left, 0.05))
-            except asyncio.TimeoutError:
-                pass
-        return True
+        return await self._until(cond, timeout_s)
 
     # -- bring-up and homing -----------------------------------------------------------------
     def bring_up(self, timeout_s: float = 120.0) -> None:
@@ -131,7 +161,8 @@ class PhysicalFleet:
                 raise LinkError("bring-up timed out: " + ", ".join(f"{s.name}: {s.phase.value}" for s in self.sessions))
             if self.lockstep:
                 await self._advance(100)
-                await self._wait(lambda: False, 0.002)  # let this slice's telemetry land
+                self._flush_all()  # retries and heartbeats fall due in vehicle time
+                await asyncio.sleep(0.001)  # let this slice's telemetry land
             else:
                 await self._wait(lambda: all(s.ready for s in self.sessions), 0.1)
 
@@ -152,11 +183,13 @@ class PhysicalFleet:
             for s, link in zip(self.sessions, self._links):
                 s.send_position(0.0, 0.0, -alt_m)
                 link.flush()
-            if self.lockstep:
-                await self._advance(500)
-                await self._wait(lambda: False, 0.002)
+            if self.lockstep:  # whole slots: the aligned position samples land on their ends
+                await self._advance(round(self.tau_s * 1000))
+                self._flush_all()
+                end = self.clock.time_ms
+                await self._wait(lambda: all(s.mirror.position_ms >= end for s in self.sessions), self.slot_timeout_s)
             else:
-                await self._wait(lambda: False, 0.25)
+                await asyncio.sleep(0.25)
 
     def align_streams(self) -> None:
         """Lockstep: restart the position stream now, so its samples land on slot ends."""
@@ -177,6 +210,7 @@ class PhysicalFleet:
         self._call(self._step(velocities_ned), timeout=self.slot_timeout_s + self.tau_s + 5)
 
     async def _step(self, velocities_ned) -> None:
+        # one datagram per vehicle: the set-point, plus the GCS heartbeat when it is due
         for s, link, (vn, ve, vd) in zip(self.sessions, self._links, velocities_ned):
             s.send_velocity(vn, ve, vd)
             link.flush()
@@ -230,8 +264,12 @@ class PhysicalFleet:
                 self._clock_transport.close()
 
         try:
-            if self._thread.is_alive():
+            if self._thread is None or self._thread.is_alive():
                 self._call(shut(), timeout=5)
         finally:
-            self._loop.call_soon_threadsafe(self._loop.stop)
-            self._thread.join(timeout=5)
+            if self._thread is not None:
+                self._loop.call_soon_threadsafe(self._loop.stop)
+                self._thread.join(timeout=5)
+            else:
+                self._loop.run_until_complete(asyncio.sleep(0))  # let closed transports finish
+                self._loop.close()
