@@ -112,11 +112,12 @@ def test_same_seed_gives_byte_identical_telemetry(fleet_factory):
     a = _scripted_flight(fleet_factory(1, "--lockstep", "--seed", "7"))
     b = _scripted_flight(fleet_factory(1, "--lockstep", "--seed", "7"))
     c = _scripted_flight(fleet_factory(1, "--lockstep", "--seed", "8"))
-    assert len(a) > 100
+    codec = FrameCodec(255, 190)
+    frames = [x for d in a for x in codec.decode(d)]
+    assert len(frames) > 100  # counted in frames: due frames share a datagram
     assert a == b
     assert a != c  # GPS noise follows the seed
     # and the square was really flown: 40 m legs at 5 m
-    codec = FrameCodec(255, 190)
-    track = [x for d in a for x in codec.decode(d) if x.get_type() == "LOCAL_POSITION_NED"]
+    track = [x for x in frames if x.get_type() == "LOCAL_POSITION_NED"]
     assert max(p.x for p in track) > 35 and max(p.y for p in track) > 35
     assert track[-1].z < -4.5
