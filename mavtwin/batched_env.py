@@ -75,6 +75,11 @@ class BatchedMixedFleet:
         self.xy[which] = self.hangar
         self.slot[which] = 0
 
+    def next_episode(self, which: np.ndarray) -> None:
+        """Start the next episode of the same noise streams where ``which`` is set."""
+        self.episode[which] += np.uint64(1)
+        self._restart(which)
+
     def step(self, actions, physical=None) -> BatchedStep:
         """``physical(current_xy, intended_xy) -> actual_xy`` replaces the first K UAVs'
         ideal moves with where the mirrored vehicles really went (the mixed-fleet env)."""
@@ -90,7 +95,6 @@ class BatchedMixedFleet:
         final_obs = observe(self.xy, self.sc)
         obs = final_obs
         if truncated.any():
-            self.episode[truncated] += np.uint64(1)
-            self._restart(truncated)
+            self.next_episode(truncated)
             obs = observe(self.xy, self.sc)
         return BatchedStep(obs, r.train, r.sum_rate, r.per_uav, np.zeros(self.n_envs, dtype=bool), truncated, final_obs)

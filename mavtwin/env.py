@@ -130,8 +130,7 @@ class MixedFleetEnv(gym.Env[np.ndarray, np.int64]):
             self._seed = int(seed) if seed is not None else int(self.np_random.integers(0, 2**62))
             self.core.reset([self._seed])
         elif not self._restarted:  # (after a time limit the core has already moved on)
-            self.core.episode[0] += np.uint64(1)
-            self.core._restart(np.ones(1, dtype=bool))
+            self.core.next_episode(np.ones(1, dtype=bool))
         self._restarted = False
         self._lost = None
         if self.fleet is not None:

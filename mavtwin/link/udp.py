@@ -15,12 +15,14 @@ from .session import VehicleSession
 from .urls import parse
 
 
-class _Datagrams(asyncio.DatagramProtocol):
-    def __init__(self, link: Link) -> None:
-        self.link = link
+class CallbackDatagrams(asyncio.DatagramProtocol):
+    """Hands each datagram to a callback."""
+
+    def __init__(self, on_datagram: Callable[[bytes, object], None]) -> None:
+        self.on_datagram = on_datagram
 
     def datagram_received(self, data: bytes, addr) -> None:
-        self.link.on_data(data, addr)
+        self.on_datagram(data, addr)
 
     def error_received(self, exc) -> None:
         pass  # ICMP unreachable while a vehicle restarts: silence shows up as staleness
@@ -73,10 +75,10 @@ async def open_link(url: str, session: VehicleSession, now: Callable[[], float],
         link._closers += [task.cancel, writer.close]
         return link
     if u.kind == "udpout":
-        transport, _ = await loop.create_datagram_endpoint(lambda: _Datagrams(link), remote_addr=(u.host, u.port))
+        transport, _ = await loop.create_datagram_endpoint(lambda: CallbackDatagrams(link.on_data), remote_addr=(u.host, u.port))
         link._send = transport.sendto
     else:
-        transport, _ = await loop.create_datagram_endpoint(lambda: _Datagrams(link), local_addr=(u.host, u.port))
+        transport, _ = await loop.create_datagram_endpoint(lambda: CallbackDatagrams(link.on_data), local_addr=(u.host, u.port))
 
         def send(buf: bytes) -> None:
             if link._remote is not None:

@@ -15,13 +15,12 @@ import asyncio
 import math
 import threading
 import time
-from dataclasses import replace
 
 from sim_vehicles.mav import mavlink as m
 
 from ..link.lockstep import LockstepClock
 from ..link.session import LinkError, Phase, SessionConfig, VehicleSession
-from ..link.udp import Link, _Datagrams, open_link
+from ..link.udp import CallbackDatagrams, Link, open_link
 from ..link.urls import parse
 
 
@@ -55,7 +54,7 @@ class PhysicalFleet:
         self.slot_timeout_s = slot_timeout_s
         self.lockstep = clock_url is not None
         self.clock = LockstepClock() if self.lockstep else None
-        self.sessions = [VehicleSession(replace(cfg, expect_sysid=cfg.expect_sysid), name=f"vehicle at {u}") for u in urls]
+        self.sessions = [VehicleSession(cfg, name=f"vehicle at {u}") for u in urls]
         self._loop = asyncio.new_event_loop()
         self._thread: threading.Thread | None = None
         if not self.lockstep or _loop_running_here():
@@ -88,14 +87,12 @@ class PhysicalFleet:
             self._links.append(await open_link(u, s, self.now, self._poke))
         if clock_url:
             cu = parse(clock_url)
-            fleet = self
 
-            class _Clock(_Datagrams):
-                def datagram_received(self, data, addr):
-                    if fleet.clock.receive_datagram(data):
-                        fleet._poke()
+            def on_clock(data: bytes, addr) -> None:
+                if self.clock.receive_datagram(data):
+                    self._poke()
 
-            transport, _ = await self._loop.create_datagram_endpoint(lambda: _Clock(None), remote_addr=(cu.host, cu.port))
+            transport, _ = await self._loop.create_datagram_endpoint(lambda: CallbackDatagrams(on_clock), remote_addr=(cu.host, cu.port))
             self._clock_send = transport.sendto
             self._clock_transport = transport
         self._ticker = self._loop.create_task(self._tick())
@@ -143,9 +140,6 @@ class PhysicalFleet:
         for link in self._links:
             link.flush()
 
-    async def _wait(self, cond, timeout_s: float) -> bool:
-        return await self._until(cond, timeout_s)
-
     # -- bring-up and homing -----------------------------------------------------------------
     def bring_up(self, timeout_s: float = 120.0) -> None:
         """Heartbeat, streams, GUIDED, arm (retried), takeoff: until every vehicle is READY."""
@@ -164,7 +158,7 @@ class PhysicalFleet:
                 self._flush_all()  # retries and heartbeats fall due in vehicle time
                 await asyncio.sleep(0.001)  # let this slice's telemetry land
             else:
-                await self._wait(lambda: all(s.ready for s in self.sessions), 0.1)
+                await self._until(lambda: all(s.ready for s in self.sessions), 0.1)
 
     def go_home(self, alt_m: float, tol_m: float = 0.5, timeout_s: float = 120.0) -> None:
         """Fly every vehicle back over home (the hangar) at ``alt_m`` and wait until it holds."""
@@ -187,7 +181,7 @@ class PhysicalFleet:
                 await self._advance(round(self.tau_s * 1000))
                 self._flush_all()
                 end = self.clock.time_ms
-                await self._wait(lambda: all(s.mirror.position_ms >= end for s in self.sessions), self.slot_timeout_s)
+                await self._until(lambda: all(s.mirror.position_ms >= end for s in self.sessions), self.slot_timeout_s)
             else:
                 await asyncio.sleep(0.25)
 
@@ -222,7 +216,7 @@ class PhysicalFleet:
         else:
             ends = [s.mirror.position_ms + tau_ms for s in self.sessions]
             timeout = self.slot_timeout_s + self.tau_s
-        ok = await self._wait(lambda: all(s.mirror.position_ms >= e for s, e in zip(self.sessions, ends)), timeout)
+        ok = await self._until(lambda: all(s.mirror.position_ms >= e for s, e in zip(self.sessions, ends)), timeout)
         if not ok:
             late = [s.name for s, e in zip(self.sessions, ends) if s.mirror.position_ms < e]
             raise VehicleLost(f"no telemetry for the slot from {', '.join(late)} within {timeout:.1f} s: flagged lost")
