@@ -1,0 +1,194 @@
+"""DQN over the mixed fleet: one typed config, and ``train(cfg)`` that reads top to bottom.
+
+It trains on ``BatchedMixedFleet`` (the in-process mixed fleet: K noiseless UAVs, M-K
+virtual ones with the twin's noise) and judges the greedy policy in the physical space
+(every UAV noiseless). The reward is learned scaled by the static-placement bound, so it
+lies in about [0, 1]; the raw sum rate is what gets reported.
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+import time
+from dataclasses import asdict, dataclass, fields
+
+import numpy as np
+import torch
+
+from .. import motion
+from ..baselines import best_placement
+from ..batched_env import BatchedMixedFleet
+from ..scenario import load
+from .qnet import QNet
+from .replay import NStep, Replay
+
+
+@dataclass(frozen=True)
+class DQNConfig:
+    scenario: str = "paper"
+    """Packaged scenario name or path to a .toml file."""
+    physical: int = 0
+    """K: UAVs without twin noise during training (the rest are virtual)."""
+    delta: float = 0.8
+    """Variance of the twin's rate noise on virtual UAVs."""
+    noise_model: str = "per_pair"
+    """'per_pair' (eq.2) or 'reward' (eq.5)."""
+    seed: int = 0
+    """Seeds the network, exploration, replay sampling and the envs' noise streams."""
+    total_steps: int = 200_000
+    """Environment transitions to collect, summed over the batched envs."""
+    n_envs: int = 64
+    """Environments stepped together."""
+    head: str = "factored"
+    """'factored' (one 4-way head per UAV) or 'joint' (4^M outputs, the paper's DQN)."""
+    double: bool = True
+    """Double DQN: the online net picks the next action, the target net values it."""
+    n_step: int = 3
+    """n of the n-step return."""
+    gamma: float = 0.9
+    """Discount; the task is nearly myopic (DESIGN §2: 0.99 -> 0.9 was the largest gain)."""
+    lr: float = 5e-4
+    """Adam learning rate."""
+    batch_size: int = 256
+    """Transitions per gradient step."""
+    buffer_size: int = 200_000
+    """Replay capacity, transitions."""
+    learning_starts: int = 5_000
+    """Transitions collected before the first gradient step."""
+    grad_steps: int = 2
+    """Gradient steps per batched env step (2 at 128 envs: each transition sampled ~4 times)."""
+    target_every: int = 500
+    """Gradient steps between target-network copies."""
+    eps_start: float = 1.0
+    """Initial epsilon of epsilon-greedy exploration (per UAV heading)."""
+    eps_end: float = 0.02
+    """Final epsilon."""
+    eps_fraction: float = 0.3
+    """Share of total_steps over which epsilon decays linearly."""
+    max_grad_norm: float = 10.0
+    """Gradient-norm clip."""
+    hidden: int = 256
+    """Width of the two hidden layers."""
+    eval_episodes: int = 1
+    """Physical-space evaluation episodes (deterministic: greedy, noiseless)."""
+
+    def __post_init__(self) -> None:
+        checks = {
+            "physical": self.physical >= 0,
+            "delta": self.delta >= 0 and math.isfinite(self.delta),
+            "noise_model": self.noise_model in ("per_pair", "reward"),
+            "total_steps": self.total_steps > 0,
+            "n_envs": self.n_envs >= 1,
+            "head": self.head in ("joint", "factored"),
+            "n_step": self.n_step >= 1,
+            "gamma": 0 <= self.gamma < 1,
+            "lr": self.lr > 0,
+            "batch_size": self.batch_size >= 1,
+            "buffer_size": self.buffer_size >= self.batch_size,
+            "learning_starts": self.learning_starts >= self.batch_size,
+            "grad_steps": self.grad_steps >= 0,
+            "target_every": self.target_every >= 1,
+            "eps_start": 0 <= self.eps_start <= 1,
+            "eps_end": 0 <= self.eps_end <= 1,
+            "eps_fraction": 0 < self.eps_fraction <= 1,
+            "max_grad_norm": self.max_grad_norm > 0,
+            "hidden": self.hidden >= 1,
+            "eval_episodes": self.eval_episodes >= 1,
+        }
+        bad = [k for k, ok in checks.items() if not ok]
+        if bad:
+            raise ValueError(f"bad DQNConfig value: {bad[0]}={getattr(self, bad[0])!r}")
+
+    @classmethod
+    def field_names(cls) -> list[str]:
+        return [f.name for f in fields(cls)]
+
+
+@dataclass
+class TrainResult:
+    qnet: QNet
+    physical_return: float
+    """Greedy policy's noiseless return over one episode (sum of per-slot sum rates)."""
+    bound_return: float
+    """episode.slots x the static-placement bound."""
+    history: list[dict]
+    seconds: float
+
+    @property
+    def share_of_bound(self) -> float:
+        return self.physical_return / self.bound_return
+
+
+def evaluate(qnet: QNet, sc, episodes: int = 1) -> float:
+    """Mean return of the greedy policy in the physical space (in-process, noiseless)."""
+    env = BatchedMixedFleet(sc, episodes, physical=sc.uavs.count, delta=0.0)
+    obs = env.reset(np.arange(episodes))
+    total = np.zeros(episodes)
+    for _ in range(sc.episode.slots):
+        with torch.no_grad():
+            heads = qnet.greedy(torch.as_tensor(obs)).numpy()
+        out = env.step(motion.encode(heads))
+        total += out.sum_rate
+        obs = out.obs
+    return float(total.mean())
+
+
+def train(cfg: DQNConfig, log=None) -> TrainResult:
+    t0 = time.perf_counter()
+    sc = load(cfg.scenario)
+    m = sc.uavs.count
+    if cfg.physical > m:
+        raise ValueError(f"bad DQNConfig value: physical={cfg.physical} (scenario has {m} UAVs)")
+    torch.manual_seed(cfg.seed)
+    gen = torch.Generator().manual_seed(cfg.seed)
+    rng = np.random.default_rng(cfg.seed)
+    scale = 1.0 / best_placement(sc).sum_rate
+    env = BatchedMixedFleet(sc, cfg.n_envs, physical=cfg.physical, delta=cfg.delta, noise_model=cfg.noise_model)
+    obs = torch.as_tensor(env.reset(cfg.seed * 100_003 + np.arange(cfg.n_envs)))
+    qnet = QNet(obs.shape[1], m, cfg.head, cfg.hidden)
+    target = copy.deepcopy(qnet)
+    opt = torch.optim.Adam(qnet.parameters(), lr=cfg.lr)
+    replay = Replay(cfg.buffer_size, obs.shape[1], m)
+    nstep = NStep(cfg.n_step, cfg.gamma)
+    history, ep_train, ep_phys, updates = [], np.zeros(cfg.n_envs), np.zeros(cfg.n_envs), 0
+    steps = 0
+    while steps < cfg.total_steps:
+        eps = cfg.eps_end + (cfg.eps_start - cfg.eps_end) * max(0.0, 1 - steps / (cfg.eps_fraction * cfg.total_steps))
+        with torch.no_grad():
+            heads = qnet.greedy(obs).numpy()
+        explore = rng.random(heads.shape) < eps
+        heads = np.where(explore, rng.integers(0, 4, heads.shape), heads)
+        out = env.step(motion.encode(heads))
+        steps += cfg.n_envs
+        ep_train += out.reward
+        ep_phys += out.sum_rate
+        trunc = torch.as_tensor(out.truncated)
+        for tr in nstep.push(obs, torch.as_tensor(heads), torch.as_tensor(out.reward * scale, dtype=torch.float32),
+                             torch.as_tensor(out.final_obs), trunc):
+            replay.add(*tr)
+        obs = torch.as_tensor(out.obs)
+        if out.truncated.any():
+            history.append({"step": steps, "train_return": float(ep_train.mean()), "sum_rate_return": float(ep_phys.mean()), "epsilon": eps})
+            if log:
+                log(history[-1])
+            ep_train[:], ep_phys[:] = 0.0, 0.0
+        if replay.size < cfg.learning_starts:
+            continue
+        for _ in range(cfg.grad_steps):
+            o, h, ret, o2, disc = replay.sample(cfg.batch_size, gen)
+            with torch.no_grad():  # TD target: n-step return + discounted bootstrap
+                y = ret + disc * target.max_value(o2, qnet if cfg.double else None)
+            loss = torch.nn.functional.smooth_l1_loss(qnet.value(o, h), y)
+            opt.zero_grad()
+            loss.backward()
+            torch.nn.utils.clip_grad_norm_(qnet.parameters(), cfg.max_grad_norm)
+            opt.step()
+            updates += 1
+            if updates % cfg.target_every == 0:
+                target.load_state_dict(qnet.state_dict())
+    phys = evaluate(qnet, sc, cfg.eval_episodes)
+    return TrainResult(qnet, phys, sc.episode.slots / scale, history, time.perf_counter() - t0)
+
+
+__all__ = ["DQNConfig", "TrainResult", "train", "evaluate", "asdict"]

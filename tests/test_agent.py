@@ -1,0 +1,87 @@
+"""The DQN's parts and a short training run that must beat a random policy clearly."""
+
+import numpy as np
+import pytest
+import torch
+
+from mavtwin.agent.dqn import DQNConfig, evaluate, train
+from mavtwin.agent.qnet import QNet
+from mavtwin.agent.replay import NStep, Replay
+from mavtwin.batched_env import BatchedMixedFleet
+from mavtwin.scenario import load
+
+
+@pytest.mark.parametrize("head", ["joint", "factored"])
+def test_qnet_greedy_is_the_argmax_of_value(head):
+    torch.manual_seed(0)
+    q = QNet(8, 4, head, hidden=32)
+    obs = torch.rand(5, 8)
+    g = q.greedy(obs)
+    assert g.shape == (5, 4) and int(g.max()) < 4
+    best = q.value(obs, g)
+    assert torch.allclose(best, q.max_value(obs))
+    for _ in range(20):
+        other = torch.randint(0, 4, (5, 4))
+        assert (q.value(obs, other) <= best + 1e-6).all()
+
+
+def test_nstep_returns_and_truncation_bootstrap():
+    ns = NStep(3, 0.5)
+    obs = [torch.full((2, 1), float(t)) for t in range(5)]
+    heads = torch.zeros(2, 4, dtype=torch.long)
+    out = []
+    for t in range(4):  # rewards 1, 2, 3, 4; the episode ends (truncates) after the 4th
+        trunc = torch.tensor([t == 3, t == 3])
+        out += ns.push(obs[t], heads, torch.full((2,), float(t + 1)), obs[t + 1], trunc)
+    rets = sorted((float(o[0, 0]), float(r[0]), float(d[0]), float(n[0, 0])) for o, _, r, n, d in out)
+    assert rets == [
+        (0.0, 1 + 0.5 * 2 + 0.25 * 3, 0.125, 3.0),
+        (1.0, 2 + 0.5 * 3 + 0.25 * 4, 0.125, 4.0),
+        (2.0, 3 + 0.5 * 4, 0.25, 4.0),  # the tail bootstraps from the final observation
+        (3.0, 4.0, 0.5, 4.0),
+    ]
+    assert ns.window == []
+
+
+def test_replay_ring_wraps():
+    r = Replay(5, 2, 4)
+    for i in range(3):
+        x = torch.full((2, 2), float(i))
+        r.add(x, torch.zeros(2, 4, dtype=torch.long), torch.full((2,), float(i)), x, torch.ones(2))
+    assert r.size == 5 and r.pos == 1
+    assert sorted(r.ret.tolist()) == [0.0, 1.0, 1.0, 2.0, 2.0]
+
+
+def test_bad_config_names_the_field():
+    with pytest.raises(ValueError, match="gamma"):
+        DQNConfig(gamma=1.5)
+    with pytest.raises(ValueError, match="head"):
+        DQNConfig(head="wide")
+    with pytest.raises(ValueError, match="physical"):
+        train(DQNConfig(physical=9, total_steps=100))
+
+
+def _random_return(sc, episodes=200, seed=0) -> float:
+    env = BatchedMixedFleet(sc, episodes, physical=sc.uavs.count, delta=0.0)
+    env.reset(np.arange(episodes))
+    rng, total = np.random.default_rng(seed), np.zeros(episodes)
+    for _ in range(sc.episode.slots):
+        total += env.step(rng.integers(0, 4**sc.uavs.count, episodes)).sum_rate
+    return float(total.mean())
+
+
+def test_short_training_beats_random_by_a_margin():
+    sc = load("paper")
+    rand = _random_return(sc)  # about 83 % of the bound
+    for seed in (0, 1):
+        res = train(DQNConfig(total_steps=100_000, n_envs=128, seed=seed, physical=2, delta=0.8))
+        assert res.physical_return >= rand + 0.03 * res.bound_return, (seed, res.share_of_bound, rand / res.bound_return)
+        assert res.history and res.history[-1]["step"] <= 100_000 + 128
+        assert evaluate(res.qnet, sc) == res.physical_return  # greedy and noiseless: repeatable
+
+
+def test_same_seed_same_result():
+    a = train(DQNConfig(total_steps=8_000, n_envs=32, seed=3, learning_starts=1_000))
+    b = train(DQNConfig(total_steps=8_000, n_envs=32, seed=3, learning_starts=1_000))
+    assert a.physical_return == b.physical_return
+    assert [h["train_return"] for h in a.history] == [h["train_return"] for h in b.history]
