@@ -80,6 +80,12 @@ class BatchedMixedFleet:
         self.episode[which] += np.uint64(1)
         self._restart(which)
 
+    def state(self) -> dict:
+        return {"xy": self.xy.copy(), "keys": self.keys.copy(), "episode": self.episode.copy(), "slot": self.slot.copy()}
+
+    def load_state(self, st: dict) -> None:
+        self.xy, self.keys, self.episode, self.slot = (np.array(st[k]) for k in ("xy", "keys", "episode", "slot"))
+
     def step(self, actions, physical=None) -> BatchedStep:
         """``physical(current_xy, intended_xy) -> actual_xy`` replaces the first K UAVs'
         ideal moves with where the mirrored vehicles really went (the mixed-fleet env)."""

@@ -68,6 +68,55 @@ def _scenario(args) -> int:
     return 0
 
 
+def _train(args) -> int:
+    import time
+    from pathlib import Path
+
+    from .agent.dqn import DQNConfig, train
+
+    out = Path(args.out or f"runs/{time.strftime('%Y%m%d-%H%M%S')}-K{args.physical}-d{args.noise:g}-s{args.seed}")
+    cfg = DQNConfig(
+        scenario=args.scenario, physical=args.physical, delta=args.noise, noise_model=args.noise_model, seed=args.seed,
+        total_steps=args.steps, n_envs=args.n_envs, head=args.head, checkpoint_every=args.checkpoint_every,
+    )
+    t0 = time.monotonic()
+
+    def progress(row):
+        done = min(1.0, row["step"] / cfg.total_steps)
+        bar = "#" * int(30 * done)
+        print(f"\r[{bar:<30}] {row['step']:>9}/{cfg.total_steps} ep-return {row['sum_rate_return']:9.0f} "
+              f"eps {row['epsilon']:.2f} {time.monotonic() - t0:6.1f}s", end="", file=sys.stderr, flush=True)
+
+    res = train(cfg, log=progress, run_dir=out, resume=args.resume)
+    print(file=sys.stderr)
+    print(f"run: {out}")
+    print(f"physical-space return (greedy, noiseless): {res.physical_return:.0f} = {100 * res.share_of_bound:.2f} % of "
+          f"the static bound x {load_slots(cfg.scenario)} slots ({res.bound_return:.0f}); {res.seconds:.1f} s")
+    return 0
+
+
+def load_slots(name: str) -> int:
+    from .scenario import load
+
+    return load(name).episode.slots
+
+
+def _evaluate(args) -> int:
+    import json
+
+    from .evaluate import evaluate_run
+
+    vehicles = args.vehicles.split(",") if args.vehicles else None
+    res = evaluate_run(args.run, vehicles, args.clock)
+    if args.json:
+        print(json.dumps({k: v for k, v in res.items() if k != "report"}))
+    else:
+        print(f"physical-space evaluation of {res['run']}: {res['slots']} slots, return {res['return']:.0f}, "
+              f"average sum rate R = {res['sum_rate']:.1f} bit/s/Hz per slot")
+        print(res["report"])
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = OneLineParser(prog="mavtwin", description=__doc__)
     p.add_argument("--version", action="version", version=f"mavtwin {__version__}")
@@ -79,18 +128,37 @@ def build_parser() -> argparse.ArgumentParser:
     d.add_argument("--speed", type=float, default=8.0, help="leg speed, m/s")
     d.add_argument("--leg-s", type=float, default=5.0, help="leg duration in vehicle time, s")
     d.add_argument("--seed", type=int, default=0)
-    d.set_defaults(run=_demo)
+    d.set_defaults(func=_demo)
     sc = sub.add_parser("scenario", help="print a scenario's constants, its static bound and the heuristic's score")
     sc.add_argument("--scenario", default="paper", help="packaged name or path to a .toml file")
     sc.add_argument("--json", action="store_true", help="machine-readable output")
-    sc.set_defaults(run=_scenario)
+    sc.set_defaults(func=_scenario)
+    t = sub.add_parser("train", help="train the DQN over the (in-process) mixed fleet")
+    t.add_argument("--scenario", default="paper")
+    t.add_argument("--physical", type=int, default=0, help="K: UAVs without twin noise")
+    t.add_argument("--noise", type=float, default=0.8, help="delta: variance of the twin's rate noise")
+    t.add_argument("--noise-model", choices=("per_pair", "reward"), default="per_pair")
+    t.add_argument("--steps", type=int, default=1_000_000, help="transitions to collect")
+    t.add_argument("--n-envs", type=int, default=128)
+    t.add_argument("--head", choices=("factored", "joint"), default="factored")
+    t.add_argument("--seed", type=int, default=0)
+    t.add_argument("--out", default=None, help="run directory (default runs/<time>-K<k>-d<delta>-s<seed>)")
+    t.add_argument("--resume", action="store_true", help="continue from the run directory's checkpoint")
+    t.add_argument("--checkpoint-every", type=int, default=50_000, help="transitions between atomic checkpoints")
+    t.set_defaults(func=_train)
+    e = sub.add_parser("evaluate", help="fly a trained run in the physical space over MAVLink and price it")
+    e.add_argument("run", help="run directory")
+    e.add_argument("--vehicles", default=None, help="M comma-separated vehicle URLs (default: launch a lockstep fleet)")
+    e.add_argument("--clock", default=None, help="lockstep clock URL of that fleet, if any")
+    e.add_argument("--json", action="store_true")
+    e.set_defaults(func=_evaluate)
     return p
 
 
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
-        return args.run(args)
-    except (RuntimeError, TimeoutError, OSError, ValueError) as exc:
+        return args.func(args)
+    except (RuntimeError, TimeoutError, OSError, ValueError, KeyError) as exc:
         print(f"mavtwin: error: {exc}", file=sys.stderr)
         return 1

@@ -12,6 +12,7 @@ import copy
 import math
 import time
 from dataclasses import asdict, dataclass, fields
+from pathlib import Path
 
 import numpy as np
 import torch
@@ -19,7 +20,9 @@ import torch
 from .. import motion
 from ..baselines import best_placement
 from ..batched_env import BatchedMixedFleet
+from ..run_dir import RunDir
 from ..scenario import load
+from . import checkpoint
 from .qnet import QNet
 from .replay import NStep, Replay
 
@@ -72,6 +75,8 @@ class DQNConfig:
     """Width of the two hidden layers."""
     eval_episodes: int = 1
     """Physical-space evaluation episodes (deterministic: greedy, noiseless)."""
+    checkpoint_every: int = 50_000
+    """Transitions between checkpoints (taken at episode ends) when a run directory is given."""
 
     def __post_init__(self) -> None:
         checks = {
@@ -95,6 +100,7 @@ class DQNConfig:
             "max_grad_norm": self.max_grad_norm > 0,
             "hidden": self.hidden >= 1,
             "eval_episodes": self.eval_episodes >= 1,
+            "checkpoint_every": self.checkpoint_every >= 1,
         }
         bad = [k for k, ok in checks.items() if not ok]
         if bad:
@@ -134,12 +140,22 @@ def evaluate(qnet: QNet, sc, episodes: int = 1) -> float:
     return float(total.mean())
 
 
-def train(cfg: DQNConfig, log=None) -> TrainResult:
+def _resume_check(cfg: DQNConfig, saved: dict) -> None:
+    """A resumed run must be the same experiment; only its length may grow."""
+    for k, v in asdict(cfg).items():
+        if k not in ("total_steps",) and saved.get(k) != v:
+            raise ValueError(f"cannot resume: config field {k} is {v!r} here but {saved.get(k)!r} in the checkpoint")
+
+
+def train(cfg: DQNConfig, log=None, run_dir: Path | str | None = None, resume: bool = False) -> TrainResult:
+    """Train; with ``run_dir``, write config, episode CSV and atomic checkpoints there, and
+    with ``resume`` continue exactly where the last checkpoint left off."""
     t0 = time.perf_counter()
     sc = load(cfg.scenario)
     m = sc.uavs.count
     if cfg.physical > m:
         raise ValueError(f"bad DQNConfig value: physical={cfg.physical} (scenario has {m} UAVs)")
+    run = RunDir(run_dir) if run_dir is not None else None
     torch.manual_seed(cfg.seed)
     gen = torch.Generator().manual_seed(cfg.seed)
     rng = np.random.default_rng(cfg.seed)
@@ -151,8 +167,24 @@ def train(cfg: DQNConfig, log=None) -> TrainResult:
     opt = torch.optim.Adam(qnet.parameters(), lr=cfg.lr)
     replay = Replay(cfg.buffer_size, obs.shape[1], m)
     nstep = NStep(cfg.n_step, cfg.gamma)
-    history, ep_train, ep_phys, updates = [], np.zeros(cfg.n_envs), np.zeros(cfg.n_envs), 0
-    steps = 0
+    history, ep_train, ep_phys, updates, steps = [], np.zeros(cfg.n_envs), np.zeros(cfg.n_envs), 0, 0
+    if resume:
+        st = checkpoint.load(run.path)
+        _resume_check(cfg, st["config"])
+        qnet.load_state_dict(st["qnet"])
+        target.load_state_dict(st["target"])
+        opt.load_state_dict(st["opt"])
+        replay.load_state_dict(st["replay"])
+        nstep.window = st["nstep"]
+        env.load_state(st["env"])
+        obs, steps, updates, history = st["obs"], st["steps"], st["updates"], st["history"]
+        ep_train, ep_phys = st["ep_train"], st["ep_phys"]
+        rng.bit_generator.state = st["rng"]
+        gen.set_state(st["gen"])
+        run.rewrite_episodes(history)
+    if run is not None:
+        run.write_config(cfg)
+    next_ckpt = steps + cfg.checkpoint_every
     while steps < cfg.total_steps:
         eps = cfg.eps_end + (cfg.eps_start - cfg.eps_end) * max(0.0, 1 - steps / (cfg.eps_fraction * cfg.total_steps))
         with torch.no_grad():
@@ -170,25 +202,40 @@ def train(cfg: DQNConfig, log=None) -> TrainResult:
         obs = torch.as_tensor(out.obs)
         if out.truncated.any():
             history.append({"step": steps, "train_return": float(ep_train.mean()), "sum_rate_return": float(ep_phys.mean()), "epsilon": eps})
+            if run is not None:
+                run.append_episode(history[-1])
             if log:
                 log(history[-1])
-            ep_train[:], ep_phys[:] = 0.0, 0.0
-        if replay.size < cfg.learning_starts:
-            continue
-        for _ in range(cfg.grad_steps):
-            o, h, ret, o2, disc = replay.sample(cfg.batch_size, gen)
-            with torch.no_grad():  # TD target: n-step return + discounted bootstrap
-                y = ret + disc * target.max_value(o2, qnet if cfg.double else None)
-            loss = torch.nn.functional.smooth_l1_loss(qnet.value(o, h), y)
-            opt.zero_grad()
-            loss.backward()
-            torch.nn.utils.clip_grad_norm_(qnet.parameters(), cfg.max_grad_norm)
-            opt.step()
-            updates += 1
-            if updates % cfg.target_every == 0:
-                target.load_state_dict(qnet.state_dict())
+            ep_train, ep_phys = np.zeros(cfg.n_envs), np.zeros(cfg.n_envs)
+        if replay.size >= cfg.learning_starts:
+            for _ in range(cfg.grad_steps):
+                o, h, ret, o2, disc = replay.sample(cfg.batch_size, gen)
+                with torch.no_grad():  # TD target: n-step return + discounted bootstrap
+                    y = ret + disc * target.max_value(o2, qnet if cfg.double else None)
+                loss = torch.nn.functional.smooth_l1_loss(qnet.value(o, h), y)
+                opt.zero_grad()
+                loss.backward()
+                torch.nn.utils.clip_grad_norm_(qnet.parameters(), cfg.max_grad_norm)
+                opt.step()
+                updates += 1
+                if updates % cfg.target_every == 0:
+                    target.load_state_dict(qnet.state_dict())
+        if run is not None and out.truncated.any() and steps >= next_ckpt:
+            next_ckpt = steps + cfg.checkpoint_every
+            checkpoint.save({
+                "format": "mavtwin-dqn-1", "config": asdict(cfg), "steps": steps, "updates": updates,
+                "history": history, "ep_train": ep_train, "ep_phys": ep_phys, "obs": obs,
+                "qnet": qnet.state_dict(), "target": target.state_dict(), "opt": opt.state_dict(),
+                "replay": replay.state_dict(), "nstep": nstep.window, "env": env.state(),
+                "rng": rng.bit_generator.state, "gen": gen.get_state(),
+            }, run.path)
     phys = evaluate(qnet, sc, cfg.eval_episodes)
-    return TrainResult(qnet, phys, sc.episode.slots / scale, history, time.perf_counter() - t0)
+    result = TrainResult(qnet, phys, sc.episode.slots / scale, history, time.perf_counter() - t0)
+    if run is not None:
+        torch.save({"qnet": qnet.state_dict(), "obs_dim": obs.shape[1], "config": asdict(cfg)}, run.path / "policy.pt")
+        run.write_result({"steps": steps, "physical_return": phys, "bound_return": result.bound_return,
+                          "share_of_bound": result.share_of_bound, "seconds": result.seconds})
+    return result
 
 
 __all__ = ["DQNConfig", "TrainResult", "train", "evaluate", "asdict"]

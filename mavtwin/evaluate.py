@@ -1,0 +1,52 @@
+"""Fly a trained policy in the physical space (all M UAVs as MAVLink vehicles, no noise) and
+price the run: sum rate, every cost term, utility."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from . import costs
+from .agent.qnet import QNet
+from .env import MixedFleetEnv
+from .run_dir import RunDir
+from .scenario import load
+
+
+def load_policy(run: Path) -> tuple[QNet, dict]:
+    f = run / "policy.pt"
+    if not f.exists():
+        raise FileNotFoundError(f"{run} has no policy.pt: train it to the end (or --resume it) first")
+    saved = torch.load(f, map_location="cpu", weights_only=False)
+    cfg = saved["config"]
+    sc = load(cfg["scenario"])
+    q = QNet(saved["obs_dim"], sc.uavs.count, cfg["head"], cfg["hidden"])
+    q.load_state_dict(saved["qnet"])
+    return q, cfg
+
+
+def evaluate_run(run: str | Path, vehicles: list[str] | None = None, clock: str | None = None) -> dict:
+    run = Path(run)
+    RunDir(run).read_config()
+    q, cfg = load_policy(run)
+    sc = load(cfg["scenario"])
+    env = MixedFleetEnv(sc, physical_space=True, vehicles=vehicles, clock=clock, launch=vehicles is None)
+    try:
+        obs, _ = env.reset(seed=cfg["seed"])
+        total, slots, trunc, info = 0.0, 0, False, {}
+        while not trunc:
+            with torch.no_grad():
+                heads = q.greedy(torch.as_tensor(obs[None])).numpy()[0]
+            obs, _, _, trunc, info = env.step(int((heads * 4 ** np.arange(len(heads))).sum()))
+            if "lost" in info:
+                raise RuntimeError(f"evaluation stopped: {info['lost']}")
+            total += info["sum_rate"]
+            slots += 1
+        traffic, energy = env.fleet.traffic_bytes(), env.fleet.energy_j()
+    finally:
+        env.close()
+    r = total / slots
+    rep = costs.report(sc.costs, r, cfg["physical"], cfg["delta"], traffic_bytes=traffic, energy_j=energy)
+    return {"run": str(run), "slots": slots, "return": total, **rep.as_dict(), "report": rep.format()}

@@ -1,0 +1,55 @@
+"""A training run's folder: resolved config, per-episode CSV (flushed as written), checkpoint.
+
+Files: ``config.json``, ``episodes.csv``, ``checkpoint.pt``, ``result.json`` at the end.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import os
+from dataclasses import asdict
+from pathlib import Path
+
+COLUMNS = ["step", "train_return", "sum_rate_return", "epsilon"]
+
+
+class RunDir:
+    def __init__(self, path: str | Path) -> None:
+        self.path = Path(path)
+
+    def write_config(self, cfg) -> None:
+        self.path.mkdir(parents=True, exist_ok=True)
+        tmp = self.path / ".config.json.tmp"
+        tmp.write_text(json.dumps(asdict(cfg), indent=2) + "\n")
+        os.replace(tmp, self.path / "config.json")
+
+    def read_config(self) -> dict:
+        f = self.path / "config.json"
+        if not f.exists():
+            raise FileNotFoundError(f"{self.path} is not a run directory (no config.json)")
+        return json.loads(f.read_text())
+
+    def rewrite_episodes(self, rows: list[dict]) -> None:
+        """After a resume, the CSV is rebuilt from the checkpoint's history (no duplicates)."""
+        tmp = self.path / ".episodes.csv.tmp"
+        with tmp.open("w", newline="") as f:
+            w = csv.DictWriter(f, COLUMNS)
+            w.writeheader()
+            w.writerows({k: r[k] for k in COLUMNS} for r in rows)
+        os.replace(tmp, self.path / "episodes.csv")
+
+    def append_episode(self, row: dict) -> None:
+        f = self.path / "episodes.csv"
+        new = not f.exists()
+        with f.open("a", newline="") as fh:
+            w = csv.DictWriter(fh, COLUMNS)
+            if new:
+                w.writeheader()
+            w.writerow({k: row[k] for k in COLUMNS})
+            fh.flush()
+
+    def write_result(self, result: dict) -> None:
+        tmp = self.path / ".result.json.tmp"
+        tmp.write_text(json.dumps(result, indent=2) + "\n")
+        os.replace(tmp, self.path / "result.json")

@@ -1,0 +1,71 @@
+"""`mavtwin train` survives SIGKILL and resumes exactly; `mavtwin evaluate` prices the run."""
+
+import json
+import signal
+import subprocess
+import sys
+import time
+
+import pytest
+
+ARGS = ["--steps", "38400", "--n-envs", "64", "--physical", "2", "--noise", "0.8", "--seed", "5", "--checkpoint-every", "9600"]
+
+
+def _train(out, *extra, wait=True):
+    cmd = [sys.executable, "-m", "mavtwin", "train", *ARGS, "--out", str(out), *extra]
+    if wait:
+        return subprocess.run(cmd, capture_output=True, text=True, timeout=300)
+    return subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+
+
+def test_sigkill_then_resume_matches_an_uninterrupted_run(tmp_path):
+    whole = _train(tmp_path / "whole")
+    assert whole.returncode == 0, whole.stderr
+    killed = tmp_path / "killed"
+    proc = _train(killed, wait=False)
+    deadline = time.monotonic() + 120
+    while not (killed / "checkpoint.pt").exists() and time.monotonic() < deadline:
+        time.sleep(0.05)
+    assert (killed / "checkpoint.pt").exists()
+    proc.send_signal(signal.SIGKILL)
+    proc.wait()
+    assert not (killed / "result.json").exists()  # it really died before finishing
+    assert not list(killed.glob(".checkpoint-*"))  # no half-written checkpoint left behind
+    resumed = _train(killed, "--resume")
+    assert resumed.returncode == 0, resumed.stderr
+    a = json.loads((tmp_path / "whole" / "result.json").read_text())
+    b = json.loads((killed / "result.json").read_text())
+    assert a["physical_return"] == b["physical_return"] and a["steps"] == b["steps"]
+    assert (tmp_path / "whole" / "episodes.csv").read_text() == (killed / "episodes.csv").read_text()
+
+
+def test_resume_refuses_a_different_experiment(tmp_path):
+    assert _train(tmp_path / "r").returncode == 0
+    r = subprocess.run([sys.executable, "-m", "mavtwin", "train", *ARGS[:-2], "--seed", "6", "--out", str(tmp_path / "r"), "--resume"],
+                       capture_output=True, text=True, timeout=120)
+    assert r.returncode == 1 and "config field seed" in r.stderr
+    r = subprocess.run([sys.executable, "-m", "mavtwin", "train", "--steps", "100", "--out", str(tmp_path / "empty"), "--resume"],
+                       capture_output=True, text=True, timeout=120)
+    assert r.returncode == 1 and "no checkpoint" in r.stderr
+    r = subprocess.run([sys.executable, "-m", "mavtwin", "train", "--noise", "-1", "--out", str(tmp_path / "bad")], capture_output=True, text=True, timeout=60)
+    assert r.returncode == 1 and "delta=-1.0" in r.stderr
+
+
+def test_corrupt_checkpoint_is_reported(tmp_path):
+    run = tmp_path / "c"
+    run.mkdir()
+    (run / "checkpoint.pt").write_bytes(b"\x80\x04not really a checkpoint")
+    r = subprocess.run([sys.executable, "-m", "mavtwin", "train", *ARGS, "--out", str(run), "--resume"], capture_output=True, text=True, timeout=120)
+    assert r.returncode == 1 and "corrupt or not a mavtwin checkpoint" in r.stderr
+
+
+def test_evaluate_flies_the_policy_over_mavlink_and_prices_it(tmp_path):
+    assert _train(tmp_path / "e").returncode == 0
+    r = subprocess.run([sys.executable, "-m", "mavtwin", "evaluate", str(tmp_path / "e"), "--json"], capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
+    out = json.loads(r.stdout)
+    assert out["slots"] == 50 and 1600 < out["sum_rate"] < 2113
+    assert out["traffic_bytes"] > 10_000 and out["energy_j"] > 1_000  # measured on the wire and from batteries
+    terms = out["performance"] - out["twin"] - out["physical"] - out["traffic"] - out["energy"]
+    assert out["utility"] == pytest.approx(terms)
+    assert out["physical"] == 2 * 50.0 and out["twin"] == pytest.approx(100 * 2.718281828 ** -0.8, rel=1e-6)
