@@ -49,6 +49,8 @@ def _handle(t: Track, msg, speed: float, leg_s: float, alt: float) -> None:
             t.distance_m += math.dist(t.last_pos, (msg.x, msg.y, msg.z))
         t.last_pos = (msg.x, msg.y, msg.z)
         t.max_alt_m = max(t.max_alt_m, -msg.z)
+        if t.phase == "landed":
+            t.phase = "done"  # this sample was taken after touchdown
         if t.phase == "takeoff" and -msg.z >= alt - 0.2:
             t.phase, t.leg, t.leg_start_ms = "square", 0, msg.time_boot_ms
         if t.phase == "square":
@@ -71,7 +73,7 @@ def _handle(t: Track, msg, speed: float, leg_s: float, alt: float) -> None:
                 _cmd(t, m.MAV_CMD_NAV_TAKEOFF, 0, 0, 0, 0, 0, 0, alt)  # right away: ArduCopter disarms if idle
     elif kind == "HEARTBEAT" and msg.get_srcComponent() == 1:
         if t.phase == "land" and not msg.base_mode & m.MAV_MODE_FLAG_SAFETY_ARMED:
-            t.phase = "done"
+            t.phase = "landed"  # disarmed on touchdown; report the next position sample
     elif kind == "STATUSTEXT":
         t.events.append(msg.text)
 
