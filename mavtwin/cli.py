@@ -78,6 +78,7 @@ def _train(args) -> int:
     cfg = DQNConfig(
         scenario=args.scenario, physical=args.physical, delta=args.noise, noise_model=args.noise_model, seed=args.seed,
         total_steps=args.steps, n_envs=args.n_envs, head=args.head, checkpoint_every=args.checkpoint_every,
+        select_every=args.select_every,
     )
     t0 = time.monotonic()
 
@@ -117,6 +118,31 @@ def _evaluate(args) -> int:
     return 0
 
 
+def _report(args) -> int:
+    from .report import write_report
+
+    print(f"report: {write_report(args.run)}")
+    return 0
+
+
+def _main_job(args) -> int:
+    """Train K physical + (M-K) virtual at delta, fly the policy over MAVLink, write the report."""
+    import shutil
+    from pathlib import Path
+
+    out = Path(args.out)
+    if out.exists() and not args.resume:
+        shutil.rmtree(out)
+    train_args = argparse.Namespace(
+        scenario=args.scenario, physical=args.physical, noise=args.noise, noise_model="per_pair", seed=args.seed,
+        steps=args.steps, n_envs=128, head="factored", checkpoint_every=50_000, select_every=50_000, out=str(out), resume=args.resume,
+    )
+    _train(train_args)
+    _evaluate(argparse.Namespace(run=str(out), vehicles=None, clock=None, json=False))
+    _report(argparse.Namespace(run=str(out)))
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = OneLineParser(prog="mavtwin", description=__doc__)
     p.add_argument("--version", action="version", version=f"mavtwin {__version__}")
@@ -145,6 +171,7 @@ def build_parser() -> argparse.ArgumentParser:
     t.add_argument("--out", default=None, help="run directory (default runs/<time>-K<k>-d<delta>-s<seed>)")
     t.add_argument("--resume", action="store_true", help="continue from the run directory's checkpoint")
     t.add_argument("--checkpoint-every", type=int, default=50_000, help="transitions between atomic checkpoints")
+    t.add_argument("--select-every", type=int, default=50_000, help="transitions between snapshot-selection rollouts in the twin (0: keep the last)")
     t.set_defaults(func=_train)
     e = sub.add_parser("evaluate", help="fly a trained run in the physical space over MAVLink and price it")
     e.add_argument("run", help="run directory")
@@ -152,6 +179,18 @@ def build_parser() -> argparse.ArgumentParser:
     e.add_argument("--clock", default=None, help="lockstep clock URL of that fleet, if any")
     e.add_argument("--json", action="store_true")
     e.set_defaults(func=_evaluate)
+    r = sub.add_parser("report", help="write report.md, convergence.png and trajectory.png for a run")
+    r.add_argument("run", help="run directory")
+    r.set_defaults(func=_report)
+    mj = sub.add_parser("main", help="the main job: train, evaluate over MAVLink in the physical space, report")
+    mj.add_argument("--scenario", default="paper")
+    mj.add_argument("--physical", type=int, default=2)
+    mj.add_argument("--noise", type=float, default=0.8)
+    mj.add_argument("--steps", type=int, default=1_000_000)
+    mj.add_argument("--seed", type=int, default=0)
+    mj.add_argument("--out", default="runs/main")
+    mj.add_argument("--resume", action="store_true", help="continue an interrupted main job")
+    mj.set_defaults(func=_main_job)
     return p
 
 

@@ -3,6 +3,7 @@ price the run: sum rate, every cost term, utility."""
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
 import numpy as np
@@ -35,6 +36,8 @@ def evaluate_run(run: str | Path, vehicles: list[str] | None = None, clock: str 
     env = MixedFleetEnv(sc, physical_space=True, vehicles=vehicles, clock=clock, launch=vehicles is None)
     try:
         obs, _ = env.reset(seed=cfg["seed"])
+        size = np.array([sc.area.width_m, sc.area.height_m])
+        track = [(obs.reshape(-1, 2) * size).tolist()]
         total, slots, trunc, info = 0.0, 0, False, {}
         while not trunc:
             with torch.no_grad():
@@ -44,9 +47,12 @@ def evaluate_run(run: str | Path, vehicles: list[str] | None = None, clock: str 
                 raise RuntimeError(f"evaluation stopped: {info['lost']}")
             total += info["sum_rate"]
             slots += 1
+            track.append((obs.reshape(-1, 2) * size).tolist())
         traffic, energy = env.fleet.traffic_bytes(), env.fleet.energy_j()
     finally:
         env.close()
     r = total / slots
     rep = costs.report(sc.costs, r, cfg["physical"], cfg["delta"], traffic_bytes=traffic, energy_j=energy)
-    return {"run": str(run), "slots": slots, "return": total, **rep.as_dict(), "report": rep.format()}
+    out = {"run": str(run), "slots": slots, "return": total, **rep.as_dict(), "report": rep.format()}
+    (run / "evaluation.json").write_text(json.dumps({**out, "trajectory_xy_m": track}) + "\n")
+    return out

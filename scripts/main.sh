@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
-# The main job: sets up .venv, then runs it. Until the trainer lands this launches a
-# 4-vehicle simulated fleet, flies a square per vehicle over MAVLink and prints a summary.
+# The main job: sets up .venv, then trains K=2 physical + 2 virtual UAVs at delta=0.8,
+# flies the trained policy in the physical space over MAVLink (4 simulated vehicles,
+# lockstep) and writes runs/main/report.md. Extra arguments go to `mavtwin main`.
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 "$root/scripts/setup_env.sh"
-exec "$root/.venv/bin/mavtwin" demo "$@"
+cd "$root"
+exec "$root/.venv/bin/mavtwin" main "$@"

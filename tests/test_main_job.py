@@ -40,3 +40,28 @@ def test_scenario_command_prints_reference_figures(tmp_path):
     bad.write_text("[channel]\ntheta = -2.0\n")
     r = subprocess.run([sys.executable, "-m", "mavtwin", "scenario", "--scenario", str(bad)], capture_output=True, text=True, timeout=60)
     assert r.returncode == 1 and "channel.theta" in r.stderr and len(r.stderr.strip().splitlines()) == 1
+
+
+def test_main_job_trains_evaluates_over_mavlink_and_reports(tmp_path):
+    import json
+
+    import pytest
+
+    out = tmp_path / "main"
+    r = subprocess.run([sys.executable, "-m", "mavtwin", "main", "--steps", "20000", "--out", str(out)], capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
+    for f in ("config.json", "episodes.csv", "policy.pt", "result.json", "evaluation.json", "report.md", "convergence.png", "trajectory.png"):
+        assert (out / f).exists(), f
+    ev = json.loads((out / "evaluation.json").read_text())
+    assert len(ev["trajectory_xy_m"]) == 51 and len(ev["trajectory_xy_m"][0]) == 4
+    assert ev["trajectory_xy_m"][0] == [[0.0, 0.0]] * 4  # every UAV starts at the hangar
+    report = (out / "report.md").read_text()
+    assert "over MAVLink" in report and "utility U" in report and "fly-to-placement heuristic" in report
+    assert (out / "convergence.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    ea = pytest.importorskip("tensorboard.backend.event_processing.event_accumulator").EventAccumulator(str(out))
+    ea.Reload()
+    assert {"charts/train_return", "charts/sum_rate_return", "charts/epsilon"} <= set(ea.Tags()["scalars"])
+    rows = (out / "episodes.csv").read_text().strip().splitlines()[1:]
+    tb = [(e.step, e.value) for e in ea.Scalars("charts/sum_rate_return")]
+    assert [int(x.split(",")[0]) for x in rows] == [s for s, _ in tb]
+    assert all(abs(float(x.split(",")[2]) - v) < 1e-2 * abs(v) for x, (_, v) in zip(rows, tb))

@@ -8,7 +8,8 @@ import time
 
 import pytest
 
-ARGS = ["--steps", "38400", "--n-envs", "64", "--physical", "2", "--noise", "0.8", "--seed", "5", "--checkpoint-every", "9600"]
+ARGS = ["--steps", "38400", "--n-envs", "64", "--physical", "2", "--noise", "0.8", "--checkpoint-every", "9600",
+        "--select-every", "12800", "--seed", "5"]
 
 
 def _train(out, *extra, wait=True):
@@ -36,6 +37,7 @@ def test_sigkill_then_resume_matches_an_uninterrupted_run(tmp_path):
     a = json.loads((tmp_path / "whole" / "result.json").read_text())
     b = json.loads((killed / "result.json").read_text())
     assert a["physical_return"] == b["physical_return"] and a["steps"] == b["steps"]
+    assert a["selected_step"] == b["selected_step"]  # the selection state survived the kill too
     assert (tmp_path / "whole" / "episodes.csv").read_text() == (killed / "episodes.csv").read_text()
 
 

@@ -22,6 +22,7 @@ from ..baselines import best_placement
 from ..batched_env import BatchedMixedFleet
 from ..run_dir import RunDir
 from ..scenario import load
+from ..tb_events import EventWriter
 from . import checkpoint
 from .qnet import QNet
 from .replay import NStep, Replay
@@ -77,6 +78,11 @@ class DQNConfig:
     """Physical-space evaluation episodes (deterministic: greedy, noiseless)."""
     checkpoint_every: int = 50_000
     """Transitions between checkpoints (taken at episode ends) when a run directory is given."""
+    select_every: int = 50_000
+    """Transitions between greedy rollouts in the twin (same K, delta, noise as training);
+    the snapshot with the best twin return is the one kept. 0 keeps the last snapshot."""
+    select_episodes: int = 8
+    """Twin episodes per selection rollout (different noise streams)."""
 
     def __post_init__(self) -> None:
         checks = {
@@ -101,6 +107,8 @@ class DQNConfig:
             "hidden": self.hidden >= 1,
             "eval_episodes": self.eval_episodes >= 1,
             "checkpoint_every": self.checkpoint_every >= 1,
+            "select_every": self.select_every >= 0,
+            "select_episodes": self.select_episodes >= 1,
         }
         bad = [k for k, ok in checks.items() if not ok]
         if bad:
@@ -126,18 +134,23 @@ class TrainResult:
         return self.physical_return / self.bound_return
 
 
-def evaluate(qnet: QNet, sc, episodes: int = 1) -> float:
-    """Mean return of the greedy policy in the physical space (in-process, noiseless)."""
-    env = BatchedMixedFleet(sc, episodes, physical=sc.uavs.count, delta=0.0)
-    obs = env.reset(np.arange(episodes))
-    total = np.zeros(episodes)
-    for _ in range(sc.episode.slots):
+def rollout(qnet: QNet, env: BatchedMixedFleet, seeds) -> tuple[float, float]:
+    """Greedy episode(s) in ``env``: mean (twin reward return, noiseless return)."""
+    obs = env.reset(seeds)
+    train, phys = np.zeros(env.n_envs), np.zeros(env.n_envs)
+    for _ in range(env.sc.episode.slots):
         with torch.no_grad():
             heads = qnet.greedy(torch.as_tensor(obs)).numpy()
         out = env.step(motion.encode(heads))
-        total += out.sum_rate
+        train += out.reward
+        phys += out.sum_rate
         obs = out.obs
-    return float(total.mean())
+    return float(train.mean()), float(phys.mean())
+
+
+def evaluate(qnet: QNet, sc, episodes: int = 1) -> float:
+    """Mean return of the greedy policy in the physical space (in-process, noiseless)."""
+    return rollout(qnet, BatchedMixedFleet(sc, episodes, physical=sc.uavs.count, delta=0.0), np.arange(episodes))[1]
 
 
 def _resume_check(cfg: DQNConfig, saved: dict) -> None:
@@ -182,9 +195,17 @@ def train(cfg: DQNConfig, log=None, run_dir: Path | str | None = None, resume: b
         rng.bit_generator.state = st["rng"]
         gen.set_state(st["gen"])
         run.rewrite_episodes(history)
+    tb = None
     if run is not None:
         run.write_config(cfg)
+        tb = EventWriter(run.path)
+    losses: list[float] = []
     next_ckpt = steps + cfg.checkpoint_every
+    # Snapshot selection sees only the twin (noisy for virtual UAVs), never the physical truth.
+    twin_eval = BatchedMixedFleet(sc, cfg.select_episodes, physical=cfg.physical, delta=cfg.delta, noise_model=cfg.noise_model)
+    select_seeds = 10**9 + cfg.seed * 1000 + np.arange(cfg.select_episodes)
+    best = st.get("best") if resume else None
+    next_select = (steps // cfg.select_every + 1) * cfg.select_every if cfg.select_every else None
     while steps < cfg.total_steps:
         eps = cfg.eps_end + (cfg.eps_start - cfg.eps_end) * max(0.0, 1 - steps / (cfg.eps_fraction * cfg.total_steps))
         with torch.no_grad():
@@ -204,6 +225,13 @@ def train(cfg: DQNConfig, log=None, run_dir: Path | str | None = None, resume: b
             history.append({"step": steps, "train_return": float(ep_train.mean()), "sum_rate_return": float(ep_phys.mean()), "epsilon": eps})
             if run is not None:
                 run.append_episode(history[-1])
+                tb.scalars(steps, {
+                    "charts/train_return": history[-1]["train_return"],
+                    "charts/sum_rate_return": history[-1]["sum_rate_return"],
+                    "charts/epsilon": eps,
+                    **({"losses/td_loss": float(np.mean(losses))} if losses else {}),
+                })
+                losses = []
             if log:
                 log(history[-1])
             ep_train, ep_phys = np.zeros(cfg.n_envs), np.zeros(cfg.n_envs)
@@ -213,6 +241,7 @@ def train(cfg: DQNConfig, log=None, run_dir: Path | str | None = None, resume: b
                 with torch.no_grad():  # TD target: n-step return + discounted bootstrap
                     y = ret + disc * target.max_value(o2, qnet if cfg.double else None)
                 loss = torch.nn.functional.smooth_l1_loss(qnet.value(o, h), y)
+                losses.append(loss.item())
                 opt.zero_grad()
                 loss.backward()
                 torch.nn.utils.clip_grad_norm_(qnet.parameters(), cfg.max_grad_norm)
@@ -220,6 +249,11 @@ def train(cfg: DQNConfig, log=None, run_dir: Path | str | None = None, resume: b
                 updates += 1
                 if updates % cfg.target_every == 0:
                     target.load_state_dict(qnet.state_dict())
+        if next_select is not None and out.truncated.any() and steps >= next_select:
+            next_select += cfg.select_every
+            score = rollout(qnet, twin_eval, select_seeds)[0]
+            if best is None or score > best["score"]:
+                best = {"score": score, "step": steps, "qnet": copy.deepcopy(qnet.state_dict())}
         if run is not None and out.truncated.any() and steps >= next_ckpt:
             next_ckpt = steps + cfg.checkpoint_every
             checkpoint.save({
@@ -227,13 +261,21 @@ def train(cfg: DQNConfig, log=None, run_dir: Path | str | None = None, resume: b
                 "history": history, "ep_train": ep_train, "ep_phys": ep_phys, "obs": obs,
                 "qnet": qnet.state_dict(), "target": target.state_dict(), "opt": opt.state_dict(),
                 "replay": replay.state_dict(), "nstep": nstep.window, "env": env.state(),
-                "rng": rng.bit_generator.state, "gen": gen.get_state(),
+                "rng": rng.bit_generator.state, "gen": gen.get_state(), "best": best,
             }, run.path)
+    if tb is not None:
+        tb.close()
+    if best is not None:
+        last = rollout(qnet, twin_eval, select_seeds)[0]
+        if last >= best["score"]:
+            best = {"score": last, "step": steps, "qnet": copy.deepcopy(qnet.state_dict())}
+        qnet.load_state_dict(best["qnet"])
     phys = evaluate(qnet, sc, cfg.eval_episodes)
     result = TrainResult(qnet, phys, sc.episode.slots / scale, history, time.perf_counter() - t0)
     if run is not None:
         torch.save({"qnet": qnet.state_dict(), "obs_dim": obs.shape[1], "config": asdict(cfg)}, run.path / "policy.pt")
         run.write_result({"steps": steps, "physical_return": phys, "bound_return": result.bound_return,
+                          "selected_step": best["step"] if best else steps,
                           "share_of_bound": result.share_of_bound, "seconds": result.seconds})
     return result
 

@@ -1,0 +1,100 @@
+"""A run's report: report.md with a convergence PNG and a trajectory PNG over the user map.
+
+Reads the run directory only (config.json, episodes.csv, result.json, evaluation.json).
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")  # files only: no display on a training box
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from . import channel, motion  # noqa: E402
+from .baselines import FlyToPlacement, best_placement  # noqa: E402
+from .scenario import load  # noqa: E402
+
+
+def _heuristic_return(sc, placement) -> float:
+    pol, users = FlyToPlacement(sc, placement), sc.user_xy()
+    xy, total = np.tile(np.asarray(sc.uavs.hangar_xy_m, float), (sc.uavs.count, 1)), 0.0
+    for _ in range(sc.episode.slots):
+        xy = motion.move(xy, pol.headings(xy), sc.step_m, (sc.area.width_m, sc.area.height_m))
+        total += float(channel.sum_rate_noiseless(xy, users, sc.uavs.height_m, sc.channel))
+    return total
+
+
+def write_report(run: str | Path) -> Path:
+    run = Path(run)
+    cfg = json.loads((run / "config.json").read_text())
+    result = json.loads((run / "result.json").read_text())
+    ev_file = run / "evaluation.json"
+    ev = json.loads(ev_file.read_text()) if ev_file.exists() else None
+    with (run / "episodes.csv").open() as f:
+        rows = list(csv.DictReader(f))
+    sc = load(cfg["scenario"])
+    placement = best_placement(sc)
+    bound = placement.sum_rate * sc.episode.slots
+    heur = _heuristic_return(sc, placement)
+
+    steps = np.array([float(r["step"]) for r in rows])
+    ret = np.array([float(r["sum_rate_return"]) for r in rows])
+    fig, ax = plt.subplots(figsize=(7, 4))
+    ax.plot(steps, ret, lw=0.8, alpha=0.5, label="training episodes (noiseless sum rate)")
+    if len(ret) >= 5:
+        k = max(5, len(ret) // 20)
+        ax.plot(steps[k - 1 :], np.convolve(ret, np.ones(k) / k, mode="valid"), lw=2, label=f"moving average ({k})")
+    ax.axhline(bound, color="k", ls="--", lw=1, label="static-placement bound x slots")
+    ax.axhline(heur, color="tab:red", ls=":", lw=1.5, label="fly-to-placement heuristic")
+    ax.axhline(result["physical_return"], color="tab:green", lw=1.5, label="greedy policy, physical space")
+    ax.set_xlabel("transitions")
+    ax.set_ylabel("episode sum rate (bit/s/Hz, summed over slots)")
+    ax.legend(fontsize=7, loc="lower right")
+    ax.set_title(f"Convergence: K={cfg['physical']} physical, delta={cfg['delta']:g}, seed {cfg['seed']}")
+    fig.tight_layout()
+    fig.savefig(run / "convergence.png", dpi=120)
+    plt.close(fig)
+
+    if ev is not None:
+        users = sc.user_xy()
+        track = np.array(ev["trajectory_xy_m"])  # (slots + 1, M, 2)
+        fig, ax = plt.subplots(figsize=(5.5, 5.5))
+        ax.scatter(users[:, 0], users[:, 1], s=10, c="0.6", label="users")
+        for j in range(track.shape[1]):
+            ax.plot(track[:, j, 0], track[:, j, 1], "-o", ms=2, lw=1, label=f"UAV {j + 1}")
+        ax.scatter(placement.xy[:, 0], placement.xy[:, 1], marker="*", s=120, c="k", label="static optimum")
+        ax.set_xlim(0, sc.area.width_m)
+        ax.set_ylim(0, sc.area.height_m)
+        ax.set_aspect("equal")
+        ax.set_xlabel("east (m)")
+        ax.set_ylabel("north (m)")
+        ax.legend(fontsize=7, loc="upper left")
+        ax.set_title("Physical-space flight (MAVLink vehicles)")
+        fig.tight_layout()
+        fig.savefig(run / "trajectory.png", dpi=120)
+        plt.close(fig)
+
+    lines = [
+        f"# mavtwin run report: {run.name}",
+        "",
+        f"Scenario `{sc.name}`: N={sc.users.count}, M={sc.uavs.count}, {sc.episode.slots} slots. Trained with K={cfg['physical']} "
+        f"noiseless and {sc.uavs.count - cfg['physical']} virtual UAVs at delta={cfg['delta']:g} ({cfg['noise_model']} noise), "
+        f"{result['steps']} transitions, seed {cfg['seed']}, head `{cfg['head']}`, {result['seconds']:.1f} s.",
+        "",
+        "| policy | episode return | share of bound |",
+        "| --- | --- | --- |",
+        f"| static-placement bound x slots | {bound:.0f} | 100.0 % |",
+        f"| trained, greedy, physical space (in-process) | {result['physical_return']:.0f} | {100 * result['physical_return'] / bound:.1f} % |",
+    ]
+    if ev is not None:
+        lines.append(f"| trained, greedy, physical space over MAVLink | {ev['return']:.0f} | {100 * ev['return'] / bound:.1f} % |")
+    lines += [f"| fly-to-placement heuristic | {heur:.0f} | {100 * heur / bound:.1f} % |", "", "![convergence](convergence.png)", ""]
+    if ev is not None:
+        lines += ["## Cost report (physical-space evaluation)", "", "```", ev["report"], "```", "", "![trajectory](trajectory.png)", ""]
+    (run / "report.md").write_text("\n".join(lines))
+    return run / "report.md"
