@@ -75,11 +75,15 @@ def _train(args) -> int:
     from .agent.dqn import DQNConfig, train
 
     out = Path(args.out or f"runs/{time.strftime('%Y%m%d-%H%M%S')}-K{args.physical}-d{args.noise:g}-s{args.seed}")
-    cfg = DQNConfig(
+    overrides = dict(
         scenario=args.scenario, physical=args.physical, delta=args.noise, noise_model=args.noise_model, seed=args.seed,
-        total_steps=args.steps, n_envs=args.n_envs, head=args.head, checkpoint_every=args.checkpoint_every,
-        select_every=args.select_every,
+        total_steps=args.steps, n_envs=args.n_envs, checkpoint_every=args.checkpoint_every,
     )
+    if args.head is not None:
+        overrides["head"] = args.head
+    if args.select_every is not None:
+        overrides["select_every"] = args.select_every
+    cfg = DQNConfig.preset(getattr(args, "preset", "tuned"), **overrides)
     t0 = time.monotonic()
 
     def progress(row):
@@ -135,7 +139,8 @@ def _main_job(args) -> int:
         shutil.rmtree(out)
     train_args = argparse.Namespace(
         scenario=args.scenario, physical=args.physical, noise=args.noise, noise_model="per_pair", seed=args.seed,
-        steps=args.steps, n_envs=128, head="factored", checkpoint_every=50_000, select_every=50_000, out=str(out), resume=args.resume,
+        steps=args.steps, n_envs=128, preset="tuned", head=None, checkpoint_every=50_000, select_every=None, out=str(out),
+        resume=args.resume,
     )
     _train(train_args)
     _evaluate(argparse.Namespace(run=str(out), vehicles=None, clock=None, json=False))
@@ -166,12 +171,13 @@ def build_parser() -> argparse.ArgumentParser:
     t.add_argument("--noise-model", choices=("per_pair", "reward"), default="per_pair")
     t.add_argument("--steps", type=int, default=1_000_000, help="transitions to collect")
     t.add_argument("--n-envs", type=int, default=128)
-    t.add_argument("--head", choices=("factored", "joint"), default="factored")
+    t.add_argument("--preset", choices=("tuned", "paper"), default="tuned", help="'paper': the paper's plain DQN")
+    t.add_argument("--head", choices=("factored", "joint"), default=None, help="override the preset's head")
     t.add_argument("--seed", type=int, default=0)
     t.add_argument("--out", default=None, help="run directory (default runs/<time>-K<k>-d<delta>-s<seed>)")
     t.add_argument("--resume", action="store_true", help="continue from the run directory's checkpoint")
     t.add_argument("--checkpoint-every", type=int, default=50_000, help="transitions between atomic checkpoints")
-    t.add_argument("--select-every", type=int, default=50_000, help="transitions between snapshot-selection rollouts in the twin (0: keep the last)")
+    t.add_argument("--select-every", type=int, default=None, help="transitions between snapshot-selection rollouts in the twin (0: keep the last)")
     t.set_defaults(func=_train)
     e = sub.add_parser("evaluate", help="fly a trained run in the physical space over MAVLink and price it")
     e.add_argument("run", help="run directory")

@@ -71,3 +71,12 @@ def test_evaluate_flies_the_policy_over_mavlink_and_prices_it(tmp_path):
     terms = out["performance"] - out["twin"] - out["physical"] - out["traffic"] - out["energy"]
     assert out["utility"] == pytest.approx(terms)
     assert out["physical"] == 2 * 50.0 and out["twin"] == pytest.approx(100 * 2.718281828 ** -0.8, rel=1e-6)
+
+
+def test_paper_preset_is_the_plain_dqn(tmp_path):
+    out = tmp_path / "p"
+    r = subprocess.run([sys.executable, "-m", "mavtwin", "train", "--preset", "paper", "--steps", "6400", "--n-envs", "64", "--out", str(out)],
+                       capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stderr
+    cfg = json.loads((out / "config.json").read_text())
+    assert (cfg["head"], cfg["double"], cfg["n_step"], cfg["gamma"], cfg["select_every"]) == ("joint", False, 1, 0.99, 0)

@@ -118,6 +118,15 @@ class DQNConfig:
     def field_names(cls) -> list[str]:
         return [f.name for f in fields(cls)]
 
+    @classmethod
+    def preset(cls, name: str, **overrides) -> DQNConfig:
+        """'tuned' (the defaults) or 'paper': the paper's plain DQN (eq.7), a joint 4^M head,
+        one-step targets, no double DQN, gamma 0.99, the last snapshot."""
+        base = {"tuned": {}, "paper": {"head": "joint", "double": False, "n_step": 1, "gamma": 0.99, "select_every": 0}}
+        if name not in base:
+            raise ValueError(f"bad DQNConfig preset {name!r}: choose from {sorted(base)}")
+        return cls(**{**base[name], **overrides})
+
 
 @dataclass
 class TrainResult:
