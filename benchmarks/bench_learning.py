@@ -15,9 +15,8 @@ import statistics
 
 import numpy as np
 
-from mavtwin import channel, motion
 from mavtwin.agent.dqn import DQNConfig, train
-from mavtwin.baselines import FlyToPlacement, best_placement
+from mavtwin.baselines import best_placement, heuristic_return
 from mavtwin.batched_env import BatchedMixedFleet
 from mavtwin.scenario import load
 
@@ -33,11 +32,7 @@ def main() -> None:
     sc = load("paper")
     p = best_placement(sc)
     bound = p.sum_rate * sc.episode.slots
-    pol, users = FlyToPlacement(sc, p), sc.user_xy()
-    xy, heur = np.zeros((sc.uavs.count, 2)), 0.0
-    for _ in range(sc.episode.slots):
-        xy = motion.move(xy, pol.headings(xy), sc.step_m, (sc.area.width_m, sc.area.height_m))
-        heur += float(channel.sum_rate_noiseless(xy, users, sc.uavs.height_m, sc.channel))
+    heur = heuristic_return(sc, p)
     env = BatchedMixedFleet(sc, 200, physical=sc.uavs.count, delta=0.0)
     env.reset(np.arange(200))
     rng, rnd = np.random.default_rng(0), np.zeros(200)

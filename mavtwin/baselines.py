@@ -80,6 +80,17 @@ def heading_toward(xy: np.ndarray, target: np.ndarray) -> np.ndarray:
     return np.where(along_x, hx, hy)
 
 
+def heuristic_return(sc: Scenario, placement: Placement | None = None) -> float:
+    """Noiseless episode return of the fly-to-placement heuristic from the hangar."""
+    pol, users = FlyToPlacement(sc, placement), sc.user_xy()
+    xy = np.tile(np.asarray(sc.uavs.hangar_xy_m, dtype=float), (sc.uavs.count, 1))
+    total = 0.0
+    for _ in range(sc.episode.slots):
+        xy = motion.move(xy, pol.headings(xy), sc.step_m, (sc.area.width_m, sc.area.height_m))
+        total += float(channel.sum_rate_noiseless(xy, users, sc.uavs.height_m, sc.channel))
+    return total
+
+
 class FlyToPlacement:
     """Heuristic policy: fly each UAV straight to its slot of the optimised placement."""
 

@@ -47,11 +47,9 @@ def per_uav_rates(r: np.ndarray) -> np.ndarray:
     return (onehot * served[..., None]).sum(axis=-2)
 
 
-def noisy_per_pair(r: np.ndarray, virtual: np.ndarray, delta: float, std_normal: np.ndarray) -> np.ndarray:
-    """Eq.2: r_ij + N(0, delta) on virtual UAVs' columns. ``std_normal`` has r's shape."""
-    if delta == 0.0:
-        return r
-    return r + np.sqrt(delta) * std_normal * virtual
+def noisy_per_pair(r_virtual: np.ndarray, delta: float, std_normal: np.ndarray) -> np.ndarray:
+    """Eq.2: r_ij + N(0, delta), for the virtual UAVs' columns. ``std_normal`` has their shape."""
+    return r_virtual + np.sqrt(delta) * std_normal
 
 
 def noisy_reward(sum_r: np.ndarray, n_virtual: int, delta: float, std_normal: np.ndarray) -> np.ndarray:

@@ -34,19 +34,15 @@ def _scenario(args) -> int:
 
     import numpy as np
 
-    from . import channel, motion
-    from .baselines import FlyToPlacement, best_placement
+    from . import channel
+    from .baselines import best_placement, heuristic_return
     from .scenario import load
 
     sc = load(args.scenario)
     users = sc.user_xy()
     start = np.tile(np.asarray(sc.uavs.hangar_xy_m, dtype=float), (sc.uavs.count, 1))
     placement = best_placement(sc)
-    pol = FlyToPlacement(sc, placement)
-    xy, total = start.copy(), 0.0
-    for _ in range(sc.episode.slots):
-        xy = motion.move(xy, pol.headings(xy), sc.step_m, (sc.area.width_m, sc.area.height_m))
-        total += float(channel.sum_rate_noiseless(xy, users, sc.uavs.height_m, sc.channel))
+    total = heuristic_return(sc, placement)
     bound = placement.sum_rate * sc.episode.slots
     figures = {
         "start_sum_rate": float(channel.sum_rate_noiseless(start, users, sc.uavs.height_m, sc.channel)),
@@ -96,14 +92,8 @@ def _train(args) -> int:
     print(file=sys.stderr)
     print(f"run: {out}")
     print(f"physical-space return (greedy, noiseless): {res.physical_return:.0f} = {100 * res.share_of_bound:.2f} % of "
-          f"the static bound x {load_slots(cfg.scenario)} slots ({res.bound_return:.0f}); {res.seconds:.1f} s")
+          f"the static bound x {res.slots} slots ({res.bound_return:.0f}); {res.seconds:.1f} s")
     return 0
-
-
-def load_slots(name: str) -> int:
-    from .scenario import load
-
-    return load(name).episode.slots
 
 
 def _evaluate(args) -> int:

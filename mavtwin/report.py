@@ -15,18 +15,8 @@ matplotlib.use("Agg")  # files only: no display on a training box
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from . import channel, motion  # noqa: E402
-from .baselines import FlyToPlacement, best_placement  # noqa: E402
+from .baselines import best_placement, heuristic_return  # noqa: E402
 from .scenario import load  # noqa: E402
-
-
-def _heuristic_return(sc, placement) -> float:
-    pol, users = FlyToPlacement(sc, placement), sc.user_xy()
-    xy, total = np.tile(np.asarray(sc.uavs.hangar_xy_m, float), (sc.uavs.count, 1)), 0.0
-    for _ in range(sc.episode.slots):
-        xy = motion.move(xy, pol.headings(xy), sc.step_m, (sc.area.width_m, sc.area.height_m))
-        total += float(channel.sum_rate_noiseless(xy, users, sc.uavs.height_m, sc.channel))
-    return total
 
 
 def write_report(run: str | Path) -> Path:
@@ -40,7 +30,7 @@ def write_report(run: str | Path) -> Path:
     sc = load(cfg["scenario"])
     placement = best_placement(sc)
     bound = placement.sum_rate * sc.episode.slots
-    heur = _heuristic_return(sc, placement)
+    heur = heuristic_return(sc, placement)
 
     steps = np.array([float(r["step"]) for r in rows])
     ret = np.array([float(r["sum_rate_return"]) for r in rows])

@@ -11,7 +11,7 @@ from __future__ import annotations
 import copy
 import math
 import time
-from dataclasses import asdict, dataclass, fields
+from dataclasses import asdict, dataclass
 from pathlib import Path
 
 import numpy as np
@@ -115,10 +115,6 @@ class DQNConfig:
             raise ValueError(f"bad DQNConfig value: {bad[0]}={getattr(self, bad[0])!r}")
 
     @classmethod
-    def field_names(cls) -> list[str]:
-        return [f.name for f in fields(cls)]
-
-    @classmethod
     def preset(cls, name: str, **overrides) -> DQNConfig:
         """'tuned' (the defaults) or 'paper': the paper's plain DQN (eq.7), a joint 4^M head,
         one-step targets, no double DQN, gamma 0.99, the last snapshot."""
@@ -137,6 +133,8 @@ class TrainResult:
     """episode.slots x the static-placement bound."""
     history: list[dict]
     seconds: float
+    slots: int
+    """Slots per episode of the scenario."""
 
     @property
     def share_of_bound(self) -> float:
@@ -280,7 +278,7 @@ def train(cfg: DQNConfig, log=None, run_dir: Path | str | None = None, resume: b
             best = {"score": last, "step": steps, "qnet": copy.deepcopy(qnet.state_dict())}
         qnet.load_state_dict(best["qnet"])
     phys = evaluate(qnet, sc, cfg.eval_episodes)
-    result = TrainResult(qnet, phys, sc.episode.slots / scale, history, time.perf_counter() - t0)
+    result = TrainResult(qnet, phys, sc.episode.slots / scale, history, time.perf_counter() - t0, sc.episode.slots)
     if run is not None:
         torch.save({"qnet": qnet.state_dict(), "obs_dim": obs.shape[1], "config": asdict(cfg)}, run.path / "policy.pt")
         run.write_result({"steps": steps, "physical_return": phys, "bound_return": result.bound_return,

@@ -247,9 +247,6 @@ class VehicleSession:
         elif self.phase is Phase.TAKEOFF:
             self.command(m.MAV_CMD_NAV_TAKEOFF, 0, 0, 0, 0, 0, 0, self.cfg.takeoff_alt_m)
 
-    def next_timer(self) -> float:
-        return min(self._next_hb, self._next_try if self.phase not in (Phase.READY, Phase.FAILED) else math.inf)
-
 
 _GROUP = {
     m.MAVLINK_MSG_ID_LOCAL_POSITION_NED: m.MAV_DATA_STREAM_POSITION,

@@ -49,7 +49,7 @@ def slot_rewards(
     else:
         e, n = served.shape
         z = noise.standard_normal(keys, counters, n * n_virtual).reshape(e, n, n_virtual)
-        r_virtual = channel.rate_from_dist_sq(l2[..., virtual], ch) + np.sqrt(delta) * z
+        r_virtual = channel.noisy_per_pair(channel.rate_from_dist_sq(l2[..., virtual], ch), delta, z)
         best_virtual = r_virtual.max(axis=-1)
         if n_virtual < m:
             l2p = l2[..., ~virtual].min(axis=-1)
