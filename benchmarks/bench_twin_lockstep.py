@@ -19,7 +19,7 @@ import time
 import numpy as np
 
 sys.path.insert(0, os.path.dirname(__file__))
-from _common import HOST, launch_fleet, median  # noqa: E402
+from _common import launch_fleet, median  # noqa: E402
 from bench_lockstep import run_once as mavutil_baseline  # noqa: E402
 
 from mavtwin.env import MixedFleetEnv  # noqa: E402
@@ -27,10 +27,10 @@ from mavtwin.env import MixedFleetEnv  # noqa: E402
 
 def twin_run(slots: int) -> dict:
     fleet = launch_fleet(4, "--lockstep")
-    env = MixedFleetEnv(physical=4, vehicles=fleet.urls, clock=f"udpout:{HOST}:{fleet.clock_port}")
+    env = MixedFleetEnv(physical=4, vehicles=fleet.urls, clock=fleet.clock_url)
     try:
         env.reset(seed=0)
-        pf = env.fleet
+        pf = env.fleet.fleet
         msgs0 = sum(s.traffic.msgs_in + s.traffic.msgs_out for s in pf.sessions)
         t0 = time.perf_counter()
         for i in range(slots):

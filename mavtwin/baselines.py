@@ -7,6 +7,8 @@ on a smooth max (log-sum-exp), from k-means placements; the exact objective pick
 
 from __future__ import annotations
 
+import functools
+
 from dataclasses import dataclass
 
 import numpy as np
@@ -32,7 +34,10 @@ def _kmeans(users: np.ndarray, m: int, rng: np.random.Generator, iters: int = 50
     return c
 
 
+@functools.lru_cache(maxsize=64)
 def best_placement(sc: Scenario, restarts: int = 16, steps: int = 300, seed: int = 0) -> Placement:
+    """Deterministic in its arguments (a frozen scenario), so cached: sweeps, the trainer and
+    the report ask for the same bound many times, and each ask costs ~1-2 s."""
     users = sc.user_xy()
     m, h, ch = sc.uavs.count, sc.uavs.height_m, sc.channel
     rng = np.random.default_rng(seed)
@@ -55,7 +60,9 @@ def best_placement(sc: Scenario, restarts: int = 16, steps: int = 300, seed: int
     cand = p.detach().numpy()
     scores = channel.sum_rate_noiseless(cand, users, h, ch)
     best = int(np.argmax(scores))
-    return Placement(cand[best], float(scores[best]))
+    xy = cand[best].copy()
+    xy.setflags(write=False)  # the cached result is shared
+    return Placement(xy, float(scores[best]))
 
 
 def assign_targets(start: np.ndarray, targets: np.ndarray) -> np.ndarray:

@@ -64,6 +64,21 @@ def _scenario(args) -> int:
     return 0
 
 
+def _mavlink_worlds(args) -> int:
+    """W: 0 with --ideal or no physical UAVs; else --mavlink-worlds (default: as many worlds
+    as --vehicles names, or 1)."""
+    if args.ideal or args.physical == 0:
+        if args.vehicles:
+            raise ValueError("--vehicles needs physical UAVs flown over MAVLink: drop --ideal, set --physical K")
+        return 0
+    if args.mavlink_worlds is not None:
+        return args.mavlink_worlds
+    n = len(args.vehicles.split(",")) if args.vehicles else args.physical
+    if n % args.physical:
+        raise ValueError(f"--vehicles names {n} URL(s): not a multiple of --physical {args.physical}")
+    return n // args.physical
+
+
 def _train(args) -> int:
     import time
     from pathlib import Path
@@ -74,6 +89,7 @@ def _train(args) -> int:
     overrides = dict(
         scenario=args.scenario, physical=args.physical, delta=args.noise, noise_model=args.noise_model, seed=args.seed,
         total_steps=args.steps, n_envs=args.n_envs, checkpoint_every=args.checkpoint_every,
+        mavlink_worlds=_mavlink_worlds(args),
     )
     if args.head is not None:
         overrides["head"] = args.head
@@ -85,10 +101,12 @@ def _train(args) -> int:
     def progress(row):
         done = min(1.0, row["step"] / cfg.total_steps)
         bar = "#" * int(30 * done)
+        sync = f" sync {row['traffic_bytes'] / 1000:8.1f} kB" if cfg.mavlink_worlds else ""
         print(f"\r[{bar:<30}] {row['step']:>9}/{cfg.total_steps} ep-return {row['sum_rate_return']:9.0f} "
-              f"eps {row['epsilon']:.2f} {time.monotonic() - t0:6.1f}s", end="", file=sys.stderr, flush=True)
+              f"eps {row['epsilon']:.2f}{sync} {time.monotonic() - t0:6.1f}s", end="", file=sys.stderr, flush=True)
 
-    res = train(cfg, log=progress, run_dir=out, resume=args.resume)
+    vehicles = args.vehicles.split(",") if args.vehicles else None
+    res = train(cfg, log=progress, run_dir=out, resume=args.resume, vehicles=vehicles, clock=args.clock)
     print(file=sys.stderr)
     print(f"run: {out}")
     print(f"physical-space return (greedy, noiseless): {res.physical_return:.0f} = {100 * res.share_of_bound:.2f} % of "
@@ -127,12 +145,9 @@ def _main_job(args) -> int:
     out = Path(args.out)
     if out.exists() and not args.resume:
         shutil.rmtree(out)
-    train_args = argparse.Namespace(
-        scenario=args.scenario, physical=args.physical, noise=args.noise, noise_model="per_pair", seed=args.seed,
-        steps=args.steps, n_envs=128, preset="tuned", head=None, checkpoint_every=50_000, select_every=None, out=str(out),
-        resume=args.resume,
-    )
-    _train(train_args)
+    train_argv = ["train", "--scenario", args.scenario, "--physical", str(args.physical), "--noise", str(args.noise),
+                  "--seed", str(args.seed), "--steps", str(args.steps), "--out", str(out)] + (["--resume"] if args.resume else [])
+    _train(build_parser().parse_args(train_argv))
     _evaluate(argparse.Namespace(run=str(out), vehicles=None, clock=None, json=False))
     _report(argparse.Namespace(run=str(out)))
     return 0
@@ -154,7 +169,7 @@ def build_parser() -> argparse.ArgumentParser:
     sc.add_argument("--scenario", default="paper", help="packaged name or path to a .toml file")
     sc.add_argument("--json", action="store_true", help="machine-readable output")
     sc.set_defaults(func=_scenario)
-    t = sub.add_parser("train", help="train the DQN over the (in-process) mixed fleet")
+    t = sub.add_parser("train", help="train the DQN over the mixed fleet (physical UAVs over MAVLink)")
     t.add_argument("--scenario", default="paper")
     t.add_argument("--physical", type=int, default=0, help="K: UAVs without twin noise")
     t.add_argument("--noise", type=float, default=0.8, help="delta: variance of the twin's rate noise")
@@ -168,6 +183,12 @@ def build_parser() -> argparse.ArgumentParser:
     t.add_argument("--resume", action="store_true", help="continue from the run directory's checkpoint")
     t.add_argument("--checkpoint-every", type=int, default=50_000, help="transitions between atomic checkpoints")
     t.add_argument("--select-every", type=int, default=None, help="transitions between snapshot-selection rollouts in the twin (0: keep the last)")
+    t.add_argument("--vehicles", default=None, help="comma-separated URLs of the physical vehicles, world-major "
+                   "(default: launch a lockstep sim_vehicles fleet and stop it at the end)")
+    t.add_argument("--clock", default=None, help="lockstep clock URL of that fleet (omit for free-running vehicles)")
+    t.add_argument("--mavlink-worlds", type=int, default=None, metavar="W",
+                   help="worlds whose K physical UAVs fly over MAVLink (default: 1, or as many as --vehicles fill)")
+    t.add_argument("--ideal", action="store_true", help="no MAVLink: move the physical UAVs in-process by the ideal rule")
     t.set_defaults(func=_train)
     e = sub.add_parser("evaluate", help="fly a trained run in the physical space over MAVLink and price it")
     e.add_argument("run", help="run directory")

@@ -36,10 +36,9 @@ import gymnasium as gym
 import numpy as np
 
 from .batched_env import BatchedMixedFleet, observe
-from .link.session import LinkError, SessionConfig
+from .link.session import LinkError
 from .scenario import Scenario, load
-from .twin.fleet import PhysicalFleet
-from sim_vehicles.mav import mavlink as m
+from .twin.flight import Flight
 
 
 class MixedFleetEnv(gym.Env[np.ndarray, np.int64]):
@@ -71,7 +70,7 @@ class MixedFleetEnv(gym.Env[np.ndarray, np.int64]):
         self.observation_space = gym.spaces.Box(0.0, 1.0, (2 * mm,), np.float32)
         self.render_mode = render_mode
         self._process = None
-        self.fleet: PhysicalFleet | None = None
+        self.fleet: Flight | None = None
         self._lost: str | None = None
         self._seed: int | None = None
         self._restarted = False
@@ -84,44 +83,17 @@ class MixedFleetEnv(gym.Env[np.ndarray, np.int64]):
                 from .fleet_process import FleetProcess
 
                 self._process = FleetProcess(k, "--lockstep")
-                vehicles, clock = self._process.urls, f"udpout:127.0.0.1:{self._process.clock_port}"
+                vehicles, clock = self._process.urls, self._process.clock_url
             if len(vehicles) != k:
                 raise ValueError(f"physical={k} but {len(vehicles)} vehicle URL(s) given")
-            tau = self.sc.episode.tau_s
-            lockstep = clock is not None
-            pos_hz = 1.0 / tau if lockstep else 4.0 / tau
-            cfg = SessionConfig(
-                takeoff_alt_m=self.sc.uavs.height_m,
-                streams_hz=(
-                    (m.MAVLINK_MSG_ID_LOCAL_POSITION_NED, pos_hz),
-                    (m.MAVLINK_MSG_ID_GLOBAL_POSITION_INT, 0.2 / tau),
-                    (m.MAVLINK_MSG_ID_BATTERY_STATUS, 0.2 / tau),
-                ),
-            )
             try:
-                self.fleet = PhysicalFleet(list(vehicles), clock, cfg, tau_s=tau)
-                self.fleet.bring_up()
+                self.fleet = Flight(self.sc, list(vehicles), clock)
             except BaseException:
                 self.close()
                 raise
 
-    # -- physical UAVs -----------------------------------------------------------------------
-    def _mirrored_xy(self) -> np.ndarray:
-        hx, hy = self.sc.uavs.hangar_xy_m
-        return np.array([[hx + mir.ned[1], hy + mir.ned[0]] for mir in self.fleet.mirrors])
-
     def _fly(self, current: np.ndarray, intended: np.ndarray) -> np.ndarray:
-        """Send each physical UAV toward its intended position for one slot; where is it now?"""
-        tau, v = self.sc.episode.tau_s, self.sc.uavs.speed_mps
-        here = self._mirrored_xy()
-        vel = (intended[0] - here) / tau
-        speed = np.linalg.norm(vel, axis=1, keepdims=True)
-        vel = np.where(speed > v, vel * v / np.maximum(speed, 1e-9), vel)
-        # NED: north = y, east = x; down corrects toward the scenario height (P-law, <= 1 m/s)
-        h = self.sc.uavs.height_m
-        vd = [float(np.clip(-h - mir.ned[2], -1.0, 1.0)) for mir in self.fleet.mirrors]
-        self.fleet.step([(float(vy), float(vx), d) for (vx, vy), d in zip(vel, vd)])
-        return self._mirrored_xy()[None]
+        return self.fleet.fly(intended[0])[None]
 
     # -- Gymnasium API -------------------------------------------------------------------------
     def reset(self, *, seed: int | None = None, options: dict | None = None) -> tuple[np.ndarray, dict]:
@@ -135,8 +107,7 @@ class MixedFleetEnv(gym.Env[np.ndarray, np.int64]):
         self._lost = None
         if self.fleet is not None:
             try:
-                self.fleet.align_streams()  # before homing, which then advances whole slots
-                self.fleet.go_home(self.sc.uavs.height_m)
+                self.fleet.home()
             except LinkError as exc:
                 self._lost = str(exc)
         return observe(self.core.xy, self.sc)[0], self._info(None)
@@ -172,7 +143,7 @@ class MixedFleetEnv(gym.Env[np.ndarray, np.int64]):
 
     def traffic(self) -> list[dict]:
         """Per physical vehicle: bytes and messages each way, by type, and sequence-gap loss."""
-        return [s.traffic.as_dict() for s in self.fleet.sessions] if self.fleet else []
+        return self.fleet.traffic() if self.fleet else []
 
     def close(self) -> None:
         if self.fleet is not None:

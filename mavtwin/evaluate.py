@@ -1,5 +1,11 @@
 """Fly a trained policy in the physical space (all M UAVs as MAVLink vehicles, no noise) and
-price the run: sum rate, every cost term, utility."""
+price the run: sum rate, every cost term, utility.
+
+The measured cost terms are those of *training*: the sync traffic and battery energy of the
+physical UAVs while the agent learned (result.json), because that is what the twin saves.
+The evaluation flight's own traffic and energy are reported beside them, not priced: every
+configuration pays the same for it.
+"""
 
 from __future__ import annotations
 
@@ -52,7 +58,10 @@ def evaluate_run(run: str | Path, vehicles: list[str] | None = None, clock: str 
     finally:
         env.close()
     r = total / slots
-    rep = costs.report(sc.costs, r, cfg["physical"], cfg["delta"], traffic_bytes=traffic, energy_j=energy)
-    out = {"run": str(run), "slots": slots, "return": total, **rep.as_dict(), "report": rep.format()}
+    trained = RunDir(run).read_result()
+    rep = costs.report(sc.costs, r, cfg["physical"], cfg["delta"], traffic_bytes=trained.get("training_traffic_bytes", 0),
+                       energy_j=trained.get("training_energy_j", 0.0))
+    out = {"run": str(run), "slots": slots, "return": total, **rep.as_dict(), "evaluation_traffic_bytes": traffic,
+           "evaluation_energy_j": energy, "report": rep.format()}
     (run / "evaluation.json").write_text(json.dumps({**out, "trajectory_xy_m": track}) + "\n")
     return out

@@ -46,9 +46,11 @@ class FleetProcess:
         self.count = count
         self.base_port = base_port if base_port is not None else free_udp_range(count)
         self.clock_port = self.base_port - 1
-        cmd = [sys.executable, "-m", "sim_vehicles", "--count", str(count), "--base-port", str(self.base_port), *extra]
+        cmd = [sys.executable, "-m", "sim_vehicles", "--count", str(count), "--base-port", str(self.base_port),
+               "--stop-on-stdin-eof", *extra]
+        # stdin is a pipe only this process holds: if it dies, even by SIGKILL, the fleet stops
         self.proc = subprocess.Popen(
-            cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, preexec_fn=preexec_fn
+            cmd, stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, preexec_fn=preexec_fn
         )
         banner = self.proc.stdout.readline()
         if not banner.startswith("sim-vehicles:"):
@@ -62,6 +64,11 @@ class FleetProcess:
     def url(self, k: int) -> str:
         """pymavlink-style URL of vehicle k (1-based)."""
         return f"udpout:{HOST}:{self.base_port + k - 1}"
+
+    @property
+    def clock_url(self) -> str:
+        """URL of the lockstep clock component (a ``--lockstep`` fleet only)."""
+        return f"udpout:{HOST}:{self.clock_port}"
 
     @property
     def urls(self) -> list[str]:

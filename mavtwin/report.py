@@ -19,6 +19,15 @@ from .baselines import best_placement, heuristic_return  # noqa: E402
 from .scenario import load  # noqa: E402
 
 
+def _physical_line(cfg: dict, result: dict) -> str:
+    w = result.get("mavlink_worlds", 0)
+    if not w:
+        return "The physical UAVs moved in-process by the ideal rule during training (no MAVLink)."
+    return (f"During training the K physical UAVs of {w} of {cfg['n_envs']} batched worlds flew as MAVLink vehicles "
+            f"({w * cfg['physical']} vehicles): {result['training_traffic_bytes'] / 1000:.1f} kB of sync traffic and "
+            f"{result['training_energy_j'] / 1000:.1f} kJ of battery energy, as measured by the twin.")
+
+
 def write_report(run: str | Path) -> Path:
     run = Path(run)
     cfg = json.loads((run / "config.json").read_text())
@@ -76,6 +85,8 @@ def write_report(run: str | Path) -> Path:
         f"noiseless and {sc.uavs.count - cfg['physical']} virtual UAVs at delta={cfg['delta']:g} ({cfg['noise_model']} noise), "
         f"{result['steps']} transitions, seed {cfg['seed']}, head `{cfg['head']}`, {result['seconds']:.1f} s.",
         "",
+        _physical_line(cfg, result),
+        "",
         "| policy | episode return | share of bound |",
         "| --- | --- | --- |",
         f"| static-placement bound x slots | {bound:.0f} | 100.0 % |",
@@ -85,6 +96,9 @@ def write_report(run: str | Path) -> Path:
         lines.append(f"| trained, greedy, physical space over MAVLink | {ev['return']:.0f} | {100 * ev['return'] / bound:.1f} % |")
     lines += [f"| fly-to-placement heuristic | {heur:.0f} | {100 * heur / bound:.1f} % |", "", "![convergence](convergence.png)", ""]
     if ev is not None:
-        lines += ["## Cost report (physical-space evaluation)", "", "```", ev["report"], "```", "", "![trajectory](trajectory.png)", ""]
+        lines += ["## Cost report", "", "R is measured in the physical-space evaluation; traffic and energy are those of "
+                  "the physical UAVs during training.", "", "```", ev["report"], "```", "",
+                  f"The evaluation flight itself exchanged {ev['evaluation_traffic_bytes'] / 1000:.1f} kB and used "
+                  f"{ev['evaluation_energy_j'] / 1000:.1f} kJ (all M vehicles; not priced).", "", "![trajectory](trajectory.png)", ""]
     (run / "report.md").write_text("\n".join(lines))
     return run / "report.md"

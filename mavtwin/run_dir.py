@@ -11,7 +11,9 @@ import os
 from dataclasses import asdict
 from pathlib import Path
 
-COLUMNS = ["step", "train_return", "sum_rate_return", "epsilon"]
+COLUMNS = ["step", "train_return", "sum_rate_return", "epsilon", "traffic_bytes", "energy_j"]
+"""Per episode: transitions so far, mean twin and noiseless returns of the batch's episodes,
+epsilon, and the MAVLink vehicles' traffic and energy so far (0 with no MAVLink worlds)."""
 
 
 class RunDir:
@@ -36,7 +38,7 @@ class RunDir:
         with tmp.open("w", newline="") as f:
             w = csv.DictWriter(f, COLUMNS)
             w.writeheader()
-            w.writerows({k: r[k] for k in COLUMNS} for r in rows)
+            w.writerows({k: r.get(k, 0) for k in COLUMNS} for r in rows)
         os.replace(tmp, self.path / "episodes.csv")
 
     def append_episode(self, row: dict) -> None:
@@ -46,8 +48,14 @@ class RunDir:
             w = csv.DictWriter(fh, COLUMNS)
             if new:
                 w.writeheader()
-            w.writerow({k: row[k] for k in COLUMNS})
+            w.writerow({k: row.get(k, 0) for k in COLUMNS})
             fh.flush()
+
+    def read_result(self) -> dict:
+        f = self.path / "result.json"
+        if not f.exists():
+            raise FileNotFoundError(f"{self.path} has no result.json: train it to the end (or --resume it) first")
+        return json.loads(f.read_text())
 
     def write_result(self, result: dict) -> None:
         tmp = self.path / ".result.json.tmp"

@@ -7,6 +7,7 @@ import asyncio
 import json
 import signal
 import sys
+import threading
 
 from .geo import Home
 from .modes import FLAVOURS
@@ -77,14 +78,26 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--flavour", choices=sorted(FLAVOURS), default="ardupilot")
     p.add_argument("--home", type=_home, default=Home(), help="LAT,LON,ALT of home (AMSL m)")
     p.add_argument("--param", type=_param, action="append", default=[], help="NAME=VALUE override, repeatable")
+    p.add_argument("--stop-on-stdin-eof", action="store_true",
+                   help="stop when standard input closes: a parent that dies (even by SIGKILL) takes the fleet with it")
     return p
 
 
-async def _serve(cfg: FleetConfig) -> dict:
+def _stop_on_eof(loop: asyncio.AbstractEventLoop, stop) -> None:
+    def watch() -> None:
+        sys.stdin.buffer.read()  # returns at EOF: the parent closed the pipe or died
+        loop.call_soon_threadsafe(stop)
+
+    threading.Thread(target=watch, name="stdin-eof", daemon=True).start()
+
+
+async def _serve(cfg: FleetConfig, stop_on_eof: bool = False) -> dict:
     async with Fleet(cfg) as fleet:
         loop = asyncio.get_running_loop()
         for sig in (signal.SIGINT, signal.SIGTERM):
             loop.add_signal_handler(sig, fleet.stop)
+        if stop_on_eof:
+            _stop_on_eof(loop, fleet.stop)
         last = cfg.base_port + cfg.count - 1
         clock = f"; lockstep clock on {cfg.host}:{cfg.resolved_clock_port}" if cfg.lockstep else ""
         print(f"sim-vehicles: {cfg.count} {cfg.flavour} vehicles on {cfg.host}:{cfg.base_port}-{last}{clock}", flush=True)
@@ -100,7 +113,7 @@ def main(argv: list[str] | None = None) -> int:
             speedup=args.speedup, lockstep=args.lockstep, clock_port=args.clock_port, seed=args.seed,
             flavour=args.flavour, home=args.home, params=tuple(args.param),
         )
-        summary = asyncio.run(_serve(cfg))
+        summary = asyncio.run(_serve(cfg, args.stop_on_stdin_eof))
     except (ValueError, OSError) as exc:
         print(f"sim-vehicles: error: {exc}", file=sys.stderr)
         return 2

@@ -1,4 +1,8 @@
-"""`mavtwin train` survives SIGKILL and resumes exactly; `mavtwin evaluate` prices the run."""
+"""`mavtwin train` survives SIGKILL and resumes exactly; `mavtwin evaluate` prices the run.
+
+The bit-exact resume runs with --ideal (physical UAVs in-process): a fresh vehicle fleet
+after a restart cannot repeat the old one's sub-metre hover errors. tests/test_train_mavlink.py
+covers kill and resume with the physical UAVs on MAVLink."""
 
 import json
 import signal
@@ -13,7 +17,7 @@ ARGS = ["--steps", "38400", "--n-envs", "64", "--physical", "2", "--noise", "0.8
 
 
 def _train(out, *extra, wait=True):
-    cmd = [sys.executable, "-m", "mavtwin", "train", *ARGS, "--out", str(out), *extra]
+    cmd = [sys.executable, "-m", "mavtwin", "train", *ARGS, "--ideal", "--out", str(out), *extra]
     if wait:
         return subprocess.run(cmd, capture_output=True, text=True, timeout=300)
     return subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
@@ -62,12 +66,17 @@ def test_corrupt_checkpoint_is_reported(tmp_path):
 
 
 def test_evaluate_flies_the_policy_over_mavlink_and_prices_it(tmp_path):
-    assert _train(tmp_path / "e").returncode == 0
+    r = subprocess.run([sys.executable, "-m", "mavtwin", "train", *ARGS, "--out", str(tmp_path / "e")], capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
+    trained = json.loads((tmp_path / "e" / "result.json").read_text())
     r = subprocess.run([sys.executable, "-m", "mavtwin", "evaluate", str(tmp_path / "e"), "--json"], capture_output=True, text=True, timeout=300)
     assert r.returncode == 0, r.stderr
     out = json.loads(r.stdout)
     assert out["slots"] == 50 and 1600 < out["sum_rate"] < 2113
-    assert out["traffic_bytes"] > 10_000 and out["energy_j"] > 1_000  # measured on the wire and from batteries
+    # priced: what the 2 physical UAVs cost during training, measured on the wire and from batteries
+    assert trained["mavlink_worlds"] == 1 and trained["training_traffic_bytes"] > 100_000
+    assert (out["traffic_bytes"], out["energy_j"]) == (trained["training_traffic_bytes"], trained["training_energy_j"])
+    assert out["evaluation_traffic_bytes"] > 10_000 and out["evaluation_energy_j"] > 1_000  # the 4-vehicle flight
     terms = out["performance"] - out["twin"] - out["physical"] - out["traffic"] - out["energy"]
     assert out["utility"] == pytest.approx(terms)
     assert out["physical"] == 2 * 50.0 and out["twin"] == pytest.approx(100 * 2.718281828 ** -0.8, rel=1e-6)

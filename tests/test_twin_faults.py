@@ -13,7 +13,7 @@ from conftest import HOST, free_port
 
 def test_killed_vehicle_truncates_within_bounded_time(fleet_factory):
     fleet = fleet_factory(1, "--lockstep")
-    env = MixedFleetEnv(physical=1, vehicles=fleet.urls, clock=f"udpout:{HOST}:{fleet.clock_port}")
+    env = MixedFleetEnv(physical=1, vehicles=fleet.urls, clock=fleet.clock_url)
     try:
         env.reset(seed=0)
         for _ in range(3):

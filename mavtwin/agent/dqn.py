@@ -19,10 +19,12 @@ import torch
 
 from .. import motion
 from ..baselines import best_placement
-from ..batched_env import BatchedMixedFleet
+from ..batched_env import BatchedMixedFleet, observe
+from ..link.session import LinkError
 from ..run_dir import RunDir
 from ..scenario import load
 from ..tb_events import EventWriter
+from ..twin.worlds import PhysicalWorlds
 from . import checkpoint
 from .qnet import QNet
 from .replay import NStep, Replay
@@ -70,6 +72,9 @@ class DQNConfig:
     """Final epsilon."""
     eps_fraction: float = 0.3
     """Share of total_steps over which epsilon decays linearly."""
+    eps_per_uav: bool = True
+    """Each UAV explores on its own with probability epsilon; False: the whole joint action
+    is random with probability epsilon (SB3's and the paper's epsilon-greedy)."""
     max_grad_norm: float = 10.0
     """Gradient-norm clip."""
     hidden: int = 256
@@ -83,6 +88,9 @@ class DQNConfig:
     the snapshot with the best twin return is the one kept. 0 keeps the last snapshot."""
     select_episodes: int = 8
     """Twin episodes per selection rollout (different noise streams)."""
+    mavlink_worlds: int = 0
+    """Worlds (of n_envs) whose K physical UAVs are MAVLink vehicles: W*K vehicles, flown in
+    lockstep. 0: every world's physical UAVs move in-process by the ideal rule (no MAVLink)."""
 
     def __post_init__(self) -> None:
         checks = {
@@ -109,6 +117,7 @@ class DQNConfig:
             "checkpoint_every": self.checkpoint_every >= 1,
             "select_every": self.select_every >= 0,
             "select_episodes": self.select_episodes >= 1,
+            "mavlink_worlds": 0 <= self.mavlink_worlds <= self.n_envs and (self.physical > 0 or self.mavlink_worlds == 0),
         }
         bad = [k for k, ok in checks.items() if not ok]
         if bad:
@@ -117,8 +126,8 @@ class DQNConfig:
     @classmethod
     def preset(cls, name: str, **overrides) -> DQNConfig:
         """'tuned' (the defaults) or 'paper': the paper's plain DQN (eq.7), a joint 4^M head,
-        one-step targets, no double DQN, gamma 0.99, the last snapshot."""
-        base = {"tuned": {}, "paper": {"head": "joint", "double": False, "n_step": 1, "gamma": 0.99, "select_every": 0}}
+        one-step targets, no double DQN, gamma 0.99, joint epsilon-greedy, the last snapshot."""
+        base = {"tuned": {}, "paper": {"head": "joint", "double": False, "n_step": 1, "gamma": 0.99, "select_every": 0, "eps_per_uav": False}}
         if name not in base:
             raise ValueError(f"bad DQNConfig preset {name!r}: choose from {sorted(base)}")
         return cls(**{**base[name], **overrides})
@@ -160,6 +169,15 @@ def evaluate(qnet: QNet, sc, episodes: int = 1) -> float:
     return rollout(qnet, BatchedMixedFleet(sc, episodes, physical=sc.uavs.count, delta=0.0), np.arange(episodes))[1]
 
 
+def _adam(qnet: QNet, lr: float) -> torch.optim.Adam:
+    """Fused Adam (one kernel for all parameters: ~1.5x faster gradient steps on CPU here),
+    where this torch has it for CPU; the plain one otherwise."""
+    try:
+        return torch.optim.Adam(qnet.parameters(), lr=lr, fused=True)
+    except (RuntimeError, TypeError, ValueError):
+        return torch.optim.Adam(qnet.parameters(), lr=lr)
+
+
 def _resume_check(cfg: DQNConfig, saved: dict) -> None:
     """A resumed run must be the same experiment; only its length may grow."""
     for k, v in asdict(cfg).items():
@@ -167,9 +185,19 @@ def _resume_check(cfg: DQNConfig, saved: dict) -> None:
             raise ValueError(f"cannot resume: config field {k} is {v!r} here but {saved.get(k)!r} in the checkpoint")
 
 
-def train(cfg: DQNConfig, log=None, run_dir: Path | str | None = None, resume: bool = False) -> TrainResult:
+class TrainingStopped(RuntimeError):
+    """A physical vehicle was lost mid-run; the run directory holds a checkpoint to resume."""
+
+
+def train(cfg: DQNConfig, log=None, run_dir: Path | str | None = None, resume: bool = False,
+          vehicles: list[str] | None = None, clock: str | None = None) -> TrainResult:
     """Train; with ``run_dir``, write config, episode CSV and atomic checkpoints there, and
-    with ``resume`` continue exactly where the last checkpoint left off."""
+    with ``resume`` continue exactly where the last checkpoint left off.
+
+    With ``cfg.mavlink_worlds`` W > 0, the physical UAVs of the first W worlds fly over
+    MAVLink: ``vehicles`` (W*K URLs, world-major) and ``clock`` (lockstep clock URL) name
+    them, or a lockstep fleet is launched. A lost vehicle stops training with
+    ``TrainingStopped`` after a checkpoint; ``resume`` then starts the next episode."""
     t0 = time.perf_counter()
     sc = load(cfg.scenario)
     m = sc.uavs.count
@@ -184,10 +212,11 @@ def train(cfg: DQNConfig, log=None, run_dir: Path | str | None = None, resume: b
     obs = torch.as_tensor(env.reset(cfg.seed * 100_003 + np.arange(cfg.n_envs)))
     qnet = QNet(obs.shape[1], m, cfg.head, cfg.hidden)
     target = copy.deepcopy(qnet)
-    opt = torch.optim.Adam(qnet.parameters(), lr=cfg.lr)
+    opt = _adam(qnet, cfg.lr)
     replay = Replay(cfg.buffer_size, obs.shape[1], m)
     nstep = NStep(cfg.n_step, cfg.gamma)
     history, ep_train, ep_phys, updates, steps = [], np.zeros(cfg.n_envs), np.zeros(cfg.n_envs), 0, 0
+    measured0 = {"traffic_bytes": 0, "energy_j": 0.0}  # by earlier sessions of this run
     if resume:
         st = checkpoint.load(run.path)
         _resume_check(cfg, st["config"])
@@ -201,6 +230,12 @@ def train(cfg: DQNConfig, log=None, run_dir: Path | str | None = None, resume: b
         ep_train, ep_phys = st["ep_train"], st["ep_phys"]
         rng.bit_generator.state = st["rng"]
         gen.set_state(st["gen"])
+        measured0 = st.get("measured", measured0)
+        if st.get("aborted"):  # stopped mid-episode by a lost vehicle: start the next episode
+            env.next_episode(np.ones(cfg.n_envs, dtype=bool))
+            obs = torch.as_tensor(observe(env.xy, sc))
+            nstep.window = []
+            ep_train, ep_phys = np.zeros(cfg.n_envs), np.zeros(cfg.n_envs)
         run.rewrite_episodes(history)
     tb = None
     if run is not None:
@@ -213,65 +248,106 @@ def train(cfg: DQNConfig, log=None, run_dir: Path | str | None = None, resume: b
     select_seeds = 10**9 + cfg.seed * 1000 + np.arange(cfg.select_episodes)
     best = st.get("best") if resume else None
     next_select = (steps // cfg.select_every + 1) * cfg.select_every if cfg.select_every else None
-    while steps < cfg.total_steps:
-        eps = cfg.eps_end + (cfg.eps_start - cfg.eps_end) * max(0.0, 1 - steps / (cfg.eps_fraction * cfg.total_steps))
-        with torch.no_grad():
-            heads = qnet.greedy(obs).numpy()
-        explore = rng.random(heads.shape) < eps
-        heads = np.where(explore, rng.integers(0, 4, heads.shape), heads)
-        out = env.step(motion.encode(heads))
-        steps += cfg.n_envs
-        ep_train += out.reward
-        ep_phys += out.sum_rate
-        trunc = torch.as_tensor(out.truncated)
-        for tr in nstep.push(obs, torch.as_tensor(heads), torch.as_tensor(out.reward * scale, dtype=torch.float32),
-                             torch.as_tensor(out.final_obs), trunc):
-            replay.add(*tr)
-        obs = torch.as_tensor(out.obs)
-        if out.truncated.any():
-            history.append({"step": steps, "train_return": float(ep_train.mean()), "sum_rate_return": float(ep_phys.mean()), "epsilon": eps})
-            if run is not None:
-                run.append_episode(history[-1])
-                tb.scalars(steps, {
-                    "charts/train_return": history[-1]["train_return"],
-                    "charts/sum_rate_return": history[-1]["sum_rate_return"],
-                    "charts/epsilon": eps,
-                    **({"losses/td_loss": float(np.mean(losses))} if losses else {}),
-                })
-                losses = []
-            if log:
-                log(history[-1])
-            ep_train, ep_phys = np.zeros(cfg.n_envs), np.zeros(cfg.n_envs)
-        if replay.size >= cfg.learning_starts:
-            for _ in range(cfg.grad_steps):
-                o, h, ret, o2, disc = replay.sample(cfg.batch_size, gen)
-                with torch.no_grad():  # TD target: n-step return + discounted bootstrap
-                    y = ret + disc * target.max_value(o2, qnet if cfg.double else None)
-                loss = torch.nn.functional.smooth_l1_loss(qnet.value(o, h), y)
-                losses.append(loss.item())
-                opt.zero_grad()
-                loss.backward()
-                torch.nn.utils.clip_grad_norm_(qnet.parameters(), cfg.max_grad_norm)
-                opt.step()
-                updates += 1
-                if updates % cfg.target_every == 0:
-                    target.load_state_dict(qnet.state_dict())
-        if next_select is not None and out.truncated.any() and steps >= next_select:
-            next_select += cfg.select_every
-            score = rollout(qnet, twin_eval, select_seeds)[0]
-            if best is None or score > best["score"]:
-                best = {"score": score, "step": steps, "qnet": copy.deepcopy(qnet.state_dict())}
-        if run is not None and out.truncated.any() and steps >= next_ckpt:
-            next_ckpt = steps + cfg.checkpoint_every
-            checkpoint.save({
-                "format": "mavtwin-dqn-1", "config": asdict(cfg), "steps": steps, "updates": updates,
-                "history": history, "ep_train": ep_train, "ep_phys": ep_phys, "obs": obs,
-                "qnet": qnet.state_dict(), "target": target.state_dict(), "opt": opt.state_dict(),
-                "replay": replay.state_dict(), "nstep": nstep.window, "env": env.state(),
-                "rng": rng.bit_generator.state, "gen": gen.get_state(), "best": best,
-            }, run.path)
-    if tb is not None:
-        tb.close()
+
+    def measured() -> dict:
+        """Traffic and energy of the MAVLink vehicles over the whole run (resumes included)."""
+        return {"traffic_bytes": measured0["traffic_bytes"] + (worlds.traffic_bytes() if worlds else 0),
+                "energy_j": measured0["energy_j"] + (worlds.energy_j() if worlds else 0.0)}
+
+    def save(aborted: bool = False) -> None:
+        checkpoint.save({
+            "format": "mavtwin-dqn-1", "config": asdict(cfg), "steps": steps, "updates": updates,
+            "history": history, "ep_train": ep_train, "ep_phys": ep_phys, "obs": obs,
+            "qnet": qnet.state_dict(), "target": target.state_dict(), "opt": opt.state_dict(),
+            "replay": replay.state_dict(), "nstep": nstep.window, "env": env.state(),
+            "rng": rng.bit_generator.state, "gen": gen.get_state(), "best": best,
+            "measured": measured(), "aborted": aborted,
+        }, run.path)
+
+    def stop(exc: LinkError):
+        where = "no run directory, so no checkpoint"
+        if run is not None:
+            save(aborted=True)
+            where = f"checkpoint saved in {run.path}; bring the vehicles back and run again with --resume"
+        raise TrainingStopped(f"training stopped at step {steps}: a physical vehicle was lost ({exc}); {where}") from exc
+
+    worlds = None
+    if cfg.mavlink_worlds:
+        worlds = PhysicalWorlds(sc, cfg.mavlink_worlds, cfg.physical, vehicles, clock)
+    try:
+        if worlds is not None:
+            try:
+                worlds.home()
+            except LinkError as exc:
+                stop(exc)
+        while steps < cfg.total_steps:
+            eps = cfg.eps_end + (cfg.eps_start - cfg.eps_end) * max(0.0, 1 - steps / (cfg.eps_fraction * cfg.total_steps))
+            with torch.no_grad():
+                heads = qnet.greedy(obs).numpy()
+            explore = rng.random(heads.shape if cfg.eps_per_uav else (len(heads), 1)) < eps
+            heads = np.where(explore, rng.integers(0, 4, heads.shape), heads)
+            try:
+                out = env.step(motion.encode(heads), physical=worlds.hook if worlds else None)
+            except LinkError as exc:  # nothing of this step is recorded: the state is consistent
+                stop(exc)
+            steps += cfg.n_envs
+            ep_train += out.reward
+            ep_phys += out.sum_rate
+            trunc = torch.as_tensor(out.truncated)
+            for tr in nstep.push(obs, torch.as_tensor(heads), torch.as_tensor(out.reward * scale, dtype=torch.float32),
+                                 torch.as_tensor(out.final_obs), trunc):
+                replay.add(*tr)
+            obs = torch.as_tensor(out.obs)
+            if out.truncated.any():
+                history.append({"step": steps, "train_return": float(ep_train.mean()), "sum_rate_return": float(ep_phys.mean()),
+                                "epsilon": eps, **measured()})
+                if run is not None:
+                    run.append_episode(history[-1])
+                    tb.scalars(steps, {
+                        "charts/train_return": history[-1]["train_return"],
+                        "charts/sum_rate_return": history[-1]["sum_rate_return"],
+                        "charts/epsilon": eps,
+                        "costs/traffic_kB": history[-1]["traffic_bytes"] / 1000,
+                        "costs/energy_kJ": history[-1]["energy_j"] / 1000,
+                        **({"losses/td_loss": float(np.mean(losses))} if losses else {}),
+                    })
+                    losses = []
+                if log:
+                    log(history[-1])
+                ep_train, ep_phys = np.zeros(cfg.n_envs), np.zeros(cfg.n_envs)
+                if worlds is not None:
+                    try:
+                        worlds.home()  # the worlds auto-reset: fly the vehicles back to the hangar
+                    except LinkError as exc:
+                        stop(exc)
+            if replay.size >= cfg.learning_starts:
+                for _ in range(cfg.grad_steps):
+                    o, h, ret, o2, disc = replay.sample(cfg.batch_size, gen)
+                    with torch.no_grad():  # TD target: n-step return + discounted bootstrap
+                        y = ret + disc * target.max_value(o2, qnet if cfg.double else None)
+                    loss = torch.nn.functional.smooth_l1_loss(qnet.value(o, h), y)
+                    losses.append(loss.item())
+                    opt.zero_grad()
+                    loss.backward()
+                    torch.nn.utils.clip_grad_norm_(qnet.parameters(), cfg.max_grad_norm)
+                    opt.step()
+                    updates += 1
+                    if updates % cfg.target_every == 0:
+                        target.load_state_dict(qnet.state_dict())
+            if next_select is not None and out.truncated.any() and steps >= next_select:
+                next_select += cfg.select_every
+                score = rollout(qnet, twin_eval, select_seeds)[0]
+                if best is None or score > best["score"]:
+                    best = {"score": score, "step": steps, "qnet": copy.deepcopy(qnet.state_dict())}
+            if run is not None and out.truncated.any() and steps >= next_ckpt:
+                next_ckpt = steps + cfg.checkpoint_every
+                save()
+        final_measured = measured()
+    finally:
+        if worlds is not None:
+            worlds.close()
+        if tb is not None:
+            tb.close()
     if best is not None:
         last = rollout(qnet, twin_eval, select_seeds)[0]
         if last >= best["score"]:
@@ -283,8 +359,10 @@ def train(cfg: DQNConfig, log=None, run_dir: Path | str | None = None, resume: b
         torch.save({"qnet": qnet.state_dict(), "obs_dim": obs.shape[1], "config": asdict(cfg)}, run.path / "policy.pt")
         run.write_result({"steps": steps, "physical_return": phys, "bound_return": result.bound_return,
                           "selected_step": best["step"] if best else steps,
-                          "share_of_bound": result.share_of_bound, "seconds": result.seconds})
+                          "share_of_bound": result.share_of_bound, "seconds": result.seconds,
+                          "mavlink_worlds": cfg.mavlink_worlds, "training_traffic_bytes": final_measured["traffic_bytes"],
+                          "training_energy_j": final_measured["energy_j"]})
     return result
 
 
-__all__ = ["DQNConfig", "TrainResult", "train", "evaluate", "asdict"]
+__all__ = ["DQNConfig", "TrainResult", "TrainingStopped", "train", "evaluate", "asdict"]

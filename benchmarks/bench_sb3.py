@@ -1,0 +1,112 @@
+"""Training speed and return against Stable-Baselines3's DQN, same hyperparameters, same run.
+
+Scenario: mavtwin/scenarios/paper.toml, K = 2 physical + 2 virtual at delta = 0.8
+(per-pair noise), physical UAVs on the in-process ideal backend (no MAVLink: SB3 cannot
+batch MAVLink worlds), reward scaled by the static bound for learning. Every agent gets:
+joint 4^M head, MLP 256-256 ReLU, Adam 5e-4, Huber loss, clip 10, gamma 0.9, one-step
+targets, no double DQN, batch 256, replay 200k, learning starts 5k, one gradient step per
+64 transitions, target copy every 32k transitions, epsilon 1 -> 0.02 over 30 % on the joint
+action. The static bound (the reward scale) is computed before any timer starts.
+
+Paths:
+- ``mavtwin (matched)``: ``train(cfg)`` over ``BatchedMixedFleet``, 128 envs per call.
+- ``SB3, 1 env``: SB3's usual set-up, one ``mavtwin/MixedFleet-v0`` (backend ideal),
+  train_freq 64, gradient_steps 1. **The named baseline** of the speed ratio.
+- ``SB3, 128 envs``: a DummyVecEnv of 128 such envs, train_freq 1, gradient_steps 2.
+- ``mavtwin (tuned)``: the default preset (factored head, double DQN, n = 3, snapshot
+  selection), for the return it reaches at the same budget.
+
+Return: greedy, noiseless physical-space episode from the hangar, as a share of 50 x the
+static bound. Figures are medians over the seeds.
+
+    .venv/bin/python benchmarks/bench_sb3.py [--steps 200000] [--seeds 0,1,2]
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import time
+
+import gymnasium as gym
+import numpy as np
+import torch
+
+import mavtwin  # noqa: F401  (registers the env)
+from mavtwin.agent.dqn import DQNConfig, train
+from mavtwin.baselines import best_placement
+from mavtwin.scenario import load
+
+K, DELTA, ENVS = 2, 0.8, 128
+
+
+def matched(steps: int, seed: int) -> DQNConfig:
+    return DQNConfig(physical=K, delta=DELTA, seed=seed, total_steps=steps, n_envs=ENVS, head="joint", double=False,
+                     n_step=1, gamma=0.9, lr=5e-4, batch_size=256, buffer_size=200_000, learning_starts=5_000,
+                     grad_steps=2, target_every=500, eps_fraction=0.3, eps_per_uav=False, select_every=0)
+
+
+def sb3_env(scale: float):
+    env = gym.make("mavtwin/MixedFleet-v0", physical=K, delta=DELTA, backend="ideal")
+    return gym.wrappers.TransformReward(env, lambda r: r * scale)
+
+
+def sb3_return(model, sc) -> float:
+    env = gym.make("mavtwin/MixedFleet-v0", physical_space=True, backend="ideal")
+    obs, _ = env.reset(seed=0)
+    total, trunc = 0.0, False
+    while not trunc:
+        a, _ = model.predict(obs, deterministic=True)
+        obs, _, _, trunc, info = env.step(int(a))
+        total += info["sum_rate"]
+    return total
+
+
+def run_sb3(steps: int, seed: int, n_envs: int, scale: float, sc) -> tuple[float, float]:
+    from stable_baselines3 import DQN
+    from stable_baselines3.common.vec_env import DummyVecEnv
+
+    env = DummyVecEnv([lambda: sb3_env(scale)] * n_envs)
+    freq, grads = (64, 1) if n_envs == 1 else (1, 2 * n_envs // ENVS)
+    model = DQN("MlpPolicy", env, learning_rate=5e-4, buffer_size=200_000, learning_starts=5_000, batch_size=256,
+                gamma=0.9, train_freq=freq, gradient_steps=grads, target_update_interval=32_000, exploration_fraction=0.3,
+                exploration_initial_eps=1.0, exploration_final_eps=0.02, max_grad_norm=10,
+                policy_kwargs={"net_arch": [256, 256]}, seed=seed, device="cpu", verbose=0)
+    t0 = time.perf_counter()
+    model.learn(total_timesteps=steps)
+    return steps / (time.perf_counter() - t0), sb3_return(model, sc)
+
+
+def run_ours(cfg: DQNConfig) -> tuple[float, float]:
+    t0 = time.perf_counter()
+    r = train(cfg)
+    return cfg.total_steps / (time.perf_counter() - t0), r.physical_return
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--steps", type=int, default=200_000)
+    ap.add_argument("--seeds", default="0,1,2")
+    args = ap.parse_args()
+    sc = load("paper")
+    bound = best_placement(sc).sum_rate
+    seeds = [int(s) for s in args.seeds.split(",")]
+    print(f"scenario: paper.toml; K={K} physical + {sc.uavs.count - K} virtual, delta={DELTA}, ideal backend; "
+          f"{args.steps} transitions; seeds {seeds}")
+    rows = {"mavtwin (matched)": [], "SB3, 1 env": [], "SB3, 128 envs": [], "mavtwin (tuned)": []}
+    for seed in seeds:
+        rows["mavtwin (matched)"].append(run_ours(matched(args.steps, seed)))
+        rows["SB3, 1 env"].append(run_sb3(args.steps, seed, 1, 1.0 / bound, sc))
+        rows["SB3, 128 envs"].append(run_sb3(args.steps, seed, ENVS, 1.0 / bound, sc))
+        rows["mavtwin (tuned)"].append(run_ours(DQNConfig(physical=K, delta=DELTA, seed=seed, total_steps=args.steps, n_envs=ENVS)))
+        print(f"seed {seed}: " + "; ".join(f"{k} {v[-1][0]:.0f}/s {100 * v[-1][1] / (50 * bound):.2f} %" for k, v in rows.items()), flush=True)
+    base = statistics.median(s for s, _ in rows["SB3, 1 env"])
+    print(f"{'agent':<20}{'steps/s':>10}{'x SB3 1 env':>13}{'return % of bound':>19}")
+    for k, v in rows.items():
+        sps = statistics.median(s for s, _ in v)
+        share = statistics.median(100 * r / (50 * bound) for _, r in v)
+        print(f"{k:<20}{sps:>10.0f}{sps / base:>13.1f}{share:>19.2f}")
+
+
+if __name__ == "__main__":
+    main()

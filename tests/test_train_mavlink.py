@@ -1,0 +1,91 @@
+"""Training with the physical UAVs on MAVLink: a lost vehicle stops it with a usable
+checkpoint, a killed trainer takes its launched fleet with it, and both runs resume."""
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+
+from mavtwin.agent import checkpoint
+
+ARGS = ["--steps", "25600", "--n-envs", "64", "--physical", "2", "--noise", "0.8", "--checkpoint-every", "6400", "--seed", "3"]
+
+
+def _train(out, *extra):
+    return [sys.executable, "-m", "mavtwin", "train", *ARGS, "--out", str(out), *extra]
+
+
+def _rows(run) -> int:
+    f = run / "episodes.csv"
+    return len(f.read_text().splitlines()) - 1 if f.exists() else 0
+
+
+def _wait(cond, timeout_s: float) -> bool:
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        if cond():
+            return True
+        time.sleep(0.05)
+    return False
+
+
+def test_lost_vehicle_stops_training_with_a_checkpoint_then_resume_finishes(tmp_path, fleet_factory):
+    run = tmp_path / "lost"
+    fleet = fleet_factory(2, "--lockstep")
+    urls = ",".join(fleet.urls)
+    proc = subprocess.Popen(_train(run, "--vehicles", urls, "--clock", fleet.clock_url), stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True)
+    assert _wait(lambda: _rows(run) >= 3, 120), "training never got going"
+    fleet.proc.send_signal(signal.SIGKILL)  # the physical vehicles vanish mid-episode
+    t0 = time.monotonic()
+    _, err = proc.communicate(timeout=60)
+    assert time.monotonic() - t0 < 15  # flagged lost within the slot timeout, no hang
+    assert proc.returncode == 1
+    assert "training stopped at step" in err and "lost" in err and "--resume" in err, err
+    st = checkpoint.load(run)
+    assert st["aborted"] and st["steps"] > 0 and st["measured"]["traffic_bytes"] > 0
+    assert not (run / "result.json").exists()
+
+    fresh = fleet_factory(2, "--lockstep")
+    r = subprocess.run(_train(run, "--resume", "--vehicles", ",".join(fresh.urls), "--clock", fresh.clock_url),
+                       capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
+    res = json.loads((run / "result.json").read_text())
+    assert res["steps"] == 25600 and res["mavlink_worlds"] == 1
+    assert res["training_traffic_bytes"] > st["measured"]["traffic_bytes"]  # both sessions' traffic counted
+    steps = [int(line.split(",")[0]) for line in (run / "episodes.csv").read_text().splitlines()[1:]]
+    assert steps == sorted(set(steps)) and steps[-1] == 25600
+
+
+def _children(pid: int) -> list[int]:
+    kids = []
+    for task in os.listdir(f"/proc/{pid}/task"):
+        with open(f"/proc/{pid}/task/{task}/children") as f:
+            kids += [int(x) for x in f.read().split()]
+    return kids
+
+
+def _alive(pid: int) -> bool:
+    try:
+        with open(f"/proc/{pid}/stat") as f:
+            return f.read().split()[2] != "Z"
+    except FileNotFoundError:
+        return False
+
+
+def test_sigkilled_trainer_takes_its_fleet_along_and_resumes(tmp_path):
+    run = tmp_path / "killed"
+    proc = subprocess.Popen(_train(run), stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    assert _wait(lambda: (run / "checkpoint.pt").exists(), 120)
+    fleets = _children(proc.pid)
+    assert len(fleets) == 1  # the sim_vehicles fleet it launched for its 2 physical UAVs
+    proc.send_signal(signal.SIGKILL)
+    proc.wait()
+    assert _wait(lambda: not _alive(fleets[0]), 10), "the launched fleet outlived its trainer"
+    saved = checkpoint.load(run)["steps"]
+    r = subprocess.run(_train(run, "--resume"), capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
+    assert f"{saved}" in (run / "episodes.csv").read_text()
+    assert json.loads((run / "result.json").read_text())["steps"] == 25600
