@@ -106,7 +106,8 @@ def _train(args) -> int:
               f"eps {row['epsilon']:.2f}{sync} {time.monotonic() - t0:6.1f}s", end="", file=sys.stderr, flush=True)
 
     vehicles = args.vehicles.split(",") if args.vehicles else None
-    res = train(cfg, log=progress, run_dir=out, resume=args.resume, vehicles=vehicles, clock=args.clock)
+    res = train(cfg, log=progress, run_dir=out, resume=args.resume, vehicles=vehicles, clock=args.clock,
+                warm_start=args.warm_start)
     print(file=sys.stderr)
     print(f"run: {out}")
     print(f"physical-space return (greedy, noiseless): {res.physical_return:.0f} = {100 * res.share_of_bound:.2f} % of "
@@ -127,6 +128,42 @@ def _evaluate(args) -> int:
         print(f"physical-space evaluation of {res['run']}: {res['slots']} slots, return {res['return']:.0f}, "
               f"average sum rate R = {res['sum_rate']:.1f} bit/s/Hz per slot")
         print(res["report"])
+    return 0
+
+
+def _replay(args) -> int:
+    import json
+    from pathlib import Path
+
+    from .scenario import load
+    from .tlog.replay import format_summary, load_logs, summarise, write_outputs
+
+    paths = []
+    for p in map(Path, args.logs):
+        paths += sorted(p.glob("*.tlog")) if p.is_dir() else [p]
+    if not paths:
+        raise ValueError(f"no .tlog files in {', '.join(args.logs)}")
+    sc = load(args.scenario)
+    log = load_logs(paths)
+    summary, fl, g = summarise(log, sc)
+    if args.out:
+        summary["files"] = [str(f) for f in write_outputs(summary, fl, g, sc, Path(args.out))]
+    if args.to_transitions:
+        from .tlog.slots import save_transitions, transitions
+
+        if g is None:
+            raise ValueError("the log has no position samples: no transitions to make")
+        tr = transitions(g, sc)
+        summary["transitions"] = {"file": str(save_transitions(tr, args.to_transitions, sc)), "count": len(tr["obs"])}
+    print(json.dumps({k: v for k, v in summary.items() if k != "report"}) if args.json else format_summary(summary))
+    if "transitions" in summary and not args.json:
+        print(f"transitions: {summary['transitions']['count']} written to {summary['transitions']['file']}")
+    if args.serve:
+        from .tlog.serve import serve
+
+        print(f"serving {args.serve} at {args.speed:g}x ...", file=sys.stderr, flush=True)
+        sent = serve(log, fl, args.serve, args.speed)
+        print(f"served {sent} vehicle frames", file=sys.stderr)
     return 0
 
 
@@ -189,6 +226,7 @@ def build_parser() -> argparse.ArgumentParser:
     t.add_argument("--mavlink-worlds", type=int, default=None, metavar="W",
                    help="worlds whose K physical UAVs fly over MAVLink (default: 1, or as many as --vehicles fill)")
     t.add_argument("--ideal", action="store_true", help="no MAVLink: move the physical UAVs in-process by the ideal rule")
+    t.add_argument("--warm-start", default=None, metavar="FILE", help="put logged transitions (replay --to-transitions) in the replay buffer first")
     t.set_defaults(func=_train)
     e = sub.add_parser("evaluate", help="fly a trained run in the physical space over MAVLink and price it")
     e.add_argument("run", help="run directory")
@@ -199,6 +237,15 @@ def build_parser() -> argparse.ArgumentParser:
     r = sub.add_parser("report", help="write report.md, convergence.png and trajectory.png for a run")
     r.add_argument("run", help="run directory")
     r.set_defaults(func=_report)
+    rp = sub.add_parser("replay", help="rebuild a flight from .tlog files: trajectories, sum rate, traffic, energy, costs")
+    rp.add_argument("logs", nargs="+", metavar="LOG", help=".tlog file(s), or a folder of them (a fleet logged per vehicle)")
+    rp.add_argument("--scenario", default="paper", help="whose users and costs to price the flight with")
+    rp.add_argument("--json", action="store_true")
+    rp.add_argument("--out", default=None, metavar="DIR", help="write trajectory.csv, traffic.csv, slots.csv and PNGs here")
+    rp.add_argument("--serve", default=None, metavar="URL", help="then play the vehicle frames to udpout:HOST:PORT")
+    rp.add_argument("--speed", type=float, default=1.0, help="--serve time scale (2 = twice as fast)")
+    rp.add_argument("--to-transitions", default=None, metavar="FILE", help="write the logged slots as DQN transitions (.npz)")
+    rp.set_defaults(func=_replay)
     mj = sub.add_parser("main", help="the main job: train, evaluate over MAVLink in the physical space, report")
     mj.add_argument("--scenario", default="paper")
     mj.add_argument("--physical", type=int, default=2)
@@ -215,6 +262,9 @@ def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
         return args.func(args)
+    except KeyboardInterrupt:
+        print("mavtwin: interrupted", file=sys.stderr)
+        return 130
     except (RuntimeError, TimeoutError, OSError, ValueError, KeyError) as exc:
         print(f"mavtwin: error: {exc}", file=sys.stderr)
         return 1

@@ -21,7 +21,8 @@ lockstep fleet of K vehicles. Each slot such a UAV gets the velocity set-point t
 carry it to its ideal next position. Its position for the reward is whatever telemetry then
 says. The physical-space evaluation mode (``physical_space=True``) makes all M UAVs MAVLink
 vehicles with no noise. ``backend="ideal"`` instead moves the physical UAVs in-process by
-the ideal rule, noiselessly: what ``BatchedMixedFleet`` does, and no MAVLink.
+the ideal rule, noiselessly: what ``BatchedMixedFleet`` does, and no MAVLink. ``log_dir``
+records each vehicle link, both ways, as ``log_dir/vehicle-NN.tlog``.
 
 **Reset**: every UAV starts at the hangar; physical ones are flown back to it. ``seed``
 keys the twin's noise stream. ``reset()`` without a seed starts the next episode of the
@@ -55,6 +56,7 @@ class MixedFleetEnv(gym.Env[np.ndarray, np.int64]):
         launch: bool = False,
         physical_space: bool = False,
         backend: str = "mavlink",
+        log_dir: str | None = None,
         render_mode: str | None = None,
     ) -> None:
         self.sc = scenario if isinstance(scenario, Scenario) else load(scenario)
@@ -87,7 +89,7 @@ class MixedFleetEnv(gym.Env[np.ndarray, np.int64]):
             if len(vehicles) != k:
                 raise ValueError(f"physical={k} but {len(vehicles)} vehicle URL(s) given")
             try:
-                self.fleet = Flight(self.sc, list(vehicles), clock)
+                self.fleet = Flight(self.sc, list(vehicles), clock, log_dir=log_dir)
             except BaseException:
                 self.close()
                 raise

@@ -39,7 +39,8 @@ def evaluate_run(run: str | Path, vehicles: list[str] | None = None, clock: str 
     RunDir(run).read_config()
     q, cfg = load_policy(run)
     sc = load(cfg["scenario"])
-    env = MixedFleetEnv(sc, physical_space=True, vehicles=vehicles, clock=clock, launch=vehicles is None)
+    env = MixedFleetEnv(sc, physical_space=True, vehicles=vehicles, clock=clock, launch=vehicles is None,
+                        log_dir=str(run / "tlog" / "evaluate"))
     try:
         obs, _ = env.reset(seed=cfg["seed"])
         size = np.array([sc.area.width_m, sc.area.height_m])

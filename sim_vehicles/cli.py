@@ -78,6 +78,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--flavour", choices=sorted(FLAVOURS), default="ardupilot")
     p.add_argument("--home", type=_home, default=Home(), help="LAT,LON,ALT of home (AMSL m)")
     p.add_argument("--param", type=_param, action="append", default=[], help="NAME=VALUE override, repeatable")
+    p.add_argument("--log", default=None, metavar="DIR", help="record each vehicle's frames, both ways, as DIR/vehicle-<sysid>.tlog")
     p.add_argument("--stop-on-stdin-eof", action="store_true",
                    help="stop when standard input closes: a parent that dies (even by SIGKILL) takes the fleet with it")
     return p
@@ -111,7 +112,7 @@ def main(argv: list[str] | None = None) -> int:
         cfg = FleetConfig(
             count=args.count, host=args.host, base_port=args.base_port, outs=tuple(args.out),
             speedup=args.speedup, lockstep=args.lockstep, clock_port=args.clock_port, seed=args.seed,
-            flavour=args.flavour, home=args.home, params=tuple(args.param),
+            flavour=args.flavour, home=args.home, params=tuple(args.param), log_dir=args.log,
         )
         summary = asyncio.run(_serve(cfg, args.stop_on_stdin_eof))
     except (ValueError, OSError) as exc:

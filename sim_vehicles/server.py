@@ -13,12 +13,14 @@ import socket
 import time
 from collections import OrderedDict
 from dataclasses import dataclass, field
+from pathlib import Path
 
 from .clock import LockstepClock, RealTimeClock, parse_advance
 from .codec import FrameCodec, coalesce
 from .geo import Home
 from .mav import CMD_LOCKSTEP_ADVANCE, SIM_COMPID, SIM_SYSID, mavlink as m
 from .modes import FLAVOURS
+from .tlog import TlogWriter
 from .vehicle import COMPID, Vehicle
 
 PEER_TIMEOUT_S = 60.0
@@ -46,6 +48,8 @@ class FleetConfig:
     home: Home = field(default_factory=Home)
     params: tuple[tuple[str, float], ...] = ()
     """Parameter overrides applied to every vehicle."""
+    log_dir: str | None = None
+    """Record every vehicle's frames, both ways, to ``log_dir/vehicle-<sysid>.tlog``."""
 
     def __post_init__(self) -> None:
         if not 1 <= self.count <= 250:
@@ -99,6 +103,7 @@ class Slot:
         self.endpoint: _Endpoint | None = None
         self.sock: socket.socket | None = None
         self.peers: OrderedDict[tuple, float] = OrderedDict()
+        self.log: TlogWriter | None = None
 
 
 class Fleet:
@@ -108,6 +113,7 @@ class Fleet:
         self.cfg = cfg
         self.clock = LockstepClock() if cfg.lockstep else RealTimeClock(cfg.speedup)
         epoch = LOCKSTEP_EPOCH_US if cfg.lockstep else int(time.time() * 1e6)
+        self.epoch_us = epoch  # log timestamps are vehicle time: epoch + clock
         flavour = FLAVOURS[cfg.flavour]
         self.slots = [
             Slot(Vehicle(k, flavour=flavour, home=cfg.home, seed=cfg.seed, params=dict(cfg.params), epoch_unix_us=epoch))
@@ -128,6 +134,9 @@ class Fleet:
                     lambda s=slot: _Endpoint(lambda d, a, s=s: self._on_vehicle_datagram(s, d, a)),
                     sock=slot.sock,
                 )
+            if self.cfg.log_dir is not None:
+                for slot in self.slots:
+                    slot.log = TlogWriter(Path(self.cfg.log_dir) / f"vehicle-{slot.vehicle.sysid}.tlog")
             if self.cfg.lockstep:
                 _, self._sim_endpoint = await loop.create_datagram_endpoint(
                     lambda: _Endpoint(self._on_sim_datagram),
@@ -146,6 +155,9 @@ class Fleet:
         for ep in [s.endpoint for s in self.slots] + [self._sim_endpoint]:
             if ep is not None and ep.transport is not None:
                 ep.transport.close()
+        for slot in self.slots:
+            if slot.log is not None:
+                slot.log.close()
 
     def stop(self) -> None:
         self._stopped.set()
@@ -161,7 +173,11 @@ class Fleet:
             slot.peers.popitem(last=False)
         dests = list(dict.fromkeys([*self.cfg.outs, *slot.peers]))
         tx = slot.endpoint.transport
-        for buf in coalesce([slot.codec.encode(msg) for msg in msgs]):
+        frames = [slot.codec.encode(msg) for msg in msgs]
+        if slot.log is not None:
+            for fr in frames:
+                slot.log.write(self.epoch_us + now_us, fr)
+        for buf in coalesce(frames):
             for addr in dests:
                 tx.sendto(buf, addr)
 
@@ -177,6 +193,8 @@ class Fleet:
             slot.peers.popitem(last=False)
         now = self.clock.now_us()
         for msg in msgs:
+            if slot.log is not None:
+                slot.log.write(self.epoch_us + now, msg.get_msgbuf())
             try:
                 slot.vehicle.receive(msg, now)
             except Exception as exc:  # a client must never take the fleet down

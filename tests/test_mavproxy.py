@@ -108,3 +108,13 @@ def test_mavproxy_flies_the_fleet(fleet_factory, tmp_path):
     assert systems == {1, 2, 3}
     assert max(alts) > 4.5  # vehicle 2 climbed to the 5 m takeoff altitude
     assert (mavutil.mavlink.MAV_CMD_NAV_TAKEOFF, 0) in acks
+    # the MAVProxy-written log replays: same vehicles, the climb, no bytes skipped
+    from mavtwin.scenario import load
+    from mavtwin.tlog.read import read
+    from mavtwin.tlog.replay import summarise
+
+    replayed, _, _ = summarise(read(mp.tlog), load("paper"))
+    assert replayed["skipped"] == [] and replayed["frames"] > 100
+    by_id = {v["sysid"]: v for v in replayed["vehicles"]}
+    assert set(by_id) == {1, 2, 3} and by_id[2]["max_alt_m"] > 4.5
+    assert by_id[2]["to_vehicle"]["by_type"]["COMMAND_LONG"] >= 3  # mode, arm, takeoff from MAVProxy

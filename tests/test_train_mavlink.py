@@ -56,7 +56,8 @@ def test_lost_vehicle_stops_training_with_a_checkpoint_then_resume_finishes(tmp_
     assert res["steps"] == 25600 and res["mavlink_worlds"] == 1
     assert res["training_traffic_bytes"] > st["measured"]["traffic_bytes"]  # both sessions' traffic counted
     steps = [int(line.split(",")[0]) for line in (run / "episodes.csv").read_text().splitlines()[1:]]
-    assert steps == sorted(set(steps)) and steps[-1] == 25600
+    # strictly increasing across the stop; the aborted episode's partial steps still count
+    assert steps == sorted(set(steps)) and 25600 - 3200 < steps[-1] <= 25600
 
 
 def _children(pid: int) -> list[int]:

@@ -178,6 +178,17 @@ def _adam(qnet: QNet, lr: float) -> torch.optim.Adam:
         return torch.optim.Adam(qnet.parameters(), lr=lr)
 
 
+def _warm_start(replay: Replay, path, sc, scale: float, gamma: float) -> int:
+    from ..tlog.slots import load_transitions
+
+    tr = load_transitions(path, sc)
+    n = len(tr["obs"])
+    if n:
+        replay.add(torch.as_tensor(tr["obs"]), torch.as_tensor(tr["heads"]), torch.as_tensor(tr["reward"] * scale),
+                   torch.as_tensor(tr["next_obs"]), torch.full((n,), gamma))
+    return n
+
+
 def _resume_check(cfg: DQNConfig, saved: dict) -> None:
     """A resumed run must be the same experiment; only its length may grow."""
     for k, v in asdict(cfg).items():
@@ -190,14 +201,17 @@ class TrainingStopped(RuntimeError):
 
 
 def train(cfg: DQNConfig, log=None, run_dir: Path | str | None = None, resume: bool = False,
-          vehicles: list[str] | None = None, clock: str | None = None) -> TrainResult:
+          vehicles: list[str] | None = None, clock: str | None = None, warm_start: str | Path | None = None) -> TrainResult:
     """Train; with ``run_dir``, write config, episode CSV and atomic checkpoints there, and
     with ``resume`` continue exactly where the last checkpoint left off.
 
     With ``cfg.mavlink_worlds`` W > 0, the physical UAVs of the first W worlds fly over
     MAVLink: ``vehicles`` (W*K URLs, world-major) and ``clock`` (lockstep clock URL) name
     them, or a lockstep fleet is launched. A lost vehicle stops training with
-    ``TrainingStopped`` after a checkpoint; ``resume`` then starts the next episode."""
+    ``TrainingStopped`` after a checkpoint; ``resume`` then starts the next episode.
+
+    ``warm_start``: a transitions file (``mavtwin replay --to-transitions``) put in the
+    replay buffer before the first step, as one-step transitions (discount gamma)."""
     t0 = time.perf_counter()
     sc = load(cfg.scenario)
     m = sc.uavs.count
@@ -217,6 +231,9 @@ def train(cfg: DQNConfig, log=None, run_dir: Path | str | None = None, resume: b
     nstep = NStep(cfg.n_step, cfg.gamma)
     history, ep_train, ep_phys, updates, steps = [], np.zeros(cfg.n_envs), np.zeros(cfg.n_envs), 0, 0
     measured0 = {"traffic_bytes": 0, "energy_j": 0.0}  # by earlier sessions of this run
+    warm = 0
+    if warm_start is not None and not resume:  # a resumed buffer already holds them
+        warm = _warm_start(replay, warm_start, sc, scale, cfg.gamma)
     if resume:
         st = checkpoint.load(run.path)
         _resume_check(cfg, st["config"])
@@ -231,6 +248,7 @@ def train(cfg: DQNConfig, log=None, run_dir: Path | str | None = None, resume: b
         rng.bit_generator.state = st["rng"]
         gen.set_state(st["gen"])
         measured0 = st.get("measured", measured0)
+        warm = st.get("warm", 0)
         if st.get("aborted"):  # stopped mid-episode by a lost vehicle: start the next episode
             env.next_episode(np.ones(cfg.n_envs, dtype=bool))
             obs = torch.as_tensor(observe(env.xy, sc))
@@ -261,7 +279,7 @@ def train(cfg: DQNConfig, log=None, run_dir: Path | str | None = None, resume: b
             "qnet": qnet.state_dict(), "target": target.state_dict(), "opt": opt.state_dict(),
             "replay": replay.state_dict(), "nstep": nstep.window, "env": env.state(),
             "rng": rng.bit_generator.state, "gen": gen.get_state(), "best": best,
-            "measured": measured(), "aborted": aborted,
+            "measured": measured(), "aborted": aborted, "warm": warm,
         }, run.path)
 
     def stop(exc: LinkError):
@@ -273,7 +291,8 @@ def train(cfg: DQNConfig, log=None, run_dir: Path | str | None = None, resume: b
 
     worlds = None
     if cfg.mavlink_worlds:
-        worlds = PhysicalWorlds(sc, cfg.mavlink_worlds, cfg.physical, vehicles, clock)
+        worlds = PhysicalWorlds(sc, cfg.mavlink_worlds, cfg.physical, vehicles, clock,
+                                log_dir=run.path / "tlog" / "train" if run is not None else None)
     try:
         if worlds is not None:
             try:
@@ -360,7 +379,7 @@ def train(cfg: DQNConfig, log=None, run_dir: Path | str | None = None, resume: b
         run.write_result({"steps": steps, "physical_return": phys, "bound_return": result.bound_return,
                           "selected_step": best["step"] if best else steps,
                           "share_of_bound": result.share_of_bound, "seconds": result.seconds,
-                          "mavlink_worlds": cfg.mavlink_worlds, "training_traffic_bytes": final_measured["traffic_bytes"],
+                          "mavlink_worlds": cfg.mavlink_worlds, "warm_start_transitions": warm, "training_traffic_bytes": final_measured["traffic_bytes"],
                           "training_energy_j": final_measured["energy_j"]})
     return result
 

@@ -13,6 +13,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 from enum import Enum
+from typing import Callable
 
 from sim_vehicles.codec import FrameCodec
 from sim_vehicles.mav import mavlink as m
@@ -98,16 +99,23 @@ class VehicleSession:
         self._requested: dict[int, float] = {}
         self.arm_attempts = 0
         self._fallback = False
+        self.on_frame: Callable[[bool, float, bytes], None] | None = None
+        """Called with (outbound, now, raw frame) for every frame either way: the tlog hook."""
 
     # -- sans-IO surface -----------------------------------------------------------------
     def receive_datagram(self, data: bytes, now: float, stream: bool = False) -> None:
         self.traffic.datagram_in(len(data))
         for msg in self.codec.decode(data, stream=stream):
+            if self.on_frame is not None:
+                self.on_frame(False, now, msg.get_msgbuf())
             self._receive(msg, now)
 
     def datagrams_to_send(self, now: float) -> list[bytes]:
         self._timers(now)
         out, self._out = self._out, []
+        if self.on_frame is not None:
+            for buf in out:
+                self.on_frame(True, now, buf)
         return out
 
     def lost(self, now: float) -> bool:

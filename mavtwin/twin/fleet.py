@@ -15,8 +15,10 @@ import asyncio
 import math
 import threading
 import time
+from pathlib import Path
 
 from sim_vehicles.mav import mavlink as m
+from sim_vehicles.tlog import TlogWriter
 
 from ..link.lockstep import LockstepClock
 from ..link.session import LinkError, Phase, SessionConfig, VehicleSession
@@ -44,7 +46,12 @@ class PhysicalFleet:
         cfg: SessionConfig = SessionConfig(),
         tau_s: float = 1.0,
         slot_timeout_s: float = 3.0,
+        log_dir: str | Path | None = None,
+        log_prefix: str = "vehicle",
     ) -> None:
+        """``log_dir``: record each vehicle link, both ways, as ``log_dir/<log_prefix>-NN.tlog``
+        (NN = 1-based position in ``urls``). Timestamps are the wall clock at start plus the
+        session clock, so a lockstep log carries vehicle time."""
         if not urls:
             raise ValueError("a physical fleet needs at least one vehicle URL")
         for u in urls + ([clock_url] if clock_url else []):
@@ -55,6 +62,13 @@ class PhysicalFleet:
         self.lockstep = clock_url is not None
         self.clock = LockstepClock() if self.lockstep else None
         self.sessions = [VehicleSession(cfg, name=f"vehicle at {u}") for u in urls]
+        self.logs: list[TlogWriter] = []
+        if log_dir is not None:
+            epoch_us = int(time.time() * 1e6) - int(self.now() * 1e6)
+            for k, s in enumerate(self.sessions, 1):
+                w = TlogWriter(Path(log_dir) / f"{log_prefix}-{k:02d}.tlog")
+                s.on_frame = lambda out, now, buf, w=w: w.write(epoch_us + int(now * 1e6), buf)
+                self.logs.append(w)
         self._loop = asyncio.new_event_loop()
         self._thread: threading.Thread | None = None
         if not self.lockstep or _loop_running_here():
@@ -267,3 +281,5 @@ class PhysicalFleet:
             else:
                 self._loop.run_until_complete(asyncio.sleep(0))  # let closed transports finish
                 self._loop.close()
+            for w in self.logs:
+                w.close()

@@ -33,9 +33,10 @@ def session_config(sc: Scenario, lockstep: bool) -> SessionConfig:
 class Flight:
     """``Flight(sc, urls, clock)``: bring the vehicles up, then ``fly(intended_xy)`` per slot."""
 
-    def __init__(self, sc: Scenario, urls: list[str], clock: str | None = None) -> None:
+    def __init__(self, sc: Scenario, urls: list[str], clock: str | None = None, log_dir=None, log_prefix: str = "vehicle") -> None:
         self.sc = sc
-        self.fleet = PhysicalFleet(list(urls), clock, session_config(sc, clock is not None), tau_s=sc.episode.tau_s)
+        self.fleet = PhysicalFleet(list(urls), clock, session_config(sc, clock is not None), tau_s=sc.episode.tau_s,
+                                   log_dir=log_dir, log_prefix=log_prefix)
         try:
             self.fleet.bring_up()
         except BaseException:

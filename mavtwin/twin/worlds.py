@@ -16,7 +16,8 @@ from .flight import Flight
 
 
 class PhysicalWorlds:
-    def __init__(self, sc: Scenario, worlds: int, k: int, vehicles: list[str] | None = None, clock: str | None = None) -> None:
+    def __init__(self, sc: Scenario, worlds: int, k: int, vehicles: list[str] | None = None, clock: str | None = None,
+                 log_dir=None) -> None:
         if worlds < 1 or k < 1:
             raise ValueError(f"MAVLink worlds need worlds >= 1 and K >= 1, got worlds={worlds}, K={k}")
         self.worlds, self.k = worlds, k
@@ -29,7 +30,7 @@ class PhysicalWorlds:
         if len(vehicles) != worlds * k:
             raise ValueError(f"{worlds} MAVLink world(s) x K={k} need {worlds * k} vehicle URL(s), got {len(vehicles)}")
         try:
-            self.flight = Flight(sc, list(vehicles), clock)
+            self.flight = Flight(sc, list(vehicles), clock, log_dir=log_dir)
         except BaseException:
             self._stop_process()
             raise

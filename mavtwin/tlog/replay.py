@@ -1,0 +1,131 @@
+"""``mavtwin replay``: one or more .tlog files -> trajectories, legs, per-slot sum rate,
+traffic by type and direction, energy, the cost report; CSV and PNGs on request."""
+
+from __future__ import annotations
+
+import csv
+from pathlib import Path
+
+import numpy as np
+
+from .. import costs
+from ..scenario import Scenario
+from .flight import Flight, legs, rebuild
+from .read import Frame, Tlog, parse, read
+from .slots import SlotGrid, grid
+
+
+def load_logs(paths: list[str | Path]) -> Tlog:
+    """One log, or several (a fleet recorded per vehicle) read as one, in time order."""
+    logs = [read(p) for p in paths]
+    if len(logs) == 1:
+        return logs[0]
+    merged = Tlog(",".join(lg.path for lg in logs), sum(lg.size for lg in logs))
+    merged.frames = sorted((Frame(f.offset, f.t_us, f.raw, i) for i, lg in enumerate(logs) for f in lg.frames), key=lambda f: f.t_us)
+    merged.skipped = [s for lg in logs for s in lg.skipped]
+    return merged
+
+
+def summarise(log: Tlog, sc: Scenario) -> tuple[dict, Flight, SlotGrid | None]:
+    fl = rebuild(log)
+    g = grid(fl, sc)
+    vehicles = []
+    for v in fl.vehicles.values():
+        vehicles.append({
+            "sysid": v.sysid, "position_samples": len(v.pos), "path_m": v.path_m(), "energy_j": v.energy_j(),
+            "max_alt_m": float(max((-r[4] for r in v.pos), default=0.0)), "legs": legs(v),
+            "from_vehicle": v.from_vehicle.as_dict(), "to_vehicle": v.to_vehicle.as_dict(),
+        })
+    traffic = sum(v["from_vehicle"]["bytes"] + v["to_vehicle"]["bytes"] for v in vehicles) + fl.broadcast.bytes
+    energy = sum(v["energy_j"] for v in vehicles)
+    r = float(g.sum_rate.mean()) if g is not None and len(g.sum_rate) else 0.0
+    rep = costs.report(sc.costs, r, len(vehicles), sc.twin.delta, traffic_bytes=traffic, energy_j=energy)
+    out = {
+        "log": log.path, "bytes": log.size, "frames": len(log.frames), "duration_s": fl.duration_s,
+        "skipped": [{"offset": s.offset, "length": s.length, "reason": s.reason} for s in log.skipped],
+        "types": dict(fl.types), "vehicles": vehicles, "broadcast": fl.broadcast.as_dict(),
+        "slots": 0 if g is None else len(g.sum_rate), "sum_rate_mean": r,
+        "costs": rep.as_dict(), "report": rep.format(),
+    }
+    return out, fl, g
+
+
+def format_summary(s: dict) -> str:
+    lines = [f"{s['log']}: {s['frames']} frames, {s['bytes']} bytes, {s['duration_s']:.1f} s of log time, "
+             f"{len(s['types'])} message types"]
+    for sk in s["skipped"][:20]:
+        lines.append(f"  skipped {sk['length']} bytes at offset {sk['offset']}: {sk['reason']}")
+    if len(s["skipped"]) > 20:
+        lines.append(f"  ... and {len(s['skipped']) - 20} more skipped ranges")
+    for v in s["vehicles"]:
+        fv, tv = v["from_vehicle"], v["to_vehicle"]
+        lines.append(f"vehicle {v['sysid']}: {v['position_samples']} positions, path {v['path_m']:.1f} m, "
+                     f"max alt {v['max_alt_m']:.1f} m, energy {v['energy_j'] / 1000:.2f} kJ; "
+                     f"vehicle->ground {fv['msgs']} msgs {fv['bytes']} B, ground->vehicle {tv['msgs']} msgs {tv['bytes']} B")
+        for k, lg in enumerate(v["legs"], 1):
+            lines.append(f"  leg {k}: heading {lg['heading_deg']:5.1f} deg at {lg['speed_mps']:.1f} m/s, "
+                         f"{lg['length_m']:.1f} m in {lg['duration_s']:.1f} s, alt {lg['alt_m']:.1f} m")
+    top = sorted(s["types"].items(), key=lambda kv: -kv[1])[:10]
+    lines.append("top types: " + ", ".join(f"{k} {n}" for k, n in top))
+    lines.append(f"{s['slots']} slots on the scenario's grid, mean sum rate {s['sum_rate_mean']:.1f} bit/s/Hz")
+    return "\n".join(lines + [s["report"]])
+
+
+def write_outputs(s: dict, fl: Flight, g: SlotGrid | None, sc: Scenario, out: Path) -> list[Path]:
+    out.mkdir(parents=True, exist_ok=True)
+    files = [out / "trajectory.csv", out / "traffic.csv", out / "slots.csv"]
+    with files[0].open("w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(["sysid", "log_time_s", "time_boot_ms", "north_m", "east_m", "down_m"])
+        for v in fl.vehicles.values():
+            w.writerows([v.sysid, round(t - fl.t0, 6), b, n, e, d] for t, b, n, e, d in v.pos)
+    with files[1].open("w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(["sysid", "direction", "type", "msgs", "bytes"])
+        for v in s["vehicles"]:
+            for direction in ("from_vehicle", "to_vehicle"):
+                d = v[direction]
+                w.writerows([v["sysid"], direction, k, n, d["bytes_by_type"][k]] for k, n in sorted(d["by_type"].items()))
+    with files[2].open("w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(["slot", "vehicle_time_s", "sum_rate"])
+        if g is not None:
+            w.writerows([k, round(g.t_s[k + 1], 3), r] for k, r in enumerate(g.sum_rate))
+    files += _plots(fl, g, sc, out)
+    return files
+
+
+def _plots(fl: Flight, g: SlotGrid | None, sc: Scenario, out: Path) -> list[Path]:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    hangar = np.asarray(sc.uavs.hangar_xy_m, dtype=float)
+    users = sc.user_xy()
+    fig, ax = plt.subplots(figsize=(5.5, 5.5))
+    ax.scatter(users[:, 0], users[:, 1], s=10, c="0.6", label="users")
+    for v in fl.vehicles.values():
+        p = np.array([(r[3], r[2]) for r in v.pos]).reshape(-1, 2) + hangar
+        ax.plot(p[:, 0], p[:, 1], lw=1, label=f"vehicle {v.sysid}")
+    ax.set_aspect("equal")
+    ax.set_xlabel("east (m)")
+    ax.set_ylabel("north (m)")
+    ax.legend(fontsize=7, loc="upper left")
+    ax.set_title("Logged trajectories over the user map (home = hangar)")
+    fig.tight_layout()
+    fig.savefig(out / "trajectories.png", dpi=120)
+    plt.close(fig)
+    fig, ax = plt.subplots(figsize=(7, 3.5))
+    if g is not None and len(g.sum_rate):
+        ax.plot(g.t_s[1:] - g.t_s[0], g.sum_rate, lw=1)
+    ax.set_xlabel("vehicle time since the first set-point (s)")
+    ax.set_ylabel("sum rate (bit/s/Hz)")
+    ax.set_title(f"Per-slot sum rate of the logged positions ({sc.name} users)")
+    fig.tight_layout()
+    fig.savefig(out / "sum_rate.png", dpi=120)
+    plt.close(fig)
+    return [out / "trajectories.png", out / "sum_rate.png"]
+
+
+__all__ = ["load_logs", "summarise", "format_summary", "write_outputs", "parse"]

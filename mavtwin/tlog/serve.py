@@ -1,0 +1,40 @@
+"""Play a log's vehicle-side frames back over UDP with their original timing / speed, so a
+ground station (MAVProxy, MAVSDK, QGC, pymavlink) watches a past flight as if live.
+
+Only frames from vehicles are sent, one per datagram; what the ground side said is not
+replayed, and nothing that arrives is answered: a served log is a recording.
+"""
+
+from __future__ import annotations
+
+import math
+import socket
+import time
+
+from ..link.urls import parse
+from .flight import Flight
+from .read import Tlog
+
+
+def serve(log: Tlog, fl: Flight, url: str, speed: float = 1.0, sleep=time.sleep, clock=time.monotonic) -> int:
+    """Send to ``udpout:HOST:PORT`` (where the ground station listens); returns frames sent."""
+    if not (speed > 0 and math.isfinite(speed)):
+        raise ValueError(f"--speed must be a positive number, got {speed}")
+    u = parse(url)
+    if u.kind != "udpout":
+        raise ValueError(f"--serve wants udpout:HOST:PORT (where the ground station listens), got {url!r}")
+    frames = [f for f in log.frames if f.src[0] in fl.vehicles]
+    if not frames:
+        return 0
+    sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    try:
+        t0, start = frames[0].t_us, clock()
+        for f in frames:
+            due = start + (f.t_us - t0) / 1e6 / speed
+            wait = due - clock()
+            if wait > 0:
+                sleep(wait)
+            sock.sendto(f.raw, (u.host, u.port))
+    finally:
+        sock.close()
+    return len(frames)

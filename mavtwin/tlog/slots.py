@@ -1,0 +1,115 @@
+"""A logged flight on the scenario's slot grid: positions, per-slot sum rate, transitions.
+
+Slots run on the vehicles' own clock (time_boot_ms), so a SITL log recorded at speedup S
+still gives slots of tau vehicle seconds. Each vehicle's clock is mapped to log time by a
+least-squares line over its position samples; the grid is vehicle 1's clock, starting at
+the first velocity set-point sent to any vehicle (or its first position sample) and ending
+where the first vehicle's samples end. A vehicle's NED position is placed in the
+scenario's plane as the hangar plus (east, north): its home is the hangar.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from .. import channel
+from ..batched_env import observe
+from ..scenario import Scenario
+from .flight import Flight
+
+HEADINGS = np.array([[0.0, 1.0], [1.0, 0.0], [0.0, -1.0], [-1.0, 0.0]])  # N, E, S, W in (x east, y north)
+
+
+@dataclass
+class SlotGrid:
+    t_s: np.ndarray
+    """(S+1,) slot boundaries, vehicle 1's clock, s."""
+    xy: np.ndarray
+    """(S+1, V, 2) positions at the boundaries in the scenario plane, m."""
+    alt_m: np.ndarray
+    """(S+1, V) heights above home."""
+    sum_rate: np.ndarray
+    """(S,) noiseless sum rate at each slot's end, bit/s/Hz."""
+
+
+def _clock_fit(pos: list) -> tuple[float, float]:
+    """log_t = a + b * boot_s for one vehicle."""
+    p = np.array([(r[1] / 1000.0, r[0]) for r in pos])
+    if len(p) < 2 or np.ptp(p[:, 0]) == 0:
+        return (p[0, 1] - p[0, 0], 1.0) if len(p) else (0.0, 1.0)
+    b, a = np.polyfit(p[:, 0], p[:, 1], 1)
+    return float(a), float(b)
+
+
+def grid(fl: Flight, sc: Scenario) -> SlotGrid | None:
+    """None when no vehicle has position samples."""
+    vs = [v for v in fl.vehicles.values() if len(v.pos) >= 2]
+    if not vs:
+        return None
+    fits = [_clock_fit(v.pos) for v in vs]
+    a1, b1 = fits[0]
+    to_ref = lambda t: (t - a1) / b1  # log time -> vehicle 1's boot seconds
+    sps = [sp[0] for v in vs for sp in v.setpoints]
+    start = to_ref(min(sps)) if sps else vs[0].pos[0][1] / 1000.0
+    ends = [to_ref(a + b * v.pos[-1][1] / 1000.0) for v, (a, b) in zip(vs, fits)]
+    tau = sc.episode.tau_s
+    n = int(np.floor((min(ends) - start) / tau + 1e-9))
+    t = start + tau * np.arange(max(n, 0) + 1)
+    hangar = np.asarray(sc.uavs.hangar_xy_m, dtype=float)
+    xy = np.zeros((len(t), len(vs), 2))
+    alt = np.zeros((len(t), len(vs)))
+    for j, (v, (a, b)) in enumerate(zip(vs, fits)):
+        boot = ((a1 + b1 * t) - a) / b * 1000.0  # each boundary on vehicle j's own clock, ms
+        p = np.array([r[1:] for r in v.pos], dtype=float)
+        n_, e_, d_ = (np.interp(boot, p[:, 0], p[:, k]) for k in (1, 2, 3))
+        xy[:, j] = hangar + np.stack([e_, n_], axis=-1)
+        alt[:, j] = -d_
+    users = sc.user_xy()
+    rates = channel.sum_rate_noiseless(xy[1:], users, sc.uavs.height_m, sc.channel).reshape(-1)
+    return SlotGrid(t, xy, alt, rates)
+
+
+def transitions(g: SlotGrid, sc: Scenario) -> dict[str, np.ndarray]:
+    """DQN transitions from the grid: obs, heads (N,E,S,W = 0..3 nearest each UAV's move),
+    raw reward (the slot's noiseless sum rate), next obs. Slots where any UAV moved less
+    than half a step (hover, take-off, landing) are left out: the agent has no such action."""
+    if g.xy.shape[1] != sc.uavs.count:
+        raise ValueError(f"the log has {g.xy.shape[1]} vehicle(s) with positions; scenario {sc.name!r} has "
+                         f"{sc.uavs.count} UAVs: transitions need one vehicle per UAV")
+    d = g.xy[1:] - g.xy[:-1]  # (S, V, 2)
+    keep = (np.linalg.norm(d, axis=-1) >= 0.5 * sc.step_m).all(axis=1)
+    heads = np.argmax(d @ HEADINGS.T, axis=-1)
+    return {"obs": observe(g.xy[:-1][keep], sc), "heads": heads[keep].astype(np.int64),
+            "reward": g.sum_rate[keep].astype(np.float32), "next_obs": observe(g.xy[1:][keep], sc)}
+
+
+def save_transitions(tr: dict[str, np.ndarray], path: str | Path, sc: Scenario) -> Path:
+    """An .npz of the transitions, with the scenario they were computed for."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with path.open("wb") as f:
+        np.savez(f, scenario=np.array(sc.name), **tr)
+    return path
+
+
+def load_transitions(path: str | Path, sc: Scenario) -> dict[str, np.ndarray]:
+    """Read and check a transitions file for scenario ``sc``; errors name what is wrong."""
+    try:
+        with np.load(path, allow_pickle=False) as z:
+            tr = {k: z[k] for k in ("obs", "heads", "reward", "next_obs")}
+            name = str(z["scenario"]) if "scenario" in z else None
+    except (OSError, ValueError, KeyError) as exc:
+        raise ValueError(f"{path} is not a mavtwin transitions file (from 'mavtwin replay --to-transitions'): {exc}") from None
+    m, n = sc.uavs.count, len(tr["obs"])
+    shapes = {"obs": (n, 2 * m), "heads": (n, m), "reward": (n,), "next_obs": (n, 2 * m)}
+    for k, want in shapes.items():
+        if tr[k].shape != want:
+            raise ValueError(f"{path}: {k} has shape {tr[k].shape}, scenario {sc.name!r} wants {want}")
+    if name is not None and name != sc.name:
+        raise ValueError(f"{path} was made for scenario {name!r}, not {sc.name!r}")
+    if n and not (((tr["heads"] >= 0) & (tr["heads"] < 4)).all() and np.isfinite(tr["reward"]).all()):
+        raise ValueError(f"{path}: headings must be 0..3 and rewards finite")
+    return tr

@@ -1,0 +1,171 @@
+"""Telemetry logs: the twin and the fleet record .tlog, replay rebuilds the flight exactly,
+independent parsers agree, a served log is seen live, and damaged logs lose only what is
+damaged."""
+
+import collections
+import json
+import os
+import subprocess
+import sys
+import threading
+from pathlib import Path
+
+import numpy as np
+import pytest
+from conftest import HOST, free_port
+
+from mavtwin.scenario import load
+from mavtwin.tlog.flight import legs, rebuild
+from mavtwin.tlog.read import TlogError, parse, read
+from mavtwin.tlog.replay import load_logs, summarise
+from mavtwin.tlog.serve import serve
+from mavtwin.twin.flight import Flight
+
+os.environ.setdefault("MAVLINK20", "1")
+from pymavlink import mavutil  # noqa: E402
+
+FIXTURE = Path(__file__).resolve().parents[2] / "shared" / "fixtures" / "arducopter-sitl-guided-square.tlog"
+if not FIXTURE.exists():  # a checkout with shared/ inside it
+    FIXTURE = Path(__file__).resolve().parents[1] / "shared" / "fixtures" / "arducopter-sitl-guided-square.tlog"
+needs_fixture = pytest.mark.skipif(not FIXTURE.exists(), reason="shared/fixtures not present")
+SC = load("paper")
+
+
+@pytest.fixture(scope="module")
+def recorded(tmp_path_factory):
+    """Two lockstep vehicles flown 30 slots by the twin, both sides logging."""
+    from mavtwin.fleet_process import FleetProcess
+
+    d = tmp_path_factory.mktemp("rec")
+    proc = FleetProcess(2, "--lockstep", "--log", str(d / "sim"))
+    fl = Flight(SC, proc.urls, proc.clock_url, log_dir=d / "twin")
+    samples = [[], []]
+    try:
+        fl.home()
+        for k in range(30):
+            fl.fly(fl.xy() + np.array([[8.0, 0.0], [0.0, 8.0]]) * (1 if k < 15 else -1))
+            for j, mir in enumerate(fl.fleet.mirrors):
+                samples[j].append((mir.position_ms, *mir.ned))
+        traffic = [s.traffic for s in fl.fleet.sessions]
+    finally:
+        fl.close(land=False)
+        proc.stop()
+    return d, traffic, samples
+
+
+def test_record_then_replay_reproduces_trajectory_and_traffic_exactly(recorded):
+    d, traffic, samples = recorded
+    s, flight, _ = summarise(load_logs(sorted((d / "twin").glob("*.tlog"))), SC)
+    assert s["skipped"] == [] and [v["sysid"] for v in s["vehicles"]] == [1, 2]
+    for v, tr, mine in zip(flight.vehicles.values(), traffic, samples):
+        assert v.from_vehicle.by_type == tr.by_type_in and v.to_vehicle.by_type == tr.by_type_out
+        assert v.from_vehicle.bytes_by_type == tr.bytes_by_type_in and v.to_vehicle.bytes_by_type == tr.bytes_by_type_out
+        assert (v.from_vehicle.msgs, v.from_vehicle.bytes, v.to_vehicle.msgs, v.to_vehicle.bytes) == (
+            tr.msgs_in, tr.bytes_in, tr.msgs_out, tr.bytes_out)
+        logged = {(b, n, e, dd) for _, b, n, e, dd in v.pos}
+        assert set(mine) <= logged  # every position the mirror held is in the log, bit for bit
+    # the vehicle side's own log saw the same conversation from the other end
+    sim, _, _ = summarise(load_logs(sorted((d / "sim").glob("*.tlog"))), SC)
+    for a, b in zip(sim["vehicles"], s["vehicles"]):
+        assert a["from_vehicle"]["by_type"] == b["from_vehicle"]["by_type"]
+        assert a["to_vehicle"]["by_type"] == b["to_vehicle"]["by_type"]
+
+
+def test_independent_parsers_count_what_the_twin_counted(recorded):
+    d, traffic, _ = recorded
+    log = d / "twin" / "vehicle-01.tlog"
+    want = traffic[0].by_type_in + traffic[0].by_type_out
+    dump = subprocess.run([str(Path(sys.executable).parent / "mavlogdump.py"), "--format", "json", str(log)],
+                          capture_output=True, text=True, timeout=120)
+    assert dump.returncode == 0, dump.stderr
+    assert collections.Counter(json.loads(line)["meta"]["type"] for line in dump.stdout.splitlines()) == want
+    fast = pytest.importorskip("fasttlogparser")
+    msgs, ids = fast.parseTLog(str(log))
+    assert {k: len(next(iter(v.values()))) for k, v in msgs.items()} == dict(want)
+    assert set(ids) == {1, 255}
+
+
+@needs_fixture
+def test_the_real_arducopter_log_replays_its_square():
+    s, flight, g = summarise(read(FIXTURE), SC)
+    assert s["frames"] == 17571 and len(s["types"]) == 39 and s["skipped"] == []
+    assert {k: s["types"][k] for k in ("PARAM_VALUE", "GLOBAL_POSITION_INT", "LOCAL_POSITION_NED", "HEARTBEAT",
+                                        "SET_POSITION_TARGET_LOCAL_NED", "COMMAND_LONG", "COMMAND_ACK", "STATUSTEXT")} == {
+        "PARAM_VALUE": 1383, "GLOBAL_POSITION_INT": 935, "LOCAL_POSITION_NED": 620, "HEARTBEAT": 179,
+        "SET_POSITION_TARGET_LOCAL_NED": 117, "COMMAND_LONG": 11, "COMMAND_ACK": 11, "STATUSTEXT": 30}
+    (v,) = s["vehicles"]
+    assert v["sysid"] == 1 and v["from_vehicle"]["msgs"] + v["to_vehicle"]["msgs"] == 17571
+    assert v["to_vehicle"]["by_type"]["SET_POSITION_TARGET_LOCAL_NED"] == 117
+    sq = legs(flight.vehicles[1])
+    assert [round(x["heading_deg"]) for x in sq] == [0, 90, 180, 270]
+    assert all(95 < x["length_m"] < 115 and 4.5 < x["alt_m"] < 5.5 and 13 < x["duration_s"] < 17 for x in sq)
+    assert g is not None and 1600 < s["sum_rate_mean"] < 2112
+
+
+@needs_fixture
+def test_a_served_log_is_seen_live_by_pymavlink():
+    port = free_port()
+    gcs = mavutil.mavlink_connection(f"udpin:{HOST}:{port}", dialect="ardupilotmega")
+    log = read(FIXTURE)
+    flight = rebuild(log)
+    sent = []
+    t = threading.Thread(target=lambda: sent.append(serve(log, flight, f"udpout:{HOST}:{port}", speed=5.0)))
+    t.start()
+    got = collections.Counter()
+    try:
+        while t.is_alive() or got.total() < 17410:
+            msg = gcs.recv_match(blocking=True, timeout=1.0)
+            if msg is None:
+                break
+            got[msg.get_type()] += 1
+    finally:
+        t.join()
+        gcs.close()
+    assert sent == [17410]  # the vehicle side only
+    assert got == flight.vehicles[1].from_vehicle.by_type  # every vehicle frame, by type: loopback loses none
+
+
+@needs_fixture
+def test_damaged_logs_lose_only_the_damage():
+    data = FIXTURE.read_bytes()
+    whole = parse(data)
+    offs = [f.offset for f in whole.frames]
+    # truncated mid-frame
+    cut = offs[1000] + 20
+    t = parse(data[:cut])
+    assert len(t.frames) == 1000 and t.skipped[-1].offset == offs[1000] and t.skipped[-1].reason == "truncated frame"
+    # garbage between records: every frame survives, each insertion is reported where it is
+    g = bytearray()
+    junk = bytes(range(256)) * 2
+    marks = []
+    for i, f in enumerate(whole.frames):
+        if i in (10, 500, 9000):
+            marks.append(len(g))
+            g += junk
+        g += data[f.offset : f.offset + 8 + len(f.raw)]
+    gl = parse(bytes(g))
+    assert len(gl.frames) == len(whole.frames)
+    assert [s.offset for s in gl.skipped] == marks and all(s.length == len(junk) for s in gl.skipped)
+    # bit flips inside frames: those frames, and only those, are lost
+    c = bytearray(data)
+    hit = [100, 2000, 15000]
+    for i in hit:
+        c[offs[i] + 8 + 6] ^= 0xFF
+    cl = parse(bytes(c))
+    assert len(cl.frames) == len(whole.frames) - len(hit)
+    assert [s.offset for s in cl.skipped] == [offs[i] for i in hit]
+
+
+def test_not_a_tlog_and_empty_logs(tmp_path):
+    bad = tmp_path / "notes.tlog"
+    bad.write_text("this is not a telemetry log\n" * 100)
+    with pytest.raises(TlogError, match="not a telemetry log"):
+        read(bad)
+    r = subprocess.run([sys.executable, "-m", "mavtwin", "replay", str(bad)], capture_output=True, text=True, timeout=60)
+    assert r.returncode == 1 and "not a telemetry log" in r.stderr
+    empty = tmp_path / "empty.tlog"
+    empty.write_bytes(b"")
+    r = subprocess.run([sys.executable, "-m", "mavtwin", "replay", str(empty), "--json"], capture_output=True, text=True, timeout=60)
+    assert r.returncode == 0, r.stderr
+    out = json.loads(r.stdout)
+    assert out["frames"] == 0 and out["vehicles"] == [] and out["slots"] == 0
