@@ -38,7 +38,7 @@ class BatchedStep:
 def observe(xy: np.ndarray, sc: Scenario) -> np.ndarray:
     """Normalised UAV positions in [0, 1], flattened to (..., 2M), float32."""
     size = np.array([sc.area.width_m, sc.area.height_m])
-    return (xy / size).reshape(*xy.shape[:-2], -1).astype(np.float32)
+    return (xy / size).reshape(*xy.shape[:-2], xy.shape[-2] * xy.shape[-1]).astype(np.float32)
 
 
 class BatchedMixedFleet:

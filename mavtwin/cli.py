@@ -167,6 +167,45 @@ def _replay(args) -> int:
     return 0
 
 
+def _reproduce(args) -> int:
+    from .experiments.reproduce import reproduce
+
+    if args.workers is not None and args.workers < 1:
+        raise ValueError(f"--workers must be >= 1, got {args.workers}")
+    path = reproduce(args.out, quick=args.quick, workers=args.workers, ray_address=args.ray, scenario=args.scenario,
+                     log=lambda s: print(s, file=sys.stderr, flush=True))
+    print(f"summary: {path}")
+    return 0
+
+
+def _plan(args) -> int:
+    import json
+    from dataclasses import replace
+    from pathlib import Path
+
+    from .planner.load import load_planner
+    from .planner.oracle import grid_best
+    from .planner.utility import Weights, utility
+    from .scenario import load
+
+    sc = load(args.scenario)
+    sur, g, mc = load_planner(Path(args.fit))
+    w = replace(Weights.of(sc.costs), **{k: v for k, v in vars(args).items() if k in Weights.__dataclass_fields__ and v is not None})
+    k, d, k_relaxed = g.choose(w)
+    u_g = float(utility(w.array(), sur.predict(k, d), k, d, mc, sur.m))
+    best = grid_best(sur, w, mc)
+    out = {"weights": vars(w), "g": {"k": k, "k_relaxed": k_relaxed, "delta": d, "utility": u_g, "performance": float(sur.predict(k, d))},
+           "oracle": best, "fit": str(args.fit)}
+    if args.json:
+        print(json.dumps(out))
+        return 0
+    print(f"weights: " + ", ".join(f"{n}={v:g}" for n, v in vars(w).items()))
+    print(f"G's choice:     K = {k} (relaxed {k_relaxed:.2f}), delta = {d:.3f};  predicted R {out['g']['performance']:.1f}, U = {u_g:.2f}")
+    print(f"oracle (grid):  K = {best['k']}, delta = {best['delta']:.3f};  predicted R {best['performance']:.1f}, U = {best['utility']:.2f}")
+    print(f"G's shortfall from the oracle: {best['utility'] - u_g:.2f}")
+    return 0
+
+
 def _report(args) -> int:
     from .report import write_report
 
@@ -246,6 +285,20 @@ def build_parser() -> argparse.ArgumentParser:
     rp.add_argument("--speed", type=float, default=1.0, help="--serve time scale (2 = twice as fast)")
     rp.add_argument("--to-transitions", default=None, metavar="FILE", help="write the logged slots as DQN transitions (.npz)")
     rp.set_defaults(func=_replay)
+    rr = sub.add_parser("reproduce", help="run the paper's five experiments: figures 2-6, CSVs, surrogate, G, summary.md")
+    rr.add_argument("--quick", action="store_true", help="a small budget that fits CI (a few minutes)")
+    rr.add_argument("--out", default="runs/reproduce")
+    rr.add_argument("--scenario", default="paper")
+    rr.add_argument("--workers", type=int, default=None, help="local process pool size (default: the cores)")
+    rr.add_argument("--ray", default=None, metavar="ADDRESS", help="run the sweep on this Ray cluster instead")
+    rr.set_defaults(func=_reproduce)
+    pl = sub.add_parser("plan", help="G's choice of (K, delta) for cost weights, beside the oracle's grid search")
+    pl.add_argument("--fit", default="runs/reproduce", help="a reproduce output folder (surrogate.json, g.pt)")
+    pl.add_argument("--scenario", default="paper", help="whose weights are the defaults")
+    for name in ("eta", "alpha", "beta", "zeta", "per-kbyte", "per-kjoule"):
+        pl.add_argument(f"--{name}", type=float, default=None, dest=name.replace("-", "_"))
+    pl.add_argument("--json", action="store_true")
+    pl.set_defaults(func=_plan)
     mj = sub.add_parser("main", help="the main job: train, evaluate over MAVLink in the physical space, report")
     mj.add_argument("--scenario", default="paper")
     mj.add_argument("--physical", type=int, default=2)

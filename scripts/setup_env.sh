@@ -18,5 +18,10 @@ if [ ! -f "$stamp" ] || [ "$root/pyproject.toml" -nt "$stamp" ] || [ "$0" -nt "$
   # MAVProxy is an independent ground station for the integration tests. Its declared
   # dependencies include GUI stacks a headless run never loads, so it goes in without them.
   "$venv/bin/python" -m pip install -q --no-deps "MAVProxy==1.8.75"
+  # fasttlogparser, an independent C++ .tlog parser the log tests cross-check against, is
+  # built from source (~30 s); without a compiler its check is skipped, nothing else is.
+  "$venv/bin/python" -m pip install -q "scikit-build-core==1.2.0" "pybind11==3.1.0" &&
+    "$venv/bin/python" -m pip install -q --no-build-isolation "fasttlogparser==1.1.1" ||
+    echo "setup_env: fasttlogparser did not build; tests/test_tlog.py skips its cross-check" >&2
   touch "$stamp"
 fi

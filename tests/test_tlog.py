@@ -169,3 +169,34 @@ def test_not_a_tlog_and_empty_logs(tmp_path):
     assert r.returncode == 0, r.stderr
     out = json.loads(r.stdout)
     assert out["frames"] == 0 and out["vehicles"] == [] and out["slots"] == 0
+
+
+def test_a_logged_flight_warm_starts_training(tmp_path):
+    def mavtwin(*a, timeout=300):
+        return subprocess.run([sys.executable, "-m", "mavtwin", *a], capture_output=True, text=True, timeout=timeout)
+
+    run = tmp_path / "r"
+    short = ["--steps", "6400", "--n-envs", "64", "--physical", "2", "--ideal", "--select-every", "0"]
+    assert (r := mavtwin("train", *short, "--out", str(run))).returncode == 0, r.stderr
+    assert (r := mavtwin("evaluate", str(run))).returncode == 0, r.stderr  # records RUN/tlog/evaluate
+    logs = sorted((run / "tlog" / "evaluate").glob("*.tlog"))
+    assert len(logs) == 4
+    tr_file = tmp_path / "flight.npz"
+    r = mavtwin("replay", str(run / "tlog" / "evaluate"), "--json", "--to-transitions", str(tr_file), "--out", str(tmp_path / "rp"))
+    assert r.returncode == 0, r.stderr
+    out = json.loads(r.stdout)
+    assert [v["sysid"] for v in out["vehicles"]] == [1, 2, 3, 4] and out["slots"] >= 45  # the 50 flown, less the partial edges
+    n = out["transitions"]["count"]
+    assert 25 <= n <= out["slots"]  # hovering, clipped or accelerating slots are left out
+    z = np.load(tr_file)
+    assert z["obs"].shape == (n, 8) and ((z["heads"] >= 0) & (z["heads"] < 4)).all()
+    assert set(z["reward"].round(3)) <= set(np.float32(x).round(3) for x in
+                                            np.loadtxt(tmp_path / "rp" / "slots.csv", delimiter=",", skiprows=1)[:, 2])
+    assert {p.name for p in (tmp_path / "rp").iterdir()} >= {"trajectory.csv", "traffic.csv", "slots.csv", "trajectories.png", "sum_rate.png"}
+    warm = tmp_path / "w"
+    assert (r := mavtwin("train", *short, "--warm-start", str(tr_file), "--out", str(warm))).returncode == 0, r.stderr
+    assert json.loads((warm / "result.json").read_text())["warm_start_transitions"] == n
+    junk = tmp_path / "junk.npz"
+    junk.write_text("not numpy")
+    r = mavtwin("train", *short, "--warm-start", str(junk), "--out", str(tmp_path / "j"))
+    assert r.returncode == 1 and "not a mavtwin transitions file" in r.stderr

@@ -72,18 +72,28 @@ def grid(fl: Flight, sc: Scenario) -> SlotGrid | None:
     return SlotGrid(t, xy, alt, rates)
 
 
-def transitions(g: SlotGrid, sc: Scenario) -> dict[str, np.ndarray]:
-    """DQN transitions from the grid: obs, heads (N,E,S,W = 0..3 nearest each UAV's move),
-    raw reward (the slot's noiseless sum rate), next obs. Slots where any UAV moved less
-    than half a step (hover, take-off, landing) are left out: the agent has no such action."""
+def transitions(g: SlotGrid, sc: Scenario, still_m: float = 0.5, wall_m: float = 2.0) -> dict[str, np.ndarray]:
+    """DQN transitions from the grid: obs, heads (N, E, S, W = 0..3), raw reward (the slot's
+    noiseless sum rate), next obs.
+
+    A UAV's heading is the one nearest its move over the slot. One that moved less than
+    ``still_m`` took a heading into the wall it is at (within ``wall_m``): the ideal rule
+    clips that move to nothing, so any such heading gives this very transition. A still
+    UAV away from every wall was hovering, which the agent cannot do: that slot is left out.
+    """
     if g.xy.shape[1] != sc.uavs.count:
         raise ValueError(f"the log has {g.xy.shape[1]} vehicle(s) with positions; scenario {sc.name!r} has "
                          f"{sc.uavs.count} UAVs: transitions need one vehicle per UAV")
     d = g.xy[1:] - g.xy[:-1]  # (S, V, 2)
-    keep = (np.linalg.norm(d, axis=-1) >= 0.5 * sc.step_m).all(axis=1)
     heads = np.argmax(d @ HEADINGS.T, axis=-1)
-    return {"obs": observe(g.xy[:-1][keep], sc), "heads": heads[keep].astype(np.int64),
-            "reward": g.sum_rate[keep].astype(np.float32), "next_obs": observe(g.xy[1:][keep], sc)}
+    still = np.linalg.norm(d, axis=-1) < still_m
+    x, y = g.xy[:-1, :, 0], g.xy[:-1, :, 1]
+    walls = np.stack([y >= sc.area.height_m - wall_m, x >= sc.area.width_m - wall_m, y <= wall_m, x <= wall_m], -1)
+    heads = np.where(still, np.argmax(walls, axis=-1), heads)
+    keep = ~(still & ~walls.any(-1)).any(axis=1)
+    obs, nxt = g.xy[:-1][keep], g.xy[1:][keep]
+    return {"obs": observe(obs, sc), "heads": heads[keep].astype(np.int64),
+            "reward": g.sum_rate[keep].astype(np.float32), "next_obs": observe(nxt, sc)}
 
 
 def save_transitions(tr: dict[str, np.ndarray], path: str | Path, sc: Scenario) -> Path:

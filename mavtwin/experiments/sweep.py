@@ -1,0 +1,84 @@
+"""Independent training runs of a sweep, run in a local process pool or on a Ray cluster.
+
+Every run trains on the in-process mixed fleet (the ``ideal`` backend: no MAVLink, so many
+run at once) with one torch thread, which makes its numbers a function of its spec alone:
+the same spec gives the same result in this process, a pool worker or a Ray task.
+"""
+
+from __future__ import annotations
+
+import os
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import asdict, dataclass
+from multiprocessing import get_context
+
+
+@dataclass(frozen=True)
+class RunSpec:
+    k: int
+    """Physical UAVs."""
+    delta: float
+    seed: int
+    steps: int
+    n_envs: int = 64
+    scenario: str = "paper"
+    noise_model: str = "per_pair"
+
+
+def run_one(spec: RunSpec) -> dict:
+    """Train one configuration; the physical-space figures it reached and its curve."""
+    import torch
+
+    from ..agent.dqn import DQNConfig, train
+
+    torch.set_num_threads(1)
+    cfg = DQNConfig(scenario=spec.scenario, physical=spec.k, delta=spec.delta, noise_model=spec.noise_model, seed=spec.seed,
+                    total_steps=spec.steps, n_envs=spec.n_envs, select_every=max(spec.steps // 4, spec.n_envs * 50))
+    r = train(cfg)
+    bias = [(h["train_return"] - h["sum_rate_return"]) / r.slots for h in r.history]
+    return {**asdict(spec), "physical_return": r.physical_return, "sum_rate": r.physical_return / r.slots,
+            "share_of_bound": r.share_of_bound, "seconds": r.seconds,
+            "twin_bias_per_slot": sum(bias) / len(bias) if bias else 0.0,
+            "curve": [h["sum_rate_return"] / r.slots for h in r.history]}
+
+
+def default_workers() -> int:
+    return max(1, len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1))
+
+
+def run_all(specs: list[RunSpec], workers: int | None = None, ray_address: str | None = None, progress=None) -> list[dict]:
+    """Results in the order of ``specs``."""
+    if ray_address is not None:
+        return _run_ray(specs, ray_address, progress)
+    workers = workers or default_workers()
+    if workers == 1:
+        out = []
+        for s in specs:
+            out.append(run_one(s))
+            if progress:
+                progress(len(out), len(specs))
+        return out
+    with ProcessPoolExecutor(workers, mp_context=get_context("spawn")) as pool:
+        futures = [pool.submit(run_one, s) for s in specs]
+        out = []
+        for f in futures:
+            out.append(f.result())
+            if progress:
+                progress(len(out), len(specs))
+        return out
+
+
+def _run_ray(specs: list[RunSpec], address: str, progress) -> list[dict]:
+    try:
+        import ray
+    except ImportError:
+        raise RuntimeError("--ray needs Ray installed (pip install 'ray>=2.9')") from None
+    ray.init(address=address, ignore_reinit_error=True, log_to_driver=False)
+    remote = ray.remote(num_cpus=1)(run_one)
+    refs = [remote.remote(s) for s in specs]
+    out = []
+    for ref in refs:
+        out.append(ray.get(ref))
+        if progress:
+            progress(len(out), len(specs))
+    return out

@@ -1,0 +1,22 @@
+"""Load what ``mavtwin reproduce`` fitted: the surrogate, G and the measured costs."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import torch
+
+from .g_net import GNet
+from .surrogate import Surrogate
+from .utility import MeasuredCosts, Weights
+
+
+def load_planner(folder: Path) -> tuple[Surrogate, GNet, MeasuredCosts]:
+    sf, gf = folder / "surrogate.json", folder / "g.pt"
+    if not sf.exists() or not gf.exists():
+        raise FileNotFoundError(f"{folder} holds no fitted planner (surrogate.json, g.pt): run 'mavtwin reproduce' first, or give --fit")
+    sur = Surrogate.load(sf)
+    saved = torch.load(gf, map_location="cpu", weights_only=False)
+    g = GNet(Weights(**saved["ref"]), sur)
+    g.load_state_dict(saved["state"])
+    return sur, g, MeasuredCosts(**saved["measured_costs"])
