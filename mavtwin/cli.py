@@ -107,7 +107,7 @@ def _train(args) -> int:
 
     vehicles = args.vehicles.split(",") if args.vehicles else None
     res = train(cfg, log=progress, run_dir=out, resume=args.resume, vehicles=vehicles, clock=args.clock,
-                warm_start=args.warm_start)
+                warm_start=args.warm_start, signing_key_file=args.signing_key)
     print(file=sys.stderr)
     print(f"run: {out}")
     print(f"physical-space return (greedy, noiseless): {res.physical_return:.0f} = {100 * res.share_of_bound:.2f} % of "
@@ -121,7 +121,7 @@ def _evaluate(args) -> int:
     from .evaluate import evaluate_run
 
     vehicles = args.vehicles.split(",") if args.vehicles else None
-    res = evaluate_run(args.run, vehicles, args.clock)
+    res = evaluate_run(args.run, vehicles, args.clock, args.signing_key)
     if args.json:
         print(json.dumps({k: v for k, v in res.items() if k != "report"}))
     else:
@@ -164,6 +164,16 @@ def _replay(args) -> int:
         print(f"serving {args.serve} at {args.speed:g}x ...", file=sys.stderr, flush=True)
         sent = serve(log, fl, args.serve, args.speed)
         print(f"served {sent} vehicle frames", file=sys.stderr)
+    return 0
+
+
+def _keygen(args) -> int:
+    from sim_vehicles.signing import write_key
+
+    try:
+        print(f"signing key written to {write_key(args.file)} (mode 0600): give it to sim-vehicles and mavtwin with --signing-key")
+    except FileExistsError:
+        raise ValueError(f"{args.file} exists: keys are never overwritten") from None
     return 0
 
 
@@ -224,7 +234,7 @@ def _main_job(args) -> int:
     train_argv = ["train", "--scenario", args.scenario, "--physical", str(args.physical), "--noise", str(args.noise),
                   "--seed", str(args.seed), "--steps", str(args.steps), "--out", str(out)] + (["--resume"] if args.resume else [])
     _train(build_parser().parse_args(train_argv))
-    _evaluate(argparse.Namespace(run=str(out), vehicles=None, clock=None, json=False))
+    _evaluate(argparse.Namespace(run=str(out), vehicles=None, clock=None, json=False, signing_key=None))
     _report(argparse.Namespace(run=str(out)))
     return 0
 
@@ -265,12 +275,14 @@ def build_parser() -> argparse.ArgumentParser:
     t.add_argument("--mavlink-worlds", type=int, default=None, metavar="W",
                    help="worlds whose K physical UAVs fly over MAVLink (default: 1, or as many as --vehicles fill)")
     t.add_argument("--ideal", action="store_true", help="no MAVLink: move the physical UAVs in-process by the ideal rule")
+    t.add_argument("--signing-key", default=None, metavar="FILE", help="MAVLink 2 signing with the vehicles (a launched fleet gets it too)")
     t.add_argument("--warm-start", default=None, metavar="FILE", help="put logged transitions (replay --to-transitions) in the replay buffer first")
     t.set_defaults(func=_train)
     e = sub.add_parser("evaluate", help="fly a trained run in the physical space over MAVLink and price it")
     e.add_argument("run", help="run directory")
     e.add_argument("--vehicles", default=None, help="M comma-separated vehicle URLs (default: launch a lockstep fleet)")
     e.add_argument("--clock", default=None, help="lockstep clock URL of that fleet, if any")
+    e.add_argument("--signing-key", default=None, metavar="FILE", help="MAVLink 2 signing with the vehicles (a launched fleet gets it too)")
     e.add_argument("--json", action="store_true")
     e.set_defaults(func=_evaluate)
     r = sub.add_parser("report", help="write report.md, convergence.png and trajectory.png for a run")
@@ -285,6 +297,9 @@ def build_parser() -> argparse.ArgumentParser:
     rp.add_argument("--speed", type=float, default=1.0, help="--serve time scale (2 = twice as fast)")
     rp.add_argument("--to-transitions", default=None, metavar="FILE", help="write the logged slots as DQN transitions (.npz)")
     rp.set_defaults(func=_replay)
+    kg = sub.add_parser("keygen", help="create a MAVLink 2 signing key file (32 random bytes, mode 0600)")
+    kg.add_argument("file")
+    kg.set_defaults(func=_keygen)
     rr = sub.add_parser("reproduce", help="run the paper's five experiments: figures 2-6, CSVs, surrogate, G, summary.md")
     rr.add_argument("--quick", action="store_true", help="a small budget that fits CI (a few minutes)")
     rr.add_argument("--out", default="runs/reproduce")

@@ -59,11 +59,14 @@ class CostReport:
         return "\n".join(f"{name:<32}{value:>12.2f}" for name, value in rows)
 
 
-def report(costs: Costs, sum_rate: float, k: int, delta: float, traffic_bytes: float = 0.0, energy_j: float = 0.0) -> CostReport:
+def report(costs: Costs, sum_rate: float, k: int, delta: float, traffic_bytes: float = 0.0, energy_j: float = 0.0,
+           m: int | None = None) -> CostReport:
+    """With ``m`` (the fleet size) given, an all-physical fleet (k >= m) pays no twin cost:
+    it has no virtual UAVs to generate (as in planner.utility)."""
     return CostReport(
         sum_rate=sum_rate,
         performance=costs.eta * sum_rate,
-        twin=twin_cost(costs.alpha, costs.beta, delta),
+        twin=0.0 if m is not None and k >= m else twin_cost(costs.alpha, costs.beta, delta),
         physical=physical_cost(costs.zeta, k),
         traffic=traffic_cost(costs.per_kbyte, traffic_bytes),
         energy=energy_cost(costs.per_kjoule, energy_j),

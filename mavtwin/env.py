@@ -22,7 +22,8 @@ carry it to its ideal next position. Its position for the reward is whatever tel
 says. The physical-space evaluation mode (``physical_space=True``) makes all M UAVs MAVLink
 vehicles with no noise. ``backend="ideal"`` instead moves the physical UAVs in-process by
 the ideal rule, noiselessly: what ``BatchedMixedFleet`` does, and no MAVLink. ``log_dir``
-records each vehicle link, both ways, as ``log_dir/vehicle-NN.tlog``.
+records each vehicle link, both ways, as ``log_dir/vehicle-NN.tlog``. ``signing_key_file``
+signs the link with MAVLink 2 signing (and a launched fleet with it).
 
 **Reset**: every UAV starts at the hangar; physical ones are flown back to it. ``seed``
 keys the twin's noise stream. ``reset()`` without a seed starts the next episode of the
@@ -57,6 +58,7 @@ class MixedFleetEnv(gym.Env[np.ndarray, np.int64]):
         physical_space: bool = False,
         backend: str = "mavlink",
         log_dir: str | None = None,
+        signing_key_file: str | None = None,
         render_mode: str | None = None,
     ) -> None:
         self.sc = scenario if isinstance(scenario, Scenario) else load(scenario)
@@ -84,12 +86,12 @@ class MixedFleetEnv(gym.Env[np.ndarray, np.int64]):
             if launch:
                 from .fleet_process import FleetProcess
 
-                self._process = FleetProcess(k, "--lockstep")
+                self._process = FleetProcess(k, "--lockstep", *(["--signing-key", signing_key_file] if signing_key_file else []))
                 vehicles, clock = self._process.urls, self._process.clock_url
             if len(vehicles) != k:
                 raise ValueError(f"physical={k} but {len(vehicles)} vehicle URL(s) given")
             try:
-                self.fleet = Flight(self.sc, list(vehicles), clock, log_dir=log_dir)
+                self.fleet = Flight(self.sc, list(vehicles), clock, log_dir=log_dir, signing_key_file=signing_key_file)
             except BaseException:
                 self.close()
                 raise

@@ -34,13 +34,14 @@ def load_policy(run: Path) -> tuple[QNet, dict]:
     return q, cfg
 
 
-def evaluate_run(run: str | Path, vehicles: list[str] | None = None, clock: str | None = None) -> dict:
+def evaluate_run(run: str | Path, vehicles: list[str] | None = None, clock: str | None = None,
+                 signing_key_file: str | None = None) -> dict:
     run = Path(run)
     RunDir(run).read_config()
     q, cfg = load_policy(run)
     sc = load(cfg["scenario"])
     env = MixedFleetEnv(sc, physical_space=True, vehicles=vehicles, clock=clock, launch=vehicles is None,
-                        log_dir=str(run / "tlog" / "evaluate"))
+                        log_dir=str(run / "tlog" / "evaluate"), signing_key_file=signing_key_file)
     try:
         obs, _ = env.reset(seed=cfg["seed"])
         size = np.array([sc.area.width_m, sc.area.height_m])
@@ -61,7 +62,7 @@ def evaluate_run(run: str | Path, vehicles: list[str] | None = None, clock: str 
     r = total / slots
     trained = RunDir(run).read_result()
     rep = costs.report(sc.costs, r, cfg["physical"], cfg["delta"], traffic_bytes=trained.get("training_traffic_bytes", 0),
-                       energy_j=trained.get("training_energy_j", 0.0))
+                       energy_j=trained.get("training_energy_j", 0.0), m=sc.uavs.count)
     out = {"run": str(run), "slots": slots, "return": total, **rep.as_dict(), "evaluation_traffic_bytes": traffic,
            "evaluation_energy_j": energy, "report": rep.format()}
     (run / "evaluation.json").write_text(json.dumps({**out, "trajectory_xy_m": track}) + "\n")

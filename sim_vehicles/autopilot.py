@@ -44,6 +44,19 @@ class Autopilot:
         self.hold: tuple[float, float, float] | None = None
         self.setpoint: Setpoint | None = None
         self._ground_since_us = 0
+        self.gcs_heard_us: int | None = None
+        """Last GCS heartbeat; the GCS failsafe watches it once one has been heard."""
+        self.failsafe_since_us: int | None = None
+        """When the GCS failsafe started hovering; None when it is not active."""
+
+    def heard_gcs(self, now_us: int) -> None:
+        self.gcs_heard_us = now_us
+        self.failsafe_since_us = None  # a hover not yet turned into RTL ends; RTL goes on
+
+    def _gcs_silent(self, now_us: int) -> bool:
+        p = self.params
+        return (p["FS_GCS_ENABLE"] >= 1 and self.gcs_heard_us is not None and self.armed and not self.landed
+                and now_us - self.gcs_heard_us >= p["FS_GCS_TIMEOUT"] * 1e6)
 
     # -- readiness -------------------------------------------------------------------
     def ready(self, now_us: int) -> bool:
@@ -179,6 +192,15 @@ class Autopilot:
             self.takeoff_alt = None
             if self.mode.behaviour == TAKEOFF:
                 self.mode = self.flavour.by_name(self.flavour.hold)
+        if self.failsafe_since_us is None and self._gcs_silent(now_us) and self.mode.behaviour != RTL and self.mode.behaviour != LAND:
+            self.failsafe_since_us = now_us  # like ArduCopter's FS_GCS: stop, hold, then come home
+            self._enter(self.flavour.by_name(self.flavour.hold), s)
+            said.append("GCS Failsafe: hovering")
+        if self.failsafe_since_us is not None and now_us - self.failsafe_since_us >= self.params["SIM_FS_HOVER_S"] * 1e6:
+            self.failsafe_since_us = None
+            self.gcs_heard_us = None  # RTL now owns the flight; it lands and disarms
+            self._enter(self.flavour.by_name(self.flavour.rtl), s)
+            said.append("GCS Failsafe: RTL")
         sp = self.setpoint
         if (
             sp is not None
@@ -213,6 +235,10 @@ class Autopilot:
             times.append(sp.t_us + self.params["GUID_TIMEOUT"] * 1e6)
         if self.armed and self.landed and self.takeoff_alt is None and self.params["DISARM_DELAY"] > 0:
             times.append(self._ground_since_us + self.params["DISARM_DELAY"] * 1e6)
+        if self.params["FS_GCS_ENABLE"] >= 1 and self.gcs_heard_us is not None and self.failsafe_since_us is None:
+            times.append(self.gcs_heard_us + self.params["FS_GCS_TIMEOUT"] * 1e6)
+        if self.failsafe_since_us is not None:
+            times.append(self.failsafe_since_us + self.params["SIM_FS_HOVER_S"] * 1e6)
         return min((math.ceil(t) for t in times if t > now_us), default=math.inf)
 
     def landed_state(self) -> int:

@@ -13,6 +13,7 @@ from .geo import Home
 from .modes import FLAVOURS
 from .params import SPECS
 from .server import Fleet, FleetConfig
+from .signing import read_key
 
 
 def parse_out(url: str) -> tuple[str, int]:
@@ -79,6 +80,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--home", type=_home, default=Home(), help="LAT,LON,ALT of home (AMSL m)")
     p.add_argument("--param", type=_param, action="append", default=[], help="NAME=VALUE override, repeatable")
     p.add_argument("--log", default=None, metavar="DIR", help="record each vehicle's frames, both ways, as DIR/vehicle-<sysid>.tlog")
+    p.add_argument("--allow-sysid", type=_positive(int), action="append", default=None, metavar="ID",
+                   help="only this ground-station system id may fly the vehicles (repeatable); default: whoever armed it")
+    p.add_argument("--signing-key", default=None, metavar="FILE",
+                   help="MAVLink 2 signing: obey only frames signed with this key (a 0600 file; 'mavtwin keygen FILE')")
     p.add_argument("--stop-on-stdin-eof", action="store_true",
                    help="stop when standard input closes: a parent that dies (even by SIGKILL) takes the fleet with it")
     return p
@@ -109,10 +114,12 @@ async def _serve(cfg: FleetConfig, stop_on_eof: bool = False) -> dict:
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
+        key = read_key(args.signing_key) if args.signing_key else None
         cfg = FleetConfig(
             count=args.count, host=args.host, base_port=args.base_port, outs=tuple(args.out),
             speedup=args.speedup, lockstep=args.lockstep, clock_port=args.clock_port, seed=args.seed,
-            flavour=args.flavour, home=args.home, params=tuple(args.param), log_dir=args.log,
+            flavour=args.flavour, home=args.home, params=tuple(args.param), log_dir=args.log, signing_key=key,
+            allow_sysids=tuple(args.allow_sysid) if args.allow_sysid else None,
         )
         summary = asyncio.run(_serve(cfg, args.stop_on_stdin_eof))
     except (ValueError, OSError) as exc:

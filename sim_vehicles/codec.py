@@ -14,6 +14,7 @@ from collections import Counter
 from dataclasses import dataclass, field
 
 from .mav import mavlink
+from .signing import Signing
 
 _V1 = mavlink.PROTOCOL_MARKER_V1
 
@@ -52,9 +53,17 @@ class FrameCodec:
     same sequence of calls always yields the same bytes.
     """
 
-    def __init__(self, sysid: int, compid: int) -> None:
+    def __init__(self, sysid: int, compid: int, signing: Signing | None = None) -> None:
+        # one pymavlink object per direction: the parser never checks signatures itself
+        # (``Signing.check`` does, with reasons), while the packer signs when asked
         self._mav = mavlink.MAVLink(None, srcSystem=sysid, srcComponent=compid)
         self._mav.robust_parsing = True
+        self._tx = mavlink.MAVLink(None, srcSystem=sysid, srcComponent=compid)
+        self.signing = signing
+        if signing is not None:
+            self._tx.signing.secret_key = signing.key
+            self._tx.signing.link_id = signing.link_id
+            self._tx.signing.sign_outgoing = True
         self.rejects = RejectCounts()
         self.frames_in = 0
         self.frames_out = 0
@@ -86,14 +95,19 @@ class FrameCodec:
                 self.rejects.add("unknown_msgid")
             elif msg.get_msgbuf()[0] == _V1:
                 self.rejects.add("mavlink1")
+            elif self.signing is not None and (why := self.signing.check(msg.get_msgbuf(), (msg.get_srcSystem(), msg.get_srcComponent()))):
+                self.rejects.add(why)
             else:
                 self.frames_in += 1
                 out.append(msg)
         return out
 
     def encode(self, msg: mavlink.MAVLink_message) -> bytes:
-        buf = msg.pack(self._mav)
-        self._mav.seq = (self._mav.seq + 1) % 256
+        tx = self._tx
+        if self.signing is not None:
+            tx.signing.timestamp = max(tx.signing.timestamp, self.signing.now())
+        buf = msg.pack(tx)
+        tx.seq = (tx.seq + 1) % 256
         self.frames_out += 1
         self.bytes_out += len(buf)
         return buf

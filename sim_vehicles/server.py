@@ -20,6 +20,7 @@ from .codec import FrameCodec, coalesce
 from .geo import Home
 from .mav import CMD_LOCKSTEP_ADVANCE, SIM_COMPID, SIM_SYSID, mavlink as m
 from .modes import FLAVOURS
+from .signing import Signing
 from .tlog import TlogWriter
 from .vehicle import COMPID, Vehicle
 
@@ -50,6 +51,10 @@ class FleetConfig:
     """Parameter overrides applied to every vehicle."""
     log_dir: str | None = None
     """Record every vehicle's frames, both ways, to ``log_dir/vehicle-<sysid>.tlog``."""
+    allow_sysids: tuple[int, ...] | None = None
+    """Only these ground-station system ids may fly the vehicles; None: whoever armed each."""
+    signing_key: bytes | None = field(default=None, repr=False)
+    """MAVLink 2 signing: accept only frames signed with this key, and sign every frame."""
 
     def __post_init__(self) -> None:
         if not 1 <= self.count <= 250:
@@ -62,6 +67,8 @@ class FleetConfig:
             raise ValueError(f"clock port {self.resolved_clock_port} is not a valid port")
         if not self.speedup > 0:
             raise ValueError(f"speedup must be positive, got {self.speedup}")
+        if self.allow_sysids is not None and not all(1 <= k <= 255 for k in self.allow_sysids):
+            raise ValueError(f"allowed system ids must be in [1, 255], got {list(self.allow_sysids)}")
 
     @property
     def resolved_clock_port(self) -> int:
@@ -97,9 +104,9 @@ class _Endpoint(asyncio.DatagramProtocol):
 class Slot:
     """One vehicle with its codec, socket and peers."""
 
-    def __init__(self, vehicle: Vehicle) -> None:
+    def __init__(self, vehicle: Vehicle, signing: Signing | None = None) -> None:
         self.vehicle = vehicle
-        self.codec = FrameCodec(vehicle.sysid, COMPID)
+        self.codec = FrameCodec(vehicle.sysid, COMPID, signing)
         self.endpoint: _Endpoint | None = None
         self.sock: socket.socket | None = None
         self.peers: OrderedDict[tuple, float] = OrderedDict()
@@ -115,11 +122,16 @@ class Fleet:
         epoch = LOCKSTEP_EPOCH_US if cfg.lockstep else int(time.time() * 1e6)
         self.epoch_us = epoch  # log timestamps are vehicle time: epoch + clock
         flavour = FLAVOURS[cfg.flavour]
+        # signing time is the wall clock at start plus vehicle time (never the fixed lockstep
+        # epoch: a ground station would take months-old timestamps for a replay)
+        sign_epoch = int(time.time() * 1e6)
+        signing = (lambda: Signing(cfg.signing_key, lambda: sign_epoch + self.clock.now_us())) if cfg.signing_key else (lambda: None)
         self.slots = [
-            Slot(Vehicle(k, flavour=flavour, home=cfg.home, seed=cfg.seed, params=dict(cfg.params), epoch_unix_us=epoch))
+            Slot(Vehicle(k, flavour=flavour, home=cfg.home, seed=cfg.seed, params=dict(cfg.params), epoch_unix_us=epoch,
+                         allow=frozenset(cfg.allow_sysids) if cfg.allow_sysids else None), signing())
             for k in range(1, cfg.count + 1)
         ]
-        self.sim_codec = FrameCodec(SIM_SYSID, SIM_COMPID)
+        self.sim_codec = FrameCodec(SIM_SYSID, SIM_COMPID, signing())
         self._sim_endpoint: _Endpoint | None = None
         self._wake = asyncio.Event()
         self._stopped = asyncio.Event()

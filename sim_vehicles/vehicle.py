@@ -22,6 +22,7 @@ from .mav import mavlink as m
 from .modes import ARDUPILOT, Flavour
 from .params import ParamTable
 from .services import DISPATCH
+from .authority import may_control, needs_control
 from .streams import HEARTBEAT, StreamSchedule
 
 COMPID = m.MAV_COMP_ID_AUTOPILOT1
@@ -52,12 +53,16 @@ class Vehicle:
         seed: int = 0,
         params: dict[str, float] | None = None,
         epoch_unix_us: int = 0,
+        allow: frozenset[int] | None = None,
     ) -> None:
         if not 1 <= sysid <= 255:
             raise ValueError(f"system id must be in [1, 255], got {sysid}")
         self.sysid = sysid
         self.home = home
         self.epoch_unix_us = epoch_unix_us
+        self.allow = allow
+        """System ids that may fly it; None: the one that armed it."""
+        self.owner: int | None = None
         self.params = ParamTable({"SYSID_THISMAV": sysid, **(params or {})})
         self.autopilot = Autopilot(flavour, self.params)
         self.state = kin.State()
@@ -78,6 +83,8 @@ class Vehicle:
     # -- the sans-IO surface --------------------------------------------------------------
     def receive(self, msg: m.MAVLink_message, now_us: int) -> None:
         self._advance(now_us)
+        if msg.get_msgId() == m.MAVLINK_MSG_ID_HEARTBEAT and msg.type == m.MAV_TYPE_GCS:
+            self.autopilot.heard_gcs(now_us)
         handler = DISPATCH.get(msg.get_msgId())
         if handler is None:
             self.ignored[f"unhandled:{msg.get_type()}"] += 1
@@ -87,7 +94,20 @@ class Vehicle:
         if tgt not in (0, self.sysid) or comp not in (0, COMPID):
             self.ignored["foreign_target"] += 1
             return
+        if not self.autopilot.armed:
+            self.owner = None
+        src = msg.get_srcSystem()
+        if needs_control(msg) and not may_control(src, self.owner, self.allow):
+            self.ignored["not_in_control"] += 1
+            who = f"armed by system {self.owner}" if self.allow is None else "not on the allow-list"
+            if hasattr(msg, "command") or msg.get_msgId() == m.MAVLINK_MSG_ID_SET_MODE:
+                self.ack(msg, getattr(msg, "command", m.MAVLINK_MSG_ID_SET_MODE), m.MAV_RESULT_DENIED,
+                         f"Denied: system {src} does not control this vehicle ({who})")
+            return
+        was_armed = self.autopilot.armed
         handler(self, msg)
+        if self.autopilot.armed and not was_armed:
+            self.owner = src
 
     def tick(self, now_us: int) -> list[m.MAVLink_message]:
         self._advance(now_us)

@@ -59,7 +59,8 @@ def command(conn, cmd: int, *params: float, target: int = 1, timeout: float = 3.
     for _ in range(3):
         conn.mav.command_long_send(target, 1, cmd, 0, *p)
         try:
-            return wait_msg(conn, "COMMAND_ACK", timeout / 3, lambda a: a.command == cmd)
+            # a vehicle sends every ACK to all its peers: take only the one addressed to us
+            return wait_msg(conn, "COMMAND_ACK", timeout / 3, lambda a: a.command == cmd and a.target_system in (0, conn.source_system))
         except TimeoutError:
             continue
     raise TimeoutError(f"no COMMAND_ACK for {cmd}")

@@ -201,7 +201,8 @@ class TrainingStopped(RuntimeError):
 
 
 def train(cfg: DQNConfig, log=None, run_dir: Path | str | None = None, resume: bool = False,
-          vehicles: list[str] | None = None, clock: str | None = None, warm_start: str | Path | None = None) -> TrainResult:
+          vehicles: list[str] | None = None, clock: str | None = None, warm_start: str | Path | None = None,
+          signing_key_file: str | None = None) -> TrainResult:
     """Train; with ``run_dir``, write config, episode CSV and atomic checkpoints there, and
     with ``resume`` continue exactly where the last checkpoint left off.
 
@@ -292,7 +293,8 @@ def train(cfg: DQNConfig, log=None, run_dir: Path | str | None = None, resume: b
     worlds = None
     if cfg.mavlink_worlds:
         worlds = PhysicalWorlds(sc, cfg.mavlink_worlds, cfg.physical, vehicles, clock,
-                                log_dir=run.path / "tlog" / "train" if run is not None else None)
+                                log_dir=run.path / "tlog" / "train" if run is not None else None,
+                                signing_key_file=signing_key_file)
     try:
         if worlds is not None:
             try:

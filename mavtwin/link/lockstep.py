@@ -8,14 +8,15 @@ vehicles' synchronisation traffic: a real aircraft has no such channel.
 from __future__ import annotations
 
 from sim_vehicles.codec import FrameCodec
+from sim_vehicles.signing import Signing
 from sim_vehicles.mav import CMD_LOCKSTEP_ADVANCE, SIM_COMPID, SIM_SYSID, mavlink as m
 
 from .traffic import Traffic
 
 
 class LockstepClock:
-    def __init__(self, gcs_sysid: int = 255, gcs_compid: int = 190) -> None:
-        self.codec = FrameCodec(gcs_sysid, gcs_compid)
+    def __init__(self, gcs_sysid: int = 255, gcs_compid: int = 190, signing: Signing | None = None) -> None:
+        self.codec = FrameCodec(gcs_sysid, gcs_compid, signing)
         self.traffic = Traffic()
         self.time_ms: int | None = None
         self.acks = 0

@@ -17,6 +17,7 @@ from typing import Callable
 
 from sim_vehicles.codec import FrameCodec
 from sim_vehicles.mav import mavlink as m
+from sim_vehicles.signing import Signing
 
 from .traffic import Traffic
 
@@ -83,10 +84,10 @@ class Mirror:
 
 
 class VehicleSession:
-    def __init__(self, cfg: SessionConfig = SessionConfig(), name: str = "vehicle") -> None:
+    def __init__(self, cfg: SessionConfig = SessionConfig(), name: str = "vehicle", signing: Signing | None = None) -> None:
         self.cfg = cfg
         self.name = name
-        self.codec = FrameCodec(cfg.gcs_sysid, cfg.gcs_compid)
+        self.codec = FrameCodec(cfg.gcs_sysid, cfg.gcs_compid, signing)
         self.traffic = Traffic()
         self.mirror = Mirror()
         self.phase = Phase.HEARTBEAT

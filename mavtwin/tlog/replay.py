@@ -39,7 +39,7 @@ def summarise(log: Tlog, sc: Scenario) -> tuple[dict, Flight, SlotGrid | None]:
     traffic = sum(v["from_vehicle"]["bytes"] + v["to_vehicle"]["bytes"] for v in vehicles) + fl.broadcast.bytes
     energy = sum(v["energy_j"] for v in vehicles)
     r = float(g.sum_rate.mean()) if g is not None and len(g.sum_rate) else 0.0
-    rep = costs.report(sc.costs, r, len(vehicles), sc.twin.delta, traffic_bytes=traffic, energy_j=energy)
+    rep = costs.report(sc.costs, r, len(vehicles), sc.twin.delta, traffic_bytes=traffic, energy_j=energy, m=sc.uavs.count)
     out = {
         "log": log.path, "bytes": log.size, "frames": len(log.frames), "duration_s": fl.duration_s,
         "skipped": [{"offset": s.offset, "length": s.length, "reason": s.reason} for s in log.skipped],

@@ -18,6 +18,7 @@ import time
 from pathlib import Path
 
 from sim_vehicles.mav import mavlink as m
+from sim_vehicles.signing import Signing
 from sim_vehicles.tlog import TlogWriter
 
 from ..link.lockstep import LockstepClock
@@ -48,10 +49,12 @@ class PhysicalFleet:
         slot_timeout_s: float = 3.0,
         log_dir: str | Path | None = None,
         log_prefix: str = "vehicle",
+        signing_key: bytes | None = None,
     ) -> None:
         """``log_dir``: record each vehicle link, both ways, as ``log_dir/<log_prefix>-NN.tlog``
         (NN = 1-based position in ``urls``). Timestamps are the wall clock at start plus the
-        session clock, so a lockstep log carries vehicle time."""
+        session clock, so a lockstep log carries vehicle time. ``signing_key``: sign every
+        frame (vehicles and lockstep clock) and accept only frames signed with it."""
         if not urls:
             raise ValueError("a physical fleet needs at least one vehicle URL")
         for u in urls + ([clock_url] if clock_url else []):
@@ -60,11 +63,18 @@ class PhysicalFleet:
         self.tau_s = tau_s
         self.slot_timeout_s = slot_timeout_s
         self.lockstep = clock_url is not None
-        self.clock = LockstepClock() if self.lockstep else None
-        self.sessions = [VehicleSession(cfg, name=f"vehicle at {u}") for u in urls]
+        self.clock = None
+        epoch_us = int(time.time() * 1e6)  # the session clock starts at 0 in lockstep
+        if not self.lockstep:
+            epoch_us -= int(time.monotonic() * 1e6)
+
+        def signing():
+            return Signing(signing_key, lambda: epoch_us + int(self.now() * 1e6)) if signing_key else None
+
+        self.clock = LockstepClock(signing=signing()) if self.lockstep else None
+        self.sessions = [VehicleSession(cfg, name=f"vehicle at {u}", signing=signing()) for u in urls]
         self.logs: list[TlogWriter] = []
         if log_dir is not None:
-            epoch_us = int(time.time() * 1e6) - int(self.now() * 1e6)
             for k, s in enumerate(self.sessions, 1):
                 w = TlogWriter(Path(log_dir) / f"{log_prefix}-{k:02d}.tlog")
                 s.on_frame = lambda out, now, buf, w=w: w.write(epoch_us + int(now * 1e6), buf)

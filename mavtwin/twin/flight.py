@@ -10,6 +10,7 @@ from __future__ import annotations
 import numpy as np
 
 from sim_vehicles.mav import mavlink as m
+from sim_vehicles.signing import read_key
 
 from ..link.session import SessionConfig
 from ..scenario import Scenario
@@ -33,10 +34,12 @@ def session_config(sc: Scenario, lockstep: bool) -> SessionConfig:
 class Flight:
     """``Flight(sc, urls, clock)``: bring the vehicles up, then ``fly(intended_xy)`` per slot."""
 
-    def __init__(self, sc: Scenario, urls: list[str], clock: str | None = None, log_dir=None, log_prefix: str = "vehicle") -> None:
+    def __init__(self, sc: Scenario, urls: list[str], clock: str | None = None, log_dir=None, log_prefix: str = "vehicle",
+                 signing_key_file: str | None = None) -> None:
         self.sc = sc
+        key = read_key(signing_key_file) if signing_key_file else None
         self.fleet = PhysicalFleet(list(urls), clock, session_config(sc, clock is not None), tau_s=sc.episode.tau_s,
-                                   log_dir=log_dir, log_prefix=log_prefix)
+                                   log_dir=log_dir, log_prefix=log_prefix, signing_key=key)
         try:
             self.fleet.bring_up()
         except BaseException:

@@ -17,7 +17,7 @@ from .flight import Flight
 
 class PhysicalWorlds:
     def __init__(self, sc: Scenario, worlds: int, k: int, vehicles: list[str] | None = None, clock: str | None = None,
-                 log_dir=None) -> None:
+                 log_dir=None, signing_key_file: str | None = None) -> None:
         if worlds < 1 or k < 1:
             raise ValueError(f"MAVLink worlds need worlds >= 1 and K >= 1, got worlds={worlds}, K={k}")
         self.worlds, self.k = worlds, k
@@ -25,12 +25,12 @@ class PhysicalWorlds:
         if vehicles is None:
             from ..fleet_process import FleetProcess
 
-            self.process = FleetProcess(worlds * k, "--lockstep")
+            self.process = FleetProcess(worlds * k, "--lockstep", *(["--signing-key", signing_key_file] if signing_key_file else []))
             vehicles, clock = self.process.urls, self.process.clock_url
         if len(vehicles) != worlds * k:
             raise ValueError(f"{worlds} MAVLink world(s) x K={k} need {worlds * k} vehicle URL(s), got {len(vehicles)}")
         try:
-            self.flight = Flight(sc, list(vehicles), clock, log_dir=log_dir)
+            self.flight = Flight(sc, list(vehicles), clock, log_dir=log_dir, signing_key_file=signing_key_file)
         except BaseException:
             self._stop_process()
             raise
