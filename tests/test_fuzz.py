@@ -6,7 +6,7 @@ import socket
 import time
 
 from conftest import HOST, command, connect, mavutil, wait_msg
-from frame_fuzz import mutate, random_frames
+from sim_vehicles.fuzz import mutate, random_frames
 
 from sim_vehicles.codec import FrameCodec
 from sim_vehicles.vehicle import Vehicle
@@ -64,3 +64,21 @@ def test_udp_fuzz_keeps_stream_rates(fleet_factory):
     assert summary["handler_errors"] == []
     dropped = sum(sum(v["rejected"].values()) + v["ignored"].get("foreign_target", 0) for v in summary["vehicles"])
     assert sent > 5000 and dropped > 0.5 * sent
+
+
+def test_fuzz_harness_short_run():
+    """scripts/fuzz.py in small: vehicles and the twin's own port under fire, clean clients fine."""
+    import json
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    script = Path(__file__).resolve().parents[1] / "scripts" / "fuzz.py"
+    r = subprocess.run([sys.executable, str(script), "--frames", "15000", "--min-seconds", "3", "--json"],
+                       capture_output=True, text=True, timeout=180)
+    out = json.loads(r.stdout)
+    assert r.returncode == 0 and out["ok"], out
+    assert out["frames"] >= 15000 and out["crashes"] == 0 and out["handler_errors"] == []
+    assert all(sum(v.values()) > 0.5 * out["frames_per_target"][k] for k, v in out["rejected"].items())
+    assert sum(out["twin_rejected"].values()) > 0.5 * out["frames_per_target"]["twin"]
+    assert out["commands_answered"] == out["commands_asked"] > 0

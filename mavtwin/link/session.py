@@ -104,12 +104,15 @@ class VehicleSession:
         """Called with (outbound, now, raw frame) for every frame either way: the tlog hook."""
 
     # -- sans-IO surface -----------------------------------------------------------------
-    def receive_datagram(self, data: bytes, now: float, stream: bool = False) -> None:
+    def receive_datagram(self, data: bytes, now: float, stream: bool = False) -> int:
+        """Returns how many of its messages came from the vehicle (garbage and strangers: 0)."""
         self.traffic.datagram_in(len(data))
+        got = 0
         for msg in self.codec.decode(data, stream=stream):
             if self.on_frame is not None:
                 self.on_frame(False, now, msg.get_msgbuf())
-            self._receive(msg, now)
+            got += self._receive(msg, now)
+        return got
 
     def datagrams_to_send(self, now: float) -> list[bytes]:
         self._timers(now)
@@ -151,7 +154,7 @@ class VehicleSession:
         return self.mirror.sysid or 0
 
     # -- inbound -------------------------------------------------------------------------
-    def _receive(self, msg, now: float) -> None:
+    def _receive(self, msg, now: float) -> int:
         mir = self.mirror
         src = msg.get_srcSystem()
         if msg.get_type() == "HEARTBEAT" and msg.get_srcComponent() == 1 and mir.sysid is None:
@@ -159,7 +162,12 @@ class VehicleSession:
                 mir.sysid, mir.autopilot = src, msg.autopilot
         if mir.sysid is None or src != mir.sysid:
             self.traffic.unknown_system += 1
-            return
+            return 0
+        self._handle(msg, now)
+        return 1
+
+    def _handle(self, msg, now: float) -> None:
+        mir = self.mirror
         self.traffic.message_in(msg)
         mir.last_heard = now
         kind = msg.get_type()

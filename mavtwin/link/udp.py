@@ -39,9 +39,9 @@ class Link:
         self._closers: list[Callable[[], None]] = []
 
     def on_data(self, data: bytes, addr=None) -> None:
-        if addr is not None and self._remote is None:
-            self._remote = addr  # udpin: answer the vehicle that streams to us
-        self.session.receive_datagram(data, self.now(), stream=self._stream)
+        got = self.session.receive_datagram(data, self.now(), stream=self._stream)
+        if got and addr is not None and self._remote is None:
+            self._remote = addr  # udpin: answer the vehicle streaming to us, not whoever spoke first
         self.flush()
         self.on_input()
 

@@ -1,5 +1,5 @@
-"""Generators of hostile MAVLink input: random well-formed messages of every dialect type,
-and byte-level mutations of valid frames."""
+"""Generators of hostile MAVLink input (for the fuzz tests and scripts/fuzz.py): random
+well-formed messages of every dialect type, and byte-level mutations of valid frames."""
 
 from __future__ import annotations
 

@@ -1,0 +1,154 @@
+"""Fuzz harness: hostile frames at every vehicle port and at the twin's own port, while clean
+clients check that streams and commands keep working.
+
+Targets: a 2-vehicle fleet (vehicle ports P, P+1) watched by pymavlink ground stations, and
+a twin (``PhysicalFleet`` on ``udpin``) mirroring a third vehicle that streams to it. The
+frames: bit-flipped, truncated, spliced, oversized (up to 2000 bytes) and length-lying
+mutations of valid frames; random bytes; and well-formed frames of every dialect type from
+random systems aimed at a foreign system id (a well-formed frame aimed at the vehicle is a
+genuine command: tests/test_fuzz.py drives those through the vehicle core in-process).
+Pass: no process dies, no handler error, every clean command is answered, the clean
+streams hold their rate, and the twin's mirror keeps moving.
+
+    .venv/bin/python scripts/fuzz.py [--frames 100000] [--seed 0] [--json]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import random
+import socket
+import sys
+import time
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+os.environ.setdefault("MAVLINK20", "1")
+
+from pymavlink import mavutil  # noqa: E402
+
+from mavtwin.fleet_process import HOST, FleetProcess, free_udp_range  # noqa: E402
+from mavtwin.link.session import SessionConfig  # noqa: E402
+from mavtwin.twin.fleet import PhysicalFleet  # noqa: E402
+from sim_vehicles.fuzz import mutate, random_frames  # noqa: E402
+from sim_vehicles.mav import mavlink as m  # noqa: E402
+
+SPEEDUP = 2.0
+STREAM_HZ = 10.0
+
+
+def _gcs(url: str):
+    c = mavutil.mavlink_connection(url, source_system=255, source_component=190, dialect="ardupilotmega")
+    for _ in range(50):
+        c.mav.heartbeat_send(m.MAV_TYPE_GCS, m.MAV_AUTOPILOT_INVALID, 0, 0, 0)
+        if c.recv_match(type="HEARTBEAT", blocking=True, timeout=0.2) is not None:
+            break
+    c.mav.command_long_send(0, 1, m.MAV_CMD_SET_MESSAGE_INTERVAL, 0,
+                            m.MAVLINK_MSG_ID_LOCAL_POSITION_NED, 1e6 / STREAM_HZ, 0, 0, 0, 0, 0)
+    return c
+
+
+def run(frames: int, seed: int = 0, min_seconds: float = 5.0) -> dict:
+    """``min_seconds``: spread the frames over at least this long, so the stream checks see
+    whole seconds of vehicle time."""
+    rng = random.Random(seed)
+    seeds = random_frames(rng, 400, target_system=77)
+    foreign = random_frames(rng, 400, target_system=78)
+    fleet = FleetProcess(2, "--speedup", str(SPEEDUP))
+    twin_port = free_udp_range(1)
+    lone = FleetProcess(1, "--speedup", str(SPEEDUP), "--out", f"udpout:{HOST}:{twin_port}")
+    twin = PhysicalFleet([f"udpin:{HOST}:{twin_port}"], None, SessionConfig(streams_hz=((m.MAVLINK_MSG_ID_LOCAL_POSITION_NED, STREAM_HZ),)))
+    clients = [_gcs(fleet.url(k)) for k in (1, 2)]
+    for k, c in enumerate(clients, 1):
+        c.target_system = k
+    targets = [(HOST, fleet.base_port), (HOST, fleet.base_port + 1), (HOST, twin_port)]
+    sent = [0, 0, 0]
+    got = [0, 0]
+    asked = answered = 0
+    raw = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    time.sleep(1.0)
+    mirror0 = twin.sessions[0].mirror.position_ms
+    for c in clients:
+        while c.recv_match(blocking=False) is not None:
+            pass
+    t0 = time.monotonic()
+    next_cmd = t0
+    try:
+        while sum(sent) < frames:
+            for _ in range(64):
+                r = rng.random()
+                data = mutate(rng, rng.choice(seeds)) if r < 0.75 else rng.choice(foreign) if r < 0.95 else rng.randbytes(rng.randrange(1, 2000))
+                i = rng.randrange(3)
+                raw.sendto(data, targets[i])
+                sent[i] += 1
+            for j, c in enumerate(clients):
+                while (msg := c.recv_match(blocking=False)) is not None:
+                    if msg.get_type() == "LOCAL_POSITION_NED":
+                        got[j] += 1
+                    elif msg.get_type() == "COMMAND_ACK" and msg.command == m.MAV_CMD_REQUEST_MESSAGE and msg.target_system == 255:
+                        answered += 1
+            if time.monotonic() >= next_cmd:
+                next_cmd += 0.25
+                for c in clients:
+                    c.mav.command_long_send(c.target_system, 1, m.MAV_CMD_REQUEST_MESSAGE, 0, m.MAVLINK_MSG_ID_AUTOPILOT_VERSION, 0, 0, 0, 0, 0, 0)
+                    asked += 1
+            ahead = sum(sent) * min_seconds / frames - (time.monotonic() - t0)
+            time.sleep(max(0.002, ahead))
+        wall = time.monotonic() - t0
+        deadline = time.monotonic() + 1.0
+        while time.monotonic() < deadline and answered < asked:
+            for c in clients:
+                while (msg := c.recv_match(blocking=False)) is not None:
+                    if msg.get_type() == "COMMAND_ACK" and msg.command == m.MAV_CMD_REQUEST_MESSAGE and msg.target_system == 255:
+                        answered += 1
+            time.sleep(0.01)
+        mirror_moved_ms = twin.sessions[0].mirror.position_ms - mirror0
+        twin_rejects = dict(twin.sessions[0].codec.rejects.by_reason)
+        twin_unknown = twin.sessions[0].traffic.unknown_system
+    finally:
+        for c in clients:
+            c.close()
+        twin.close(land=False)
+        alive = fleet.alive() and lone.alive()
+        summaries = [fleet.stop(), lone.stop()]
+    vehicles = summaries[0]["vehicles"]
+    out = {
+        "frames": sum(sent), "frames_per_target": {"vehicle 1": sent[0], "vehicle 2": sent[1], "twin": sent[2]},
+        "seconds": wall, "crashes": int(not alive) + len(summaries[0]["handler_errors"]) + len(summaries[1]["handler_errors"]),
+        "handler_errors": summaries[0]["handler_errors"] + summaries[1]["handler_errors"],
+        "rejected": {f"vehicle {v['sysid']}": {**v["rejected"], **{k: n for k, n in v["ignored"].items() if k == "foreign_target"}} for v in vehicles},
+        "twin_rejected": {**twin_rejects, "unknown_system": twin_unknown},
+        "clean_stream_hz": [g / (wall * SPEEDUP) for g in got], "stream_hz_asked": STREAM_HZ,
+        "commands_asked": asked, "commands_answered": answered,
+        "twin_mirror_advanced_s": mirror_moved_ms / 1000, "vehicle_seconds": wall * SPEEDUP,
+    }
+    out["ok"] = (out["crashes"] == 0 and answered >= asked and all(0.9 * STREAM_HZ <= hz <= 1.1 * STREAM_HZ for hz in out["clean_stream_hz"])
+                 and out["twin_mirror_advanced_s"] > 0.8 * out["vehicle_seconds"])
+    return out
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--frames", type=int, default=100_000)
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--min-seconds", type=float, default=5.0, help="spread the frames over at least this long")
+    ap.add_argument("--json", action="store_true")
+    args = ap.parse_args()
+    out = run(args.frames, args.seed, args.min_seconds)
+    if args.json:
+        print(json.dumps(out))
+    else:
+        print(f"fuzzed {out['frames']} frames in {out['seconds']:.1f} s: {out['frames_per_target']}")
+        print(f"crashes {out['crashes']}; clean streams {', '.join(f'{h:.2f}' for h in out['clean_stream_hz'])} Hz (asked {STREAM_HZ:g}); "
+              f"commands answered {out['commands_answered']}/{out['commands_asked']}; twin mirror advanced "
+              f"{out['twin_mirror_advanced_s']:.1f} of {out['vehicle_seconds']:.1f} s")
+        print(f"vehicles rejected: {out['rejected']}")
+        print(f"twin rejected: {out['twin_rejected']}")
+        print("PASS" if out["ok"] else "FAIL")
+    return 0 if out["ok"] else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
