@@ -107,7 +107,8 @@ def _train(args) -> int:
 
     vehicles = args.vehicles.split(",") if args.vehicles else None
     res = train(cfg, log=progress, run_dir=out, resume=args.resume, vehicles=vehicles, clock=args.clock,
-                warm_start=args.warm_start, signing_key_file=args.signing_key)
+                warm_start=args.warm_start, signing_key_file=args.signing_key, rejoin_s=args.rejoin_s,
+                say=lambda text: print(f"\n{text}", file=sys.stderr, flush=True))
     print(file=sys.stderr)
     print(f"run: {out}")
     print(f"physical-space return (greedy, noiseless): {res.physical_return:.0f} = {100 * res.share_of_bound:.2f} % of "
@@ -128,6 +129,9 @@ def _evaluate(args) -> int:
         print(f"physical-space evaluation of {res['run']}: {res['slots']} slots, return {res['return']:.0f}, "
               f"average sum rate R = {res['sum_rate']:.1f} bit/s/Hz per slot")
         print(res["report"])
+        st = res["staleness"]
+        print(f"mirror staleness: {sum(st['stale_slots'])} of {st['slots']} vehicle-slots without their sample "
+              f"(max {max(st['max_stale_ms'], default=0)} ms behind); frames lost on the link: {sum(st['lost_frames'])}")
     return 0
 
 
@@ -276,6 +280,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="worlds whose K physical UAVs fly over MAVLink (default: 1, or as many as --vehicles fill)")
     t.add_argument("--ideal", action="store_true", help="no MAVLink: move the physical UAVs in-process by the ideal rule")
     t.add_argument("--signing-key", default=None, metavar="FILE", help="MAVLink 2 signing with the vehicles (a launched fleet gets it too)")
+    t.add_argument("--rejoin-s", type=float, default=60.0, help="after a lost vehicle, wait this long for it to come back (0: stop at once)")
     t.add_argument("--warm-start", default=None, metavar="FILE", help="put logged transitions (replay --to-transitions) in the replay buffer first")
     t.set_defaults(func=_train)
     e = sub.add_parser("evaluate", help="fly a trained run in the physical space over MAVLink and price it")

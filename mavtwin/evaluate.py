@@ -56,7 +56,7 @@ def evaluate_run(run: str | Path, vehicles: list[str] | None = None, clock: str 
             total += info["sum_rate"]
             slots += 1
             track.append((obs.reshape(-1, 2) * size).tolist())
-        traffic, energy = env.fleet.traffic_bytes(), env.fleet.energy_j()
+        traffic, energy, stale = env.fleet.traffic_bytes(), env.fleet.energy_j(), env.fleet.staleness()
     finally:
         env.close()
     r = total / slots
@@ -64,6 +64,6 @@ def evaluate_run(run: str | Path, vehicles: list[str] | None = None, clock: str 
     rep = costs.report(sc.costs, r, cfg["physical"], cfg["delta"], traffic_bytes=trained.get("training_traffic_bytes", 0),
                        energy_j=trained.get("training_energy_j", 0.0), m=sc.uavs.count)
     out = {"run": str(run), "slots": slots, "return": total, **rep.as_dict(), "evaluation_traffic_bytes": traffic,
-           "evaluation_energy_j": energy, "report": rep.format()}
+           "evaluation_energy_j": energy, "staleness": stale, "report": rep.format()}
     (run / "evaluation.json").write_text(json.dumps({**out, "trajectory_xy_m": track}) + "\n")
     return out

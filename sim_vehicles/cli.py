@@ -10,6 +10,7 @@ import sys
 import threading
 
 from .geo import Home
+from .impair import Impairment
 from .modes import FLAVOURS
 from .params import SPECS
 from .server import Fleet, FleetConfig
@@ -46,6 +47,13 @@ def _param(text: str) -> tuple[str, float]:
         raise argparse.ArgumentTypeError(f"--param {name}: {value!r} is not a number") from None
 
 
+def _impair(text: str) -> Impairment:
+    try:
+        return Impairment.parse(text)
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+
+
 def _positive(kind):
     def check(text: str):
         try:
@@ -80,6 +88,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--home", type=_home, default=Home(), help="LAT,LON,ALT of home (AMSL m)")
     p.add_argument("--param", type=_param, action="append", default=[], help="NAME=VALUE override, repeatable")
     p.add_argument("--log", default=None, metavar="DIR", help="record each vehicle's frames, both ways, as DIR/vehicle-<sysid>.tlog")
+    p.add_argument("--impair", type=_impair, default=Impairment(), metavar="SPEC",
+                   help="lossy link on every vehicle socket: loss=0.2,delay_ms=20,jitter_ms=10,duplicate=0.01,reorder=0.05,seed=1")
     p.add_argument("--allow-sysid", type=_positive(int), action="append", default=None, metavar="ID",
                    help="only this ground-station system id may fly the vehicles (repeatable); default: whoever armed it")
     p.add_argument("--signing-key", default=None, metavar="FILE",
@@ -118,7 +128,7 @@ def main(argv: list[str] | None = None) -> int:
         cfg = FleetConfig(
             count=args.count, host=args.host, base_port=args.base_port, outs=tuple(args.out),
             speedup=args.speedup, lockstep=args.lockstep, clock_port=args.clock_port, seed=args.seed,
-            flavour=args.flavour, home=args.home, params=tuple(args.param), log_dir=args.log, signing_key=key,
+            flavour=args.flavour, home=args.home, params=tuple(args.param), log_dir=args.log, signing_key=key, impair=args.impair,
             allow_sysids=tuple(args.allow_sysid) if args.allow_sysid else None,
         )
         summary = asyncio.run(_serve(cfg, args.stop_on_stdin_eof))

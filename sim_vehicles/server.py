@@ -20,6 +20,7 @@ from .codec import FrameCodec, coalesce
 from .geo import Home
 from .mav import CMD_LOCKSTEP_ADVANCE, SIM_COMPID, SIM_SYSID, mavlink as m
 from .modes import FLAVOURS
+from .impair import ImpairedPath, Impairment
 from .signing import Signing
 from .tlog import TlogWriter
 from .vehicle import COMPID, Vehicle
@@ -51,6 +52,8 @@ class FleetConfig:
     """Parameter overrides applied to every vehicle."""
     log_dir: str | None = None
     """Record every vehicle's frames, both ways, to ``log_dir/vehicle-<sysid>.tlog``."""
+    impair: Impairment = field(default_factory=Impairment)
+    """A lossy link on every vehicle socket, both ways (the lockstep clock stays clean)."""
     allow_sysids: tuple[int, ...] | None = None
     """Only these ground-station system ids may fly the vehicles; None: whoever armed each."""
     signing_key: bytes | None = field(default=None, repr=False)
@@ -111,6 +114,8 @@ class Slot:
         self.sock: socket.socket | None = None
         self.peers: OrderedDict[tuple, float] = OrderedDict()
         self.log: TlogWriter | None = None
+        self.uplink: ImpairedPath | None = None
+        self.downlink: ImpairedPath | None = None
 
 
 class Fleet:
@@ -143,9 +148,13 @@ class Fleet:
             for i, slot in enumerate(self.slots):
                 slot.sock = _bound_socket(self.cfg.host, self.cfg.base_port + i)
                 _, slot.endpoint = await loop.create_datagram_endpoint(
-                    lambda s=slot: _Endpoint(lambda d, a, s=s: self._on_vehicle_datagram(s, d, a)),
+                    lambda s=slot: _Endpoint(lambda d, a, s=s: self._arrive(s, d, a)),
                     sock=slot.sock,
                 )
+            if self.cfg.impair.active:
+                for slot in self.slots:
+                    slot.uplink = ImpairedPath(self.cfg.impair, f"up:{slot.vehicle.sysid}")
+                    slot.downlink = ImpairedPath(self.cfg.impair, f"down:{slot.vehicle.sysid}")
             if self.cfg.log_dir is not None:
                 for slot in self.slots:
                     slot.log = TlogWriter(Path(self.cfg.log_dir) / f"vehicle-{slot.vehicle.sysid}.tlog")
@@ -191,7 +200,28 @@ class Fleet:
                 slot.log.write(self.epoch_us + now_us, fr)
         for buf in coalesce(frames):
             for addr in dests:
-                tx.sendto(buf, addr)
+                self._send(slot, tx, buf, addr)
+
+    def _send(self, slot: Slot, tx, buf: bytes, addr) -> None:
+        if slot.downlink is None:
+            tx.sendto(buf, addr)
+            return
+        for delay, d in slot.downlink.plan(buf):
+            if delay <= 0:
+                tx.sendto(d, addr)
+            else:
+                asyncio.get_running_loop().call_later(delay, lambda d=d: tx.is_closing() or tx.sendto(d, addr))
+
+    def _arrive(self, slot: Slot, data: bytes, addr) -> None:
+        """A datagram off the wire, through the lossy uplink when there is one."""
+        if slot.uplink is None:
+            self._on_vehicle_datagram(slot, data, addr)
+            return
+        for delay, d in slot.uplink.plan(data):
+            if delay <= 0:
+                self._on_vehicle_datagram(slot, d, addr)
+            else:
+                asyncio.get_running_loop().call_later(delay, self._on_vehicle_datagram, slot, d, addr)
 
     def _on_vehicle_datagram(self, slot: Slot, data: bytes, addr) -> None:
         # No routing between vehicles: pymavlink's udpin and QGC send each frame to every
@@ -240,7 +270,7 @@ class Fleet:
                     break
                 except OSError:
                     break
-                self._on_vehicle_datagram(slot, data, addr)
+                self._arrive(slot, data, addr)
 
     def advance(self, dt_us: int) -> int:
         """Lockstep: move every vehicle to now + dt and send what fell due, then return now."""
@@ -279,6 +309,7 @@ class Fleet:
                     "bytes_out": s.codec.bytes_out,
                     "rejected": dict(s.codec.rejects.by_reason),
                     "ignored": dict(s.vehicle.ignored),
+                    **({"impaired_up": s.uplink.counts(), "impaired_down": s.downlink.counts()} if s.uplink else {}),
                 }
                 for s in self.slots
             ],

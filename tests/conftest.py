@@ -21,8 +21,8 @@ def free_port() -> int:
 def fleet_factory():
     made: list[FleetProcess] = []
 
-    def make(count: int = 1, *args: str) -> FleetProcess:
-        f = FleetProcess(count, *args)
+    def make(count: int = 1, *args: str, base_port: int | None = None) -> FleetProcess:
+        f = FleetProcess(count, *args, base_port=base_port)
         made.append(f)
         return f
 

@@ -35,13 +35,13 @@ def test_lost_vehicle_stops_training_with_a_checkpoint_then_resume_finishes(tmp_
     run = tmp_path / "lost"
     fleet = fleet_factory(2, "--lockstep")
     urls = ",".join(fleet.urls)
-    proc = subprocess.Popen(_train(run, "--vehicles", urls, "--clock", fleet.clock_url), stdout=subprocess.PIPE,
+    proc = subprocess.Popen(_train(run, "--vehicles", urls, "--clock", fleet.clock_url, "--rejoin-s", "2"), stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE, text=True)
     assert _wait(lambda: _rows(run) >= 3, 120), "training never got going"
     fleet.proc.send_signal(signal.SIGKILL)  # the physical vehicles vanish mid-episode
     t0 = time.monotonic()
     _, err = proc.communicate(timeout=60)
-    assert time.monotonic() - t0 < 15  # flagged lost within the slot timeout, no hang
+    assert time.monotonic() - t0 < 15  # flagged lost within the slot timeout, waited 2 s for it, no hang
     assert proc.returncode == 1
     assert "training stopped at step" in err and "lost" in err and "--resume" in err, err
     st = checkpoint.load(run)
@@ -90,3 +90,20 @@ def test_sigkilled_trainer_takes_its_fleet_along_and_resumes(tmp_path):
     assert r.returncode == 0, r.stderr
     assert f"{saved}" in (run / "episodes.csv").read_text()
     assert json.loads((run / "result.json").read_text())["steps"] == 25600
+
+
+def test_a_restarted_fleet_rejoins_and_training_goes_on(tmp_path, fleet_factory):
+    run = tmp_path / "rejoin"
+    fleet = fleet_factory(2, "--lockstep")
+    proc = subprocess.Popen(_train(run, "--vehicles", ",".join(fleet.urls), "--clock", fleet.clock_url), stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True)
+    assert _wait(lambda: _rows(run) >= 2, 120), "training never got going"
+    fleet.proc.send_signal(signal.SIGKILL)  # mid-episode
+    fleet.proc.wait()
+    time.sleep(1.0)
+    fleet_factory(2, "--lockstep", base_port=fleet.base_port)  # the same vehicles, rebooted
+    _, err = proc.communicate(timeout=240)
+    assert proc.returncode == 0, err[-2000:]
+    assert "waiting up to" in err and "the vehicles are back" in err
+    res = json.loads((run / "result.json").read_text())
+    assert res["rejoins"] >= 1 and res["steps"] == 25600

@@ -202,7 +202,7 @@ class TrainingStopped(RuntimeError):
 
 def train(cfg: DQNConfig, log=None, run_dir: Path | str | None = None, resume: bool = False,
           vehicles: list[str] | None = None, clock: str | None = None, warm_start: str | Path | None = None,
-          signing_key_file: str | None = None) -> TrainResult:
+          signing_key_file: str | None = None, rejoin_s: float = 60.0, say=None) -> TrainResult:
     """Train; with ``run_dir``, write config, episode CSV and atomic checkpoints there, and
     with ``resume`` continue exactly where the last checkpoint left off.
 
@@ -212,7 +212,11 @@ def train(cfg: DQNConfig, log=None, run_dir: Path | str | None = None, resume: b
     ``TrainingStopped`` after a checkpoint; ``resume`` then starts the next episode.
 
     ``warm_start``: a transitions file (``mavtwin replay --to-transitions``) put in the
-    replay buffer before the first step, as one-step transitions (discount gamma)."""
+    replay buffer before the first step, as one-step transitions (discount gamma).
+
+    A lost vehicle is first waited for, up to ``rejoin_s`` seconds (a launched fleet that
+    died is relaunched): if every vehicle comes back, the interrupted episode is dropped and
+    training goes on; otherwise it stops as above. ``say`` gets one-line notices."""
     t0 = time.perf_counter()
     sc = load(cfg.scenario)
     m = sc.uavs.count
@@ -283,6 +287,29 @@ def train(cfg: DQNConfig, log=None, run_dir: Path | str | None = None, resume: b
             "measured": measured(), "aborted": aborted, "warm": warm,
         }, run.path)
 
+    rejoins = 0
+
+    def recover(exc: LinkError) -> bool:
+        """Wait for the vehicles to come back; on success drop the interrupted episode."""
+        nonlocal obs, ep_train, ep_phys, rejoins
+        if worlds is None or rejoin_s <= 0:
+            return False
+        if say:
+            say(f"step {steps}: {exc}; waiting up to {rejoin_s:.0f} s for the vehicles to come back")
+        try:
+            worlds.rejoin(rejoin_s)
+            worlds.home()
+        except LinkError:
+            return False
+        env.next_episode(np.ones(cfg.n_envs, dtype=bool))
+        obs = torch.as_tensor(observe(env.xy, sc))
+        nstep.window = []
+        ep_train, ep_phys = np.zeros(cfg.n_envs), np.zeros(cfg.n_envs)
+        rejoins += 1
+        if say:
+            say(f"step {steps}: the vehicles are back; the interrupted episode is dropped")
+        return True
+
     def stop(exc: LinkError):
         where = "no run directory, so no checkpoint"
         if run is not None:
@@ -310,6 +337,8 @@ def train(cfg: DQNConfig, log=None, run_dir: Path | str | None = None, resume: b
             try:
                 out = env.step(motion.encode(heads), physical=worlds.hook if worlds else None)
             except LinkError as exc:  # nothing of this step is recorded: the state is consistent
+                if recover(exc):
+                    continue
                 stop(exc)
             steps += cfg.n_envs
             ep_train += out.reward
@@ -340,7 +369,8 @@ def train(cfg: DQNConfig, log=None, run_dir: Path | str | None = None, resume: b
                     try:
                         worlds.home()  # the worlds auto-reset: fly the vehicles back to the hangar
                     except LinkError as exc:
-                        stop(exc)
+                        if not recover(exc):
+                            stop(exc)
             if replay.size >= cfg.learning_starts:
                 for _ in range(cfg.grad_steps):
                     o, h, ret, o2, disc = replay.sample(cfg.batch_size, gen)
@@ -364,6 +394,7 @@ def train(cfg: DQNConfig, log=None, run_dir: Path | str | None = None, resume: b
                 next_ckpt = steps + cfg.checkpoint_every
                 save()
         final_measured = measured()
+        stale = worlds.staleness() if worlds is not None else None
     finally:
         if worlds is not None:
             worlds.close()
@@ -382,7 +413,8 @@ def train(cfg: DQNConfig, log=None, run_dir: Path | str | None = None, resume: b
                           "selected_step": best["step"] if best else steps,
                           "share_of_bound": result.share_of_bound, "seconds": result.seconds,
                           "mavlink_worlds": cfg.mavlink_worlds, "warm_start_transitions": warm, "training_traffic_bytes": final_measured["traffic_bytes"],
-                          "training_energy_j": final_measured["energy_j"]})
+                          "training_energy_j": final_measured["energy_j"], "training_staleness": stale,
+                          "rejoins": rejoins})
     return result
 
 

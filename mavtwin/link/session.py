@@ -209,7 +209,9 @@ class VehicleSession:
                 self._next_try = now + self._backoff
                 self._backoff = min(self._backoff * 2, self.cfg.backoff_max_s)
         elif ack.command == m.MAV_CMD_NAV_TAKEOFF and self.phase is Phase.TAKEOFF:
-            if ok:
+            if ok or (self.mirror.armed and -self.mirror.ned[2] > 0.5):
+                # a refusal while airborne is ArduCopter's "already flying": the first
+                # takeoff's ACK was lost on the way, and the vehicle is climbing or up
                 self._enter(Phase.CLIMB, now)
             else:
                 self._enter(Phase.ARM, now)

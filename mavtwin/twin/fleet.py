@@ -6,7 +6,9 @@ inside calls, so the loop runs in the caller's thread: a thread hop costs ~200 u
 fifth of a slot. (A caller that already runs an event loop, a notebook say, gets the thread.)
 Slot timing follows the vehicles' own clocks: in lockstep the twin advances the fleet's
 clock and waits for each vehicle's sample stamped at the slot's end; free-running, it waits
-until each vehicle's time_boot_ms has moved on by tau.
+until each vehicle's time_boot_ms has moved on by tau. A sample that does not come (a lossy
+link) leaves that vehicle's mirror stale for the slot, and counted; a vehicle silent for 3
+heartbeat periods of its own clock is lost.
 """
 
 from __future__ import annotations
@@ -62,6 +64,11 @@ class PhysicalFleet:
         self.urls = list(urls)
         self.tau_s = tau_s
         self.slot_timeout_s = slot_timeout_s
+        self.sample_grace_s = 0.05
+        """How long past a slot's end (wall time) to wait for its position sample."""
+        self.slots = 0
+        self.stale_slots = [0] * len(urls)
+        self.max_stale_ms = [0] * len(urls)
         self.lockstep = clock_url is not None
         self.clock = None
         epoch_us = int(time.time() * 1e6)  # the session clock starts at 0 in lockstep
@@ -164,6 +171,49 @@ class PhysicalFleet:
         for link in self._links:
             link.flush()
 
+    # -- losing and finding vehicles ---------------------------------------------------------
+    def rejoin(self, timeout_s: float = 60.0) -> None:
+        """After ``VehicleLost``: wait until every vehicle is heard again and flying. One that
+        came back from a restart (disarmed, or its clock went back) gets a fresh session and
+        the whole bring-up; its traffic counters carry on. ``LinkError`` on timeout."""
+        self._call(self._rejoin(timeout_s))
+
+    async def _rejoin(self, timeout_s: float) -> None:
+        t0 = time.monotonic()
+        last_ms = self.clock.time_ms if self.lockstep else None
+        while True:
+            if time.monotonic() - t0 > timeout_s:
+                raise VehicleLost(f"vehicles did not come back within {timeout_s:.0f} s: "
+                                  + ", ".join(f"{s.name}: {s.phase.value}" for s in self.sessions))
+            if self.lockstep:
+                try:
+                    await self._advance(100)
+                except LinkError:  # the fleet (and its clock) is still down
+                    await asyncio.sleep(0.25)
+                    continue
+                self._flush_all()
+                await asyncio.sleep(0.001)
+                if last_ms is not None and self.clock.time_ms < last_ms:  # a new fleet: time began again
+                    for i in range(len(self.sessions)):
+                        self._renew(i)
+                last_ms = self.clock.time_ms
+            else:
+                await asyncio.sleep(0.1)
+            now = self.now()
+            for i, sess in enumerate(self.sessions):
+                if sess.ready and sess.mirror.mode is not None and not sess.mirror.armed and not sess.lost(now):
+                    self._renew(i)  # it is answering, but on the ground: it restarted
+            if all(sess.ready and not sess.lost(now) for sess in self.sessions):
+                return
+
+    def _renew(self, i: int) -> None:
+        old = self.sessions[i]
+        new = VehicleSession(old.cfg, name=old.name, signing=old.codec.signing and type(old.codec.signing)(
+            old.codec.signing.key, old.codec.signing.clock_us))
+        new.traffic, new.on_frame = old.traffic, old.on_frame
+        self.sessions[i] = new
+        self._links[i].session = new
+
     # -- bring-up and homing -----------------------------------------------------------------
     def bring_up(self, timeout_s: float = 120.0) -> None:
         """Heartbeat, streams, GUIDED, arm (retried), takeoff: until every vehicle is READY."""
@@ -205,7 +255,7 @@ class PhysicalFleet:
                 await self._advance(round(self.tau_s * 1000))
                 self._flush_all()
                 end = self.clock.time_ms
-                await self._until(lambda: all(s.mirror.position_ms >= end for s in self.sessions), self.slot_timeout_s)
+                await self._until(lambda: all(s.mirror.position_ms >= end for s in self.sessions), self.sample_grace_s)
             else:
                 await asyncio.sleep(0.25)
 
@@ -236,14 +286,16 @@ class PhysicalFleet:
         if self.lockstep:
             await self._advance(tau_ms)
             ends = [self.clock.time_ms] * len(self.sessions)
-            timeout = self.slot_timeout_s
+            wait = self.sample_grace_s  # the samples were sent before the ACK: only loss delays them
         else:
             ends = [s.mirror.position_ms + tau_ms for s in self.sessions]
-            timeout = self.slot_timeout_s + self.tau_s
-        ok = await self._until(lambda: all(s.mirror.position_ms >= e for s, e in zip(self.sessions, ends)), timeout)
-        if not ok:
-            late = [s.name for s, e in zip(self.sessions, ends) if s.mirror.position_ms < e]
-            raise VehicleLost(f"no telemetry for the slot from {', '.join(late)} within {timeout:.1f} s: flagged lost")
+            wait = self.tau_s + self.sample_grace_s
+        await self._until(lambda: all(s.mirror.position_ms >= e for s, e in zip(self.sessions, ends)), wait)
+        self.slots += 1
+        for i, (s, e) in enumerate(zip(self.sessions, ends)):
+            if s.mirror.position_ms < e:  # lost or late: the mirror goes on with the last sample
+                self.stale_slots[i] += 1
+                self.max_stale_ms[i] = max(self.max_stale_ms[i], e - max(s.mirror.position_ms, 0))
         self._check_alive()
 
     def _check_alive(self) -> None:
@@ -256,6 +308,12 @@ class PhysicalFleet:
     @property
     def mirrors(self):
         return [s.mirror for s in self.sessions]
+
+    def staleness(self) -> dict:
+        """How often the mirror went into a slot without that slot's sample, and by how much;
+        and the frames the vehicles' sequence numbers say were lost on the way."""
+        return {"slots": self.slots, "stale_slots": list(self.stale_slots), "max_stale_ms": list(self.max_stale_ms),
+                "lost_frames": [s.traffic.lost for s in self.sessions]}
 
     def traffic_bytes(self) -> int:
         return sum(s.traffic.total_bytes for s in self.sessions)

@@ -77,6 +77,9 @@ class Flight:
     def energy_j(self) -> float:
         return self.fleet.energy_j()
 
+    def staleness(self) -> dict:
+        return self.fleet.staleness()
+
     def traffic(self) -> list[dict]:
         """Per vehicle: bytes and messages each way, by type, and sequence-gap loss."""
         return [s.traffic.as_dict() for s in self.fleet.sessions]

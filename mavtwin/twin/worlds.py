@@ -22,10 +22,11 @@ class PhysicalWorlds:
             raise ValueError(f"MAVLink worlds need worlds >= 1 and K >= 1, got worlds={worlds}, K={k}")
         self.worlds, self.k = worlds, k
         self.process = None
+        self._launch_args = ["--lockstep", *(["--signing-key", signing_key_file] if signing_key_file else [])]
         if vehicles is None:
             from ..fleet_process import FleetProcess
 
-            self.process = FleetProcess(worlds * k, "--lockstep", *(["--signing-key", signing_key_file] if signing_key_file else []))
+            self.process = FleetProcess(worlds * k, *self._launch_args)
             vehicles, clock = self.process.urls, self.process.clock_url
         if len(vehicles) != worlds * k:
             raise ValueError(f"{worlds} MAVLink world(s) x K={k} need {worlds * k} vehicle URL(s), got {len(vehicles)}")
@@ -42,8 +43,21 @@ class PhysicalWorlds:
         out[:w] = self.flight.fly(out[:w].reshape(w * k, 2)).reshape(w, k, 2)
         return out
 
+    def rejoin(self, timeout_s: float) -> None:
+        """After a loss: relaunch a fleet of ours that died (same ports), then wait for all."""
+        if self.process is not None and not self.process.alive():
+            from ..fleet_process import FleetProcess
+
+            port = self.process.base_port
+            self.process.stop()
+            self.process = FleetProcess(self.worlds * self.k, *self._launch_args, base_port=port)
+        self.flight.fleet.rejoin(timeout_s)
+
     def home(self) -> None:
         self.flight.home()
+
+    def staleness(self) -> dict:
+        return self.flight.staleness()
 
     def traffic_bytes(self) -> int:
         return self.flight.traffic_bytes()
