@@ -16,6 +16,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from .baselines import best_placement, heuristic_return  # noqa: E402
+from .plots import user_map  # noqa: E402
 from .scenario import load  # noqa: E402
 
 
@@ -60,23 +61,9 @@ def write_report(run: str | Path) -> Path:
     plt.close(fig)
 
     if ev is not None:
-        users = sc.user_xy()
         track = np.array(ev["trajectory_xy_m"])  # (slots + 1, M, 2)
-        fig, ax = plt.subplots(figsize=(5.5, 5.5))
-        ax.scatter(users[:, 0], users[:, 1], s=10, c="0.6", label="users")
-        for j in range(track.shape[1]):
-            ax.plot(track[:, j, 0], track[:, j, 1], "-o", ms=2, lw=1, label=f"UAV {j + 1}")
-        ax.scatter(placement.xy[:, 0], placement.xy[:, 1], marker="*", s=120, c="k", label="static optimum")
-        ax.set_xlim(0, sc.area.width_m)
-        ax.set_ylim(0, sc.area.height_m)
-        ax.set_aspect("equal")
-        ax.set_xlabel("east (m)")
-        ax.set_ylabel("north (m)")
-        ax.legend(fontsize=7, loc="upper left")
-        ax.set_title("Physical-space flight (MAVLink vehicles)")
-        fig.tight_layout()
-        fig.savefig(run / "trajectory.png", dpi=120)
-        plt.close(fig)
+        user_map(run / "trajectory.png", sc, {f"UAV {j + 1}": track[:, j] for j in range(track.shape[1])},
+                 "Physical-space flight (MAVLink vehicles)", stars=placement.xy, style="-o")
 
     lines = [
         f"# mavtwin run report: {run.name}",

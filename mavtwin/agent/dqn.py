@@ -28,6 +28,8 @@ from ..twin.worlds import PhysicalWorlds
 from . import checkpoint
 from .qnet import QNet
 from .replay import NStep, Replay
+from .rollout import evaluate, rollout
+from .rollout import warm_start as load_warm_start
 
 
 @dataclass(frozen=True)
@@ -150,25 +152,6 @@ class TrainResult:
         return self.physical_return / self.bound_return
 
 
-def rollout(qnet: QNet, env: BatchedMixedFleet, seeds) -> tuple[float, float]:
-    """Greedy episode(s) in ``env``: mean (twin reward return, noiseless return)."""
-    obs = env.reset(seeds)
-    train, phys = np.zeros(env.n_envs), np.zeros(env.n_envs)
-    for _ in range(env.sc.episode.slots):
-        with torch.no_grad():
-            heads = qnet.greedy(torch.as_tensor(obs)).numpy()
-        out = env.step(motion.encode(heads))
-        train += out.reward
-        phys += out.sum_rate
-        obs = out.obs
-    return float(train.mean()), float(phys.mean())
-
-
-def evaluate(qnet: QNet, sc, episodes: int = 1) -> float:
-    """Mean return of the greedy policy in the physical space (in-process, noiseless)."""
-    return rollout(qnet, BatchedMixedFleet(sc, episodes, physical=sc.uavs.count, delta=0.0), np.arange(episodes))[1]
-
-
 def _adam(qnet: QNet, lr: float) -> torch.optim.Adam:
     """Fused Adam (one kernel for all parameters: ~1.5x faster gradient steps on CPU here),
     where this torch has it for CPU; the plain one otherwise."""
@@ -176,17 +159,6 @@ def _adam(qnet: QNet, lr: float) -> torch.optim.Adam:
         return torch.optim.Adam(qnet.parameters(), lr=lr, fused=True)
     except (RuntimeError, TypeError, ValueError):
         return torch.optim.Adam(qnet.parameters(), lr=lr)
-
-
-def _warm_start(replay: Replay, path, sc, scale: float, gamma: float) -> int:
-    from ..tlog.slots import load_transitions
-
-    tr = load_transitions(path, sc)
-    n = len(tr["obs"])
-    if n:
-        replay.add(torch.as_tensor(tr["obs"]), torch.as_tensor(tr["heads"]), torch.as_tensor(tr["reward"] * scale),
-                   torch.as_tensor(tr["next_obs"]), torch.full((n,), gamma))
-    return n
 
 
 def _resume_check(cfg: DQNConfig, saved: dict) -> None:
@@ -238,7 +210,7 @@ def train(cfg: DQNConfig, log=None, run_dir: Path | str | None = None, resume: b
     measured0 = {"traffic_bytes": 0, "energy_j": 0.0}  # by earlier sessions of this run
     warm = 0
     if warm_start is not None and not resume:  # a resumed buffer already holds them
-        warm = _warm_start(replay, warm_start, sc, scale, cfg.gamma)
+        warm = load_warm_start(replay, warm_start, sc, scale, cfg.gamma)
     if resume:
         st = checkpoint.load(run.path)
         _resume_check(cfg, st["config"])

@@ -9,6 +9,7 @@ from pathlib import Path
 import numpy as np
 
 from .. import costs
+from ..plots import user_map
 from ..scenario import Scenario
 from .flight import Flight, legs, rebuild
 from .read import Frame, Tlog, parse, read
@@ -102,20 +103,9 @@ def _plots(fl: Flight, g: SlotGrid | None, sc: Scenario, out: Path) -> list[Path
     import matplotlib.pyplot as plt
 
     hangar = np.asarray(sc.uavs.hangar_xy_m, dtype=float)
-    users = sc.user_xy()
-    fig, ax = plt.subplots(figsize=(5.5, 5.5))
-    ax.scatter(users[:, 0], users[:, 1], s=10, c="0.6", label="users")
-    for v in fl.vehicles.values():
-        p = np.array([(r[3], r[2]) for r in v.pos]).reshape(-1, 2) + hangar
-        ax.plot(p[:, 0], p[:, 1], lw=1, label=f"vehicle {v.sysid}")
-    ax.set_aspect("equal")
-    ax.set_xlabel("east (m)")
-    ax.set_ylabel("north (m)")
-    ax.legend(fontsize=7, loc="upper left")
-    ax.set_title("Logged trajectories over the user map (home = hangar)")
-    fig.tight_layout()
-    fig.savefig(out / "trajectories.png", dpi=120)
-    plt.close(fig)
+    user_map(out / "trajectories.png", sc,
+             {f"vehicle {v.sysid}": np.array([(r[3], r[2]) for r in v.pos]).reshape(-1, 2) + hangar for v in fl.vehicles.values()},
+             "Logged trajectories over the user map (home = hangar)")
     fig, ax = plt.subplots(figsize=(7, 3.5))
     if g is not None and len(g.sum_rate):
         ax.plot(g.t_s[1:] - g.t_s[0], g.sum_rate, lw=1)

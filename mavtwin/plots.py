@@ -1,0 +1,34 @@
+"""The user map with flown tracks over it: the one drawing the run report and replay share."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")  # files only: no display on a training box
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+
+def user_map(path: Path, sc, tracks: dict[str, np.ndarray], title: str, stars: np.ndarray | None = None,
+             style: str = "-") -> Path:
+    """``tracks``: label -> (T, 2) positions in the scenario plane, metres."""
+    users = sc.user_xy()
+    fig, ax = plt.subplots(figsize=(5.5, 5.5))
+    ax.scatter(users[:, 0], users[:, 1], s=10, c="0.6", label="users")
+    for label, xy in tracks.items():
+        ax.plot(xy[:, 0], xy[:, 1], style, ms=2, lw=1, label=label)
+    if stars is not None:
+        ax.scatter(stars[:, 0], stars[:, 1], marker="*", s=120, c="k", label="static optimum")
+        ax.set_xlim(0, sc.area.width_m)
+        ax.set_ylim(0, sc.area.height_m)
+    ax.set_aspect("equal")
+    ax.set_xlabel("east (m)")
+    ax.set_ylabel("north (m)")
+    ax.legend(fontsize=7, loc="upper left")
+    ax.set_title(title)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return path
