@@ -130,7 +130,7 @@ def _evaluate(args) -> int:
               f"average sum rate R = {res['sum_rate']:.1f} bit/s/Hz per slot")
         print(res["report"])
         st = res["staleness"]
-        print(f"mirror staleness: {sum(st['stale_slots'])} of {st['slots']} vehicle-slots without their sample "
+        print(f"mirror staleness: {sum(st['stale_slots'])} of {st['slots'] * len(st['stale_slots'])} vehicle-slots without their sample "
               f"(max {max(st['max_stale_ms'], default=0)} ms behind); frames lost on the link: {sum(st['lost_frames'])}")
     return 0
 
