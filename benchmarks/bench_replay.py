@@ -27,9 +27,7 @@ from mavtwin.scenario import load
 from mavtwin.tlog.read import read
 from mavtwin.tlog.replay import summarise
 
-FIXTURE = Path(__file__).resolve().parents[2] / "shared" / "fixtures" / "arducopter-sitl-guided-square.tlog"
-if not FIXTURE.exists():
-    FIXTURE = Path(__file__).resolve().parents[1] / "shared" / "fixtures" / "arducopter-sitl-guided-square.tlog"
+FIXTURE = Path(__file__).resolve().parents[1] / "tests" / "fixtures" / "arducopter-sitl-guided-square.tlog"  # from shared/fixtures
 
 
 def timed(fn) -> float:

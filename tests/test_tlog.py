@@ -24,10 +24,7 @@ from mavtwin.twin.flight import Flight
 os.environ.setdefault("MAVLINK20", "1")
 from pymavlink import mavutil  # noqa: E402
 
-FIXTURE = Path(__file__).resolve().parents[2] / "shared" / "fixtures" / "arducopter-sitl-guided-square.tlog"
-if not FIXTURE.exists():  # a checkout with shared/ inside it
-    FIXTURE = Path(__file__).resolve().parents[1] / "shared" / "fixtures" / "arducopter-sitl-guided-square.tlog"
-needs_fixture = pytest.mark.skipif(not FIXTURE.exists(), reason="shared/fixtures not present")
+FIXTURE = Path(__file__).resolve().parents[1] / "tests" / "fixtures" / "arducopter-sitl-guided-square.tlog"  # from shared/fixtures
 SC = load("paper")
 
 
@@ -85,7 +82,6 @@ def test_independent_parsers_count_what_the_twin_counted(recorded):
     assert set(ids) == {1, 255}
 
 
-@needs_fixture
 def test_the_real_arducopter_log_replays_its_square():
     s, flight, g = summarise(read(FIXTURE), SC)
     assert s["frames"] == 17571 and len(s["types"]) == 39 and s["skipped"] == []
@@ -102,7 +98,6 @@ def test_the_real_arducopter_log_replays_its_square():
     assert g is not None and 1600 < s["sum_rate_mean"] < 2112
 
 
-@needs_fixture
 def test_a_served_log_is_seen_live_by_pymavlink():
     port = free_port()
     gcs = mavutil.mavlink_connection(f"udpin:{HOST}:{port}", dialect="ardupilotmega")
@@ -125,7 +120,6 @@ def test_a_served_log_is_seen_live_by_pymavlink():
     assert got == flight.vehicles[1].from_vehicle.by_type  # every vehicle frame, by type: loopback loses none
 
 
-@needs_fixture
 def test_damaged_logs_lose_only_the_damage():
     data = FIXTURE.read_bytes()
     whole = parse(data)
