@@ -13,6 +13,12 @@ GCS = FrameCodec(255, 190)
 S = 1_000_000
 
 
+def from_gcs(msg):
+    """The message as the vehicle gets it from the GCS that armed it: through real frames."""
+    (out,) = GCS.decode(GCS.encode(msg))
+    return out
+
+
 def cmd(v, now, command, *p, tgt=1):
     p = list(p) + [0.0] * (7 - len(p))
     msg = m.MAVLink_command_long_message(tgt, 1, command, 0, *p)
@@ -84,7 +90,7 @@ def test_velocity_setpoint_moves_then_times_out():
     now += 10 * S
     v.tick(now)
     sp = m.MAVLink_set_position_target_local_ned_message(0, 1, 1, m.MAV_FRAME_LOCAL_NED, 0x0DC7, 0, 0, 0, 8.0, 0, 0, 0, 0, 0, 0, 0)
-    v.receive(sp, now)
+    v.receive(from_gcs(sp), now)
     v.tick(now + 2 * S)
     assert v.state.vx == pytest.approx(8.0)
     # 1 s to reach 8 m/s at 8 m/s^2 (4 m), then 1 s at 8 m/s
@@ -99,7 +105,7 @@ def test_position_setpoint_reached():
     now = fly_ready(v) + 10 * S
     v.tick(now)
     sp = m.MAVLink_set_position_target_local_ned_message(0, 1, 1, m.MAV_FRAME_LOCAL_NED, 0x0DF8, 30.0, -20.0, -10.0, 0, 0, 0, 0, 0, 0, 0, 0)
-    v.receive(sp, now)
+    v.receive(from_gcs(sp), now)
     v.tick(now + 60 * S)
     assert (v.state.x, v.state.y, v.state.z) == pytest.approx((30.0, -20.0, -10.0), abs=0.05)
 
@@ -114,7 +120,7 @@ def test_bad_velocity_setpoints_denied_and_never_reach_kinematics(vals):
     v.tick(now)
     before = v.state
     msg = m.MAVLink_set_position_target_local_ned_message(0, 1, 1, m.MAV_FRAME_LOCAL_NED, 0x0DC7, 0, 0, 0, *vals, 0, 0, 0, 0, 0)
-    v.receive(msg, now)
+    v.receive(from_gcs(msg), now)
     acks = [o for o in v.tick(now) if o.get_type() == "COMMAND_ACK"]
     assert acks and acks[0].command == m.MAVLINK_MSG_ID_SET_POSITION_TARGET_LOCAL_NED
     assert acks[0].result == m.MAV_RESULT_DENIED
@@ -128,7 +134,7 @@ def test_land_disarms_on_touchdown_and_rtl_returns_home():
     now = fly_ready(v) + 8 * S
     v.tick(now)
     sp = m.MAVLink_set_position_target_local_ned_message(0, 1, 1, 1, 0x0DF8, 40.0, 0, -5.0, 0, 0, 0, 0, 0, 0, 0, 0)
-    v.receive(sp, now)
+    v.receive(from_gcs(sp), now)
     now += 30 * S
     v.tick(now)
     assert cmd(v, now, m.MAV_CMD_NAV_RETURN_TO_LAUNCH)[0].result == m.MAV_RESULT_ACCEPTED

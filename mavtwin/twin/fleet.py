@@ -132,6 +132,7 @@ class PhysicalFleet:
         while True:  # heartbeats and retries of every session
             for link in self._links:
                 link.flush()
+            self._poke()  # conditions on time (a vehicle going silent) are checked here
             await asyncio.sleep(0.05)
 
     def _poke(self) -> None:
@@ -287,10 +288,12 @@ class PhysicalFleet:
             await self._advance(tau_ms)
             ends = [self.clock.time_ms] * len(self.sessions)
             wait = self.sample_grace_s  # the samples were sent before the ACK: only loss delays them
-        else:
+            await self._until(lambda: all(s.mirror.position_ms >= e for s, e in zip(self.sessions, ends)), wait)
+        else:  # real time: wait for each sample, or until its vehicle has been silent too long
             ends = [s.mirror.position_ms + tau_ms for s in self.sessions]
-            wait = self.tau_s + self.sample_grace_s
-        await self._until(lambda: all(s.mirror.position_ms >= e for s, e in zip(self.sessions, ends)), wait)
+            cfg = self.sessions[0].cfg
+            wait = self.tau_s + cfg.heartbeat_period_s * cfg.lost_after_periods + 1.0
+            await self._until(lambda: all(s.mirror.position_ms >= e or s.lost(self.now()) for s, e in zip(self.sessions, ends)), wait)
         self.slots += 1
         for i, (s, e) in enumerate(zip(self.sessions, ends)):
             if s.mirror.position_ms < e:  # lost or late: the mirror goes on with the last sample
