@@ -19,7 +19,11 @@ Paths:
 Return: greedy, noiseless physical-space episode from the hangar, as a share of 50 x the
 static bound. Figures are medians over the seeds.
 
-    .venv/bin/python benchmarks/bench_sb3.py [--steps 200000] [--seeds 0,1,2]
+``--hyper sb3-defaults`` instead gives both agents SB3's own DQN defaults (lr 1e-4, batch
+32, replay 1M, learning starts 100, gamma 0.99, one gradient step per 4 transitions, target
+copy every 10k, epsilon 1 -> 0.05 over 10 %, MLP 64-64), the set-up SB3's users get.
+
+    .venv/bin/python benchmarks/bench_sb3.py [--steps 200000] [--seeds 0,1,2] [--hyper matched|sb3-defaults]
 """
 
 from __future__ import annotations
@@ -46,6 +50,13 @@ def matched(steps: int, seed: int) -> DQNConfig:
                      grad_steps=2, target_every=500, eps_fraction=0.3, eps_per_uav=False, select_every=0)
 
 
+def sb3_defaults(steps: int, seed: int) -> DQNConfig:
+    return DQNConfig(physical=K, delta=DELTA, seed=seed, total_steps=steps, n_envs=ENVS, head="joint", double=False,
+                     n_step=1, gamma=0.99, lr=1e-4, batch_size=32, buffer_size=1_000_000, learning_starts=100,
+                     grad_steps=ENVS // 4, target_every=10_000 // 4, eps_fraction=0.1, eps_end=0.05, hidden=64,
+                     eps_per_uav=False, select_every=0)
+
+
 def sb3_env(scale: float):
     env = gym.make("mavtwin/MixedFleet-v0", physical=K, delta=DELTA, backend="ideal")
     return gym.wrappers.TransformReward(env, lambda r: r * scale)
@@ -62,16 +73,19 @@ def sb3_return(model, sc) -> float:
     return total
 
 
-def run_sb3(steps: int, seed: int, n_envs: int, scale: float, sc) -> tuple[float, float]:
+def run_sb3(steps: int, seed: int, n_envs: int, scale: float, sc, defaults: bool = False) -> tuple[float, float]:
     from stable_baselines3 import DQN
     from stable_baselines3.common.vec_env import DummyVecEnv
 
     env = DummyVecEnv([lambda: sb3_env(scale)] * n_envs)
-    freq, grads = (64, 1) if n_envs == 1 else (1, 2 * n_envs // ENVS)
-    model = DQN("MlpPolicy", env, learning_rate=5e-4, buffer_size=200_000, learning_starts=5_000, batch_size=256,
-                gamma=0.9, train_freq=freq, gradient_steps=grads, target_update_interval=32_000, exploration_fraction=0.3,
-                exploration_initial_eps=1.0, exploration_final_eps=0.02, max_grad_norm=10,
-                policy_kwargs={"net_arch": [256, 256]}, seed=seed, device="cpu", verbose=0)
+    if defaults:  # SB3's own defaults, as its users get them
+        model = DQN("MlpPolicy", env, seed=seed, device="cpu", verbose=0)
+    else:
+        freq, grads = (64, 1) if n_envs == 1 else (1, 2 * n_envs // ENVS)
+        model = DQN("MlpPolicy", env, learning_rate=5e-4, buffer_size=200_000, learning_starts=5_000, batch_size=256,
+                    gamma=0.9, train_freq=freq, gradient_steps=grads, target_update_interval=32_000, exploration_fraction=0.3,
+                    exploration_initial_eps=1.0, exploration_final_eps=0.02, max_grad_norm=10,
+                    policy_kwargs={"net_arch": [256, 256]}, seed=seed, device="cpu", verbose=0)
     t0 = time.perf_counter()
     model.learn(total_timesteps=steps)
     return steps / (time.perf_counter() - t0), sb3_return(model, sc)
@@ -87,18 +101,26 @@ def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--steps", type=int, default=200_000)
     ap.add_argument("--seeds", default="0,1,2")
+    ap.add_argument("--hyper", choices=("matched", "sb3-defaults"), default="matched")
     args = ap.parse_args()
     sc = load("paper")
     bound = best_placement(sc).sum_rate
     seeds = [int(s) for s in args.seeds.split(",")]
     print(f"scenario: paper.toml; K={K} physical + {sc.uavs.count - K} virtual, delta={DELTA}, ideal backend; "
-          f"{args.steps} transitions; seeds {seeds}")
-    rows = {"mavtwin (matched)": [], "SB3, 1 env": [], "SB3, 128 envs": [], "mavtwin (tuned)": []}
+          f"{args.steps} transitions; seeds {seeds}; hyperparameters: {args.hyper}")
+    if args.hyper == "sb3-defaults":
+        rows = {"mavtwin (SB3 defaults)": [], "SB3, 1 env": []}
+    else:
+        rows = {"mavtwin (matched)": [], "SB3, 1 env": [], "SB3, 128 envs": [], "mavtwin (tuned)": []}
     for seed in seeds:
-        rows["mavtwin (matched)"].append(run_ours(matched(args.steps, seed)))
-        rows["SB3, 1 env"].append(run_sb3(args.steps, seed, 1, 1.0 / bound, sc))
-        rows["SB3, 128 envs"].append(run_sb3(args.steps, seed, ENVS, 1.0 / bound, sc))
-        rows["mavtwin (tuned)"].append(run_ours(DQNConfig(physical=K, delta=DELTA, seed=seed, total_steps=args.steps, n_envs=ENVS)))
+        if args.hyper == "sb3-defaults":
+            rows["mavtwin (SB3 defaults)"].append(run_ours(sb3_defaults(args.steps, seed)))
+            rows["SB3, 1 env"].append(run_sb3(args.steps, seed, 1, 1.0 / bound, sc, defaults=True))
+        else:
+            rows["mavtwin (matched)"].append(run_ours(matched(args.steps, seed)))
+            rows["SB3, 1 env"].append(run_sb3(args.steps, seed, 1, 1.0 / bound, sc))
+            rows["SB3, 128 envs"].append(run_sb3(args.steps, seed, ENVS, 1.0 / bound, sc))
+            rows["mavtwin (tuned)"].append(run_ours(DQNConfig(physical=K, delta=DELTA, seed=seed, total_steps=args.steps, n_envs=ENVS)))
         print(f"seed {seed}: " + "; ".join(f"{k} {v[-1][0]:.0f}/s {100 * v[-1][1] / (50 * bound):.2f} %" for k, v in rows.items()), flush=True)
     base = statistics.median(s for s, _ in rows["SB3, 1 env"])
     print(f"{'agent':<20}{'steps/s':>10}{'x SB3 1 env':>13}{'return % of bound':>19}")
