@@ -88,8 +88,13 @@ class FleetProcess:
         except subprocess.TimeoutExpired:
             self.proc.kill()
             _, err = self.proc.communicate()
-        lines = [ln for ln in (err or "").strip().splitlines() if ln.startswith("{")]
-        self.summary = json.loads(lines[-1]) if lines else {}
+        self.summary = {}
+        for ln in (err or "").splitlines():
+            if ln.startswith("{"):
+                try:
+                    self.summary = json.JSONDecoder().raw_decode(ln)[0]  # the summary, whatever follows it
+                except ValueError:
+                    continue
         return self.summary
 
     def __enter__(self) -> FleetProcess:

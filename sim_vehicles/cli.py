@@ -102,7 +102,10 @@ def build_parser() -> argparse.ArgumentParser:
 def _stop_on_eof(loop: asyncio.AbstractEventLoop, stop) -> None:
     def watch() -> None:
         sys.stdin.buffer.read()  # returns at EOF: the parent closed the pipe or died
-        loop.call_soon_threadsafe(stop)
+        try:
+            loop.call_soon_threadsafe(stop)
+        except RuntimeError:  # the fleet already stopped (a signal) and its loop is closed
+            pass
 
     threading.Thread(target=watch, name="stdin-eof", daemon=True).start()
 
@@ -135,5 +138,6 @@ def main(argv: list[str] | None = None) -> int:
     except (ValueError, OSError) as exc:
         print(f"sim-vehicles: error: {exc}", file=sys.stderr)
         return 2
-    print(json.dumps(summary), file=sys.stderr, flush=True)
+    sys.stderr.write(json.dumps(summary) + "\n")  # one write: no other output can split the line
+    sys.stderr.flush()
     return 0

@@ -36,6 +36,9 @@ def test_training_at_20_percent_loss_completes_and_reports_staleness(tmp_path, f
     res = json.loads((run / "result.json").read_text())
     st = res["training_staleness"]
     assert res["steps"] == 12800 and st["slots"] >= 200
+    # 3 lost datagrams in a row (one per slot and vehicle in lockstep) look like a lost vehicle:
+    # training waits, finds it again, drops that episode and goes on, and says so each time
+    assert r.stderr.count("the vehicles are back") == res["rejoins"]
     assert all(s > 0 for s in st["stale_slots"]) and all(s < st["slots"] for s in st["stale_slots"])
     assert all(n > 0 for n in st["lost_frames"])  # sequence gaps: the twin saw the loss
     summary = fleet.stop()

@@ -268,11 +268,15 @@ def train(cfg: DQNConfig, log=None, run_dir: Path | str | None = None, resume: b
             return False
         if say:
             say(f"step {steps}: {exc}; waiting up to {rejoin_s:.0f} s for the vehicles to come back")
-        try:
-            worlds.rejoin(rejoin_s)
-            worlds.home()
-        except LinkError:
-            return False
+        deadline = time.monotonic() + rejoin_s
+        while True:  # on a lossy link the homing flight can lose them again: keep trying
+            try:
+                worlds.rejoin(max(1.0, deadline - time.monotonic()))
+                worlds.home()
+                break
+            except LinkError:
+                if time.monotonic() >= deadline:
+                    return False
         env.next_episode(np.ones(cfg.n_envs, dtype=bool))
         obs = torch.as_tensor(observe(env.xy, sc))
         nstep.window = []
