@@ -70,7 +70,7 @@ class PhysicalFleet:
         self.stale_slots = [0] * len(urls)
         self.max_stale_ms = [0] * len(urls)
         self.lockstep = clock_url is not None
-        self.clock = None
+        self.clock: LockstepClock | None = None  # set below, once signing() can read it
         epoch_us = int(time.time() * 1e6)  # the session clock starts at 0 in lockstep
         if not self.lockstep:
             epoch_us -= int(time.monotonic() * 1e6)
@@ -209,8 +209,8 @@ class PhysicalFleet:
 
     def _renew(self, i: int) -> None:
         old = self.sessions[i]
-        new = VehicleSession(old.cfg, name=old.name, signing=old.codec.signing and type(old.codec.signing)(
-            old.codec.signing.key, old.codec.signing.clock_us))
+        sig = old.codec.signing  # same key and clock; the stream state starts afresh with the vehicle
+        new = VehicleSession(old.cfg, name=old.name, signing=Signing(sig.key, sig.clock_us) if sig else None)
         new.traffic, new.on_frame = old.traffic, old.on_frame
         self.sessions[i] = new
         self._links[i].session = new
