@@ -83,7 +83,7 @@ def test_free_running_with_speedup(fleet_factory):
 def test_bring_up_failure_is_clear(fleet_factory):
     fleet_proc = fleet_factory(1, "--lockstep", "--param", "SIM_PREARM_S=120")
     cfg = SessionConfig(arm_timeout_s=5.0)
-    fleet = PhysicalFleet(fleet_proc.urls, f"udpout:127.0.0.1:{fleet_proc.clock_port}", cfg)
+    fleet = PhysicalFleet(fleet_proc.urls, fleet_proc.clock_url, cfg)
     try:
         with pytest.raises(Exception, match="refused to arm.*Need Position Estimate"):
             fleet.bring_up(timeout_s=30)

@@ -81,10 +81,6 @@ class Flight:
     duration_s: float
 
 
-def _target(msg) -> int | None:
-    return getattr(msg, "target_system", None)
-
-
 def rebuild(log: Tlog) -> Flight:
     mav = m.MAVLink(None)
     names = {i: c.msgname for i, c in m.mavlink_map.items()}
@@ -119,21 +115,15 @@ def rebuild(log: Tlog) -> Flight:
             elif kind == "SYS_STATUS" and msg.current_battery >= 0:
                 v.sys_status.append((v.boot_ms, msg.voltage_battery / 1000, msg.current_battery / 100))
             continue
-        tgt = vehicles.get(_target(msg) if msg is not None else _target_raw(f, kind, mav)) or sole.get(f.source, only)
+        if msg is None and "target_system" in m.mavlink_map[f.msgid].fieldnames:
+            msg = mav.decode(bytearray(f.raw))  # a ground frame belongs to the vehicle it targets
+        tgt = vehicles.get(getattr(msg, "target_system", None)) or sole.get(f.source, only)
         (tgt.to_vehicle if tgt is not None else broadcast).add(kind, len(f.raw))
         if tgt is not None and kind == "SET_POSITION_TARGET_LOCAL_NED" and msg.type_mask & VELOCITY_ONLY_IGNORES == VELOCITY_ONLY_IGNORES:
             tgt.setpoints.append((t, msg.vx, msg.vy, msg.vz))
     ts = [f.t_us for f in log.frames]
     t0 = ts[0] / 1e6 if ts else 0.0
     return Flight(dict(sorted(vehicles.items())), types, broadcast, t0, (ts[-1] - ts[0]) / 1e6 if ts else 0.0)
-
-
-def _target_raw(f, kind: str, mav) -> int | None:
-    """target_system of a frame not otherwise decoded (only messages that have one)."""
-    cls = m.mavlink_map[f.msgid]
-    if "target_system" not in cls.fieldnames:
-        return None
-    return mav.decode(bytearray(f.raw)).target_system
 
 
 def legs(v: VehicleTrack, min_speed: float = 0.5) -> list[dict]:

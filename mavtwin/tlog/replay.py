@@ -12,7 +12,7 @@ from .. import costs
 from ..plots import user_map
 from ..scenario import Scenario
 from .flight import Flight, legs, rebuild
-from .read import Frame, Tlog, parse, read
+from .read import Frame, Tlog, read
 from .slots import SlotGrid, grid
 
 
@@ -118,4 +118,4 @@ def _plots(fl: Flight, g: SlotGrid | None, sc: Scenario, out: Path) -> list[Path
     return [out / "trajectories.png", out / "sum_rate.png"]
 
 
-__all__ = ["load_logs", "summarise", "format_summary", "write_outputs", "parse"]
+__all__ = ["load_logs", "summarise", "format_summary", "write_outputs"]
