@@ -5,7 +5,7 @@ from __future__ import annotations
 import os
 import statistics
 
-from mavtwin.fleet_process import HOST, FleetProcess
+from mavtwin.twin.launch import HOST, FleetProcess
 
 __all__ = ["HOST", "launch_fleet", "median"]
 

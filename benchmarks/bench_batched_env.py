@@ -19,9 +19,9 @@ import numpy as np
 sys.path.insert(0, os.path.dirname(__file__))
 from _common import median  # noqa: E402
 
-from mavtwin.batched_env import BatchedMixedFleet  # noqa: E402
-from mavtwin.env import MixedFleetEnv  # noqa: E402
-from mavtwin.scenario import load  # noqa: E402
+from mavtwin.envs.batched import BatchedMixedFleet  # noqa: E402
+from mavtwin.envs.mixed_fleet import MixedFleetEnv  # noqa: E402
+from mavtwin.model.scenario import load  # noqa: E402
 
 
 def single(sc, steps: int) -> float:
@@ -39,7 +39,7 @@ def single(sc, steps: int) -> float:
 def batched(sc, n_envs: int, steps: int) -> float:
     b = BatchedMixedFleet(sc, n_envs, physical=2, delta=0.8)
     b.reset(np.arange(n_envs))
-    acts = np.random.default_rng(0).integers(0, 256, (steps, n_envs))
+    acts = np.random.default_rng(0).integers(0, 4, (steps, n_envs, sc.uavs.count))
     t0 = time.perf_counter()
     for a in acts:
         b.step(a)

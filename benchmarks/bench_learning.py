@@ -16,9 +16,9 @@ import statistics
 import numpy as np
 
 from mavtwin.agent.dqn import DQNConfig, train
-from mavtwin.baselines import best_placement, heuristic_return
-from mavtwin.batched_env import BatchedMixedFleet
-from mavtwin.scenario import load
+from mavtwin.envs.batched import BatchedMixedFleet
+from mavtwin.model.baselines import best_placement, heuristic_return
+from mavtwin.model.scenario import load
 
 
 def main() -> None:
@@ -37,12 +37,12 @@ def main() -> None:
     env.reset(np.arange(200))
     rng, rnd = np.random.default_rng(0), np.zeros(200)
     for _ in range(sc.episode.slots):
-        rnd += env.step(rng.integers(0, 4**sc.uavs.count, 200)).sum_rate
+        rnd += env.step(rng.integers(0, 4, (200, sc.uavs.count))).sum_rate
     print(f"scenario: paper.toml; K={args.physical}, delta={args.delta:g}, preset {args.preset}, {args.steps} transitions, 128 envs")
     print(f"static bound x slots: {bound:.0f};  heuristic {100 * heur / bound:.2f} %;  random {100 * rnd.mean() / bound:.2f} %")
     shares = []
     for seed in (int(s) for s in args.seeds.split(",")):
-        cfg = DQNConfig.preset(args.preset, total_steps=args.steps, n_envs=128, physical=args.physical, delta=args.delta, seed=seed)
+        cfg = DQNConfig.preset(args.preset, steps=args.steps, n_envs=128, physical=args.physical, delta=args.delta, seed=seed, mavlink_worlds=0)
         r = train(cfg)
         shares.append(100 * r.share_of_bound)
         print(f"seed {seed}: {shares[-1]:.2f} % of the bound ({r.seconds:.0f} s)", flush=True)

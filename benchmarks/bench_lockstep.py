@@ -21,7 +21,7 @@ from _common import HOST, launch_fleet, median  # noqa: E402
 os.environ.setdefault("MAVLINK20", "1")
 from pymavlink import mavutil  # noqa: E402
 
-from sim_vehicles.mav import CMD_LOCKSTEP_ADVANCE, SIM_COMPID, SIM_SYSID  # noqa: E402
+from sim_vehicles.wire.dialect import CMD_LOCKSTEP_ADVANCE, SIM_COMPID, SIM_SYSID  # noqa: E402
 
 m = mavutil.mavlink
 

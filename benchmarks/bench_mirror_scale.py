@@ -22,8 +22,8 @@ from _common import launch_fleet, median  # noqa: E402
 
 from mavtwin.link.session import SessionConfig  # noqa: E402
 from mavtwin.twin.fleet import PhysicalFleet  # noqa: E402
-from sim_vehicles.codec import FrameCodec  # noqa: E402
-from sim_vehicles.mav import mavlink as m  # noqa: E402
+from sim_vehicles.wire.codec import FrameCodec  # noqa: E402
+from sim_vehicles.wire.dialect import mavlink as m  # noqa: E402
 
 HZ = 10.0
 

@@ -3,7 +3,7 @@
 
 Log: the real ArduCopter SITL fixture (shared/fixtures/arducopter-sitl-guided-square.tlog,
 17,571 frames) repeated --repeat times into one file. Timed:
-- ``read``: every frame found and CRC-checked (``mavtwin.tlog.read``);
+- ``read``: every frame found and CRC-checked (``sim_vehicles.wire.tlog_read``);
 - ``replay``: read plus the whole rebuild (tracks, legs, traffic, slot grid, sum rates) on
   the paper scenario, what ``mavtwin replay`` prints;
 - ``mavlogdump.py -q``: parses every frame and prints none; its interpreter start-up
@@ -23,9 +23,9 @@ import tempfile
 import time
 from pathlib import Path
 
-from mavtwin.scenario import load
-from mavtwin.tlog.read import read
+from mavtwin.model.scenario import load
 from mavtwin.tlog.replay import summarise
+from sim_vehicles.wire.tlog_read import read
 
 FIXTURE = Path(__file__).resolve().parents[1] / "tests" / "fixtures" / "arducopter-sitl-guided-square.tlog"  # from shared/fixtures
 

@@ -33,28 +33,26 @@ import statistics
 import time
 
 import gymnasium as gym
-import numpy as np
-import torch
 
 import mavtwin  # noqa: F401  (registers the env)
 from mavtwin.agent.dqn import DQNConfig, train
-from mavtwin.baselines import best_placement
-from mavtwin.scenario import load
+from mavtwin.model.baselines import best_placement
+from mavtwin.model.scenario import load
 
 K, DELTA, ENVS = 2, 0.8, 128
 
 
 def matched(steps: int, seed: int) -> DQNConfig:
-    return DQNConfig(physical=K, delta=DELTA, seed=seed, total_steps=steps, n_envs=ENVS, head="joint", double=False,
+    return DQNConfig(physical=K, delta=DELTA, seed=seed, steps=steps, n_envs=ENVS, head="joint", double=False,
                      n_step=1, gamma=0.9, lr=5e-4, batch_size=256, buffer_size=200_000, learning_starts=5_000,
-                     grad_steps=2, target_every=500, eps_fraction=0.3, eps_per_uav=False, select_every=0)
+                     grad_steps=2, target_every=500, eps_fraction=0.3, eps_per_uav=False, select_every=0, mavlink_worlds=0)
 
 
 def sb3_defaults(steps: int, seed: int) -> DQNConfig:
-    return DQNConfig(physical=K, delta=DELTA, seed=seed, total_steps=steps, n_envs=ENVS, head="joint", double=False,
+    return DQNConfig(physical=K, delta=DELTA, seed=seed, steps=steps, n_envs=ENVS, head="joint", double=False,
                      n_step=1, gamma=0.99, lr=1e-4, batch_size=32, buffer_size=1_000_000, learning_starts=100,
                      grad_steps=ENVS // 4, target_every=10_000 // 4, eps_fraction=0.1, eps_end=0.05, hidden=64,
-                     eps_per_uav=False, select_every=0)
+                     eps_per_uav=False, select_every=0, mavlink_worlds=0)
 
 
 def sb3_env(scale: float):
@@ -94,7 +92,7 @@ def run_sb3(steps: int, seed: int, n_envs: int, scale: float, sc, defaults: bool
 def run_ours(cfg: DQNConfig) -> tuple[float, float]:
     t0 = time.perf_counter()
     r = train(cfg)
-    return cfg.total_steps / (time.perf_counter() - t0), r.physical_return
+    return cfg.steps / (time.perf_counter() - t0), r.physical_return
 
 
 def main() -> None:
@@ -120,7 +118,7 @@ def main() -> None:
             rows["mavtwin (matched)"].append(run_ours(matched(args.steps, seed)))
             rows["SB3, 1 env"].append(run_sb3(args.steps, seed, 1, 1.0 / bound, sc))
             rows["SB3, 128 envs"].append(run_sb3(args.steps, seed, ENVS, 1.0 / bound, sc))
-            rows["mavtwin (tuned)"].append(run_ours(DQNConfig(physical=K, delta=DELTA, seed=seed, total_steps=args.steps, n_envs=ENVS)))
+            rows["mavtwin (tuned)"].append(run_ours(DQNConfig(physical=K, delta=DELTA, seed=seed, steps=args.steps, n_envs=ENVS, mavlink_worlds=0)))
         print(f"seed {seed}: " + "; ".join(f"{k} {v[-1][0]:.0f}/s {100 * v[-1][1] / (50 * bound):.2f} %" for k, v in rows.items()), flush=True)
     base = statistics.median(s for s, _ in rows["SB3, 1 env"])
     print(f"{'agent':<20}{'steps/s':>10}{'x SB3 1 env':>13}{'return % of bound':>19}")

@@ -22,7 +22,7 @@ sys.path.insert(0, os.path.dirname(__file__))
 from _common import launch_fleet, median  # noqa: E402
 from bench_lockstep import run_once as mavutil_baseline  # noqa: E402
 
-from mavtwin.env import MixedFleetEnv  # noqa: E402
+from mavtwin.envs.mixed_fleet import MixedFleetEnv  # noqa: E402
 
 
 def twin_run(slots: int) -> dict:

@@ -10,12 +10,17 @@ import os
 import time
 from dataclasses import dataclass, field
 
+from mavtwin.errors import UserError
+
 os.environ.setdefault("MAVLINK20", "1")
 from pymavlink import mavutil  # noqa: E402
 
+from mavtwin.model.motion import HEADING_XY  # noqa: E402
+from mavtwin.model.plane import plane_to_ne  # noqa: E402
+from sim_vehicles.wire.dialect import TYPEMASK_VELOCITY, command_long  # noqa: E402
+
 m = mavutil.mavlink
-HEADINGS = ((1.0, 0.0), (0.0, 1.0), (-1.0, 0.0), (0.0, -1.0))  # N, E, S, W
-VELOCITY_ONLY = 0x0DC7
+HEADINGS_NE = plane_to_ne(HEADING_XY)  # N, E, S, W as (north, east)
 
 
 @dataclass
@@ -36,8 +41,7 @@ class Track:
 
 
 def _cmd(t: Track, cmd: int, *p: float) -> None:
-    p = list(p) + [0.0] * (7 - len(p))
-    t.conn.mav.command_long_send(t.sysid, 1, cmd, 0, *p)
+    t.conn.mav.send(command_long(t.sysid, cmd, *p))
 
 
 def _handle(t: Track, msg, speed: float, leg_s: float, alt: float) -> None:
@@ -60,9 +64,9 @@ def _handle(t: Track, msg, speed: float, leg_s: float, alt: float) -> None:
                 t.phase = "land"
                 _cmd(t, m.MAV_CMD_NAV_LAND)
             else:
-                hx, hy = HEADINGS[(t.leg + t.sysid - 1) % 4]
+                hx, hy = HEADINGS_NE[(t.leg + t.sysid - 1) % 4]
                 t.conn.mav.set_position_target_local_ned_send(
-                    0, t.sysid, 1, m.MAV_FRAME_LOCAL_NED, VELOCITY_ONLY, 0, 0, 0, hx * speed, hy * speed, 0, 0, 0, 0, 0, 0
+                    0, t.sysid, 1, m.MAV_FRAME_LOCAL_NED, TYPEMASK_VELOCITY, 0, 0, 0, hx * speed, hy * speed, 0, 0, 0, 0, 0, 0
                 )
     elif kind == "BATTERY_STATUS":
         t.energy_hj, t.remaining_pct = msg.energy_consumed, msg.battery_remaining
@@ -87,7 +91,7 @@ def fly(urls: list[str], speed: float = 8.0, leg_s: float = 5.0, alt: float = 5.
     last_arm_try = 0.0
     while any(t.phase != "done" for t in tracks):
         if time.monotonic() > deadline:
-            raise TimeoutError("scripted flight did not finish: " + ", ".join(f"{t.sysid}:{t.phase}" for t in tracks))
+            raise UserError("scripted flight did not finish: " + ", ".join(f"{t.sysid}:{t.phase}" for t in tracks))
         now = time.monotonic()
         for t in tracks:
             if t.phase == "connect":

@@ -1,4 +1,7 @@
-"""The user map with flown tracks over it: the one drawing the run report and replay share."""
+"""Every drawing's one home: matplotlib set up for files (no display on a training box), a
+figure and its saving, and the user map with flown tracks that the run report and replay share.
+The run report (``evaluation/report.py``), replay (``tlog/replay.py``) and the paper's figures
+(``experiments/figures.py``) draw through it."""
 
 from __future__ import annotations
 
@@ -6,16 +9,30 @@ from pathlib import Path
 
 import matplotlib
 
-matplotlib.use("Agg")  # files only: no display on a training box
+matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
+
+DPI = 120
+
+
+def figure(width: float, height: float):
+    """A new figure and its axes."""
+    return plt.subplots(figsize=(width, height))
+
+
+def save(fig, path: Path) -> Path:
+    fig.tight_layout()
+    fig.savefig(path, dpi=DPI)
+    plt.close(fig)
+    return path
 
 
 def user_map(path: Path, sc, tracks: dict[str, np.ndarray], title: str, stars: np.ndarray | None = None,
              style: str = "-") -> Path:
     """``tracks``: label -> (T, 2) positions in the scenario plane, metres."""
     users = sc.user_xy()
-    fig, ax = plt.subplots(figsize=(5.5, 5.5))
+    fig, ax = figure(5.5, 5.5)
     ax.scatter(users[:, 0], users[:, 1], s=10, c="0.6", label="users")
     for label, xy in tracks.items():
         ax.plot(xy[:, 0], xy[:, 1], style, ms=2, lw=1, label=label)
@@ -28,7 +45,4 @@ def user_map(path: Path, sc, tracks: dict[str, np.ndarray], title: str, stars: n
     ax.set_ylabel("north (m)")
     ax.legend(fontsize=7, loc="upper left")
     ax.set_title(title)
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
-    return path
+    return save(fig, path)

@@ -29,11 +29,11 @@ os.environ.setdefault("MAVLINK20", "1")
 
 from pymavlink import mavutil  # noqa: E402
 
-from mavtwin.fleet_process import HOST, FleetProcess, free_udp_range  # noqa: E402
 from mavtwin.link.session import SessionConfig  # noqa: E402
 from mavtwin.twin.fleet import PhysicalFleet  # noqa: E402
+from mavtwin.twin.launch import HOST, FleetProcess, free_udp_range  # noqa: E402
 from sim_vehicles.fuzz import mutate, random_frames  # noqa: E402
-from sim_vehicles.mav import mavlink as m  # noqa: E402
+from sim_vehicles.wire.dialect import mavlink as m  # noqa: E402
 
 SPEEDUP = 2.0
 STREAM_HZ = 10.0

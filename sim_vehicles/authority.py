@@ -8,7 +8,7 @@ is dropped and counted, as they have no ACK.
 
 from __future__ import annotations
 
-from .mav import mavlink as m
+from .wire.dialect import mavlink as m
 
 CONTROL_MESSAGES = frozenset({
     m.MAVLINK_MSG_ID_COMMAND_LONG, m.MAVLINK_MSG_ID_COMMAND_INT, m.MAVLINK_MSG_ID_SET_MODE, m.MAVLINK_MSG_ID_PARAM_SET,

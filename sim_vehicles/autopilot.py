@@ -10,9 +10,9 @@ import math
 from dataclasses import dataclass
 
 from . import kinematics as kin
-from .mav import mavlink as m
-from .modes import GUIDED, HOLD, LAND, RTL, TAKEOFF, Flavour, Mode
+from .modes import GUIDED, LAND, RTL, TAKEOFF, Flavour, Mode
 from .params import ParamTable
+from .wire.dialect import mavlink as m
 
 ACCEPTED, DENIED, FAILED = m.MAV_RESULT_ACCEPTED, m.MAV_RESULT_DENIED, m.MAV_RESULT_FAILED
 TEMPORARILY_REJECTED = m.MAV_RESULT_TEMPORARILY_REJECTED

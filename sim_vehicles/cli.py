@@ -14,16 +14,16 @@ from .impair import Impairment
 from .modes import FLAVOURS
 from .params import SPECS
 from .server import Fleet, FleetConfig
-from .signing import read_key
+from .wire.cli_args import OneLineParser, list_of, positive
+from .wire.errors import UserError
+from .wire.signing import read_key
+from .wire.urls import parse as parse_url
 
 
 def parse_out(url: str) -> tuple[str, int]:
-    """``udpout:HOST:PORT`` (or ``HOST:PORT``) -> (host, port)."""
-    body = url.split(":", 1)[1] if url.startswith(("udpout:", "udp:")) else url
-    host, _, port = body.rpartition(":")
-    if not host or not port.isdigit() or not 1 <= int(port) <= 65535:
-        raise argparse.ArgumentTypeError(f"--out wants udpout:HOST:PORT, got {url!r}")
-    return host, int(port)
+    """``udpout:HOST:PORT`` -> (host, port)."""
+    u = parse_url(url, ("udpout",), "--out")
+    return u.host, u.port
 
 
 def _home(text: str) -> Home:
@@ -54,44 +54,26 @@ def _impair(text: str) -> Impairment:
         raise argparse.ArgumentTypeError(str(exc)) from None
 
 
-def _positive(kind):
-    def check(text: str):
-        try:
-            v = kind(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"{text!r} is not a {kind.__name__}") from None
-        if not v > 0 or v != v:
-            raise argparse.ArgumentTypeError(f"must be positive, got {text!r}")
-        return v
-
-    return check
-
-
-class OneLineParser(argparse.ArgumentParser):
-    """Bad values get one line naming the option, not a usage dump."""
-
-    def error(self, message: str):
-        self.exit(2, f"{self.prog}: error: {message} (see --help)\n")
-
-
 def build_parser() -> argparse.ArgumentParser:
     p = OneLineParser(prog="sim-vehicles", description=__doc__)
-    p.add_argument("--count", type=_positive(int), default=4, help="number of vehicles (system ids 1..N)")
-    p.add_argument("--base-port", type=_positive(int), default=14560, help="vehicle k listens on P+k-1")
+    p.add_argument("--count", type=positive(int), default=4, help="number of vehicles (system ids 1..N)")
+    p.add_argument("--base-port", type=positive(int), default=14560, help="vehicle k listens on P+k-1")
     p.add_argument("--host", default="127.0.0.1", help="address the vehicle sockets bind")
-    p.add_argument("--out", type=parse_out, action="append", default=[], help="also stream to udpout:HOST:PORT")
-    p.add_argument("--speedup", type=_positive(float), default=1.0, help="simulated seconds per wall second")
+    p.add_argument("--out", type=list_of(parse_out), action="extend", default=[], metavar="URL[,URL...]",
+                   help="also stream to udpout:HOST:PORT, unasked (comma-separated or repeated)")
+    p.add_argument("--speedup", type=positive(float), default=1.0, help="simulated seconds per wall second")
     p.add_argument("--lockstep", action="store_true", help="time advances only on request (see README)")
-    p.add_argument("--clock-port", type=_positive(int), default=None, help="lockstep simulator port (default P-1)")
+    p.add_argument("--clock-port", type=positive(int), default=None, help="lockstep simulator port (default P-1)")
     p.add_argument("--seed", type=int, default=0, help="sensor-noise seed")
-    p.add_argument("--flavour", choices=sorted(FLAVOURS), default="ardupilot")
+    p.add_argument("--flavour", choices=sorted(FLAVOURS), default="ardupilot", help="which autopilot the vehicles answer as")
     p.add_argument("--home", type=_home, default=Home(), help="LAT,LON,ALT of home (AMSL m)")
-    p.add_argument("--param", type=_param, action="append", default=[], help="NAME=VALUE override, repeatable")
+    p.add_argument("--param", type=list_of(_param), action="extend", default=[], metavar="NAME=VALUE[,...]",
+                   help="parameter overrides at launch (comma-separated or repeated)")
     p.add_argument("--log", default=None, metavar="DIR", help="record each vehicle's frames, both ways, as DIR/vehicle-<sysid>.tlog")
     p.add_argument("--impair", type=_impair, default=Impairment(), metavar="SPEC",
                    help="lossy link on every vehicle socket: loss=0.2,delay_ms=20,jitter_ms=10,duplicate=0.01,reorder=0.05,seed=1")
-    p.add_argument("--allow-sysid", type=_positive(int), action="append", default=None, metavar="ID",
-                   help="only this ground-station system id may fly the vehicles (repeatable); default: whoever armed it")
+    p.add_argument("--allow-sysid", type=list_of(positive(int)), action="extend", default=None, metavar="ID[,ID...]",
+                   help="only these ground-station system ids may fly the vehicles (comma-separated or repeated); default: whoever armed it")
     p.add_argument("--signing-key", default=None, metavar="FILE",
                    help="MAVLink 2 signing: obey only frames signed with this key (a 0600 file; 'mavtwin keygen FILE')")
     p.add_argument("--stop-on-stdin-eof", action="store_true",
@@ -135,7 +117,7 @@ def main(argv: list[str] | None = None) -> int:
             allow_sysids=tuple(args.allow_sysid) if args.allow_sysid else None,
         )
         summary = asyncio.run(_serve(cfg, args.stop_on_stdin_eof))
-    except (ValueError, OSError) as exc:
+    except (UserError, OSError) as exc:  # OSError: a port that cannot be bound
         print(f"sim-vehicles: error: {exc}", file=sys.stderr)
         return 2
     sys.stderr.write(json.dumps(summary) + "\n")  # one write: no other output can split the line

@@ -12,7 +12,8 @@ import math
 import time
 from typing import Callable
 
-from .mav import CMD_LOCKSTEP_ADVANCE, SIM_COMPID, SIM_SYSID, mavlink as m
+from .wire.dialect import CMD_LOCKSTEP_ADVANCE, SIM_COMPID, SIM_SYSID
+from .wire.dialect import mavlink as m
 
 MAX_ADVANCE_MS = 60_000
 

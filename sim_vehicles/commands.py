@@ -10,9 +10,9 @@ import math
 from typing import TYPE_CHECKING, Callable
 
 from .autopilot import ACCEPTED, DENIED, FAILED, FORCE_MAGIC
-from .mav import mavlink as m
 from .streams import STREAMABLE
 from .telemetry import BUILDERS
+from .wire.dialect import mavlink as m
 
 if TYPE_CHECKING:
     from .vehicle import Vehicle

@@ -6,8 +6,8 @@ from __future__ import annotations
 import math
 import random
 
-from sim_vehicles.codec import FrameCodec
-from sim_vehicles.mav import mavlink as m
+from sim_vehicles.wire.codec import FrameCodec
+from sim_vehicles.wire.dialect import mavlink as m
 
 MSG_CLASSES = sorted(m.mavlink_map.values(), key=lambda c: c.id)
 _INT_RANGES = {

@@ -12,6 +12,8 @@ from __future__ import annotations
 import random
 from dataclasses import dataclass, fields
 
+from .wire.errors import BadValue
+
 
 @dataclass(frozen=True)
 class Impairment:
@@ -30,11 +32,11 @@ class Impairment:
         for f in ("loss", "duplicate", "reorder"):
             v = getattr(self, f)
             if not 0.0 <= v <= 1.0:
-                raise ValueError(f"impairment {f} is a probability in [0, 1], got {v}")
+                raise BadValue(f"impairment {f} is a probability in [0, 1], got {v}")
         for f in ("delay_ms", "jitter_ms"):
             v = getattr(self, f)
             if not 0.0 <= v <= 10_000:
-                raise ValueError(f"impairment {f} must be in [0, 10000] ms, got {v}")
+                raise BadValue(f"impairment {f} must be in [0, 10000] ms, got {v}")
 
     @property
     def active(self) -> bool:
@@ -48,11 +50,11 @@ class Impairment:
         for part in filter(None, (p.strip() for p in text.split(","))):
             name, sep, value = part.partition("=")
             if not sep or name not in known:
-                raise ValueError(f"impairment wants NAME=VALUE with NAME one of {sorted(known)}, got {part!r}")
+                raise BadValue(f"impairment wants NAME=VALUE with NAME one of {sorted(known)}, got {part!r}")
             try:
                 kw[name] = int(value) if name == "seed" else float(value)
             except ValueError:
-                raise ValueError(f"impairment {name}: {value!r} is not a number") from None
+                raise BadValue(f"impairment {name}: {value!r} is not a number") from None
         return cls(**kw)
 
 

@@ -8,7 +8,9 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from .mav import mavlink
+from .wire.dialect import CopterMode as C
+from .wire.dialect import Px4Mode as P
+from .wire.dialect import mavlink, px4_mode
 
 HOLD, GUIDED, RTL, LAND, TAKEOFF = "hold", "guided", "rtl", "land", "takeoff"
 
@@ -19,10 +21,6 @@ class Mode:
     custom_mode: int
     behaviour: str
     armable: bool = True
-
-
-def _px4(main: int, sub: int = 0) -> int:
-    return (main << 16) | (sub << 24)
 
 
 @dataclass(frozen=True)
@@ -47,7 +45,7 @@ class Flavour:
     def custom_from_command(self, p2: float, p3: float) -> int:
         """DO_SET_MODE carries the custom mode in param2 (ArduPilot) or main/sub in 2/3 (PX4)."""
         if self.autopilot == mavlink.MAV_AUTOPILOT_PX4:
-            return _px4(int(p2), int(p3))
+            return px4_mode(int(p2), int(p3))
         return int(p2)
 
 
@@ -55,14 +53,14 @@ ARDUPILOT = Flavour(
     name="ardupilot",
     autopilot=mavlink.MAV_AUTOPILOT_ARDUPILOTMEGA,
     modes=(
-        Mode("STABILIZE", 0, HOLD),
-        Mode("ALT_HOLD", 2, HOLD),
-        Mode("GUIDED", 4, GUIDED),
-        Mode("LOITER", 5, HOLD),
-        Mode("RTL", 6, RTL, armable=False),
-        Mode("LAND", 9, LAND, armable=False),
-        Mode("POSHOLD", 16, HOLD),
-        Mode("BRAKE", 17, HOLD),
+        Mode("STABILIZE", C.STABILIZE, HOLD),
+        Mode("ALT_HOLD", C.ALT_HOLD, HOLD),
+        Mode("GUIDED", C.GUIDED, GUIDED),
+        Mode("LOITER", C.LOITER, HOLD),
+        Mode("RTL", C.RTL, RTL, armable=False),
+        Mode("LAND", C.LAND, LAND, armable=False),
+        Mode("POSHOLD", C.POSHOLD, HOLD),
+        Mode("BRAKE", C.BRAKE, HOLD),
     ),
     boot="STABILIZE",
     guided="GUIDED",
@@ -76,16 +74,16 @@ PX4 = Flavour(
     name="px4",
     autopilot=mavlink.MAV_AUTOPILOT_PX4,
     modes=(
-        Mode("MANUAL", _px4(1), HOLD),
-        Mode("ALTCTL", _px4(2), HOLD),
-        Mode("POSCTL", _px4(3), HOLD),
-        Mode("AUTO.READY", _px4(4, 1), HOLD),
-        Mode("AUTO.TAKEOFF", _px4(4, 2), TAKEOFF),
-        Mode("AUTO.LOITER", _px4(4, 3), HOLD),
-        Mode("AUTO.RTL", _px4(4, 5), RTL),
-        Mode("AUTO.LAND", _px4(4, 6), LAND),
-        Mode("OFFBOARD", _px4(6), GUIDED),
-        Mode("STABILIZED", _px4(7), HOLD),
+        Mode("MANUAL", P.MANUAL, HOLD),
+        Mode("ALTCTL", P.ALTCTL, HOLD),
+        Mode("POSCTL", P.POSCTL, HOLD),
+        Mode("AUTO.READY", P.AUTO_READY, HOLD),
+        Mode("AUTO.TAKEOFF", P.AUTO_TAKEOFF, TAKEOFF),
+        Mode("AUTO.LOITER", P.AUTO_LOITER, HOLD),
+        Mode("AUTO.RTL", P.AUTO_RTL, RTL),
+        Mode("AUTO.LAND", P.AUTO_LAND, LAND),
+        Mode("OFFBOARD", P.OFFBOARD, GUIDED),
+        Mode("STABILIZED", P.STABILIZED, HOLD),
     ),
     boot="AUTO.LOITER",
     guided="OFFBOARD",

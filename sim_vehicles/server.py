@@ -16,14 +16,17 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from .clock import LockstepClock, RealTimeClock, parse_advance
-from .codec import FrameCodec, coalesce
 from .geo import Home
-from .mav import CMD_LOCKSTEP_ADVANCE, SIM_COMPID, SIM_SYSID, mavlink as m
-from .modes import FLAVOURS
 from .impair import ImpairedPath, Impairment
-from .signing import Signing
-from .tlog import TlogWriter
+from .modes import FLAVOURS
 from .vehicle import COMPID, Vehicle
+from .wire.codec import FrameCodec, coalesce
+from .wire.datagram import CallbackDatagrams
+from .wire.dialect import CMD_LOCKSTEP_ADVANCE, SIM_COMPID, SIM_SYSID
+from .wire.dialect import mavlink as m
+from .wire.errors import BadValue
+from .wire.signing import Signing
+from .wire.tlog_write import TlogWriter
 
 PEER_TIMEOUT_S = 60.0
 MAX_PEERS = 8
@@ -61,17 +64,17 @@ class FleetConfig:
 
     def __post_init__(self) -> None:
         if not 1 <= self.count <= 250:
-            raise ValueError(f"count must be in [1, 250], got {self.count}")
+            raise BadValue(f"count must be in [1, 250], got {self.count}")
         if self.flavour not in FLAVOURS:
-            raise ValueError(f"flavour must be one of {sorted(FLAVOURS)}, got {self.flavour!r}")
+            raise BadValue(f"flavour must be one of {sorted(FLAVOURS)}, got {self.flavour!r}")
         if not 1 <= self.base_port <= 65535 - self.count + 1:
-            raise ValueError(f"base port {self.base_port} leaves no room for {self.count} vehicles")
+            raise BadValue(f"base port {self.base_port} leaves no room for {self.count} vehicles")
         if self.lockstep and not 1 <= self.resolved_clock_port <= 65535:
-            raise ValueError(f"clock port {self.resolved_clock_port} is not a valid port")
+            raise BadValue(f"clock port {self.resolved_clock_port} is not a valid port")
         if not self.speedup > 0:
-            raise ValueError(f"speedup must be positive, got {self.speedup}")
+            raise BadValue(f"speedup must be positive, got {self.speedup}")
         if self.allow_sysids is not None and not all(1 <= k <= 255 for k in self.allow_sysids):
-            raise ValueError(f"allowed system ids must be in [1, 255], got {list(self.allow_sysids)}")
+            raise BadValue(f"allowed system ids must be in [1, 255], got {list(self.allow_sysids)}")
 
     @property
     def resolved_clock_port(self) -> int:
@@ -89,28 +92,13 @@ def _bound_socket(host: str, port: int) -> socket.socket:
     return sock
 
 
-class _Endpoint(asyncio.DatagramProtocol):
-    def __init__(self, on_datagram) -> None:
-        self.on_datagram = on_datagram
-        self.transport: asyncio.DatagramTransport | None = None
-
-    def connection_made(self, transport) -> None:
-        self.transport = transport
-
-    def datagram_received(self, data: bytes, addr) -> None:
-        self.on_datagram(data, addr)
-
-    def error_received(self, exc) -> None:
-        pass  # ICMP port-unreachable from a peer that went away: not our failure
-
-
 class Slot:
     """One vehicle with its codec, socket and peers."""
 
     def __init__(self, vehicle: Vehicle, signing: Signing | None = None) -> None:
         self.vehicle = vehicle
         self.codec = FrameCodec(vehicle.sysid, COMPID, signing)
-        self.endpoint: _Endpoint | None = None
+        self.endpoint: CallbackDatagrams | None = None
         self.sock: socket.socket | None = None
         self.peers: OrderedDict[tuple, float] = OrderedDict()
         self.log: TlogWriter | None = None
@@ -137,7 +125,7 @@ class Fleet:
             for k in range(1, cfg.count + 1)
         ]
         self.sim_codec = FrameCodec(SIM_SYSID, SIM_COMPID, signing())
-        self._sim_endpoint: _Endpoint | None = None
+        self._sim_endpoint: CallbackDatagrams | None = None
         self._wake = asyncio.Event()
         self._stopped = asyncio.Event()
         self.errors: list[str] = []
@@ -148,7 +136,7 @@ class Fleet:
             for i, slot in enumerate(self.slots):
                 slot.sock = _bound_socket(self.cfg.host, self.cfg.base_port + i)
                 _, slot.endpoint = await loop.create_datagram_endpoint(
-                    lambda s=slot: _Endpoint(lambda d, a, s=s: self._arrive(s, d, a)),
+                    lambda s=slot: CallbackDatagrams(lambda d, a, s=s: self._arrive(s, d, a)),
                     sock=slot.sock,
                 )
             if self.cfg.impair.active:
@@ -160,7 +148,7 @@ class Fleet:
                     slot.log = TlogWriter(Path(self.cfg.log_dir) / f"vehicle-{slot.vehicle.sysid}.tlog")
             if self.cfg.lockstep:
                 _, self._sim_endpoint = await loop.create_datagram_endpoint(
-                    lambda: _Endpoint(self._on_sim_datagram),
+                    lambda: CallbackDatagrams(self._on_sim_datagram),
                     sock=_bound_socket(self.cfg.host, self.cfg.resolved_clock_port),
                 )
         except OSError:

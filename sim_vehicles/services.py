@@ -7,8 +7,8 @@ from typing import TYPE_CHECKING, Callable
 
 from . import commands, setpoints
 from .autopilot import ACCEPTED, DENIED
-from .mav import mavlink as m
 from .streams import GROUPS
+from .wire.dialect import mavlink as m
 
 if TYPE_CHECKING:
     from .vehicle import Vehicle

@@ -7,13 +7,13 @@ from typing import TYPE_CHECKING
 
 from .autopilot import Setpoint
 from .geo import geodetic_to_ned
-from .mav import mavlink as m
+from .wire.dialect import IGNORE_POSITION as IGNORE_POS
+from .wire.dialect import IGNORE_VELOCITY as IGNORE_VEL
+from .wire.dialect import mavlink as m
 
 if TYPE_CHECKING:
     from .vehicle import Vehicle
 
-IGNORE_POS = 0b111
-IGNORE_VEL = 0b111 << 3
 LOCAL_FRAMES = (m.MAV_FRAME_LOCAL_NED, m.MAV_FRAME_LOCAL_OFFSET_NED, m.MAV_FRAME_BODY_NED, m.MAV_FRAME_BODY_OFFSET_NED)
 GLOBAL_FRAMES = (
     m.MAV_FRAME_GLOBAL_INT,

@@ -7,7 +7,7 @@ stream's average rate is exact even when ticks arrive late.
 
 from __future__ import annotations
 
-from .mav import mavlink as m
+from .wire.dialect import mavlink as m
 
 HEARTBEAT = m.MAVLINK_MSG_ID_HEARTBEAT
 

@@ -12,7 +12,7 @@ from typing import TYPE_CHECKING
 from . import battery as bat
 from . import kinematics as kin
 from .geo import ned_to_geodetic
-from .mav import mavlink as m
+from .wire.dialect import mavlink as m
 
 if TYPE_CHECKING:
     from .vehicle import Vehicle

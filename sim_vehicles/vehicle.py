@@ -13,17 +13,16 @@ import random
 from collections import Counter
 
 from . import battery as bat
-from . import commands
+from . import commands, telemetry
 from . import kinematics as kin
-from . import telemetry
+from .authority import may_control, needs_control
 from .autopilot import ACCEPTED, SUBSTEP_US, Autopilot
 from .geo import Home
-from .mav import mavlink as m
 from .modes import ARDUPILOT, Flavour
 from .params import ParamTable
 from .services import DISPATCH
-from .authority import may_control, needs_control
 from .streams import HEARTBEAT, StreamSchedule
+from .wire.dialect import mavlink as m
 
 COMPID = m.MAV_COMP_ID_AUTOPILOT1
 HEARTBEAT_US = 1_000_000

@@ -10,7 +10,8 @@ import pytest
 os.environ.setdefault("MAVLINK20", "1")  # pymavlink's mavutil reads this at import
 from pymavlink import mavutil  # noqa: E402
 
-from mavtwin.fleet_process import HOST, FleetProcess, free_udp_range  # noqa: E402
+from mavtwin.twin.launch import HOST, FleetProcess, free_udp_range  # noqa: E402, F401  (HOST: for the tests)
+from sim_vehicles.wire.dialect import command_long  # noqa: E402
 
 
 def free_port() -> int:
@@ -55,9 +56,8 @@ def wait_msg(conn, mtype, timeout: float = 5.0, cond=None):
 
 def command(conn, cmd: int, *params: float, target: int = 1, timeout: float = 3.0):
     """COMMAND_LONG and its COMMAND_ACK (retried as a GCS does)."""
-    p = list(params) + [0.0] * (7 - len(params))
     for _ in range(3):
-        conn.mav.command_long_send(target, 1, cmd, 0, *p)
+        conn.mav.send(command_long(target, cmd, *params))
         try:
             # a vehicle sends every ACK to all its peers: take only the one addressed to us
             return wait_msg(conn, "COMMAND_ACK", timeout / 3, lambda a: a.command == cmd and a.target_system in (0, conn.source_system))

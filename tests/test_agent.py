@@ -4,11 +4,12 @@ import numpy as np
 import pytest
 import torch
 
-from mavtwin.agent.dqn import DQNConfig, evaluate, train
+from mavtwin.agent.dqn import DQNConfig, train
+from mavtwin.agent.rollout import physical_return
 from mavtwin.agent.qnet import QNet
 from mavtwin.agent.replay import NStep, Replay
-from mavtwin.batched_env import BatchedMixedFleet
-from mavtwin.scenario import load
+from mavtwin.envs.batched import BatchedMixedFleet
+from mavtwin.model.scenario import load
 
 
 @pytest.mark.parametrize("head", ["joint", "factored"])
@@ -58,7 +59,7 @@ def test_bad_config_names_the_field():
     with pytest.raises(ValueError, match="head"):
         DQNConfig(head="wide")
     with pytest.raises(ValueError, match="physical"):
-        train(DQNConfig(physical=9, total_steps=100))
+        train(DQNConfig(physical=9, steps=100))
 
 
 def _random_return(sc, episodes=200, seed=0) -> float:
@@ -66,7 +67,7 @@ def _random_return(sc, episodes=200, seed=0) -> float:
     env.reset(np.arange(episodes))
     rng, total = np.random.default_rng(seed), np.zeros(episodes)
     for _ in range(sc.episode.slots):
-        total += env.step(rng.integers(0, 4**sc.uavs.count, episodes)).sum_rate
+        total += env.step(rng.integers(0, 4, (episodes, sc.uavs.count))).sum_rate
     return float(total.mean())
 
 
@@ -74,14 +75,14 @@ def test_short_training_beats_random_by_a_margin():
     sc = load("paper")
     rand = _random_return(sc)  # about 83 % of the bound
     for seed in (0, 1):
-        res = train(DQNConfig(total_steps=100_000, n_envs=128, seed=seed, physical=2, delta=0.8))
+        res = train(DQNConfig(steps=100_000, n_envs=128, seed=seed, physical=2, delta=0.8, mavlink_worlds=0))
         assert res.physical_return >= rand + 0.03 * res.bound_return, (seed, res.share_of_bound, rand / res.bound_return)
         assert res.history and res.history[-1]["step"] <= 100_000 + 128
-        assert evaluate(res.qnet, sc) == res.physical_return  # greedy and noiseless: repeatable
+        assert physical_return(res.qnet, sc) == res.physical_return  # greedy and noiseless: repeatable
 
 
 def test_same_seed_same_result():
-    a = train(DQNConfig(total_steps=8_000, n_envs=32, seed=3, learning_starts=1_000))
-    b = train(DQNConfig(total_steps=8_000, n_envs=32, seed=3, learning_starts=1_000))
+    a = train(DQNConfig(steps=8_000, n_envs=32, seed=3, learning_starts=1_000))
+    b = train(DQNConfig(steps=8_000, n_envs=32, seed=3, learning_starts=1_000))
     assert a.physical_return == b.physical_return
     assert [h["train_return"] for h in a.history] == [h["train_return"] for h in b.history]

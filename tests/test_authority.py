@@ -3,7 +3,7 @@ other system is refused with COMMAND_ACK DENIED, yet may still watch."""
 
 from conftest import arm_with_retry, command, connect
 
-from sim_vehicles.mav import mavlink as m
+from sim_vehicles.wire.dialect import mavlink as m
 
 GUIDED = 4
 

@@ -8,7 +8,7 @@ import time
 
 from conftest import HOST, command, connect, mavutil, wait_msg
 
-from sim_vehicles.codec import FrameCodec
+from sim_vehicles.wire.codec import FrameCodec
 
 m = mavutil.mavlink
 

@@ -2,9 +2,9 @@
 
 import numpy as np
 
-from mavtwin import channel, motion
-from mavtwin.baselines import FlyToPlacement, best_placement
-from mavtwin.scenario import load
+from mavtwin.model import channel, motion
+from mavtwin.model.baselines import FlyToPlacement, best_placement
+from mavtwin.model.scenario import load
 
 SC = load("paper")
 
@@ -14,7 +14,7 @@ def test_bound_beats_random_placements_and_heuristic_clears_90_percent():
     users = SC.user_xy()
     rnd = np.random.default_rng(0).uniform(0, 200, (500, 4, 2))
     assert p.sum_rate > channel.sum_rate_noiseless(rnd, users, 5.0, SC.channel).max()
-    assert 2100 < p.sum_rate < 2130  # DESIGN: about 2115 per slot
+    assert 2100 < p.sum_rate < 2130  # the reference scale: about 2115 per slot
     pol = FlyToPlacement(SC, p)
     xy, total = np.zeros((4, 2)), 0.0
     for _ in range(SC.episode.slots):
@@ -22,7 +22,7 @@ def test_bound_beats_random_placements_and_heuristic_clears_90_percent():
         s = channel.sum_rate_noiseless(xy, users, 5.0, SC.channel)
         assert s <= p.sum_rate + 1e-6
         total += s
-    assert 0.92 < total / (SC.episode.slots * p.sum_rate) < 0.97  # DESIGN: about 94 %
+    assert 0.92 < total / (SC.episode.slots * p.sum_rate) < 0.97  # the reference scale: about 94 %
 
 
 def test_action_encoding_round_trip():

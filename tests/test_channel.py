@@ -5,9 +5,9 @@ import math
 import numpy as np
 import pytest
 
-from mavtwin import channel, noise
-from mavtwin.scenario import load
-from mavtwin.twin.rewards import slot_rewards
+from mavtwin.model import channel, noise
+from mavtwin.model.rewards import slot_rewards
+from mavtwin.model.scenario import load
 
 SC = load("paper")
 SNR = 1e-4 * 0.1 / (10 ** (-174 / 10 - 3) * 1e6)

@@ -1,25 +1,42 @@
-"""Cost terms and utility: pure functions and the report that shows each term."""
+"""The one utility formula, pinned to hand-computed values, and the report that shows each term."""
 
 import math
 
+import numpy as np
 import pytest
+import torch
 
-from mavtwin.costs import energy_cost, physical_cost, report, traffic_cost, twin_cost
-from mavtwin.scenario import load
+from mavtwin.model.costs import MeasuredCosts, Weights, planned_utility, report, utility
+from mavtwin.model.scenario import load
+
+W = Weights(eta=1.0, alpha=100.0, beta=-1.0, zeta=50.0, per_kbyte=0.01, per_kjoule=0.05)
 
 
-def test_terms():
-    assert twin_cost(100.0, -1.0, 0.0) == 100.0
-    assert twin_cost(100.0, -1.0, 2.0) == pytest.approx(100.0 * math.exp(-2.0))
-    assert twin_cost(100.0, -1.0, 3.0) < twin_cost(100.0, -1.0, 1.0)  # noisier twin, cheaper
-    assert physical_cost(50.0, 3) == 150.0
-    assert traffic_cost(0.01, 250_000) == pytest.approx(2.5)
-    assert energy_cost(0.05, 40_000) == pytest.approx(2.0)
+def test_utility_is_pinned_to_a_hand_computed_value():
+    # U = 1 * 2000 - 100 e^(-0.8) - 50 * 2 - 0.01 * 120 kB - 0.05 * 30 kJ
+    hand = 2000.0 - 44.932896411722155 - 100.0 - 1.2 - 1.5
+    assert utility(W.array(), 2000.0, 2, 0.8, 120.0, 30.0, 4) == pytest.approx(hand, abs=1e-9)
+    # all-physical: no twin to build, so no twin cost
+    assert utility(W.array(), 2000.0, 4, 0.8, 120.0, 30.0, 4) == pytest.approx(2000.0 - 200.0 - 1.2 - 1.5, abs=1e-9)
+    # a noisier twin is cheaper
+    assert utility(W.array(), 2000.0, 0, 3.0, 0.0, 0.0, 4) > utility(W.array(), 2000.0, 0, 1.0, 0.0, 0.0, 4)
+
+
+def test_the_planner_and_the_report_use_the_same_formula():
+    mc = MeasuredCosts(kbyte_per_uav=60.0, kjoule_per_uav=15.0)
+    planned = planned_utility(W.array(), 2000.0, 2, 0.8, mc, 4)
+    rep = report(load("paper").costs, 2000.0, 2, 0.8, 4, traffic_bytes=120_000, energy_j=30_000)
+    assert rep.utility == pytest.approx(planned, abs=1e-9)
+    # the torch form (G's gradients) gives the same number, and a relaxed K pays part of the twin
+    t = planned_utility(torch.tensor(W.array()), torch.tensor(2000.0, dtype=torch.float64), torch.tensor(2.0, dtype=torch.float64),
+                        torch.tensor(0.8, dtype=torch.float64), mc, 4)
+    assert float(t) == pytest.approx(planned, abs=1e-9)
+    relaxed = planned_utility(W.array(), 2000.0, np.array(3.5), 0.8, mc, 4)
+    assert float(relaxed) == pytest.approx(2000.0 - 0.5 * 100 * math.exp(-0.8) - 175.0 - 0.01 * 210.0 - 0.05 * 52.5, abs=1e-9)
 
 
 def test_report_shows_every_term_and_sums_to_utility():
-    c = load("paper").costs
-    r = report(c, sum_rate=2000.0, k=2, delta=0.8, traffic_bytes=120_000, energy_j=30_000)
+    r = report(load("paper").costs, sum_rate=2000.0, k=2, delta=0.8, m=4, traffic_bytes=120_000, energy_j=30_000)
     expected = 2000.0 - 100 * math.exp(-0.8) - 100.0 - 1.2 - 1.5
     assert r.utility == pytest.approx(expected)
     assert r.as_dict()["utility"] == pytest.approx(expected)

@@ -6,9 +6,10 @@ import pytest
 from gymnasium.utils.env_checker import check_env
 
 import mavtwin  # noqa: F401  (registers the env)
-from mavtwin.batched_env import BatchedMixedFleet
-from mavtwin.env import MixedFleetEnv
-from mavtwin.scenario import load
+from mavtwin.envs.batched import BatchedMixedFleet
+from mavtwin.envs.mixed_fleet import MixedFleetEnv
+from mavtwin.model import motion
+from mavtwin.model.scenario import load
 
 SC = load("paper")
 
@@ -44,7 +45,7 @@ def test_batched_equals_single_for_same_seeds(model):
     b_obs = [batch.reset(seeds)]
     b_rew, b_sum = [], []
     for a in actions:
-        out = batch.step(a)
+        out = batch.step(motion.decode(a, SC.uavs.count))
         b_obs.append(out.final_obs)
         b_rew.append(out.reward)
         b_sum.append(out.sum_rate)

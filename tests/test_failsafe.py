@@ -6,7 +6,7 @@ import time
 
 from conftest import arm_with_retry, command, connect, wait_msg
 
-from sim_vehicles.mav import mavlink as m
+from sim_vehicles.wire.dialect import mavlink as m
 
 GUIDED, LOITER, RTL = 4, 5, 6
 

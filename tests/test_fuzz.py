@@ -6,10 +6,10 @@ import socket
 import time
 
 from conftest import HOST, command, connect, mavutil, wait_msg
-from sim_vehicles.fuzz import mutate, random_frames
 
-from sim_vehicles.codec import FrameCodec
+from sim_vehicles.fuzz import mutate, random_frames
 from sim_vehicles.vehicle import Vehicle
+from sim_vehicles.wire.codec import FrameCodec
 
 m = mavutil.mavlink
 
@@ -48,17 +48,19 @@ def test_udp_fuzz_keeps_stream_rates(fleet_factory):
     seeds = random_frames(rng, 300, target_system=77)
     foreign = random_frames(rng, 300, target_system=78)
     raw = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-    sent, n, t0 = 0, 0, time.monotonic()
+    sent, stamps, t0 = 0, [], time.monotonic()
     while time.monotonic() - t0 < 4.0:
         for _ in range(50):
             data = mutate(rng, rng.choice(seeds)) if rng.random() < 0.8 else rng.choice(foreign)
             raw.sendto(data, (HOST, fleet.base_port + rng.randrange(2)))
             sent += 1
-        while conn.recv_match(type="ATTITUDE", blocking=False) is not None:
-            n += 1
+        while (a := conn.recv_match(type="ATTITUDE", blocking=False)) is not None:
+            stamps.append(a.time_boot_ms)
         time.sleep(0.01)
-    rate = n / (time.monotonic() - t0)
-    assert 9.0 <= rate <= 11.0, rate
+    # the clean 10 Hz stream, on the vehicle's clock, went on through the whole barrage, whole
+    span_s = (stamps[-1] - stamps[0]) / 1000
+    rate = (len(stamps) - 1) / span_s
+    assert span_s >= 3.0 and 9.5 <= rate <= 10.01, (span_s, rate)
     assert fleet.alive()
     summary = fleet.stop()
     assert summary["handler_errors"] == []

@@ -4,10 +4,10 @@ import math
 import socket
 import time
 
-from conftest import HOST, command, connect, mavutil, wait_msg
+from conftest import HOST, command, mavutil, wait_msg
 
-from sim_vehicles.codec import FrameCodec
-from sim_vehicles.mav import CMD_LOCKSTEP_ADVANCE, SIM_COMPID, SIM_SYSID
+from sim_vehicles.wire.codec import FrameCodec
+from sim_vehicles.wire.dialect import CMD_LOCKSTEP_ADVANCE, SIM_COMPID, SIM_SYSID
 
 m = mavutil.mavlink
 

@@ -109,9 +109,9 @@ def test_mavproxy_flies_the_fleet(fleet_factory, tmp_path):
     assert max(alts) > 4.5  # vehicle 2 climbed to the 5 m takeoff altitude
     assert (mavutil.mavlink.MAV_CMD_NAV_TAKEOFF, 0) in acks
     # the MAVProxy-written log replays: same vehicles, the climb, no bytes skipped
-    from mavtwin.scenario import load
-    from mavtwin.tlog.read import read
+    from mavtwin.model.scenario import load
     from mavtwin.tlog.replay import summarise
+    from sim_vehicles.wire.tlog_read import read
 
     replayed, _, _ = summarise(read(mp.tlog), load("paper"))
     assert replayed["skipped"] == [] and replayed["frames"] > 100

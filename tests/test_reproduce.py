@@ -5,11 +5,14 @@ import json
 import subprocess
 import sys
 
+import pytest
+
 from mavtwin.experiments.sweep import RunSpec, run_all, run_one
 
 FIGS = ("fig2_virtual_uavs", "fig3_noise", "fig4_utility", "fig5_alpha", "fig6_beta")
 
 
+@pytest.mark.slow
 def test_reproduce_quick_writes_every_figure_and_the_summary(tmp_path):
     out = tmp_path / "rep"
     r = subprocess.run([sys.executable, "-m", "mavtwin", "reproduce", "--quick", "--out", str(out)],

@@ -2,7 +2,7 @@
 
 import pytest
 
-from mavtwin.scenario import ScenarioError, load
+from mavtwin.model.scenario import ScenarioError, load
 
 
 def test_paper_scenario_constants():

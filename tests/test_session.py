@@ -4,9 +4,9 @@ import pytest
 
 from mavtwin.link.session import Phase, SessionConfig, VehicleSession
 from sim_vehicles import commands
-from sim_vehicles.codec import FrameCodec
-from sim_vehicles.mav import mavlink as m
 from sim_vehicles.vehicle import Vehicle
+from sim_vehicles.wire.codec import FrameCodec
+from sim_vehicles.wire.dialect import mavlink as m
 
 
 def run(session, vehicle, seconds, dt=0.05, drop=None):

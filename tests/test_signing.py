@@ -12,9 +12,9 @@ import time
 import pytest
 from conftest import HOST
 
-from sim_vehicles.codec import FrameCodec
-from sim_vehicles.mav import mavlink as m
-from sim_vehicles.signing import Signing, read_key, write_key
+from sim_vehicles.wire.codec import FrameCodec
+from sim_vehicles.wire.dialect import mavlink as m
+from sim_vehicles.wire.signing import Signing, read_key, write_key
 
 os.environ.setdefault("MAVLINK20", "1")
 from pymavlink import mavutil  # noqa: E402
@@ -75,9 +75,9 @@ def _ack(c, timeout=1.5):
 
 
 def test_signed_fleet_obeys_only_its_key_and_the_twin_flies_it(tmp_path, fleet_factory):
-    from mavtwin.scenario import load
-    from mavtwin.tlog.read import read
-    from mavtwin.twin.flight import Flight
+    from mavtwin.model.scenario import load
+    from mavtwin.twin.physical import PhysicalUAVs
+    from sim_vehicles.wire.tlog_read import read
 
     key_file = write_key(tmp_path / "fleet.key")
     fleet = fleet_factory(1, "--speedup", "4", "--signing-key", str(key_file))
@@ -93,7 +93,7 @@ def test_signed_fleet_obeys_only_its_key_and_the_twin_flies_it(tmp_path, fleet_f
             c.close()
     # the twin signs and checks: bring-up, a few slots, all over signed frames
     sc = load("paper")
-    fl = Flight(sc, [url], None, log_dir=tmp_path / "log", signing_key_file=str(key_file))
+    fl = PhysicalUAVs(sc, 1, 1, [url], None, log_dir=tmp_path / "log", signing_key_file=str(key_file))
     try:
         fl.home()
         fl.fly(fl.xy() + [[8.0, 0.0]])

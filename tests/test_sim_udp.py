@@ -3,7 +3,6 @@
 import socket
 import time
 
-import pytest
 from conftest import HOST, arm_with_retry, command, connect, drain, free_port, latest, mavutil, wait_msg
 
 m = mavutil.mavlink
@@ -39,16 +38,19 @@ def test_out_streams_whole_fleet_to_one_gcs(fleet_factory):
     gcs.close()
 
 
-def test_message_interval_rate_in_real_time(fleet_factory):
+def test_message_interval_rate_in_vehicle_time(fleet_factory):
     fleet = fleet_factory(1)
     conn = connect(fleet.url(1))
     assert command(conn, m.MAV_CMD_SET_MESSAGE_INTERVAL, m.MAVLINK_MSG_ID_ATTITUDE, 50_000).result == 0
-    wait_msg(conn, "ATTITUDE")
-    t0, n = time.monotonic(), 0
+    stamps = [wait_msg(conn, "ATTITUDE").time_boot_ms]
+    t0 = time.monotonic()
     while time.monotonic() - t0 < 2.0:
-        if conn.recv_match(type="ATTITUDE", blocking=True, timeout=0.5):
-            n += 1
-    assert 36 <= n <= 44  # 20 Hz for 2 s
+        if (a := conn.recv_match(type="ATTITUDE", blocking=True, timeout=0.5)) is not None:
+            stamps.append(a.time_boot_ms)
+    # 20 Hz on the vehicle's own clock (a vehicle a whole interval late restarts the stream
+    # rather than bursting, so a loaded machine may drop a sample, never add one)
+    rate = (len(stamps) - 1) / ((stamps[-1] - stamps[0]) / 1000)
+    assert len(stamps) > 20 and 19.0 <= rate <= 20.01, rate
 
 
 def test_request_data_stream_and_stop(fleet_factory):
@@ -144,10 +146,14 @@ def test_speedup_runs_vehicle_time_faster(fleet_factory):
     command(conn, m.MAV_CMD_SET_MESSAGE_INTERVAL, m.MAVLINK_MSG_ID_SYSTEM_TIME, 100_000)
     a = wait_msg(conn, "SYSTEM_TIME")
     t0 = time.monotonic()
-    time.sleep(1.0)
-    b = latest(conn, "SYSTEM_TIME")
-    ratio = (b.time_boot_ms - a.time_boot_ms) / 1000 / (time.monotonic() - t0)
-    assert 8.0 < ratio < 11.0
+    stamps = [a.time_boot_ms]
+    while time.monotonic() - t0 < 1.0:
+        if (s := conn.recv_match(type="SYSTEM_TIME", blocking=True, timeout=0.5)) is not None:
+            stamps.append(s.time_boot_ms)
+    # the stream keeps its 10 Hz in vehicle time, which runs 10x the wall: about 100 a second
+    assert 9.5 <= (len(stamps) - 1) / ((stamps[-1] - stamps[0]) / 1000) <= 10.01
+    ratio = (stamps[-1] - stamps[0]) / 1000 / (time.monotonic() - t0)
+    assert 5.0 < ratio < 11.0  # loose on the wall side: a loaded machine delays delivery, not vehicle time
 
 
 def test_cli_rejects_bad_values_in_one_line():

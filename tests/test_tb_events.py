@@ -2,7 +2,7 @@
 
 import pytest
 
-from mavtwin.tb_events import EventWriter, crc32c
+from mavtwin.run.tb_events import EventWriter, crc32c
 
 
 def test_crc32c_check_value():

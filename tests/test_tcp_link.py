@@ -34,7 +34,10 @@ class TcpToUdpBridge:
         while not self.stop:
             for key, _ in sel.select(0.05):
                 if key.fileobj is conn:
-                    data = conn.recv(65536)
+                    try:
+                        data = conn.recv(65536)
+                    except ConnectionResetError:  # the twin closed its end first: the flight is over
+                        data = b""
                     if not data:
                         return
                     self.udp.sendto(data, self.vehicle)

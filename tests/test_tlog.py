@@ -14,12 +14,12 @@ import numpy as np
 import pytest
 from conftest import HOST, free_port
 
-from mavtwin.scenario import load
+from mavtwin.model.scenario import load
 from mavtwin.tlog.flight import legs, rebuild
-from mavtwin.tlog.read import TlogError, parse, read
 from mavtwin.tlog.replay import load_logs, summarise
 from mavtwin.tlog.serve import serve
-from mavtwin.twin.flight import Flight
+from mavtwin.twin.physical import PhysicalUAVs
+from sim_vehicles.wire.tlog_read import TlogError, parse, read
 
 os.environ.setdefault("MAVLINK20", "1")
 from pymavlink import mavutil  # noqa: E402
@@ -31,11 +31,11 @@ SC = load("paper")
 @pytest.fixture(scope="module")
 def recorded(tmp_path_factory):
     """Two lockstep vehicles flown 30 slots by the twin, both sides logging."""
-    from mavtwin.fleet_process import FleetProcess
+    from mavtwin.twin.launch import FleetProcess
 
     d = tmp_path_factory.mktemp("rec")
     proc = FleetProcess(2, "--lockstep", "--log", str(d / "sim"))
-    fl = Flight(SC, proc.urls, proc.clock_url, log_dir=d / "twin")
+    fl = PhysicalUAVs(SC, 1, 2, proc.urls, proc.clock_url, log_dir=d / "twin")
     samples = [[], []]
     try:
         fl.home()
@@ -104,7 +104,7 @@ def test_a_served_log_is_seen_live_by_pymavlink():
     log = read(FIXTURE)
     flight = rebuild(log)
     sent = []
-    t = threading.Thread(target=lambda: sent.append(serve(log, flight, f"udpout:{HOST}:{port}", speed=5.0)))
+    t = threading.Thread(target=lambda: sent.append(serve(log, flight, f"udpout:{HOST}:{port}", speedup=5.0)))
     t.start()
     got = collections.Counter()
     try:
@@ -170,7 +170,7 @@ def test_a_logged_flight_warm_starts_training(tmp_path):
         return subprocess.run([sys.executable, "-m", "mavtwin", *a], capture_output=True, text=True, timeout=timeout)
 
     run = tmp_path / "r"
-    short = ["--steps", "6400", "--n-envs", "64", "--physical", "2", "--ideal", "--select-every", "0"]
+    short = ["--steps", "6400", "--n-envs", "64", "--physical", "2", "--mavlink-worlds", "0", "--select-every", "0"]
     assert (r := mavtwin("train", *short, "--out", str(run))).returncode == 0, r.stderr
     assert (r := mavtwin("evaluate", str(run))).returncode == 0, r.stderr  # records RUN/tlog/evaluate
     logs = sorted((run / "tlog" / "evaluate").glob("*.tlog"))

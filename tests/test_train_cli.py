@@ -1,6 +1,6 @@
 """`mavtwin train` survives SIGKILL and resumes exactly; `mavtwin evaluate` prices the run.
 
-The bit-exact resume runs with --ideal (physical UAVs in-process): a fresh vehicle fleet
+The bit-exact resume runs with --mavlink-worlds 0 (physical UAVs in-process): a fresh vehicle fleet
 after a restart cannot repeat the old one's sub-metre hover errors. tests/test_train_mavlink.py
 covers kill and resume with the physical UAVs on MAVLink."""
 
@@ -12,12 +12,12 @@ import time
 
 import pytest
 
-ARGS = ["--steps", "38400", "--n-envs", "64", "--physical", "2", "--noise", "0.8", "--checkpoint-every", "9600",
+ARGS = ["--steps", "38400", "--n-envs", "64", "--physical", "2", "--delta", "0.8", "--checkpoint-every", "9600",
         "--select-every", "12800", "--seed", "5"]
 
 
 def _train(out, *extra, wait=True):
-    cmd = [sys.executable, "-m", "mavtwin", "train", *ARGS, "--ideal", "--out", str(out), *extra]
+    cmd = [sys.executable, "-m", "mavtwin", "train", *ARGS, "--mavlink-worlds", "0", "--out", str(out), *extra]
     if wait:
         return subprocess.run(cmd, capture_output=True, text=True, timeout=300)
     return subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
@@ -53,7 +53,7 @@ def test_resume_refuses_a_different_experiment(tmp_path):
     r = subprocess.run([sys.executable, "-m", "mavtwin", "train", "--steps", "100", "--out", str(tmp_path / "empty"), "--resume"],
                        capture_output=True, text=True, timeout=120)
     assert r.returncode == 1 and "no checkpoint" in r.stderr
-    r = subprocess.run([sys.executable, "-m", "mavtwin", "train", "--noise", "-1", "--out", str(tmp_path / "bad")], capture_output=True, text=True, timeout=60)
+    r = subprocess.run([sys.executable, "-m", "mavtwin", "train", "--delta", "-1", "--out", str(tmp_path / "bad")], capture_output=True, text=True, timeout=60)
     assert r.returncode == 1 and "delta=-1.0" in r.stderr
 
 

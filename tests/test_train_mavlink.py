@@ -10,7 +10,7 @@ import time
 
 from mavtwin.agent import checkpoint
 
-ARGS = ["--steps", "25600", "--n-envs", "64", "--physical", "2", "--noise", "0.8", "--checkpoint-every", "6400", "--seed", "3"]
+ARGS = ["--steps", "25600", "--n-envs", "64", "--physical", "2", "--delta", "0.8", "--checkpoint-every", "6400", "--seed", "3"]
 
 
 def _train(out, *extra):

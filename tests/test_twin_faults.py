@@ -4,11 +4,11 @@ import signal
 import time
 
 import pytest
-
-from mavtwin.env import MixedFleetEnv
-from mavtwin.twin.fleet import PhysicalFleet
-from mavtwin.link.session import SessionConfig
 from conftest import HOST, free_port
+
+from mavtwin.envs.mixed_fleet import MixedFleetEnv
+from mavtwin.link.session import SessionConfig
+from mavtwin.twin.fleet import PhysicalFleet
 
 
 def test_killed_vehicle_truncates_within_bounded_time(fleet_factory):

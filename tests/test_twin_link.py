@@ -5,11 +5,11 @@ import time
 import pytest
 from sim_in_thread import CountingRelay, ThreadFleet
 
-from mavtwin.fleet_process import free_udp_range
 from mavtwin.link.session import Phase, SessionConfig
 from mavtwin.twin.fleet import PhysicalFleet
-from sim_vehicles.mav import mavlink as m
+from mavtwin.twin.launch import free_udp_range
 from sim_vehicles.server import FleetConfig
+from sim_vehicles.wire.dialect import mavlink as m
 
 STREAMS = (
     (m.MAVLINK_MSG_ID_LOCAL_POSITION_NED, 1.0),
@@ -53,7 +53,7 @@ def test_lockstep_mirror_matches_simulator_and_traffic_matches_the_wire():
             assert s.traffic.bytes_in == r.to_twin
             assert s.traffic.lost == 0 and s.traffic.msgs_in > 40
             assert s.traffic.by_type_out["SET_POSITION_TARGET_LOCAL_NED"] == 20
-        assert fleet.energy_j() > 0
+        assert all(m.energy_j > 0 for m in fleet.mirrors)
     finally:
         if fleet:
             fleet.close(land=False)

@@ -4,10 +4,10 @@ import math
 
 import pytest
 
-from sim_vehicles.codec import FrameCodec
-from sim_vehicles.mav import mavlink as m
 from sim_vehicles.modes import PX4
 from sim_vehicles.vehicle import Vehicle
+from sim_vehicles.wire.codec import FrameCodec
+from sim_vehicles.wire.dialect import mavlink as m
 
 GCS = FrameCodec(255, 190)
 S = 1_000_000

@@ -12,11 +12,14 @@ from pathlib import Path
 
 import torch
 
+from mavtwin.errors import UserError
+
 NAME = "checkpoint.pt"
+FORMAT = "mavtwin-dqn-2"  # 2: per-UAV headings end to end, the trainer in parts
 
 
-class CheckpointError(RuntimeError):
-    pass
+class CheckpointError(UserError, RuntimeError):
+    """No checkpoint, or a damaged or foreign one."""
 
 
 def save(state: dict, run_dir: Path) -> Path:
@@ -48,6 +51,21 @@ def load(run_dir: Path) -> dict:
         state = torch.load(path, map_location="cpu", weights_only=False)
     except Exception as exc:
         raise CheckpointError(f"{path} is corrupt or not a mavtwin checkpoint: {type(exc).__name__}: {exc}") from None
-    if not isinstance(state, dict) or state.get("format") != "mavtwin-dqn-1":
+    if not isinstance(state, dict) or state.get("format") != FORMAT:
         raise CheckpointError(f"{path} is not a mavtwin DQN checkpoint")
     return state
+
+
+class Checkpointer:
+    """Saves the training state every ``every`` transitions (at episode ends) into a run folder."""
+
+    def __init__(self, run_dir: Path, every: int, steps: int) -> None:
+        self.run_dir, self.every = run_dir, every
+        self.next = steps + every
+
+    def due(self, steps: int) -> bool:
+        return steps >= self.next
+
+    def save(self, state: dict, steps: int) -> Path:
+        self.next = steps + self.every
+        return save({"format": FORMAT, **state}, self.run_dir)

@@ -10,18 +10,27 @@ from __future__ import annotations
 import torch
 from torch import nn
 
-HEADINGS = 4
+from mavtwin.errors import ConfigError
+from mavtwin.model.motion import HEADINGS, joint_weights
+
+JOINT_MAX_M = 8
+"""The joint head's cap: 4^M outputs. At M = 9 that is 262,144 outputs of 256 weights each
+(67M parameters in one layer); the factored head's 4M outputs have no such limit."""
 
 
 class QNet(nn.Module):
     def __init__(self, obs_dim: int, n_uavs: int, head: str = "factored", hidden: int = 256) -> None:
         super().__init__()
         if head not in ("joint", "factored"):
-            raise ValueError(f"head must be 'joint' or 'factored', got {head!r}")
+            raise ConfigError(f"head must be 'joint' or 'factored', got {head!r}")
+        if head == "joint" and n_uavs > JOINT_MAX_M:
+            raise ConfigError(f"head 'joint' has 4^M outputs: M = {n_uavs} is past its cap of {JOINT_MAX_M} "
+                              f"({HEADINGS ** n_uavs:,} outputs); use head 'factored' (4 outputs per UAV)")
         self.head, self.m = head, n_uavs
         out = HEADINGS**n_uavs if head == "joint" else HEADINGS * n_uavs
         self.net = nn.Sequential(nn.Linear(obs_dim, hidden), nn.ReLU(), nn.Linear(hidden, hidden), nn.ReLU(), nn.Linear(hidden, out))
-        self.register_buffer("_pow", HEADINGS ** torch.arange(n_uavs))
+        # the joint integer's digit weights (unused by the factored head, whose M may pass 64 bits)
+        self.register_buffer("_pow", torch.as_tensor(joint_weights(n_uavs)) if head == "joint" else torch.zeros(n_uavs, dtype=torch.long))
 
     def forward(self, obs: torch.Tensor) -> torch.Tensor:
         """(B, 4^M) for the joint head, (B, M, 4) for the factored one."""

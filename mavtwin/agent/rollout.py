@@ -1,41 +1,49 @@
-"""Greedy rollouts of a Q-network over the in-process mixed fleet, and the replay warm start."""
+"""The one greedy rollout: a Q-network flies whole episodes of any batched env.
+
+The env is anything with ``reset(seeds)`` and ``step(headings)`` returning a ``BatchedStep``:
+the in-process core (snapshot selection, the physical-space score) or the MAVLink worlds
+(``mavtwin evaluate``).
+"""
 
 from __future__ import annotations
+
+from dataclasses import dataclass, field
 
 import numpy as np
 import torch
 
-from .. import motion
-from ..batched_env import BatchedMixedFleet
-from .qnet import QNet
-from .replay import Replay
+from mavtwin.agent.qnet import QNet
+from mavtwin.envs.batched import BatchedMixedFleet
 
 
-def rollout(qnet: QNet, env: BatchedMixedFleet, seeds) -> tuple[float, float]:
-    """Greedy episode(s) in ``env``: mean (twin reward return, noiseless return)."""
+@dataclass
+class Rollout:
+    train: float
+    """Mean over the envs of the twin-reward return (noisy where UAVs are virtual)."""
+    physical: float
+    """Mean noiseless (physical-space) return."""
+    track_obs: list[np.ndarray] = field(default_factory=list)
+    """With ``track``: the observation at the start and after each slot, (E, 2M) each."""
+
+
+def rollout(qnet: QNet, env, seeds, track: bool = False) -> Rollout:
     obs = env.reset(seeds)
-    train, phys = np.zeros(env.n_envs), np.zeros(env.n_envs)
+    n = len(obs)
+    train, phys = np.zeros(n), np.zeros(n)
+    out = Rollout(0.0, 0.0, [obs] if track else [])
     for _ in range(env.sc.episode.slots):
         with torch.no_grad():
             heads = qnet.greedy(torch.as_tensor(obs)).numpy()
-        out = env.step(motion.encode(heads))
-        train += out.reward
-        phys += out.sum_rate
-        obs = out.obs
-    return float(train.mean()), float(phys.mean())
+        step = env.step(heads)
+        train += step.reward
+        phys += step.sum_rate
+        if track:
+            out.track_obs.append(step.final_obs)
+        obs = step.obs
+    out.train, out.physical = float(train.mean()), float(phys.mean())
+    return out
 
 
-def evaluate(qnet: QNet, sc, episodes: int = 1) -> float:
+def physical_return(qnet: QNet, sc, episodes: int = 1) -> float:
     """Mean return of the greedy policy in the physical space (in-process, noiseless)."""
-    return rollout(qnet, BatchedMixedFleet(sc, episodes, physical=sc.uavs.count, delta=0.0), np.arange(episodes))[1]
-
-
-def warm_start(replay: Replay, path, sc, scale: float, gamma: float) -> int:
-    from ..tlog.slots import load_transitions
-
-    tr = load_transitions(path, sc)
-    n = len(tr["obs"])
-    if n:
-        replay.add(torch.as_tensor(tr["obs"]), torch.as_tensor(tr["heads"]), torch.as_tensor(tr["reward"] * scale),
-                   torch.as_tensor(tr["next_obs"]), torch.full((n,), gamma))
-    return n
+    return rollout(qnet, BatchedMixedFleet(sc, episodes, physical=sc.uavs.count, delta=0.0), np.arange(episodes)).physical

@@ -5,13 +5,10 @@ from __future__ import annotations
 import csv
 from pathlib import Path
 
-import matplotlib
+import numpy as np
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-
-from .stats import moving_average  # noqa: E402
+from mavtwin.experiments.stats import moving_average
+from mavtwin.plots import figure, save
 
 
 def _csv(path: Path, header: list[str], rows) -> None:
@@ -23,7 +20,7 @@ def _csv(path: Path, header: list[str], rows) -> None:
 
 def curves(out: Path, name: str, title: str, series: dict[str, list[list[float]]], refs: dict[str, float]) -> list[Path]:
     """Per-slot physical-space sum rate vs training episode: seed mean raw and moving average."""
-    fig, ax = plt.subplots(figsize=(7.5, 4.5))
+    fig, ax = figure(7.5, 4.5)
     rows = []
     for label, per_seed in series.items():
         n = min(len(c) for c in per_seed)
@@ -39,17 +36,14 @@ def curves(out: Path, name: str, title: str, series: dict[str, list[list[float]]
     ax.set_ylabel("physical-space sum rate per slot (bit/s/Hz)")
     ax.set_title(title)
     ax.legend(fontsize=7, loc="lower right")
-    fig.tight_layout()
-    png, csv_ = out / f"{name}.png", out / f"{name}.csv"
-    fig.savefig(png, dpi=120)
-    plt.close(fig)
+    png, csv_ = save(fig, out / f"{name}.png"), out / f"{name}.csv"
     _csv(csv_, ["series", "episode", "sum_rate_mean_over_seeds", "moving_average"], rows)
     return [png, csv_]
 
 
 def bars(out: Path, name: str, title: str, items: list[tuple[str, float, float]]) -> list[Path]:
     """Utility per configuration, mean and 95 % interval over seeds."""
-    fig, ax = plt.subplots(figsize=(7.5, 4.5))
+    fig, ax = figure(7.5, 4.5)
     labels = [i[0] for i in items]
     ax.bar(range(len(items)), [i[1] for i in items], yerr=[0 if np.isnan(i[2]) else i[2] for i in items], capsize=3,
            color=["tab:gray" if lbl.startswith("all-physical") else "tab:blue" for lbl in labels])
@@ -58,17 +52,14 @@ def bars(out: Path, name: str, title: str, items: list[tuple[str, float, float]]
     ax.set_ylim(lo - 0.1 * abs(lo), max(i[1] for i in items) + 0.05 * abs(lo))
     ax.set_ylabel("network utility U")
     ax.set_title(title)
-    fig.tight_layout()
-    png, csv_ = out / f"{name}.png", out / f"{name}.csv"
-    fig.savefig(png, dpi=120)
-    plt.close(fig)
+    png, csv_ = save(fig, out / f"{name}.png"), out / f"{name}.csv"
     _csv(csv_, ["configuration", "utility_mean", "utility_ci95"], items)
     return [png, csv_]
 
 
 def sweep(out: Path, name: str, title: str, xlabel: str, xs, series: dict[str, list[float]], log_x: bool = True) -> list[Path]:
     """Utility of each strategy against one cost weight."""
-    fig, ax = plt.subplots(figsize=(7, 4.5))
+    fig, ax = figure(7, 4.5)
     for label, ys in series.items():
         ax.plot(xs, ys, "-o", ms=3, label=label)
     if log_x:
@@ -77,9 +68,6 @@ def sweep(out: Path, name: str, title: str, xlabel: str, xs, series: dict[str, l
     ax.set_ylabel("network utility U")
     ax.set_title(title)
     ax.legend(fontsize=7)
-    fig.tight_layout()
-    png, csv_ = out / f"{name}.png", out / f"{name}.csv"
-    fig.savefig(png, dpi=120)
-    plt.close(fig)
+    png, csv_ = save(fig, out / f"{name}.png"), out / f"{name}.csv"
     _csv(csv_, [xlabel, *series], [[x, *(s[i] for s in series.values())] for i, x in enumerate(xs)])
     return [png, csv_]

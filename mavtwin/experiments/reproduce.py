@@ -16,16 +16,16 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from ..baselines import best_placement, heuristic_return
-from ..scenario import load
-from ..planner.g_net import train_g
-from ..planner.oracle import grid_best
-from ..planner.surrogate import fit
-from ..planner.utility import MeasuredCosts, Weights, utility
-from . import figures
-from .stats import mean_ci
-from .summary import write_summary
-from .sweep import RunSpec, run_all
+from mavtwin.experiments import figures
+from mavtwin.experiments.stats import mean_ci
+from mavtwin.experiments.summary import write_summary
+from mavtwin.experiments.sweep import RunSpec, run_all
+from mavtwin.model.baselines import best_placement, heuristic_return
+from mavtwin.model.costs import MeasuredCosts, Weights, planned_utility
+from mavtwin.model.scenario import load
+from mavtwin.planner.g_net import train_g
+from mavtwin.planner.oracle import grid_best
+from mavtwin.planner.surrogate import fit
 
 
 @dataclass(frozen=True)
@@ -35,7 +35,7 @@ class Plan:
     seeds: tuple[int, ...]
     n_envs: int
     deltas: tuple[float, ...] = (0.2, 0.8, 3.2, 12.8)
-    """The noise sweep (log scale, DESIGN §3)."""
+    """The noise sweep (a log scale wide enough to show the effect)."""
     fixed_twin_delta: float = 0.9
     """Figures 5-6's fixed twin: M virtual UAVs at this δ."""
 
@@ -54,10 +54,10 @@ def calibrate(scenario: str, plan: Plan) -> MeasuredCosts:
     """Train K = 1 with its physical UAV on MAVLink at the sweep's budget; what it cost."""
     import tempfile
 
-    from ..agent.dqn import DQNConfig, train
+    from mavtwin.agent.dqn import DQNConfig, train
 
     with tempfile.TemporaryDirectory() as d:
-        cfg = DQNConfig(scenario=scenario, physical=1, delta=0.8, seed=0, total_steps=plan.steps, n_envs=plan.n_envs,
+        cfg = DQNConfig(scenario=scenario, physical=1, delta=0.8, seed=0, steps=plan.steps, n_envs=plan.n_envs,
                         mavlink_worlds=1, select_every=0)
         train(cfg, run_dir=d)
         res = json.loads((Path(d) / "result.json").read_text())
@@ -84,13 +84,13 @@ def reproduce(out: str | Path, quick: bool = False, workers: int | None = None, 
     runs = run_all(specs, workers, ray_address, progress=lambda i, n: log(f"  run {i}/{n}") if i % max(1, n // 10) == 0 or i == n else None)
     (out / "measurements.json").write_text(json.dumps({"scenario": scenario, "plan": asdict(plan), "measured_costs": asdict(mc), "runs": runs}) + "\n")
 
-    sur = fit(m, [r["k"] for r in runs], [r["delta"] for r in runs], [r["sum_rate"] for r in runs])
+    sur = fit(m, [r["physical"] for r in runs], [r["delta"] for r in runs], [r["sum_rate"] for r in runs])
     sur.save(out / "surrogate.json")
     ref = Weights.of(sc.costs)
     g = train_g(sur, ref, mc)
     torch.save({"state": g.state_dict(), "ref": asdict(ref), "measured_costs": asdict(mc)}, out / "g.pt")
 
-    by = {p: [r for r in runs if (r["k"], r["delta"]) == p] for p in points}
+    by = {p: [r for r in runs if (r["physical"], r["delta"]) == p] for p in points}
     bound = best_placement(sc).sum_rate
     heur = heuristic_return(sc) / sc.episode.slots
     refs = {"static-placement bound": bound, "fly-to-placement heuristic": heur}
@@ -102,7 +102,7 @@ def reproduce(out: str | Path, quick: bool = False, workers: int | None = None, 
                             {_label(*p, m): [r["curve"] for r in by[p]] for p in [allp] + [(0, d) for d in plan.deltas]}, refs)
 
     def u_runs(p, w: Weights) -> list[float]:
-        return [float(utility(w.array(), r["sum_rate"], p[0], p[1], mc, m)) for r in by[p]]
+        return [float(planned_utility(w.array(), r["sum_rate"], p[0], p[1], mc, m)) for r in by[p]]
 
     bar_pts = [allp] + [(0, d) for d in plan.deltas] + [(k, 0.8) for k in range(1, m)]
     util = {p: mean_ci(u_runs(p, ref)) for p in bar_pts}
@@ -120,7 +120,7 @@ def reproduce(out: str | Path, quick: bool = False, workers: int | None = None, 
             k, d, _ = g.choose(w)
             best = grid_best(sur, w, mc)
             vals = [np.mean(u_runs(allp, w)), np.mean(u_runs(fixed, w)),
-                    float(utility(w.array(), sur.predict(k, d), k, d, mc, m)), best["utility"]]
+                    float(planned_utility(w.array(), sur.predict(k, d), k, d, mc, m)), best["utility"]]
             for key, v in zip(rows, vals):
                 rows[key].append(float(v))
             picks.append({field: xs[-1], "g_k": k, "g_delta": d, "oracle_k": best["k"], "oracle_delta": best["delta"]})

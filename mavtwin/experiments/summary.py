@@ -6,7 +6,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .stats import mean_ci
+from mavtwin.experiments.stats import mean_ci
 
 
 def _fmt(mc: tuple[float, float]) -> str:

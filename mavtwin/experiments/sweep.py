@@ -12,11 +12,13 @@ from concurrent.futures import ProcessPoolExecutor
 from dataclasses import asdict, dataclass
 from multiprocessing import get_context
 
+from mavtwin.errors import UserError
+
 
 @dataclass(frozen=True)
 class RunSpec:
-    k: int
-    """Physical UAVs."""
+    physical: int
+    """K: physical UAVs (noiseless, moved in-process)."""
     delta: float
     seed: int
     steps: int
@@ -29,11 +31,11 @@ def run_one(spec: RunSpec) -> dict:
     """Train one configuration; the physical-space figures it reached and its curve."""
     import torch
 
-    from ..agent.dqn import DQNConfig, train
+    from mavtwin.agent.dqn import DQNConfig, train
 
     torch.set_num_threads(1)
-    cfg = DQNConfig(scenario=spec.scenario, physical=spec.k, delta=spec.delta, noise_model=spec.noise_model, seed=spec.seed,
-                    total_steps=spec.steps, n_envs=spec.n_envs, select_every=max(spec.steps // 4, spec.n_envs * 50))
+    cfg = DQNConfig(scenario=spec.scenario, physical=spec.physical, delta=spec.delta, noise_model=spec.noise_model, seed=spec.seed,
+                    steps=spec.steps, n_envs=spec.n_envs, select_every=max(spec.steps // 4, spec.n_envs * 50), mavlink_worlds=0)
     r = train(cfg)
     bias = [(h["train_return"] - h["sum_rate_return"]) / r.slots for h in r.history]
     return {**asdict(spec), "physical_return": r.physical_return, "sum_rate": r.physical_return / r.slots,
@@ -72,7 +74,7 @@ def _run_ray(specs: list[RunSpec], address: str, progress) -> list[dict]:
     try:
         import ray
     except ImportError:
-        raise RuntimeError("--ray needs Ray installed (pip install 'ray>=2.9')") from None
+        raise UserError("--ray needs Ray installed (pip install 'ray>=2.9')") from None
     ray.init(address=address, ignore_reinit_error=True, log_to_driver=False)
     remote = ray.remote(num_cpus=1)(run_one)
     refs = [remote.remote(s) for s in specs]

@@ -7,11 +7,11 @@ vehicles' synchronisation traffic: a real aircraft has no such channel.
 
 from __future__ import annotations
 
-from sim_vehicles.codec import FrameCodec
-from sim_vehicles.signing import Signing
-from sim_vehicles.mav import CMD_LOCKSTEP_ADVANCE, SIM_COMPID, SIM_SYSID, mavlink as m
-
-from .traffic import Traffic
+from mavtwin.link.traffic import Traffic
+from sim_vehicles.wire.codec import FrameCodec
+from sim_vehicles.wire.dialect import CMD_LOCKSTEP_ADVANCE, SIM_COMPID, SIM_SYSID
+from sim_vehicles.wire.dialect import mavlink as m
+from sim_vehicles.wire.signing import Signing
 
 
 class LockstepClock:

@@ -1,6 +1,6 @@
 """A sans-IO ground-station session with one vehicle: bytes in, bytes out, time as argument.
 
-It brings the vehicle up the way real autopilots need (DESIGN §4, issue 3):
+It brings the vehicle up the way real autopilots need:
 HEARTBEAT -> streams (SET_MESSAGE_INTERVAL, REQUEST_DATA_STREAM fallback, confirmed by
 arrival) -> GUIDED (confirmed by heartbeat) -> arm, retried with bounded back-off while
 pre-arm checks fail -> takeoff right after the arm ACK -> climb -> READY; then it mirrors
@@ -15,14 +15,14 @@ from dataclasses import dataclass, field
 from enum import Enum
 from typing import Callable
 
-from sim_vehicles.codec import FrameCodec
-from sim_vehicles.mav import mavlink as m
-from sim_vehicles.signing import Signing
+from mavtwin.link.traffic import Traffic
+from sim_vehicles.wire.codec import FrameCodec
+from sim_vehicles.wire.dialect import TYPEMASK_POSITION, TYPEMASK_VELOCITY, CopterMode, command_long
+from sim_vehicles.wire.dialect import mavlink as m
+from sim_vehicles.wire.errors import UserError
+from sim_vehicles.wire.signing import Signing
 
-from .traffic import Traffic
-
-GUIDED = 4  # ArduCopter custom mode
-VELOCITY_ONLY = 0x0DC7
+GUIDED = CopterMode.GUIDED
 
 
 class Phase(Enum):
@@ -36,7 +36,7 @@ class Phase(Enum):
     FAILED = "failed"
 
 
-class LinkError(RuntimeError):
+class LinkError(UserError, RuntimeError):
     """A vehicle could not be brought up or was lost; the message says which and why."""
 
 
@@ -139,15 +139,14 @@ class VehicleSession:
         if not all(math.isfinite(v) for v in (vn, ve, vd)):
             raise ValueError(f"{self.name}: velocity set-point must be finite, got {(vn, ve, vd)}")
         self.send(m.MAVLink_set_position_target_local_ned_message(
-            0, self._sysid, 1, m.MAV_FRAME_LOCAL_NED, VELOCITY_ONLY, 0, 0, 0, vn, ve, vd, 0, 0, 0, 0, 0))
+            0, self._sysid, 1, m.MAV_FRAME_LOCAL_NED, TYPEMASK_VELOCITY, 0, 0, 0, vn, ve, vd, 0, 0, 0, 0, 0))
 
     def send_position(self, n: float, e: float, d: float) -> None:
         self.send(m.MAVLink_set_position_target_local_ned_message(
-            0, self._sysid, 1, m.MAV_FRAME_LOCAL_NED, 0x0DF8, n, e, d, 0, 0, 0, 0, 0, 0, 0, 0))
+            0, self._sysid, 1, m.MAV_FRAME_LOCAL_NED, TYPEMASK_POSITION, n, e, d, 0, 0, 0, 0, 0, 0, 0, 0))
 
     def command(self, cmd: int, *p: float) -> None:
-        p = list(p) + [0.0] * (7 - len(p))
-        self.send(m.MAVLink_command_long_message(self._sysid, 1, cmd, 0, *p))
+        self.send(command_long(self._sysid, cmd, *p))
 
     @property
     def _sysid(self) -> int:

@@ -9,23 +9,10 @@ from __future__ import annotations
 import asyncio
 from typing import Callable
 
-from sim_vehicles.codec import coalesce
-
-from .session import VehicleSession
-from .urls import parse
-
-
-class CallbackDatagrams(asyncio.DatagramProtocol):
-    """Hands each datagram to a callback."""
-
-    def __init__(self, on_datagram: Callable[[bytes, object], None]) -> None:
-        self.on_datagram = on_datagram
-
-    def datagram_received(self, data: bytes, addr) -> None:
-        self.on_datagram(data, addr)
-
-    def error_received(self, exc) -> None:
-        pass  # ICMP unreachable while a vehicle restarts: silence shows up as staleness
+from mavtwin.link.session import VehicleSession
+from sim_vehicles.wire.codec import coalesce
+from sim_vehicles.wire.datagram import CallbackDatagrams
+from sim_vehicles.wire.urls import parse
 
 
 class Link:

@@ -14,8 +14,8 @@ import math
 import torch
 from torch import nn
 
-from .surrogate import Surrogate
-from .utility import MeasuredCosts, Weights, utility
+from mavtwin.model.costs import MeasuredCosts, Weights, planned_utility
+from mavtwin.planner.surrogate import Surrogate
 
 SPREAD = math.log(4.0)  # weights drawn from ref * e^U(-SPREAD, SPREAD)
 
@@ -58,7 +58,7 @@ def train_g(sur: Surrogate, ref: Weights, mc: MeasuredCosts, steps: int = 1500, 
     for _ in range(steps):
         w = sample_weights(ref, batch, gen)
         k, d = g(w)
-        u = utility(w, sur.predict_t(k, d), k, d, mc, sur.m)
+        u = planned_utility(w, sur.predict_t(k, d), k, d, mc, sur.m)
         loss = -(u / scale).mean()
         opt.zero_grad()
         loss.backward()

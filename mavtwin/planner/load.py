@@ -6,15 +6,16 @@ from pathlib import Path
 
 import torch
 
-from .g_net import GNet
-from .surrogate import Surrogate
-from .utility import MeasuredCosts, Weights
+from mavtwin.errors import UserError
+from mavtwin.model.costs import MeasuredCosts, Weights
+from mavtwin.planner.g_net import GNet
+from mavtwin.planner.surrogate import Surrogate
 
 
 def load_planner(folder: Path) -> tuple[Surrogate, GNet, MeasuredCosts]:
     sf, gf = folder / "surrogate.json", folder / "g.pt"
     if not sf.exists() or not gf.exists():
-        raise FileNotFoundError(f"{folder} holds no fitted planner (surrogate.json, g.pt): run 'mavtwin reproduce' first, or give --fit")
+        raise UserError(f"{folder} holds no fitted planner (surrogate.json, g.pt): run 'mavtwin reproduce' first, or give --fit")
     sur = Surrogate.load(sf)
     saved = torch.load(gf, map_location="cpu", weights_only=False)
     g = GNet(Weights(**saved["ref"]), sur)

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from .surrogate import Surrogate
-from .utility import MeasuredCosts, Weights, utility
+from mavtwin.model.costs import MeasuredCosts, Weights, planned_utility
+from mavtwin.planner.surrogate import Surrogate
 
 
 def grid_best(sur: Surrogate, w: Weights, mc: MeasuredCosts, points: int = 400) -> dict:
@@ -13,6 +13,6 @@ def grid_best(sur: Surrogate, w: Weights, mc: MeasuredCosts, points: int = 400) 
     deltas = np.geomspace(max(lo, 1e-3), max(hi, lo * 1.001, 1e-3), points)
     ks = np.arange(sur.m + 1, dtype=float)
     kk, dd = np.meshgrid(ks, deltas, indexing="ij")
-    u = utility(w.array(), sur.predict(kk, dd), kk, dd, mc, sur.m)
+    u = planned_utility(w.array(), sur.predict(kk, dd), kk, dd, mc, sur.m)
     i, j = np.unravel_index(np.argmax(u), u.shape)
     return {"k": int(ks[i]), "delta": float(deltas[j]), "utility": float(u[i, j]), "performance": float(sur.predict(ks[i], deltas[j]))}

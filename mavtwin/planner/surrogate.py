@@ -17,6 +17,8 @@ from pathlib import Path
 import numpy as np
 import torch
 
+from mavtwin.errors import ConfigError
+
 DELTA0 = 0.1  # the log's knee: δ well below it is "exact"
 
 
@@ -59,9 +61,9 @@ def fit(m: int, k: np.ndarray, delta: np.ndarray, perf: np.ndarray, ridge: float
     """Least squares of measured performance ``perf`` at (k, delta) points (one per run)."""
     k, delta, perf = (np.asarray(x, dtype=float) for x in (k, delta, perf))
     if not (len(k) == len(delta) == len(perf)) or len(k) < 5:
-        raise ValueError(f"fit needs at least 5 measured runs of equal-length k, delta, perf; got {len(k)}")
+        raise ConfigError(f"fit needs at least 5 measured runs of equal-length k, delta, perf; got {len(k)}")
     if ((k < 0) | (k > m)).any() or (delta < 0).any() or not np.isfinite(perf).all():
-        raise ValueError("fit: k must lie in [0, M], delta >= 0 and every performance finite")
+        raise ConfigError("fit: k must lie in [0, M], delta >= 0 and every performance finite")
     x = _features((m - k) / m, np.log1p(delta / DELTA0), np)
     scale = np.maximum(np.abs(x).max(axis=0), 1e-12)
     xs = x / scale

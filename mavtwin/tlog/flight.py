@@ -15,13 +15,13 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from sim_vehicles.mav import mavlink as m
-
-from .read import Tlog
+from sim_vehicles.wire.dialect import IGNORE_ACCEL, IGNORE_POSITION
+from sim_vehicles.wire.dialect import mavlink as m
+from sim_vehicles.wire.tlog_read import Tlog
 
 DECODE = {"HEARTBEAT", "LOCAL_POSITION_NED", "GLOBAL_POSITION_INT", "BATTERY_STATUS", "SYS_STATUS",
           "SET_POSITION_TARGET_LOCAL_NED"}
-VELOCITY_ONLY_IGNORES = 0b111 | 0b111 << 6  # position and acceleration ignored
+VELOCITY_ONLY_IGNORES = IGNORE_POSITION | IGNORE_ACCEL  # a velocity set-point, whatever it says of yaw
 
 
 @dataclass

@@ -8,12 +8,13 @@ from pathlib import Path
 
 import numpy as np
 
-from .. import costs
-from ..plots import user_map
-from ..scenario import Scenario
-from .flight import Flight, legs, rebuild
-from .read import Frame, Tlog, read
-from .slots import SlotGrid, grid
+from mavtwin.model import costs
+from mavtwin.model.plane import ned_to_plane
+from mavtwin.model.scenario import Scenario
+from mavtwin.plots import figure, save, user_map
+from mavtwin.tlog.flight import Flight, legs, rebuild
+from mavtwin.tlog.slots import SlotGrid, grid
+from sim_vehicles.wire.tlog_read import Frame, Tlog, read
 
 
 def load_logs(paths: list[str | Path]) -> Tlog:
@@ -40,7 +41,7 @@ def summarise(log: Tlog, sc: Scenario) -> tuple[dict, Flight, SlotGrid | None]:
     traffic = sum(v["from_vehicle"]["bytes"] + v["to_vehicle"]["bytes"] for v in vehicles) + fl.broadcast.bytes
     energy = sum(v["energy_j"] for v in vehicles)
     r = float(g.sum_rate.mean()) if g is not None and len(g.sum_rate) else 0.0
-    rep = costs.report(sc.costs, r, len(vehicles), sc.twin.delta, traffic_bytes=traffic, energy_j=energy, m=sc.uavs.count)
+    rep = costs.report(sc.costs, r, len(vehicles), sc.twin.delta, sc.uavs.count, traffic_bytes=traffic, energy_j=energy)
     out = {
         "log": log.path, "bytes": log.size, "frames": len(log.frames), "duration_s": fl.duration_s,
         "skipped": [{"offset": s.offset, "length": s.length, "reason": s.reason} for s in log.skipped],
@@ -97,24 +98,17 @@ def write_outputs(s: dict, fl: Flight, g: SlotGrid | None, sc: Scenario, out: Pa
 
 
 def _plots(fl: Flight, g: SlotGrid | None, sc: Scenario, out: Path) -> list[Path]:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
     hangar = np.asarray(sc.uavs.hangar_xy_m, dtype=float)
     user_map(out / "trajectories.png", sc,
-             {f"vehicle {v.sysid}": np.array([(r[3], r[2]) for r in v.pos]).reshape(-1, 2) + hangar for v in fl.vehicles.values()},
+             {f"vehicle {v.sysid}": ned_to_plane(np.array([r[2:4] for r in v.pos]).reshape(-1, 2), hangar) for v in fl.vehicles.values()},
              "Logged trajectories over the user map (home = hangar)")
-    fig, ax = plt.subplots(figsize=(7, 3.5))
+    fig, ax = figure(7, 3.5)
     if g is not None and len(g.sum_rate):
         ax.plot(g.t_s[1:] - g.t_s[0], g.sum_rate, lw=1)
     ax.set_xlabel("vehicle time since the first set-point (s)")
     ax.set_ylabel("sum rate (bit/s/Hz)")
     ax.set_title(f"Per-slot sum rate of the logged positions ({sc.name} users)")
-    fig.tight_layout()
-    fig.savefig(out / "sum_rate.png", dpi=120)
-    plt.close(fig)
+    save(fig, out / "sum_rate.png")
     return [out / "trajectories.png", out / "sum_rate.png"]
 
 

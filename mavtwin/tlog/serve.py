@@ -11,18 +11,18 @@ import math
 import socket
 import time
 
-from ..link.urls import parse
-from .flight import Flight
-from .read import Tlog
+from mavtwin.tlog.flight import Flight
+from sim_vehicles.wire.errors import BadValue
+from sim_vehicles.wire.tlog_read import Tlog
+from sim_vehicles.wire.urls import parse
 
 
-def serve(log: Tlog, fl: Flight, url: str, speed: float = 1.0, sleep=time.sleep, clock=time.monotonic) -> int:
-    """Send to ``udpout:HOST:PORT`` (where the ground station listens); returns frames sent."""
-    if not (speed > 0 and math.isfinite(speed)):
-        raise ValueError(f"--speed must be a positive number, got {speed}")
-    u = parse(url)
-    if u.kind != "udpout":
-        raise ValueError(f"--serve wants udpout:HOST:PORT (where the ground station listens), got {url!r}")
+def serve(log: Tlog, fl: Flight, url: str, speedup: float = 1.0, sleep=time.sleep, clock=time.monotonic) -> int:
+    """Send to ``udpout:HOST:PORT`` (where the ground station listens) ``speedup`` times as
+    fast as recorded; returns frames sent."""
+    if not (speedup > 0 and math.isfinite(speedup)):
+        raise BadValue(f"--speedup must be a positive number, got {speedup}")
+    u = parse(url, ("udpout",), "--serve URL (where the ground station listens)")
     frames = [f for f in log.frames if f.src[0] in fl.vehicles]
     if not frames:
         return 0
@@ -30,7 +30,7 @@ def serve(log: Tlog, fl: Flight, url: str, speed: float = 1.0, sleep=time.sleep,
     try:
         t0, start = frames[0].t_us, clock()
         for f in frames:
-            due = start + (f.t_us - t0) / 1e6 / speed
+            due = start + (f.t_us - t0) / 1e6 / speedup
             wait = due - clock()
             if wait > 0:
                 sleep(wait)

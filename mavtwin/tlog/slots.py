@@ -15,12 +15,12 @@ from pathlib import Path
 
 import numpy as np
 
-from .. import channel
-from ..batched_env import observe
-from ..scenario import Scenario
-from .flight import Flight
-
-HEADINGS = np.array([[0.0, 1.0], [1.0, 0.0], [0.0, -1.0], [-1.0, 0.0]])  # N, E, S, W in (x east, y north)
+from mavtwin.errors import ConfigError
+from mavtwin.model import channel
+from mavtwin.model.motion import HEADING_XY
+from mavtwin.model.plane import ned_to_plane, observe
+from mavtwin.model.scenario import Scenario
+from mavtwin.tlog.flight import Flight
 
 
 @dataclass
@@ -65,7 +65,7 @@ def grid(fl: Flight, sc: Scenario) -> SlotGrid | None:
         boot = ((a1 + b1 * t) - a) / b * 1000.0  # each boundary on vehicle j's own clock, ms
         p = np.array([r[1:] for r in v.pos], dtype=float)
         n_, e_, d_ = (np.interp(boot, p[:, 0], p[:, k]) for k in (1, 2, 3))
-        xy[:, j] = hangar + np.stack([e_, n_], axis=-1)
+        xy[:, j] = ned_to_plane(np.stack([n_, e_], axis=-1), hangar)
         alt[:, j] = -d_
     users = sc.user_xy()
     rates = channel.sum_rate_noiseless(xy[1:], users, sc.uavs.height_m, sc.channel).reshape(-1)
@@ -82,10 +82,10 @@ def transitions(g: SlotGrid, sc: Scenario, still_m: float = 0.5, wall_m: float =
     UAV away from every wall was hovering, which the agent cannot do: that slot is left out.
     """
     if g.xy.shape[1] != sc.uavs.count:
-        raise ValueError(f"the log has {g.xy.shape[1]} vehicle(s) with positions; scenario {sc.name!r} has "
+        raise ConfigError(f"the log has {g.xy.shape[1]} vehicle(s) with positions; scenario {sc.name!r} has "
                          f"{sc.uavs.count} UAVs: transitions need one vehicle per UAV")
     d = g.xy[1:] - g.xy[:-1]  # (S, V, 2)
-    heads = np.argmax(d @ HEADINGS.T, axis=-1)
+    heads = np.argmax(d @ HEADING_XY.T, axis=-1)
     still = np.linalg.norm(d, axis=-1) < still_m
     x, y = g.xy[:-1, :, 0], g.xy[:-1, :, 1]
     walls = np.stack([y >= sc.area.height_m - wall_m, x >= sc.area.width_m - wall_m, y <= wall_m, x <= wall_m], -1)
@@ -112,14 +112,14 @@ def load_transitions(path: str | Path, sc: Scenario) -> dict[str, np.ndarray]:
             tr = {k: z[k] for k in ("obs", "heads", "reward", "next_obs")}
             name = str(z["scenario"]) if "scenario" in z else None
     except (OSError, ValueError, KeyError) as exc:
-        raise ValueError(f"{path} is not a mavtwin transitions file (from 'mavtwin replay --to-transitions'): {exc}") from None
+        raise ConfigError(f"{path} is not a mavtwin transitions file (from 'mavtwin replay --to-transitions'): {exc}") from None
     m, n = sc.uavs.count, len(tr["obs"])
     shapes = {"obs": (n, 2 * m), "heads": (n, m), "reward": (n,), "next_obs": (n, 2 * m)}
     for k, want in shapes.items():
         if tr[k].shape != want:
-            raise ValueError(f"{path}: {k} has shape {tr[k].shape}, scenario {sc.name!r} wants {want}")
+            raise ConfigError(f"{path}: {k} has shape {tr[k].shape}, scenario {sc.name!r} wants {want}")
     if name is not None and name != sc.name:
-        raise ValueError(f"{path} was made for scenario {name!r}, not {sc.name!r}")
+        raise ConfigError(f"{path} was made for scenario {name!r}, not {sc.name!r}")
     if n and not (((tr["heads"] >= 0) & (tr["heads"] < 4)).all() and np.isfinite(tr["reward"]).all()):
-        raise ValueError(f"{path}: headings must be 0..3 and rewards finite")
+        raise ConfigError(f"{path}: headings must be 0..3 and rewards finite")
     return tr

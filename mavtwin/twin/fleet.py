@@ -19,14 +19,16 @@ import threading
 import time
 from pathlib import Path
 
-from sim_vehicles.mav import mavlink as m
-from sim_vehicles.signing import Signing
-from sim_vehicles.tlog import TlogWriter
-
-from ..link.lockstep import LockstepClock
-from ..link.session import LinkError, Phase, SessionConfig, VehicleSession
-from ..link.udp import CallbackDatagrams, Link, open_link
-from ..link.urls import parse
+from mavtwin.errors import ConfigError
+from mavtwin.link.lockstep import LockstepClock
+from mavtwin.link.session import LinkError, Phase, SessionConfig, VehicleSession
+from mavtwin.link.udp import Link, open_link
+from mavtwin.twin.slot_sync import SlotSync
+from sim_vehicles.wire.datagram import CallbackDatagrams
+from sim_vehicles.wire.dialect import mavlink as m
+from sim_vehicles.wire.signing import Signing
+from sim_vehicles.wire.tlog_write import TlogWriter
+from sim_vehicles.wire.urls import parse
 
 
 def _loop_running_here() -> bool:
@@ -58,17 +60,17 @@ class PhysicalFleet:
         session clock, so a lockstep log carries vehicle time. ``signing_key``: sign every
         frame (vehicles and lockstep clock) and accept only frames signed with it."""
         if not urls:
-            raise ValueError("a physical fleet needs at least one vehicle URL")
-        for u in urls + ([clock_url] if clock_url else []):
+            raise ConfigError("a physical fleet needs at least one vehicle URL")
+        for u in urls:
             parse(u)
+        if clock_url:
+            parse(clock_url, ("udpout",), "clock URL")
         self.urls = list(urls)
         self.tau_s = tau_s
         self.slot_timeout_s = slot_timeout_s
         self.sample_grace_s = 0.05
         """How long past a slot's end (wall time) to wait for its position sample."""
-        self.slots = 0
-        self.stale_slots = [0] * len(urls)
-        self.max_stale_ms = [0] * len(urls)
+        self.sync = SlotSync(len(urls), round(tau_s * 1000))
         self.lockstep = clock_url is not None
         self.clock: LockstepClock | None = None  # set below, once signing() can read it
         epoch_us = int(time.time() * 1e6)  # the session clock starts at 0 in lockstep
@@ -283,22 +285,17 @@ class PhysicalFleet:
         for s, link, (vn, ve, vd) in zip(self.sessions, self._links, velocities_ned):
             s.send_velocity(vn, ve, vd)
             link.flush()
-        tau_ms = round(self.tau_s * 1000)
+        sync = self.sync
         if self.lockstep:
-            await self._advance(tau_ms)
-            ends = [self.clock.time_ms] * len(self.sessions)
+            await self._advance(sync.tau_ms)
+            sync.begin_lockstep(self.clock.time_ms)
             wait = self.sample_grace_s  # the samples were sent before the ACK: only loss delays them
-            await self._until(lambda: all(s.mirror.position_ms >= e for s, e in zip(self.sessions, ends)), wait)
         else:  # real time: wait for each sample, or until its vehicle has been silent too long
-            ends = [s.mirror.position_ms + tau_ms for s in self.sessions]
+            sync.begin_free(self.mirrors)
             cfg = self.sessions[0].cfg
             wait = self.tau_s + cfg.heartbeat_period_s * cfg.lost_after_periods + 1.0
-            await self._until(lambda: all(s.mirror.position_ms >= e or s.lost(self.now()) for s, e in zip(self.sessions, ends)), wait)
-        self.slots += 1
-        for i, (s, e) in enumerate(zip(self.sessions, ends)):
-            if s.mirror.position_ms < e:  # lost or late: the mirror goes on with the last sample
-                self.stale_slots[i] += 1
-                self.max_stale_ms[i] = max(self.max_stale_ms[i], e - max(s.mirror.position_ms, 0))
+        await self._until(lambda: sync.done(self.mirrors, [s.lost(self.now()) for s in self.sessions]), wait)
+        sync.finish(self.mirrors)
         self._check_alive()
 
     def _check_alive(self) -> None:
@@ -311,18 +308,6 @@ class PhysicalFleet:
     @property
     def mirrors(self):
         return [s.mirror for s in self.sessions]
-
-    def staleness(self) -> dict:
-        """How often the mirror went into a slot without that slot's sample, and by how much;
-        and the frames the vehicles' sequence numbers say were lost on the way."""
-        return {"slots": self.slots, "stale_slots": list(self.stale_slots), "max_stale_ms": list(self.max_stale_ms),
-                "lost_frames": [s.traffic.lost for s in self.sessions]}
-
-    def traffic_bytes(self) -> int:
-        return sum(s.traffic.total_bytes for s in self.sessions)
-
-    def energy_j(self) -> float:
-        return sum(s.mirror.energy_j for s in self.sessions)
 
     def close(self, land: bool = True) -> None:
         if self._closed:

@@ -1,0 +1,154 @@
+"""The trainer's typed configs: ``DQNConfig`` (the experiment) and ``RunConfig`` (where it runs).
+
+A field's docstring is its help: the ``mavtwin train`` flags are made from these fields, so
+names, defaults and help cannot drift apart.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from mavtwin.errors import ConfigError
+
+PRESETS = {
+    "tuned": {},
+    "paper": {"head": "joint", "double": False, "n_step": 1, "gamma": 0.99, "select_every": 0, "eps_per_uav": False},
+}
+"""'tuned': the defaults. 'paper': the paper's plain DQN."""
+
+
+@dataclass(frozen=True)
+class DQNConfig:
+    scenario: str = "paper"
+    """Packaged scenario name or path to a .toml file."""
+    physical: int = 0
+    """K: UAVs without twin noise during training (the rest are virtual)."""
+    delta: float = 0.8
+    """Variance of the twin's rate noise on virtual UAVs."""
+    noise_model: str = "per_pair"
+    """'per_pair' (eq.2) or 'reward' (eq.5)."""
+    seed: int = 0
+    """Seeds the network, exploration, replay sampling and the envs' noise streams."""
+    steps: int = 1_000_000
+    """Environment transitions to collect, summed over the batched worlds (rounded up to
+    whole batches of n_envs)."""
+    n_envs: int = 128
+    """Worlds stepped together."""
+    head: str = "factored"
+    """'factored' (one 4-way head per UAV) or 'joint' (4^M outputs, the paper's DQN)."""
+    double: bool = True
+    """Double DQN: the online net picks the next action, the target net values it."""
+    n_step: int = 3
+    """n of the n-step return."""
+    gamma: float = 0.9
+    """Discount; the task is nearly myopic (0.99 -> 0.9 was the largest single gain measured)."""
+    lr: float = 5e-4
+    """Adam learning rate."""
+    batch_size: int = 256
+    """Transitions per gradient step."""
+    buffer_size: int = 200_000
+    """Replay capacity, transitions."""
+    learning_starts: int = 5_000
+    """Transitions collected before the first gradient step."""
+    grad_steps: int = 2
+    """Gradient steps per batched env step (2 at 128 envs: each transition sampled ~4 times)."""
+    target_every: int = 500
+    """Gradient steps between target-network copies."""
+    eps_start: float = 1.0
+    """Initial epsilon of epsilon-greedy exploration (per UAV heading)."""
+    eps_end: float = 0.02
+    """Final epsilon."""
+    eps_fraction: float = 0.3
+    """Share of steps over which epsilon decays linearly."""
+    eps_per_uav: bool = True
+    """Each UAV explores on its own with probability epsilon; False: the whole joint action
+    is random with probability epsilon (SB3's and the paper's epsilon-greedy)."""
+    max_grad_norm: float = 10.0
+    """Gradient-norm clip."""
+    hidden: int = 256
+    """Width of the two hidden layers."""
+    eval_episodes: int = 1
+    """Physical-space evaluation episodes (deterministic: greedy, noiseless)."""
+    checkpoint_every: int = 50_000
+    """Transitions between checkpoints (taken at episode ends) when a run directory is given."""
+    select_every: int = 50_000
+    """Transitions between greedy rollouts in the twin (same K, delta, noise as training);
+    the snapshot with the best twin return is the one kept. 0 keeps the last snapshot."""
+    select_episodes: int = 8
+    """Twin episodes per selection rollout (different noise streams)."""
+    mavlink_worlds: int = 1
+    """Worlds (of n_envs) whose K physical UAVs fly as MAVLink vehicles: W*K vehicles. 0: every
+    world's physical UAVs move in-process by the ideal rule (no MAVLink, no measured cost).
+    With K = 0 there is nothing to fly, and it is 0."""
+
+    def __post_init__(self) -> None:
+        if self.physical == 0:
+            object.__setattr__(self, "mavlink_worlds", 0)  # no physical UAV to fly
+        checks = {
+            "physical": self.physical >= 0,
+            "delta": self.delta >= 0 and math.isfinite(self.delta),
+            "noise_model": self.noise_model in ("per_pair", "reward"),
+            "steps": self.steps > 0,
+            "n_envs": self.n_envs >= 1,
+            "head": self.head in ("joint", "factored"),
+            "n_step": self.n_step >= 1,
+            "gamma": 0 <= self.gamma < 1,
+            "lr": self.lr > 0,
+            "batch_size": self.batch_size >= 1,
+            "buffer_size": self.buffer_size >= self.batch_size,
+            "learning_starts": self.learning_starts >= self.batch_size,
+            "grad_steps": self.grad_steps >= 0,
+            "target_every": self.target_every >= 1,
+            "eps_start": 0 <= self.eps_start <= 1,
+            "eps_end": 0 <= self.eps_end <= 1,
+            "eps_fraction": 0 < self.eps_fraction <= 1,
+            "max_grad_norm": self.max_grad_norm > 0,
+            "hidden": self.hidden >= 1,
+            "eval_episodes": self.eval_episodes >= 1,
+            "checkpoint_every": self.checkpoint_every >= 1,
+            "select_every": self.select_every >= 0,
+            "select_episodes": self.select_episodes >= 1,
+            "mavlink_worlds": 0 <= self.mavlink_worlds <= self.n_envs,
+        }
+        bad = [k for k, ok in checks.items() if not ok]
+        if bad:
+            raise ConfigError(f"bad DQNConfig value: {bad[0]}={getattr(self, bad[0])!r}")
+
+    def epsilon(self, steps: int) -> float:
+        """Exploration at ``steps`` transitions: linear from eps_start to eps_end."""
+        return self.eps_end + (self.eps_start - self.eps_end) * max(0.0, 1 - steps / (self.eps_fraction * self.steps))
+
+    @classmethod
+    def preset(cls, name: str, **overrides) -> DQNConfig:
+        """'tuned' (the defaults) or 'paper': the paper's plain DQN (eq.7), a joint 4^M head,
+        one-step targets, no double DQN, gamma 0.99, joint epsilon-greedy, the last snapshot."""
+        base = PRESETS
+        if name not in base:
+            raise ConfigError(f"bad DQNConfig preset {name!r}: choose from {sorted(base)}")
+        return cls(**{**base[name], **overrides})
+
+
+
+@dataclass(frozen=True)
+class RunConfig:
+    """How a training run reaches its physical UAVs; saved with the run (``run_config.json``)."""
+
+    vehicles: tuple[str, ...] = ()
+    """URLs of the physical vehicles, world-major (world 0's K vehicles first); none: launch a
+    lockstep sim-vehicles fleet and stop it at the end."""
+    clock: str | None = None
+    """Lockstep clock URL of that fleet; none with --vehicles: the vehicles run free."""
+    signing_key: str | None = None
+    """Path of a MAVLink 2 signing key file (a launched fleet gets it too); the key itself is
+    never saved."""
+    rejoin_s: float = 60.0
+    """After a lost vehicle, wait this long for it to come back (0: stop at once)."""
+    warm_start: str | None = None
+    """Put logged transitions (replay --to-transitions) in the replay buffer first."""
+
+    def __post_init__(self) -> None:
+        if not (self.rejoin_s >= 0 and math.isfinite(self.rejoin_s)):
+            raise ConfigError(f"bad RunConfig value: rejoin_s={self.rejoin_s!r}")
+        if self.clock is not None and not self.vehicles:
+            raise ConfigError("--clock names the lockstep clock of the fleet given with --vehicles: give --vehicles too")

@@ -1,0 +1,91 @@
+"""The DQN learner: online and target networks, optimiser, replay, n-step window and RNGs.
+
+``act`` explores epsilon-greedily per UAV heading (or on the joint action), ``record`` turns
+a slot of the batched worlds into replay transitions, ``learn`` takes the gradient steps.
+"""
+
+from __future__ import annotations
+
+import copy
+
+import numpy as np
+import torch
+
+from mavtwin.agent.config import DQNConfig
+from mavtwin.agent.qnet import QNet
+from mavtwin.agent.replay import NStep, Replay
+
+
+def _adam(qnet: QNet, lr: float) -> torch.optim.Adam:
+    """Fused Adam (one kernel for all parameters: ~1.5x faster gradient steps on CPU here),
+    where this torch has it for CPU; the plain one otherwise."""
+    try:
+        return torch.optim.Adam(qnet.parameters(), lr=lr, fused=True)
+    except (RuntimeError, TypeError, ValueError):
+        return torch.optim.Adam(qnet.parameters(), lr=lr)
+
+
+class Agent:
+    def __init__(self, cfg: DQNConfig, obs_dim: int, n_uavs: int) -> None:
+        self.cfg = cfg
+        torch.manual_seed(cfg.seed)
+        self.gen = torch.Generator().manual_seed(cfg.seed)
+        self.rng = np.random.default_rng(cfg.seed)
+        self.qnet = QNet(obs_dim, n_uavs, cfg.head, cfg.hidden)
+        self.target = copy.deepcopy(self.qnet)
+        self.opt = _adam(self.qnet, cfg.lr)
+        self.replay = Replay(cfg.buffer_size, obs_dim, n_uavs)
+        self.nstep = NStep(cfg.n_step, cfg.gamma)
+        self.updates = 0
+
+    def act(self, obs: torch.Tensor, eps: float) -> np.ndarray:
+        """Headings (E, M): greedy, each replaced by a random one with probability eps."""
+        with torch.no_grad():
+            heads = self.qnet.greedy(obs).numpy()
+        explore = self.rng.random(heads.shape if self.cfg.eps_per_uav else (len(heads), 1)) < eps
+        return np.where(explore, self.rng.integers(0, 4, heads.shape), heads)
+
+    def record(self, obs, heads, reward_scaled, final_obs, truncated) -> None:
+        """One slot of every world; complete n-step transitions go to the replay buffer."""
+        for tr in self.nstep.push(obs, torch.as_tensor(heads), torch.as_tensor(reward_scaled, dtype=torch.float32),
+                                  torch.as_tensor(final_obs), torch.as_tensor(truncated)):
+            self.replay.add(*tr)
+
+    def drop_window(self) -> None:
+        """The worlds' episodes were cut short: their unfinished n-step returns are dropped."""
+        self.nstep.window = []
+
+    def learn(self) -> list[float]:
+        """grad_steps TD updates once the buffer holds learning_starts; their losses."""
+        cfg, losses = self.cfg, []
+        if self.replay.size < cfg.learning_starts:
+            return losses
+        for _ in range(cfg.grad_steps):
+            o, h, ret, o2, disc = self.replay.sample(cfg.batch_size, self.gen)
+            with torch.no_grad():  # TD target: n-step return + discounted bootstrap
+                y = ret + disc * self.target.max_value(o2, self.qnet if cfg.double else None)
+            loss = torch.nn.functional.smooth_l1_loss(self.qnet.value(o, h), y)
+            losses.append(loss.item())
+            self.opt.zero_grad()
+            loss.backward()
+            torch.nn.utils.clip_grad_norm_(self.qnet.parameters(), cfg.max_grad_norm)
+            self.opt.step()
+            self.updates += 1
+            if self.updates % cfg.target_every == 0:
+                self.target.load_state_dict(self.qnet.state_dict())
+        return losses
+
+    def state(self) -> dict:
+        return {"qnet": self.qnet.state_dict(), "target": self.target.state_dict(), "opt": self.opt.state_dict(),
+                "replay": self.replay.state_dict(), "nstep": self.nstep.window, "rng": self.rng.bit_generator.state,
+                "gen": self.gen.get_state(), "updates": self.updates}
+
+    def load_state(self, st: dict) -> None:
+        self.qnet.load_state_dict(st["qnet"])
+        self.target.load_state_dict(st["target"])
+        self.opt.load_state_dict(st["opt"])
+        self.replay.load_state_dict(st["replay"])
+        self.nstep.window = st["nstep"]
+        self.rng.bit_generator.state = st["rng"]
+        self.gen.set_state(st["gen"])
+        self.updates = st["updates"]

@@ -1,0 +1,46 @@
+"""Snapshot selection: every ``select_every`` transitions the greedy policy flies episodes in
+the twin (the training K, delta and noise; never the physical truth), and the best snapshot is
+the one kept."""
+
+from __future__ import annotations
+
+import copy
+
+import numpy as np
+
+from mavtwin.agent.config import DQNConfig
+from mavtwin.agent.qnet import QNet
+from mavtwin.agent.rollout import rollout
+from mavtwin.envs.batched import BatchedMixedFleet
+
+
+class SnapshotSelector:
+    def __init__(self, cfg: DQNConfig, sc, steps: int, best: dict | None = None) -> None:
+        self.every = cfg.select_every
+        self.twin = BatchedMixedFleet(sc, cfg.select_episodes, physical=cfg.physical, delta=cfg.delta, noise_model=cfg.noise_model)
+        self.seeds = 10**9 + cfg.seed * 1000 + np.arange(cfg.select_episodes)
+        self.next = (steps // self.every + 1) * self.every if self.every else None
+        self.best = best
+        """{"score", "step", "qnet"} of the best snapshot so far (checkpointed)."""
+
+    def _score(self, qnet: QNet) -> float:
+        return rollout(qnet, self.twin, self.seeds).train
+
+    def offer(self, qnet: QNet, steps: int) -> None:
+        """At an episode end: score the current network if a selection is due."""
+        if self.next is None or steps < self.next:
+            return
+        self.next += self.every
+        score = self._score(qnet)
+        if self.best is None or score > self.best["score"]:
+            self.best = {"score": score, "step": steps, "qnet": copy.deepcopy(qnet.state_dict())}
+
+    def finish(self, qnet: QNet, steps: int) -> int:
+        """Load the kept snapshot into ``qnet`` (the last one if it scores as well); its step."""
+        if self.best is None:
+            return steps
+        last = self._score(qnet)
+        if last >= self.best["score"]:
+            self.best = {"score": last, "step": steps, "qnet": copy.deepcopy(qnet.state_dict())}
+        qnet.load_state_dict(self.best["qnet"])
+        return self.best["step"]

@@ -1,0 +1,47 @@
+"""The fleet supervisor: what training does when a physical vehicle is lost.
+
+It waits for the vehicles, up to ``rejoin_s`` (a launched fleet that died is relaunched on
+the same ports), and flies them home again. If they come back the caller drops the
+interrupted episode and goes on; if not, it stops with a checkpoint (``TrainingStopped``).
+"""
+
+from __future__ import annotations
+
+import time
+from typing import Callable
+
+from mavtwin.envs.worlds import MixedWorlds
+from mavtwin.errors import UserError
+from mavtwin.link.session import LinkError
+
+
+class TrainingStopped(UserError, RuntimeError):
+    """A physical vehicle was lost mid-run; the run directory holds a checkpoint to resume."""
+
+
+class FleetSupervisor:
+    def __init__(self, env: MixedWorlds, rejoin_s: float, say: Callable[[str], None]) -> None:
+        self.env, self.rejoin_s, self.say = env, rejoin_s, say
+        self.rejoins = 0
+
+    def recover(self, exc: LinkError, steps: int) -> bool:
+        """True once every vehicle is back and home; False if they did not come in time."""
+        if self.env.uavs is None or self.rejoin_s <= 0:
+            return False
+        self.say(f"step {steps}: {exc}; waiting up to {self.rejoin_s:.0f} s for the vehicles to come back")
+        deadline = time.monotonic() + self.rejoin_s
+        while True:  # on a lossy link the homing flight can lose them again: keep trying
+            try:
+                self.env.uavs.rejoin(max(1.0, deadline - time.monotonic()))
+                self.env.home()
+                break
+            except LinkError:
+                if time.monotonic() >= deadline:
+                    return False
+        self.rejoins += 1
+        self.say(f"step {steps}: the vehicles are back; the interrupted episode is dropped")
+        return True
+
+    @staticmethod
+    def stopped(exc: LinkError, steps: int, where: str) -> TrainingStopped:
+        return TrainingStopped(f"training stopped at step {steps}: a physical vehicle was lost ({exc}); {where}")

@@ -1,0 +1,118 @@
+"""Many mixed-fleet worlds stepped in one vectorised call: the pure core of every env here.
+
+A slot has two phases, and the core makes no call out between them:
+1. ``intend(headings)``: where the ideal heading rule takes every UAV, (E, M, 2);
+2. ``commit(xy)``: the positions the UAVs really reached (the intended ones, or the
+   mirrored positions of MAVLink vehicles for the physical UAVs), and the slot's rewards.
+``step(headings)`` is both at once, for all-in-process worlds. UAVs K..M-1 carry the twin's
+noise (the first K are noiseless, as physical ones are). Env e with seed s gives exactly the numbers a
+``MixedFleetEnv`` with ``reset(seed=s)`` gives for the same actions: both use the same
+functions, and noise is a counter-based stream keyed by the seed.
+
+An env that reaches the episode's last slot reports truncated and starts its next episode
+at once (auto-reset), like ``reset()`` without a seed on the single env: same noise key,
+next episode number. The observation returned for that step is the new episode's first.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from mavtwin.errors import ConfigError
+from mavtwin.model import motion, noise
+from mavtwin.model.plane import observe
+from mavtwin.model.rewards import slot_rewards
+from mavtwin.model.scenario import Scenario
+
+EPISODE_STRIDE = np.uint64(1 << 24)  # counters: episode * stride + slot, slot < 2^24
+
+
+@dataclass
+class BatchedStep:
+    obs: np.ndarray
+    reward: np.ndarray
+    sum_rate: np.ndarray
+    per_uav: np.ndarray
+    terminated: np.ndarray
+    truncated: np.ndarray
+    final_obs: np.ndarray
+    """Observation at the end of each env's slot, before any auto-reset."""
+
+
+class BatchedMixedFleet:
+    def __init__(self, sc: Scenario, n_envs: int, physical: int = 0, delta: float | None = None, noise_model: str | None = None) -> None:
+        m = sc.uavs.count
+        if not 0 <= physical <= m:
+            raise ConfigError(f"physical must be in [0, {m}], got {physical}")
+        if n_envs < 1:
+            raise ConfigError(f"n_envs must be >= 1, got {n_envs}")
+        self.sc = sc
+        self.n_envs = n_envs
+        self.physical = physical
+        self.delta = sc.twin.delta if delta is None else float(delta)
+        if not self.delta >= 0:
+            raise ConfigError(f"delta is a variance: must be >= 0, got {delta}")
+        self.noise_model = noise_model or sc.twin.noise_model
+        self.virtual = np.arange(m) >= physical
+        self.users = sc.user_xy()
+        self.size = (sc.area.width_m, sc.area.height_m)
+        self.hangar = np.asarray(sc.uavs.hangar_xy_m, dtype=float)
+        self.xy = np.tile(self.hangar, (n_envs, m, 1))
+        self.keys = np.zeros(n_envs, dtype=np.uint64)
+        self.episode = np.zeros(n_envs, dtype=np.uint64)
+        self.slot = np.zeros(n_envs, dtype=np.int64)
+        self._intended: np.ndarray | None = None
+
+    def reset(self, seeds) -> np.ndarray:
+        seeds = np.broadcast_to(np.asarray(seeds, dtype=np.int64), (self.n_envs,))
+        self.keys = np.array([noise.stream_key(int(s)) for s in seeds], dtype=np.uint64)
+        self.episode[:] = 0
+        self._restart(np.ones(self.n_envs, dtype=bool))
+        return observe(self.xy, self.sc)
+
+    def _restart(self, which: np.ndarray) -> None:
+        self.xy[which] = self.hangar
+        self.slot[which] = 0
+
+    def next_episode(self, which: np.ndarray) -> None:
+        """Start the next episode of the same noise streams where ``which`` is set."""
+        self.episode[which] += np.uint64(1)
+        self._restart(which)
+
+    def state(self) -> dict:
+        return {"xy": self.xy.copy(), "keys": self.keys.copy(), "episode": self.episode.copy(), "slot": self.slot.copy()}
+
+    def load_state(self, st: dict) -> None:
+        self.xy, self.keys, self.episode, self.slot = (np.array(st[k]) for k in ("xy", "keys", "episode", "slot"))
+
+    def intend(self, headings) -> np.ndarray:
+        """Phase 1: headings (E, M) -> where the ideal rule takes each UAV, (E, M, 2)."""
+        h = np.asarray(headings)
+        if h.shape != self.xy.shape[:2]:
+            raise ValueError(f"headings must have shape (n_envs, M) = {self.xy.shape[:2]}, got {h.shape}")
+        self._intended = motion.move(self.xy, h, self.sc.step_m, self.size)
+        return self._intended
+
+    def commit(self, xy: np.ndarray | None = None) -> BatchedStep:
+        """Phase 2: the UAVs are at ``xy`` (default: where ``intend`` said); rewards, slot end."""
+        if self._intended is None:
+            raise RuntimeError("commit() needs intend() first")
+        self.xy = self._intended if xy is None else np.asarray(xy, dtype=float)
+        self._intended = None
+        counters = self.episode * EPISODE_STRIDE + self.slot.astype(np.uint64)
+        r = slot_rewards(self.xy, self.users, self.sc, self.virtual, self.delta, self.noise_model, self.keys, counters)
+        self.slot += 1
+        truncated = self.slot >= self.sc.episode.slots
+        final_obs = observe(self.xy, self.sc)
+        obs = final_obs
+        if truncated.any():
+            self.next_episode(truncated)
+            obs = observe(self.xy, self.sc)
+        return BatchedStep(obs, r.train, r.sum_rate, r.per_uav, np.zeros(self.n_envs, dtype=bool), truncated, final_obs)
+
+    def step(self, headings) -> BatchedStep:
+        """One slot of all-in-process worlds: intend, then commit where intended."""
+        self.intend(headings)
+        return self.commit()

@@ -1,0 +1,168 @@
+"""``mavtwin/MixedFleet-v0``: a Gymnasium env over a mixed fleet of physical and virtual UAVs.
+
+**Action space**: ``Discrete(4^M)`` (``actions="joint"``, the default up to M = 8). UAV j
+takes heading ``(a // 4^j) % 4``, where 0 is north, 1 east, 2 south and 3 west. It moves
+``v * tau`` that way, clipped to the area. ``actions="headings"`` (the default past M = 8,
+where 4^M stops being a usable output layer) is ``MultiDiscrete([4] * M)``: one heading per
+UAV, the trainer's own form.
+
+**Observation space**: ``Box(0, 1, (2M,), float32)``, the UAV positions (x east, y north)
+divided by the area's size.
+
+**Reward**: the twin's sum rate for the slot, in bit/s/Hz. It carries the twin's noise where
+UAVs are virtual. The noiseless (physical-space) value is in ``info["sum_rate"]``.
+
+**Episode end**:
+- ``truncated`` at ``episode.slots`` slots (a time limit);
+- ``truncated`` with ``info["lost"]`` when a physical vehicle is lost: silent for 3
+  heartbeat periods, or no telemetry for its slot;
+- never ``terminated``: no state of this task is terminal.
+
+**Physical UAVs**: UAVs 0..K-1 are MAVLink vehicles. Give ``vehicles`` (K URLs) and, for a
+``sim_vehicles --lockstep`` fleet, ``clock`` (its URL); or ``launch=True`` to start a
+lockstep fleet of K vehicles. Each slot such a UAV gets the velocity set-point that would
+carry it to its ideal next position. Its position for the reward is whatever telemetry then
+says. The physical-space evaluation mode (``physical_space=True``) makes all M UAVs MAVLink
+vehicles with no noise. ``backend="ideal"`` instead moves the physical UAVs in-process by
+the ideal rule, noiselessly, with no MAVLink. ``log_dir`` records each vehicle link, both
+ways, as ``log_dir/vehicle-NN.tlog``. ``signing_key_file`` signs the link with MAVLink 2
+signing (and a launched fleet with it).
+
+**Reset**: every UAV starts at the hangar; physical ones are flown back to it. ``seed``
+keys the twin's noise stream. ``reset()`` without a seed starts the next episode of the
+same stream, which is how ``BatchedMixedFleet`` auto-resets, so both give identical numbers.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+
+from mavtwin.envs.worlds import MixedWorlds
+from mavtwin.errors import ConfigError
+from mavtwin.link.session import LinkError
+from mavtwin.model import motion
+from mavtwin.model.scenario import Scenario, load
+from mavtwin.twin.physical import PhysicalUAVs
+
+JOINT_MAX_M = 8
+"""Largest fleet whose joint action space is the default (4^8 = 65,536 actions)."""
+JOINT_LIMIT_M = 31
+"""Largest fleet whose joint action still fits a 64-bit integer."""
+
+
+class MixedFleetEnv(gym.Env[np.ndarray, np.int64]):
+    metadata = {"render_modes": []}
+
+    def __init__(
+        self,
+        scenario: str | Scenario = "paper",
+        physical: int = 0,
+        delta: float | None = None,
+        noise_model: str | None = None,
+        vehicles: list[str] | None = None,
+        clock: str | None = None,
+        launch: bool = False,
+        physical_space: bool = False,
+        backend: str = "mavlink",
+        log_dir: str | None = None,
+        signing_key_file: str | None = None,
+        actions: str | None = None,
+        render_mode: str | None = None,
+    ) -> None:
+        self.sc = scenario if isinstance(scenario, Scenario) else load(scenario)
+        mm = self.sc.uavs.count
+        k = mm if physical_space else int(physical)
+        if not 0 <= k <= mm:
+            raise ConfigError(f"physical must be in [0, {mm}] for scenario {self.sc.name!r}, got {physical}")
+        if backend not in ("mavlink", "ideal"):
+            raise ConfigError(f"backend must be 'mavlink' or 'ideal', got {backend!r}")
+        self.actions = actions or ("joint" if mm <= JOINT_MAX_M else "headings")
+        if self.actions not in ("joint", "headings"):
+            raise ConfigError(f"actions must be 'joint' or 'headings', got {actions!r}")
+        if self.actions == "joint" and mm > JOINT_LIMIT_M:
+            raise ConfigError(f"actions='joint' needs M <= {JOINT_LIMIT_M} (4^M must fit 64 bits); M = {mm}: use actions='headings'")
+        self.physical = k
+        self.physical_space = physical_space
+        self.worlds = MixedWorlds(self.sc, 1, physical=k, delta=0.0 if physical_space else delta, noise_model=noise_model)
+        self.delta = self.worlds.delta
+        self.action_space = gym.spaces.Discrete(4**mm) if self.actions == "joint" else gym.spaces.MultiDiscrete([4] * mm)
+        self.observation_space = gym.spaces.Box(0.0, 1.0, (2 * mm,), np.float32)
+        self.render_mode = render_mode
+        self._lost: str | None = None
+        self._seed: int | None = None
+        self._restarted = False
+        if k and backend == "mavlink":
+            if vehicles is None and not launch:
+                raise ConfigError(f"{k} physical UAV(s) need vehicles=[{k} URLs] (and clock= for lockstep) or launch=True")
+            if vehicles is not None and len(vehicles) != k:
+                raise ConfigError(f"physical={k} but {len(vehicles)} vehicle URL(s) given")
+            self.worlds.uavs = PhysicalUAVs(self.sc, 1, k, None if launch else list(vehicles), clock, log_dir=log_dir,
+                                            signing_key_file=signing_key_file)
+
+    @property
+    def fleet(self) -> PhysicalUAVs | None:
+        """The physical UAVs (None on the ideal backend or with K = 0)."""
+        return self.worlds.uavs
+
+    def _headings(self, action) -> np.ndarray:
+        if self.actions == "joint":
+            if not self.action_space.contains(action):
+                raise ConfigError(f"action must be an integer in [0, {self.action_space.n}), got {action!r}")
+            return motion.decode(np.array([action]), self.sc.uavs.count)
+        a = np.asarray(action)
+        if a.shape != (self.sc.uavs.count,) or not np.issubdtype(a.dtype, np.integer) or not self.action_space.contains(a.astype(np.int64)):
+            raise ConfigError(f"action must be {self.sc.uavs.count} headings in 0..3, got {action!r}")
+        return a.astype(np.int64)[None]
+
+    # -- Gymnasium API -------------------------------------------------------------------------
+    def reset(self, *, seed: int | None = None, options: dict | None = None) -> tuple[np.ndarray, dict]:
+        super().reset(seed=seed)
+        if seed is not None or self._seed is None:
+            self._seed = int(seed) if seed is not None else int(self.np_random.integers(0, 2**62))
+            self.worlds.reset([self._seed])
+        elif not self._restarted:  # (after a time limit the core has already moved on)
+            self.worlds.next_episode()
+        self._restarted = False
+        self._lost = None
+        try:
+            self.worlds.home()
+        except LinkError as exc:
+            self._lost = str(exc)
+        return self.worlds.observe()[0], self._info(None)
+
+    def step(self, action) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
+        headings = self._headings(action)
+        if self._lost is not None:
+            raise RuntimeError(f"the episode ended with a lost vehicle ({self._lost}); call reset()")
+        try:
+            out = self.worlds.step(headings)
+        except LinkError as exc:  # a lost vehicle, or a lockstep clock that stopped answering
+            self._lost = str(exc)
+            return self.worlds.observe()[0], 0.0, False, True, self._info(None)
+        truncated = bool(out.truncated[0])
+        self._restarted = truncated  # the core auto-resets; reset() must not do it twice
+        return out.final_obs[0], float(out.reward[0]), False, truncated, self._info(out)
+
+    def _info(self, out) -> dict[str, Any]:
+        measured = self.worlds.measured()
+        info: dict[str, Any] = {
+            "sum_rate": float(out.sum_rate[0]) if out is not None else float("nan"),
+            "uav_rates": out.per_uav[0].copy() if out is not None else np.zeros(self.sc.uavs.count),
+            "slot": int(self.worlds.core.slot[0]) if out is None or not out.truncated[0] else self.sc.episode.slots,
+            "physical": self.physical,
+            "traffic_bytes": measured["traffic_bytes"],
+            "energy_j": measured["energy_j"],
+        }
+        if self._lost is not None:
+            info["lost"] = self._lost
+        return info
+
+    def traffic(self) -> list[dict]:
+        """Per physical vehicle: bytes and messages each way, by type, and sequence-gap loss."""
+        return self.fleet.traffic() if self.fleet else []
+
+    def close(self) -> None:
+        self.worlds.close()

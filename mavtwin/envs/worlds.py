@@ -1,0 +1,72 @@
+"""The trainer's env: E batched worlds, the K physical UAVs of the first W flown over MAVLink.
+
+Each slot runs the pure core's two phases with the flight in between: the core says where
+the ideal heading rule takes every UAV, the first W worlds' physical UAVs fly toward those
+positions as MAVLink vehicles, and the core takes the positions their telemetry then gives.
+The other E - W worlds move their physical UAVs in-process by the ideal rule: noiseless,
+like physical UAVs, but free of the vehicles' limits on acceleration, with no traffic or
+energy to measure. With no ``PhysicalUAVs`` every world is in-process.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from mavtwin.envs.batched import BatchedMixedFleet, BatchedStep
+from mavtwin.model.plane import observe
+from mavtwin.model.scenario import Scenario
+from mavtwin.twin.physical import PhysicalUAVs
+
+
+class MixedWorlds:
+    def __init__(self, sc: Scenario, n_envs: int, physical: int = 0, delta: float | None = None,
+                 noise_model: str | None = None, uavs: PhysicalUAVs | None = None) -> None:
+        self.core = BatchedMixedFleet(sc, n_envs, physical=physical, delta=delta, noise_model=noise_model)
+        self.sc, self.n_envs, self.physical = sc, n_envs, physical
+        self.uavs = uavs
+
+    @property
+    def delta(self) -> float:
+        return self.core.delta
+
+    @property
+    def xy(self) -> np.ndarray:
+        return self.core.xy
+
+    def observe(self) -> np.ndarray:
+        return observe(self.core.xy, self.sc)
+
+    def reset(self, seeds) -> np.ndarray:
+        return self.core.reset(seeds)
+
+    def next_episode(self) -> np.ndarray:
+        """Every world starts its next episode (after an interrupted one); its first observation."""
+        self.core.next_episode(np.ones(self.n_envs, dtype=bool))
+        return self.observe()
+
+    def step(self, headings: np.ndarray) -> BatchedStep:
+        """One slot, headings (E, M). ``LinkError`` if a vehicle is lost: nothing changed then."""
+        nxt = self.core.intend(headings)
+        if self.uavs is not None and self.physical:
+            w, k = self.uavs.worlds, self.uavs.k
+            nxt[:w, :k] = self.uavs.fly(nxt[:w, :k])
+        return self.core.commit(nxt)
+
+    def home(self) -> None:
+        """Fly the MAVLink vehicles back over the hangar (the worlds' new episodes start there)."""
+        if self.uavs is not None:
+            self.uavs.home()
+
+    def measured(self) -> dict:
+        return self.uavs.measured() if self.uavs is not None else {"traffic_bytes": 0, "energy_j": 0.0, "staleness": None}
+
+    def state(self) -> dict:
+        return self.core.state()
+
+    def load_state(self, st: dict) -> None:
+        self.core.load_state(st)
+
+    def close(self, land: bool = True) -> None:
+        if self.uavs is not None:
+            self.uavs.close(land=land)
+            self.uavs = None

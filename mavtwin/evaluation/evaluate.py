@@ -1,0 +1,68 @@
+"""Fly a trained policy in the physical space (all M UAVs as MAVLink vehicles, no noise) and
+price the run: sum rate, every cost term, utility.
+
+The measured cost terms are those of *training*: the sync traffic and battery energy of the
+physical UAVs while the agent learned (result.json), because that is what the twin saves.
+The evaluation flight's own traffic and energy are reported beside them, not priced: every
+configuration pays the same for it.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from mavtwin.agent.qnet import QNet
+from mavtwin.agent.rollout import rollout
+from mavtwin.envs.worlds import MixedWorlds
+from mavtwin.errors import UserError
+from mavtwin.link.session import LinkError
+from mavtwin.model import costs
+from mavtwin.model.scenario import Scenario, load
+from mavtwin.run.dir import RunDir
+from mavtwin.twin.physical import PhysicalUAVs
+
+
+def load_policy(run: Path, cfg: dict, sc: Scenario) -> QNet:
+    """The trained network of a run whose config.json is ``cfg``."""
+    f = run / "policy.pt"
+    if not f.exists():
+        raise UserError(f"{run} has no policy.pt: train it to the end (or --resume it) first")
+    saved = torch.load(f, map_location="cpu", weights_only=False)
+    q = QNet(2 * sc.uavs.count, sc.uavs.count, cfg["head"], cfg["hidden"])
+    q.load_state_dict(saved["qnet"])
+    return q
+
+
+def evaluate_run(run: str | Path, vehicles: list[str] | None = None, clock: str | None = None,
+                 signing_key_file: str | None = None) -> dict:
+    run = Path(run)
+    rd = RunDir(run)
+    cfg = rd.read_config()
+    sc = load(cfg["scenario"])
+    q = load_policy(run, cfg, sc)
+    m = sc.uavs.count
+    uavs = PhysicalUAVs(sc, 1, m, vehicles, clock, log_dir=run / "tlog" / "evaluate", signing_key_file=signing_key_file)
+    env = MixedWorlds(sc, 1, physical=m, delta=0.0, uavs=uavs)
+    try:
+        env.home()
+        flown = rollout(q, env, [cfg["seed"]], track=True)
+        measured = env.measured()
+    except LinkError as exc:
+        raise LinkError(f"evaluation stopped: {exc}") from exc
+    finally:
+        env.close()
+    size = np.array([sc.area.width_m, sc.area.height_m])
+    track = [(o[0].reshape(-1, 2) * size).tolist() for o in flown.track_obs]
+    slots = sc.episode.slots
+    trained = rd.read_result()
+    rep = costs.report(sc.costs, flown.physical / slots, cfg["physical"], cfg["delta"], m,
+                       traffic_bytes=trained.get("training_traffic_bytes", 0), energy_j=trained.get("training_energy_j", 0.0))
+    out = {"run": str(run), "slots": slots, "return": flown.physical, **rep.as_dict(),
+           "evaluation_traffic_bytes": measured["traffic_bytes"], "evaluation_energy_j": measured["energy_j"],
+           "staleness": measured["staleness"], "report": rep.format()}
+    (run / "evaluation.json").write_text(json.dumps({**out, "trajectory_xy_m": track}) + "\n")
+    return out

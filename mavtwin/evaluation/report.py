@@ -1,0 +1,85 @@
+"""A run's report: report.md with a convergence PNG and a trajectory PNG over the user map.
+
+Reads the run directory only (config.json, episodes.csv, result.json, evaluation.json).
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+from pathlib import Path
+
+import numpy as np
+
+from mavtwin.model.baselines import best_placement, heuristic_return
+from mavtwin.model.scenario import load
+from mavtwin.plots import figure, save, user_map
+
+
+def _physical_line(cfg: dict, result: dict) -> str:
+    w = result.get("mavlink_worlds", 0)
+    if not w:
+        return "The physical UAVs moved in-process by the ideal rule during training (no MAVLink)."
+    return (f"During training the K physical UAVs of {w} of {cfg['n_envs']} batched worlds flew as MAVLink vehicles "
+            f"({w * cfg['physical']} vehicles): {result['training_traffic_bytes'] / 1000:.1f} kB of sync traffic and "
+            f"{result['training_energy_j'] / 1000:.1f} kJ of battery energy, as measured by the twin.")
+
+
+def write_report(run: str | Path) -> Path:
+    run = Path(run)
+    cfg = json.loads((run / "config.json").read_text())
+    result = json.loads((run / "result.json").read_text())
+    ev_file = run / "evaluation.json"
+    ev = json.loads(ev_file.read_text()) if ev_file.exists() else None
+    with (run / "episodes.csv").open() as f:
+        rows = list(csv.DictReader(f))
+    sc = load(cfg["scenario"])
+    placement = best_placement(sc)
+    bound = placement.sum_rate * sc.episode.slots
+    heur = heuristic_return(sc, placement)
+
+    steps = np.array([float(r["step"]) for r in rows])
+    ret = np.array([float(r["sum_rate_return"]) for r in rows])
+    fig, ax = figure(7, 4)
+    ax.plot(steps, ret, lw=0.8, alpha=0.5, label="training episodes (noiseless sum rate)")
+    if len(ret) >= 5:
+        k = max(5, len(ret) // 20)
+        ax.plot(steps[k - 1 :], np.convolve(ret, np.ones(k) / k, mode="valid"), lw=2, label=f"moving average ({k})")
+    ax.axhline(bound, color="k", ls="--", lw=1, label="static-placement bound x slots")
+    ax.axhline(heur, color="tab:red", ls=":", lw=1.5, label="fly-to-placement heuristic")
+    ax.axhline(result["physical_return"], color="tab:green", lw=1.5, label="greedy policy, physical space")
+    ax.set_xlabel("transitions")
+    ax.set_ylabel("episode sum rate (bit/s/Hz, summed over slots)")
+    ax.legend(fontsize=7, loc="lower right")
+    ax.set_title(f"Convergence: K={cfg['physical']} physical, delta={cfg['delta']:g}, seed {cfg['seed']}")
+    save(fig, run / "convergence.png")
+
+    if ev is not None:
+        track = np.array(ev["trajectory_xy_m"])  # (slots + 1, M, 2)
+        user_map(run / "trajectory.png", sc, {f"UAV {j + 1}": track[:, j] for j in range(track.shape[1])},
+                 "Physical-space flight (MAVLink vehicles)", stars=placement.xy, style="-o")
+
+    lines = [
+        f"# mavtwin run report: {run.name}",
+        "",
+        f"Scenario `{sc.name}`: N={sc.users.count}, M={sc.uavs.count}, {sc.episode.slots} slots. Trained with K={cfg['physical']} "
+        f"noiseless and {sc.uavs.count - cfg['physical']} virtual UAVs at delta={cfg['delta']:g} ({cfg['noise_model']} noise), "
+        f"{result['steps']} transitions, seed {cfg['seed']}, head `{cfg['head']}`, {result['seconds']:.1f} s.",
+        "",
+        _physical_line(cfg, result),
+        "",
+        "| policy | episode return | share of bound |",
+        "| --- | --- | --- |",
+        f"| static-placement bound x slots | {bound:.0f} | 100.0 % |",
+        f"| trained, greedy, physical space (in-process) | {result['physical_return']:.0f} | {100 * result['physical_return'] / bound:.1f} % |",
+    ]
+    if ev is not None:
+        lines.append(f"| trained, greedy, physical space over MAVLink | {ev['return']:.0f} | {100 * ev['return'] / bound:.1f} % |")
+    lines += [f"| fly-to-placement heuristic | {heur:.0f} | {100 * heur / bound:.1f} % |", "", "![convergence](convergence.png)", ""]
+    if ev is not None:
+        lines += ["## Cost report", "", "R is measured in the physical-space evaluation; traffic and energy are those of "
+                  "the physical UAVs during training.", "", "```", ev["report"], "```", "",
+                  f"The evaluation flight itself exchanged {ev['evaluation_traffic_bytes'] / 1000:.1f} kB and used "
+                  f"{ev['evaluation_energy_j'] / 1000:.1f} kJ (all M vehicles; not priced).", "", "![trajectory](trajectory.png)", ""]
+    (run / "report.md").write_text("\n".join(lines))
+    return run / "report.md"

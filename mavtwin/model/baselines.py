@@ -1,0 +1,121 @@
+"""Model-based baselines: the static-placement upper bound and the fly-to-placement heuristic.
+
+With users fixed, a slot's sum rate depends only on where the UAVs are, so its maximum over
+placements bounds every slot of every policy. The optimiser is multi-start gradient ascent
+on a smooth max (log-sum-exp), from k-means placements; the exact objective picks the best.
+"""
+
+from __future__ import annotations
+
+import functools
+from dataclasses import dataclass
+
+import numpy as np
+import torch
+
+from mavtwin.model import channel, motion
+from mavtwin.model.scenario import Scenario
+
+
+@dataclass(frozen=True)
+class Placement:
+    xy: np.ndarray
+    """(M, 2) UAV positions, metres."""
+    sum_rate: float
+    """Per-slot sum rate there: the static upper bound."""
+
+
+def _kmeans(users: np.ndarray, m: int, rng: np.random.Generator, iters: int = 50) -> np.ndarray:
+    c = users[rng.choice(len(users), m, replace=False)].copy()
+    for _ in range(iters):
+        lab = ((users[:, None] - c[None]) ** 2).sum(-1).argmin(1)
+        c = np.array([users[lab == j].mean(0) if (lab == j).any() else c[j] for j in range(m)])
+    return c
+
+
+@functools.lru_cache(maxsize=64)
+def best_placement(sc: Scenario, restarts: int = 16, steps: int = 300, seed: int = 0) -> Placement:
+    """Deterministic in its arguments (a frozen scenario), so cached: sweeps, the trainer and
+    the report ask for the same bound many times, and each ask costs ~1-2 s."""
+    users = sc.user_xy()
+    m, h, ch = sc.uavs.count, sc.uavs.height_m, sc.channel
+    rng = np.random.default_rng(seed)
+    inits = np.stack([_kmeans(users, m, rng) for _ in range(restarts)])
+    p = torch.tensor(inits, dtype=torch.float64, requires_grad=True)
+    u = torch.tensor(users)
+    opt = torch.optim.Adam([p], lr=1.0)
+    snr, l0sq, half_theta = ch.snr_at_l0, ch.l0_m**2, ch.theta / 2
+    size = torch.tensor([sc.area.width_m, sc.area.height_m], dtype=torch.float64)
+    for i in range(steps):
+        sharp = 2.0 + 20.0 * i / steps  # anneal the smooth max toward the true max
+        l2 = ((u[None, :, None, :] - p[:, None, :, :]) ** 2).sum(-1) + h * h
+        r = torch.log2(1 + snr * (l0sq / l2) ** half_theta)
+        obj = (torch.logsumexp(sharp * r, dim=-1) / sharp).sum()
+        opt.zero_grad()
+        (-obj).backward()
+        opt.step()
+        with torch.no_grad():
+            p.clamp_(min=torch.zeros(2, dtype=torch.float64), max=size)
+    cand = p.detach().numpy()
+    scores = channel.sum_rate_noiseless(cand, users, h, ch)
+    best = int(np.argmax(scores))
+    xy = cand[best].copy()
+    xy.setflags(write=False)  # the cached result is shared
+    return Placement(xy, float(scores[best]))
+
+
+def assign_targets(start: np.ndarray, targets: np.ndarray) -> np.ndarray:
+    """Target index for each UAV: the assignment minimising total distance. Exhaustive up to
+    M = 8; past that, greedy by nearest pair, which is still exact when every UAV starts at
+    one point (the hangar), since then every assignment costs the same."""
+    from itertools import permutations
+
+    m = len(start)
+    if m > 8:
+        d = np.linalg.norm(start[:, None] - targets[None], axis=-1)
+        out = np.full(m, -1)
+        for _ in range(m):
+            i, j = np.unravel_index(np.argmin(d), d.shape)
+            out[i] = j
+            d[i, :], d[:, j] = np.inf, np.inf
+        return out
+    best, best_cost = None, np.inf
+    for perm in permutations(range(m)):
+        cost = np.linalg.norm(start - targets[list(perm)], axis=1).sum()
+        if cost < best_cost:
+            best, best_cost = perm, cost
+    return np.array(best)
+
+
+def heading_toward(xy: np.ndarray, target: np.ndarray) -> np.ndarray:
+    """Heading per UAV that most reduces its distance to its target (largest-error axis)."""
+    d = target - xy
+    along_x = np.abs(d[..., 0]) >= np.abs(d[..., 1])
+    hx = np.where(d[..., 0] >= 0, 1, 3)
+    hy = np.where(d[..., 1] >= 0, 0, 2)
+    return np.where(along_x, hx, hy)
+
+
+def heuristic_return(sc: Scenario, placement: Placement | None = None) -> float:
+    """Noiseless episode return of the fly-to-placement heuristic from the hangar."""
+    pol, users = FlyToPlacement(sc, placement), sc.user_xy()
+    xy = np.tile(np.asarray(sc.uavs.hangar_xy_m, dtype=float), (sc.uavs.count, 1))
+    total = 0.0
+    for _ in range(sc.episode.slots):
+        xy = motion.move(xy, pol.headings(xy), sc.step_m, (sc.area.width_m, sc.area.height_m))
+        total += float(channel.sum_rate_noiseless(xy, users, sc.uavs.height_m, sc.channel))
+    return total
+
+
+class FlyToPlacement:
+    """Heuristic policy: fly each UAV straight to its slot of the optimised placement."""
+
+    def __init__(self, sc: Scenario, placement: Placement | None = None) -> None:
+        self.sc = sc
+        self.placement = placement or best_placement(sc)
+        hangar = np.tile(np.asarray(sc.uavs.hangar_xy_m, dtype=float), (sc.uavs.count, 1))
+        self.targets = self.placement.xy[assign_targets(hangar, self.placement.xy)]
+
+    def headings(self, xy: np.ndarray) -> np.ndarray:
+        """Heading per UAV for positions (..., M, 2) in metres."""
+        return heading_toward(xy, self.targets)

@@ -1,0 +1,58 @@
+"""The rate model (eq.1) and the twin's noise models (eq.2, eq.5): pure, vectorised functions.
+
+Shapes: users (N, 2); UAV positions (..., M, 2) in metres; rates (..., N, M) in bit/s/Hz.
+Any leading batch shape works.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from mavtwin.model.scenario import Channel
+
+
+def distance_sq(uav_xy: np.ndarray, users: np.ndarray, height_m: float) -> np.ndarray:
+    """Squared 3-D distance L_ij^2, shape (..., N, M). Users are (N, 2), shared by the batch."""
+    dx = users[:, 0, None] - uav_xy[..., None, :, 0]
+    dy = users[:, 1, None] - uav_xy[..., None, :, 1]
+    return dx * dx + dy * dy + height_m * height_m
+
+
+def rate_from_dist_sq(l2: np.ndarray, ch: Channel) -> np.ndarray:
+    """r = log2(1 + g0 (L0/L)^theta p / sigma^2), from L^2."""
+    return np.log2(1.0 + ch.snr_at_l0 * (ch.l0_m * ch.l0_m / l2) ** (ch.theta / 2.0))
+
+
+def rates(uav_xy: np.ndarray, users: np.ndarray, height_m: float, ch: Channel) -> np.ndarray:
+    """Physical rates r_ij (eq.1), shape (..., N, M)."""
+    return rate_from_dist_sq(distance_sq(uav_xy, users, height_m), ch)
+
+
+def sum_rate(r: np.ndarray) -> np.ndarray:
+    """Each user takes its best UAV; the slot reward is the sum over users. Shape (...)."""
+    return r.max(axis=-1).sum(axis=-1)
+
+
+def sum_rate_noiseless(uav_xy: np.ndarray, users: np.ndarray, height_m: float, ch: Channel) -> np.ndarray:
+    """sum_i max_j r_ij without forming every log: r is decreasing in L, so max_j r = r(min_j L)."""
+    return rate_from_dist_sq(distance_sq(uav_xy, users, height_m).min(axis=-1), ch).sum(axis=-1)
+
+
+def per_uav_rates(r: np.ndarray) -> np.ndarray:
+    """Rate each UAV delivers: the sum over the users it serves (their best UAV), shape (..., M)."""
+    best = r.argmax(axis=-1)
+    served = np.take_along_axis(r, best[..., None], axis=-1)[..., 0]
+    m = r.shape[-1]
+    onehot = best[..., None] == np.arange(m)
+    return (onehot * served[..., None]).sum(axis=-2)
+
+
+def noisy_per_pair(r_virtual: np.ndarray, delta: float, std_normal: np.ndarray) -> np.ndarray:
+    """Eq.2: r_ij + N(0, delta), for the virtual UAVs' columns. ``std_normal`` has their shape."""
+    return r_virtual + np.sqrt(delta) * std_normal
+
+
+def noisy_reward(sum_r: np.ndarray, n_virtual: int, delta: float, std_normal: np.ndarray) -> np.ndarray:
+    """Eq.5 with the paper's slip corrected: sum rate + N(0, (M-K) delta), one draw per slot (only
+    the virtual UAVs are noisy)."""
+    return sum_r + np.sqrt(n_virtual * delta) * std_normal

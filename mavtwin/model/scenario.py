@@ -1,0 +1,211 @@
+"""Scenarios: typed, validated constants of one experiment, loaded from TOML.
+
+``load("paper")`` reads the packaged ``scenarios/paper.toml``; any other argument is a path.
+A bad value raises ``ScenarioError`` naming the key, e.g. ``channel.theta``.
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from dataclasses import dataclass, fields
+from importlib import resources
+from pathlib import Path
+
+import numpy as np
+
+from mavtwin.errors import ConfigError
+
+NOISE_MODELS = ("per_pair", "reward")
+
+
+class ScenarioError(ConfigError):
+    """A scenario file or value is wrong; the message names the key."""
+
+
+@dataclass(frozen=True)
+class Users:
+    count: int = 100
+    seed: int = 0
+    layout: str = "uniform"
+
+
+@dataclass(frozen=True)
+class Uavs:
+    count: int = 4
+    height_m: float = 5.0
+    speed_mps: float = 8.0
+    hangar_xy_m: tuple[float, float] = (0.0, 0.0)
+
+
+@dataclass(frozen=True)
+class Area:
+    width_m: float = 200.0
+    height_m: float = 200.0
+
+
+@dataclass(frozen=True)
+class Channel:
+    bandwidth_hz: float = 1e6
+    g0_db: float = -40.0
+    l0_m: float = 1.0
+    theta: float = 2.0
+    power_w: float = 0.1
+    noise_dbm_per_hz: float = -174.0
+
+    @property
+    def snr_at_l0(self) -> float:
+        """g0 * p / sigma^2 with sigma^2 = density x B: the SNR at the reference distance."""
+        noise_w = 10 ** ((self.noise_dbm_per_hz - 30) / 10) * self.bandwidth_hz
+        return 10 ** (self.g0_db / 10) * self.power_w / noise_w
+
+
+@dataclass(frozen=True)
+class Episode:
+    slots: int = 50
+    tau_s: float = 1.0
+
+
+@dataclass(frozen=True)
+class Twin:
+    noise_model: str = "per_pair"
+    delta: float = 0.8
+
+
+@dataclass(frozen=True)
+class Costs:
+    eta: float = 1.0
+    alpha: float = 100.0
+    beta: float = -1.0
+    zeta: float = 50.0
+    per_kbyte: float = 0.01
+    per_kjoule: float = 0.05
+
+
+SECTIONS = {"users": Users, "uavs": Uavs, "area": Area, "channel": Channel, "episode": Episode, "twin": Twin, "costs": Costs}
+
+
+@dataclass(frozen=True)
+class Scenario:
+    name: str
+    users: Users
+    uavs: Uavs
+    area: Area
+    channel: Channel
+    episode: Episode
+    twin: Twin
+    costs: Costs
+
+    def user_xy(self) -> np.ndarray:
+        """(N, 2) user positions in metres, drawn from ``users.seed``."""
+        rng = np.random.default_rng(self.users.seed)
+        return rng.uniform((0.0, 0.0), (self.area.width_m, self.area.height_m), size=(self.users.count, 2))
+
+    @property
+    def step_m(self) -> float:
+        return self.uavs.speed_mps * self.episode.tau_s
+
+    def replace(self, **sections) -> Scenario:
+        """A copy with whole sections or ``section__field`` values replaced (validated)."""
+        from dataclasses import replace as dc_replace
+
+        parts = {k: getattr(self, k) for k in SECTIONS}
+        for key, value in sections.items():
+            sec, _, fld = key.partition("__")
+            if sec not in SECTIONS:
+                raise ScenarioError(f"unknown section {sec!r}")
+            parts[sec] = dc_replace(parts[sec], **{fld: value}) if fld else value
+        s = Scenario(self.name, **parts)
+        validate(s)
+        return s
+
+
+def _coerce(section: str, key: str, value, default):
+    where = f"{section}.{key}"
+    if isinstance(default, bool) or isinstance(value, bool):
+        raise ScenarioError(f"{where}: booleans are not accepted here")
+    if isinstance(default, tuple):
+        if not isinstance(value, (list, tuple)) or len(value) != len(default):
+            raise ScenarioError(f"{where}: expected a list of {len(default)} numbers, got {value!r}")
+        return tuple(_coerce(section, key, v, d) for v, d in zip(value, default))
+    if isinstance(default, int):
+        if not isinstance(value, int):
+            raise ScenarioError(f"{where}: expected an integer, got {value!r}")
+        return value
+    if isinstance(default, float):
+        if not isinstance(value, (int, float)) or not math.isfinite(value):
+            raise ScenarioError(f"{where}: expected a finite number, got {value!r}")
+        return float(value)
+    if not isinstance(value, type(default)):
+        raise ScenarioError(f"{where}: expected {type(default).__name__}, got {value!r}")
+    return value
+
+
+def _check(cond: bool, key: str, why: str) -> None:
+    if not cond:
+        raise ScenarioError(f"{key}: {why}")
+
+
+def validate(s: Scenario) -> None:
+    _check(1 <= s.users.count <= 100_000, "users.count", "must be in [1, 100000]")
+    _check(s.users.layout == "uniform", "users.layout", "only 'uniform' is supported")
+    _check(1 <= s.uavs.count <= 1000, "uavs.count", "must be in [1, 1000]")
+    _check(s.uavs.height_m > 0, "uavs.height_m", "must be positive")
+    _check(s.uavs.speed_mps > 0, "uavs.speed_mps", "must be positive")
+    _check(s.area.width_m > 0, "area.width_m", "must be positive")
+    _check(s.area.height_m > 0, "area.height_m", "must be positive")
+    hx, hy = s.uavs.hangar_xy_m
+    _check(0 <= hx <= s.area.width_m and 0 <= hy <= s.area.height_m, "uavs.hangar_xy_m", "must lie inside the area")
+    _check(s.channel.bandwidth_hz > 0, "channel.bandwidth_hz", "must be positive")
+    _check(s.channel.l0_m > 0, "channel.l0_m", "must be positive")
+    _check(s.channel.theta > 0, "channel.theta", "must be positive")
+    _check(s.channel.power_w > 0, "channel.power_w", "must be positive")
+    _check(1 <= s.episode.slots <= 100_000, "episode.slots", "must be in [1, 100000]")
+    _check(0 < s.episode.tau_s <= 60, "episode.tau_s", "must be in (0, 60] s")
+    _check(s.twin.noise_model in NOISE_MODELS, "twin.noise_model", f"must be one of {NOISE_MODELS}")
+    _check(s.twin.delta >= 0, "twin.delta", "is a variance: must be >= 0")
+    _check(s.costs.beta < 0, "costs.beta", "must be < 0 (a noisier twin is cheaper)")
+    for k in ("eta", "alpha", "zeta", "per_kbyte", "per_kjoule"):
+        _check(getattr(s.costs, k) >= 0, f"costs.{k}", "must be >= 0")
+
+
+def from_dict(name: str, data: dict) -> Scenario:
+    unknown = set(data) - set(SECTIONS)
+    if unknown:
+        raise ScenarioError(f"unknown section(s): {', '.join(sorted(unknown))}")
+    parts = {}
+    for sec, cls in SECTIONS.items():
+        raw = data.get(sec, {})
+        if not isinstance(raw, dict):
+            raise ScenarioError(f"{sec}: expected a table")
+        known = {f.name: f for f in fields(cls)}
+        extra = set(raw) - set(known)
+        if extra:
+            raise ScenarioError(f"{sec}.{sorted(extra)[0]}: unknown key")
+        defaults = cls()
+        parts[sec] = cls(**{k: _coerce(sec, k, v, getattr(defaults, k)) for k, v in raw.items()})
+    s = Scenario(name, **parts)
+    validate(s)
+    return s
+
+
+def load(name_or_path: str | Path = "paper") -> Scenario:
+    """A packaged scenario by name, or a TOML file by path."""
+    text_path = Path(name_or_path)
+    if text_path.suffix == ".toml" or text_path.exists():
+        try:
+            text = text_path.read_text()
+        except OSError as exc:
+            raise ScenarioError(f"cannot read scenario {text_path}: {exc.strerror}") from None
+        name = text_path.stem
+    else:
+        res = resources.files("mavtwin.scenarios") / f"{name_or_path}.toml"
+        if not res.is_file():
+            names = sorted(p.name[:-5] for p in resources.files("mavtwin.scenarios").iterdir() if p.name.endswith(".toml"))
+            raise ScenarioError(f"no scenario named {name_or_path!r} (packaged: {', '.join(names)}; or give a .toml path)")
+        text, name = res.read_text(), str(name_or_path)
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ScenarioError(f"scenario {name}: not valid TOML: {exc}") from None
+    return from_dict(name, data)

@@ -1,0 +1,70 @@
+"""A training run's folder: resolved config, per-episode CSV (flushed as written), checkpoint.
+
+Files: ``config.json`` (the DQNConfig), ``run_config.json`` (the RunConfig: where the
+physical UAVs were; a key file's path, never the key), ``episodes.csv``, ``checkpoint.pt``,
+``result.json`` at the end.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import os
+from dataclasses import asdict
+from pathlib import Path
+
+from mavtwin.errors import UserError
+
+COLUMNS = ["step", "train_return", "sum_rate_return", "epsilon", "traffic_bytes", "energy_j"]
+"""Per episode: transitions so far, mean twin and noiseless returns of the batch's episodes,
+epsilon, and the MAVLink vehicles' traffic and energy so far (0 with no MAVLink worlds)."""
+
+
+class RunDir:
+    def __init__(self, path: str | Path) -> None:
+        self.path = Path(path)
+
+    def _write_json(self, name: str, data) -> None:
+        tmp = self.path / f".{name}.tmp"
+        tmp.write_text(json.dumps(data, indent=2) + "\n")
+        os.replace(tmp, self.path / name)
+
+    def _read_json(self, name: str, missing: str) -> dict:
+        f = self.path / name
+        if not f.exists():
+            raise UserError(f"{self.path} {missing}")
+        return json.loads(f.read_text())
+
+    def write_config(self, cfg, run=None) -> None:
+        self.path.mkdir(parents=True, exist_ok=True)
+        self._write_json("config.json", asdict(cfg))
+        if run is not None:
+            self._write_json("run_config.json", asdict(run))
+
+    def read_config(self) -> dict:
+        return self._read_json("config.json", "is not a run directory (no config.json)")
+
+    def rewrite_episodes(self, rows: list[dict]) -> None:
+        """After a resume, the CSV is rebuilt from the checkpoint's history (no duplicates)."""
+        tmp = self.path / ".episodes.csv.tmp"
+        with tmp.open("w", newline="") as f:
+            w = csv.DictWriter(f, COLUMNS)
+            w.writeheader()
+            w.writerows({k: r.get(k, 0) for k in COLUMNS} for r in rows)
+        os.replace(tmp, self.path / "episodes.csv")
+
+    def append_episode(self, row: dict) -> None:
+        f = self.path / "episodes.csv"
+        new = not f.exists()
+        with f.open("a", newline="") as fh:
+            w = csv.DictWriter(fh, COLUMNS)
+            if new:
+                w.writeheader()
+            w.writerow({k: row.get(k, 0) for k in COLUMNS})
+            fh.flush()
+
+    def read_result(self) -> dict:
+        return self._read_json("result.json", "has no result.json: train it to the end (or --resume it) first")
+
+    def write_result(self, result: dict) -> None:
+        self._write_json("result.json", result)

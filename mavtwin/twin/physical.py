@@ -1,0 +1,125 @@
+"""The physical UAVs of the training worlds, as MAVLink vehicles: the one object that owns them.
+
+It launches a ``sim-vehicles --lockstep`` fleet when no vehicle URLs are given (and
+relaunches it on the same ports if it dies), brings the vehicles up, flies them slot by slot
+toward the positions the ideal heading rule intends, and keeps their measured costs. It is
+also the one place where the scenario's plane meets a vehicle's NED frame (``model.plane``).
+
+World w's K physical UAVs are vehicles ``w*K .. w*K+K-1``, world-major.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from mavtwin.errors import ConfigError
+from mavtwin.link.session import SessionConfig
+from mavtwin.model.plane import ned_to_plane, plane_to_ne
+from mavtwin.model.scenario import Scenario
+from mavtwin.twin.fleet import PhysicalFleet
+from sim_vehicles.wire.dialect import mavlink as m
+from sim_vehicles.wire.signing import read_key
+
+
+def session_config(sc: Scenario, lockstep: bool) -> SessionConfig:
+    """Streams the twin needs: a position sample per slot end (4 a slot free-running, where
+    slot ends are not aligned), position and battery every 5 slots."""
+    tau = sc.episode.tau_s
+    return SessionConfig(
+        takeoff_alt_m=sc.uavs.height_m,
+        streams_hz=(
+            (m.MAVLINK_MSG_ID_LOCAL_POSITION_NED, (1.0 if lockstep else 4.0) / tau),
+            (m.MAVLINK_MSG_ID_GLOBAL_POSITION_INT, 0.2 / tau),
+            (m.MAVLINK_MSG_ID_BATTERY_STATUS, 0.2 / tau),
+        ),
+    )
+
+
+class PhysicalUAVs:
+    """``PhysicalUAVs(sc, worlds, k, vehicles=None, clock=None)``; ``fly(intended)`` per slot."""
+
+    def __init__(self, sc: Scenario, worlds: int, k: int, vehicles: list[str] | None = None, clock: str | None = None,
+                 log_dir=None, signing_key_file: str | None = None) -> None:
+        if worlds < 1 or k < 1:
+            raise ConfigError(f"MAVLink worlds need worlds >= 1 and K >= 1, got worlds={worlds}, K={k}")
+        self.sc, self.worlds, self.k = sc, worlds, k
+        self.hangar = np.asarray(sc.uavs.hangar_xy_m, dtype=float)
+        self.process = None
+        self._launch_args = ["--lockstep", *(["--signing-key", signing_key_file] if signing_key_file else [])]
+        if vehicles is None:
+            self.process = self._launch()
+            vehicles, clock = self.process.urls, self.process.clock_url
+        if len(vehicles) != worlds * k:
+            self._stop_process()
+            raise ConfigError(f"{worlds} MAVLink world(s) x K={k} need {worlds * k} vehicle URL(s), got {len(vehicles)}")
+        try:
+            key = read_key(signing_key_file) if signing_key_file else None
+            self.fleet = PhysicalFleet(list(vehicles), clock, session_config(sc, clock is not None), tau_s=sc.episode.tau_s,
+                                       log_dir=log_dir, signing_key=key)
+        except BaseException:
+            self._stop_process()
+            raise
+        try:
+            self.fleet.bring_up()
+        except BaseException:
+            self.close(land=False)
+            raise
+
+    def _launch(self, base_port: int | None = None):
+        from mavtwin.twin.launch import FleetProcess
+
+        return FleetProcess(self.worlds * self.k, *self._launch_args, base_port=base_port)
+
+    # -- flying --------------------------------------------------------------------------------
+    def xy(self) -> np.ndarray:
+        """Mirrored positions in the scenario's plane, (W, K, 2)."""
+        ne = np.array([mir.ned[:2] for mir in self.fleet.mirrors])
+        return ned_to_plane(ne, self.hangar).reshape(self.worlds, self.k, 2)
+
+    def fly(self, intended: np.ndarray) -> np.ndarray:
+        """One slot: send each vehicle toward ``intended`` (W, K, 2) at up to v; where is it now?"""
+        tau, v, h = self.sc.episode.tau_s, self.sc.uavs.speed_mps, self.sc.uavs.height_m
+        vel = (np.asarray(intended, dtype=float).reshape(-1, 2) - self.xy().reshape(-1, 2)) / tau
+        speed = np.linalg.norm(vel, axis=1, keepdims=True)
+        vel = np.where(speed > v, vel * v / np.maximum(speed, 1e-9), vel)
+        # down corrects toward the scenario height (P-law, <= 1 m/s)
+        vd = [float(np.clip(-h - mir.ned[2], -1.0, 1.0)) for mir in self.fleet.mirrors]
+        self.fleet.step([(float(n), float(e), d) for (n, e), d in zip(plane_to_ne(vel), vd)])
+        return self.xy()
+
+    def home(self) -> None:
+        """Back over the hangar at the scenario's height, streams re-aligned to slot ends."""
+        self.fleet.align_streams()  # before homing, which then advances whole slots
+        self.fleet.go_home(self.sc.uavs.height_m)
+
+    def rejoin(self, timeout_s: float) -> None:
+        """After a loss: relaunch a fleet of ours that died (same ports), then wait for all."""
+        if self.process is not None and not self.process.alive():
+            port = self.process.base_port
+            self.process.stop()
+            self.process = self._launch(base_port=port)
+        self.fleet.rejoin(timeout_s)
+
+    # -- what they cost --------------------------------------------------------------------------
+    def measured(self) -> dict:
+        """Sync traffic (bytes, both ways), battery energy (J) and mirror staleness so far."""
+        sessions = self.fleet.sessions
+        return {"traffic_bytes": sum(s.traffic.total_bytes for s in sessions),
+                "energy_j": sum(s.mirror.energy_j for s in sessions),
+                "staleness": self.fleet.sync.staleness([s.traffic.lost for s in sessions])}
+
+    def traffic(self) -> list[dict]:
+        """Per vehicle: bytes and messages each way, by type, and sequence-gap loss."""
+        return [s.traffic.as_dict() for s in self.fleet.sessions]
+
+    def _stop_process(self) -> None:
+        if self.process is not None:
+            self.process.stop()
+            self.process = None
+
+    def close(self, land: bool = True) -> None:
+        try:
+            if hasattr(self, "fleet"):
+                self.fleet.close(land=land)
+        finally:
+            self._stop_process()

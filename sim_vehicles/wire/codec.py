@@ -1,0 +1,132 @@
+"""Frames <-> messages for one MAVLink endpoint, one UDP datagram at a time (sans-IO).
+
+Both ends of the wire use it: the vehicles and the twin's link.
+
+pymavlink's parser is a byte stream: a truncated frame would swallow the start of the next
+datagram. On UDP each datagram stands alone, so the parser state is reset per datagram and
+whatever is left over is counted as truncated.
+"""
+
+from __future__ import annotations
+
+from collections import Counter
+from dataclasses import dataclass, field
+
+from .dialect import mavlink
+from .signing import Signing
+
+_V1 = mavlink.PROTOCOL_MARKER_V1
+
+
+@dataclass
+class RejectCounts:
+    """Frames dropped by reason. ``total`` is what a fuzz test checks against."""
+
+    by_reason: Counter = field(default_factory=Counter)
+
+    def add(self, reason: str, n: int = 1) -> None:
+        self.by_reason[reason] += n
+
+    @property
+    def total(self) -> int:
+        return sum(self.by_reason.values())
+
+
+def _reason(bad: mavlink.MAVLink_bad_data) -> str:
+    text = str(bad.reason).lower()
+    if "crc" in text:
+        return "bad_crc"
+    if "prefix" in text:
+        return "garbage"
+    if "signature" in text:
+        return "bad_signature"
+    if "incompat" in text:
+        return "bad_flags"
+    return "malformed"
+
+
+class FrameCodec:
+    """Decodes datagrams into accepted MAVLink 2 messages and packs outgoing messages.
+
+    ``encode`` stamps this endpoint's system/component id and sequence number, so the
+    same sequence of calls always yields the same bytes.
+    """
+
+    def __init__(self, sysid: int, compid: int, signing: Signing | None = None) -> None:
+        # one pymavlink object per direction: the parser never checks signatures itself
+        # (``Signing.check`` does, with reasons), while the packer signs when asked
+        self._mav = mavlink.MAVLink(None, srcSystem=sysid, srcComponent=compid)
+        self._mav.robust_parsing = True
+        self._tx = mavlink.MAVLink(None, srcSystem=sysid, srcComponent=compid)
+        self.signing = signing
+        if signing is not None:
+            self._tx.signing.secret_key = signing.key
+            self._tx.signing.link_id = signing.link_id
+            self._tx.signing.sign_outgoing = True
+        self.rejects = RejectCounts()
+        self.frames_in = 0
+        self.frames_out = 0
+        self.bytes_in = 0
+        self.bytes_out = 0
+
+    def decode(self, datagram: bytes, stream: bool = False) -> list[mavlink.MAVLink_message]:
+        """Messages in one datagram. ``stream=True`` (TCP, serial) keeps a partial frame
+        for the next call instead of counting it as truncated."""
+        mav = self._mav
+        if not stream:
+            mav.buf = bytearray()
+            mav.buf_index = 0
+            mav.expected_length = mavlink.HEADER_LEN_V1 + 2
+            mav.have_prefix_error = False
+        self.bytes_in += len(datagram)
+        try:
+            parsed = mav.parse_buffer(datagram) or []
+        except Exception:  # pymavlink raises odd types on pathological input
+            self.rejects.add("malformed")
+            return []
+        if mav.buf_len() > 0 and not stream:
+            self.rejects.add("truncated")
+        out = []
+        for msg in parsed:
+            if isinstance(msg, mavlink.MAVLink_bad_data):
+                self.rejects.add(_reason(msg))
+            elif isinstance(msg, mavlink.MAVLink_unknown):
+                self.rejects.add("unknown_msgid")
+            elif msg.get_msgbuf()[0] == _V1:
+                self.rejects.add("mavlink1")
+            elif self.signing is not None and (why := self.signing.check(msg.get_msgbuf(), (msg.get_srcSystem(), msg.get_srcComponent()))):
+                self.rejects.add(why)
+            else:
+                self.frames_in += 1
+                out.append(msg)
+        return out
+
+    def encode(self, msg: mavlink.MAVLink_message) -> bytes:
+        tx = self._tx
+        if self.signing is not None:
+            tx.signing.timestamp = max(tx.signing.timestamp, self.signing.now())
+        buf = msg.pack(tx)
+        tx.seq = (tx.seq + 1) % 256
+        self.frames_out += 1
+        self.bytes_out += len(buf)
+        return buf
+
+
+MAX_DATAGRAM = 1200  # below common path MTUs, as ArduPilot's UDP packets are
+
+
+def coalesce(frames: list[bytes], limit: int = MAX_DATAGRAM) -> list[bytes]:
+    """Pack consecutive frames into datagrams of at most ``limit`` bytes (a frame larger
+    than that travels alone). Fewer datagrams, same bytes, same order."""
+    out: list[bytes] = []
+    cur: list[bytes] = []
+    size = 0
+    for f in frames:
+        if cur and size + len(f) > limit:
+            out.append(b"".join(cur))
+            cur, size = [], 0
+        cur.append(f)
+        size += len(f)
+    if cur:
+        out.append(b"".join(cur))
+    return out
