@@ -11,7 +11,6 @@ import sys
 from importlib.metadata import version
 from pathlib import Path
 
-
 from mavtwin.errors import ConfigError, UserError
 from mavtwin.flags import add_fields, given
 from sim_vehicles.wire.cli_args import OneLineParser, list_of, positive

@@ -5,9 +5,9 @@ import pytest
 import torch
 
 from mavtwin.agent.dqn import DQNConfig, train
-from mavtwin.agent.rollout import physical_return
 from mavtwin.agent.qnet import QNet
 from mavtwin.agent.replay import NStep, Replay
+from mavtwin.agent.rollout import physical_return
 from mavtwin.envs.batched import BatchedMixedFleet
 from mavtwin.model.scenario import load
 

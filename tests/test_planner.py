@@ -4,11 +4,11 @@ is known, and `mavtwin plan`."""
 import numpy as np
 import pytest
 
+from mavtwin.model.costs import MeasuredCosts, Weights
+from mavtwin.model.costs import planned_utility as utility
 from mavtwin.planner.g_net import train_g
 from mavtwin.planner.oracle import grid_best
 from mavtwin.planner.surrogate import Surrogate, fit
-from mavtwin.model.costs import MeasuredCosts, Weights
-from mavtwin.model.costs import planned_utility as utility
 
 SUR = Surrogate(4, (2000.0, 0.0, -2.0, 0.0, -60.0), (0.1, 20.0), 0.0, 10)
 W = Weights(eta=1.0, alpha=100.0, beta=-1.0, zeta=30.0, per_kbyte=0.0, per_kjoule=0.0)

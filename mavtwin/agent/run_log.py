@@ -25,6 +25,7 @@ class Progress:
         self.t0 = time.monotonic()
         self.bar = None
         self.next_line = 0.1
+        self.last: dict | None = None
         if self.stream.isatty():
             from tqdm import tqdm
 
@@ -35,6 +36,7 @@ class Progress:
         return f"ep-return {row['sum_rate_return']:.0f} eps {row['epsilon']:.2f}{sync}"
 
     def episode(self, row: dict) -> None:
+        self.last = row
         if self.bar is not None:
             self.bar.update(min(row["step"], self.total) - self.bar.n)
             self.bar.set_postfix_str(self._fields(row), refresh=False)
@@ -51,6 +53,9 @@ class Progress:
     def close(self) -> None:
         if self.bar is not None:
             self.bar.close()
+        elif self.last is not None:
+            print(f"train: done at {self.last['step']}/{self.total}, last episode {self._fields(self.last)} "
+                  f"{time.monotonic() - self.t0:.1f} s", file=self.stream, flush=True)
 
 
 class RunLog:
