@@ -16,6 +16,7 @@ from mavtwin.errors import ConfigError
 from mavtwin.model.scenario import load
 
 M16 = str(Path(__file__).parent / "scenarios" / "paper-m16.toml")
+M32 = str(Path(__file__).parent / "scenarios" / "paper-m32.toml")
 
 
 def _random_return(sc, episodes=64) -> float:
@@ -33,6 +34,13 @@ def test_m16_factored_head_trains_and_beats_random():
     res = train(DQNConfig(scenario=M16, steps=64_000, n_envs=128, physical=16, delta=0.0, mavlink_worlds=0, select_every=0))
     assert res.qnet.head == "factored" and res.qnet(torch.zeros(1, 32)).shape == (1, 16, 4)
     assert res.physical_return > _random_return(sc) + 0.01 * res.bound_return, (res.share_of_bound, _random_return(sc) / res.bound_return)
+
+
+def test_m32_builds_and_trains():
+    res = train(DQNConfig(scenario=M32, steps=12_800, n_envs=64, physical=32, delta=0.0, mavlink_worlds=0, select_every=0,
+                          learning_starts=2_048))
+    assert res.qnet(torch.zeros(1, 64)).shape == (1, 32, 4) and res.history and np.isfinite(res.physical_return)
+    assert 0.5 < res.share_of_bound < 1.0
 
 
 def test_joint_head_keeps_its_cap_with_the_reason():
