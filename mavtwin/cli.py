@@ -171,6 +171,8 @@ def _keygen(args) -> int:
         print(f"signing key written to {write_key(args.file)} (mode 0600): give it to sim-vehicles and mavtwin with --signing-key")
     except FileExistsError:
         raise UserError(f"{args.file} exists: keys are never overwritten") from None
+    except OSError as exc:
+        raise UserError(f"cannot write {args.file}: {exc.strerror}") from None
     return 0
 
 

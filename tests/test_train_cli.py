@@ -95,3 +95,12 @@ def test_paper_preset_is_the_plain_dqn(tmp_path):
     assert r.returncode == 0, r.stderr
     cfg = json.loads((out / "config.json").read_text())
     assert (cfg["head"], cfg["double"], cfg["n_step"], cfg["gamma"], cfg["select_every"]) == ("joint", False, 1, 0.99, 0)
+
+
+def test_unusable_paths_and_ports_get_one_clear_line(tmp_path):
+    f = tmp_path / "a-file"
+    f.write_text("")
+    r = subprocess.run([sys.executable, "-m", "mavtwin", "train", "--steps", "256", "--out", str(f / "run")], capture_output=True, text=True, timeout=120)
+    assert r.returncode == 1 and "cannot make the run directory" in r.stderr and "Traceback" not in r.stderr
+    r = subprocess.run([sys.executable, "-m", "mavtwin", "keygen", str(f / "key")], capture_output=True, text=True, timeout=60)
+    assert r.returncode == 1 and "cannot write" in r.stderr and "Traceback" not in r.stderr

@@ -36,7 +36,10 @@ class RunDir:
         return json.loads(f.read_text())
 
     def write_config(self, cfg, run=None) -> None:
-        self.path.mkdir(parents=True, exist_ok=True)
+        try:
+            self.path.mkdir(parents=True, exist_ok=True)
+        except OSError as exc:
+            raise UserError(f"cannot make the run directory {self.path}: {exc.strerror}") from None
         self._write_json("config.json", asdict(cfg))
         if run is not None:
             self._write_json("run_config.json", asdict(run))

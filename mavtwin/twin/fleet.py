@@ -98,6 +98,9 @@ class PhysicalFleet:
         self._closed = False
         try:
             self._call(self._open(clock_url), timeout=10)
+        except OSError as exc:  # a udpin port already taken, a tcp peer not listening
+            self.close(land=False)
+            raise LinkError(f"cannot open the links to {', '.join(self.urls)}: {exc.strerror or exc}") from None
         except BaseException:
             self.close(land=False)
             raise
