@@ -13,7 +13,8 @@ from pathlib import Path
 
 from mavtwin.errors import ConfigError, UserError
 from mavtwin.flags import add_fields, given
-from sim_vehicles.wire.cli_args import OneLineParser, list_of, positive
+from sim_vehicles.wire.cli_args import OneLineParser, checked, list_of, positive
+from sim_vehicles.wire.urls import parse as parse_url
 
 MAIN_DEFAULTS = {"physical": 2}
 """The main job's K: 2 physical and 2 virtual UAVs (the rest are DQNConfig's defaults)."""
@@ -274,7 +275,8 @@ def build_parser() -> argparse.ArgumentParser:
     rp.add_argument("--scenario", default="paper", help="whose users and costs to price the flight with (default paper)")
     rp.add_argument("--json", action="store_true", help="machine-readable output")
     rp.add_argument("--out", default=None, metavar="DIR", help="write trajectory.csv, traffic.csv, slots.csv and PNGs here")
-    rp.add_argument("--serve", default=None, metavar="URL", help="then play the vehicle frames to udpout:HOST:PORT")
+    rp.add_argument("--serve", default=None, metavar="URL", type=checked(lambda u: str(parse_url(u, ("udpout",), "--serve URL"))),
+                    help="then play the vehicle frames to udpout:HOST:PORT, where a ground station listens")
     rp.add_argument("--speedup", type=positive(float), default=1.0, help="--serve time factor: 2 plays twice as fast (default 1)")
     rp.add_argument("--to-transitions", default=None, metavar="FILE", help="write the logged slots as DQN transitions (.npz)")
     rp.set_defaults(func=_replay)

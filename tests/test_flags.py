@@ -50,3 +50,13 @@ def test_a_flag_means_one_thing():
         assert "--speed" not in opts and "--noise" not in opts, name  # speeds carry a unit; delta is --delta
         assert all(a.help for a in cmd._actions), name  # every flag has help
     assert "--speedup" in {o for a in sub.choices["replay"]._actions for o in a.option_strings}
+
+
+def test_replay_checks_its_arguments_before_the_work(capsys):
+    for extra, word in ((["--serve", "garbage"], "bad --serve URL 'garbage'"), (["--serve", "udpin:127.0.0.1:5"], "--serve URL"),
+                        (["--speedup", "0"], "--speedup")):
+        with pytest.raises(SystemExit) as e:
+            build_parser().parse_args(["replay", "/no/such.tlog", *extra])  # refused before the log is even opened
+        assert e.value.code == 2
+        err = capsys.readouterr().err
+        assert word in err and "vehicle URL" not in err, err

@@ -104,3 +104,35 @@ def test_unusable_paths_and_ports_get_one_clear_line(tmp_path):
     assert r.returncode == 1 and "cannot make the run directory" in r.stderr and "Traceback" not in r.stderr
     r = subprocess.run([sys.executable, "-m", "mavtwin", "keygen", str(f / "key")], capture_output=True, text=True, timeout=60)
     assert r.returncode == 1 and "cannot write" in r.stderr and "Traceback" not in r.stderr
+
+
+def test_run_directory_edges(tmp_path):
+    run = tmp_path / "short"
+    # 3 batches of 64 worlds: no episode ends (50 slots), and 150 is not a whole batch
+    r = subprocess.run([sys.executable, "-m", "mavtwin", "train", "--steps", "150", "--n-envs", "64", "--mavlink-worlds", "0",
+                        "--learning-starts", "256", "--out", str(run)], capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stderr
+    assert "150 rounded up to 192" in r.stderr
+    assert (run / "episodes.csv").read_text().strip() == "step,train_return,sum_rate_return,epsilon,traffic_bytes,energy_j"
+    assert json.loads((run / "result.json").read_text())["steps"] == 192
+    rep = subprocess.run([sys.executable, "-m", "mavtwin", "report", str(run)], capture_output=True, text=True, timeout=120)
+    assert rep.returncode == 0, rep.stderr
+    assert (run / "report.md").exists() and (run / "convergence.png").exists()
+    # a second run into the same folder is refused, before anything is written
+    again = subprocess.run([sys.executable, "-m", "mavtwin", "train", "--steps", "150", "--out", str(run)], capture_output=True, text=True, timeout=120)
+    assert again.returncode == 1 and "already holds a run" in again.stderr and "--resume" in again.stderr
+    # a bad argument leaves no run directory behind
+    bad = tmp_path / "bad"
+    r = subprocess.run([sys.executable, "-m", "mavtwin", "train", "--physical", "1", "--vehicles", "udpout:127.0.0.1:9",
+                        "--clock", "garbage", "--out", str(bad)], capture_output=True, text=True, timeout=60)
+    assert r.returncode == 1 and "bad --clock URL 'garbage'" in r.stderr and not bad.exists()
+
+
+def test_resume_says_where_it_resumed(tmp_path):
+    run = tmp_path / "r"
+    args = ["--steps", "6400", "--n-envs", "64", "--mavlink-worlds", "0", "--checkpoint-every", "3200", "--select-every", "0"]
+    assert subprocess.run([sys.executable, "-m", "mavtwin", "train", *args, "--out", str(run)], capture_output=True, timeout=120).returncode == 0
+    r = subprocess.run([sys.executable, "-m", "mavtwin", "train", *args[:1], "9600", *args[2:], "--out", str(run), "--resume"],
+                       capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stderr
+    assert f"resumed {run} at step 6400" in r.stderr

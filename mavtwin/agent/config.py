@@ -8,8 +8,11 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from pathlib import Path
 
 from mavtwin.errors import ConfigError
+from sim_vehicles.wire.signing import read_key
+from sim_vehicles.wire.urls import parse as parse_url
 
 PRESETS = {
     "tuned": {},
@@ -148,7 +151,16 @@ class RunConfig:
     """Put logged transitions (replay --to-transitions) in the replay buffer first."""
 
     def __post_init__(self) -> None:
+        """Checked before a run writes anything: a bad argument leaves no run directory behind."""
         if not (self.rejoin_s >= 0 and math.isfinite(self.rejoin_s)):
             raise ConfigError(f"bad RunConfig value: rejoin_s={self.rejoin_s!r}")
         if self.clock is not None and not self.vehicles:
             raise ConfigError("--clock names the lockstep clock of the fleet given with --vehicles: give --vehicles too")
+        for u in self.vehicles:
+            parse_url(u)
+        if self.clock is not None:
+            parse_url(self.clock, ("udpout",), "--clock URL")
+        if self.signing_key is not None:
+            read_key(self.signing_key)  # exists, private, 64 hex digits
+        if self.warm_start is not None and not Path(self.warm_start).is_file():
+            raise ConfigError(f"--warm-start {self.warm_start}: no such file (make one with 'mavtwin replay LOG --to-transitions FILE')")

@@ -94,6 +94,8 @@ def train(cfg: DQNConfig, run: RunConfig = RunConfig(), run_dir: Path | str | No
     if cfg.physical > m:
         raise ConfigError(f"bad DQNConfig value: physical={cfg.physical} (scenario has {m} UAVs)")
     rd = RunDir(run_dir) if run_dir is not None else None
+    if rd is not None and not resume:
+        rd.check_new()
     scale = 1.0 / best_placement(sc).sum_rate
     agent = Agent(cfg, 2 * m, m)
     env = MixedWorlds(sc, cfg.n_envs, physical=cfg.physical, delta=cfg.delta, noise_model=cfg.noise_model)
@@ -118,6 +120,9 @@ def train(cfg: DQNConfig, run: RunConfig = RunConfig(), run_dir: Path | str | No
     log = RunLog(rd, cfg.steps, bool(cfg.mavlink_worlds), progress, on_episode)
     if resume:
         log.note(f"resumed {rd.path} at step {loop.steps}")
+    batches = -(-cfg.steps // cfg.n_envs)
+    if batches * cfg.n_envs != cfg.steps:
+        log.note(f"steps: {cfg.steps} rounded up to {batches * cfg.n_envs}, whole batches of {cfg.n_envs} worlds")
     select = SnapshotSelector(cfg, sc, loop.steps, st.get("best"))
     ckpt = checkpoint.Checkpointer(rd.path, cfg.checkpoint_every, loop.steps) if rd is not None else None
     supervisor = FleetSupervisor(env, run.rejoin_s, log.note)

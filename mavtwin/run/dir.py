@@ -35,7 +35,15 @@ class RunDir:
             raise UserError(f"{self.path} {missing}")
         return json.loads(f.read_text())
 
+    def check_new(self) -> None:
+        """A fresh run must not train into another run's folder (``--resume`` continues one)."""
+        if self.path.is_file():
+            raise UserError(f"--out {self.path} is a file: name a folder for the run")
+        if (self.path / "config.json").exists() or (self.path / "checkpoint.pt").exists():
+            raise UserError(f"{self.path} already holds a run: give --resume to continue it, or another --out")
+
     def write_config(self, cfg, run=None) -> None:
+        """The configs, and episodes.csv with its header (a run that ends no episode still has one)."""
         try:
             self.path.mkdir(parents=True, exist_ok=True)
         except OSError as exc:
@@ -43,6 +51,8 @@ class RunDir:
         self._write_json("config.json", asdict(cfg))
         if run is not None:
             self._write_json("run_config.json", asdict(run))
+        if not (self.path / "episodes.csv").exists():
+            self.rewrite_episodes([])
 
     def read_config(self) -> dict:
         return self._read_json("config.json", "is not a run directory (no config.json)")
