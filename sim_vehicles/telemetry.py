@@ -17,17 +17,46 @@ from .wire.dialect import mavlink as m
 if TYPE_CHECKING:
     from .vehicle import Vehicle
 
-_SENSORS = (
-    m.MAV_SYS_STATUS_SENSOR_3D_GYRO
-    | m.MAV_SYS_STATUS_SENSOR_3D_ACCEL
-    | m.MAV_SYS_STATUS_SENSOR_3D_MAG
-    | m.MAV_SYS_STATUS_SENSOR_ABSOLUTE_PRESSURE
-    | m.MAV_SYS_STATUS_SENSOR_MOTOR_OUTPUTS
-    | m.MAV_SYS_STATUS_AHRS
-    | m.MAV_SYS_STATUS_SENSOR_BATTERY
+_S = m.MAV_SYS_STATUS_SENSOR_3D_GYRO | m.MAV_SYS_STATUS_SENSOR_3D_ACCEL
+# What ArduCopter 4.x SITL (quad, default params, no fence configured) sets, as its log in
+# tests/fixtures shows: present 0x5371fc2f once GPS is found; the geofence present, never
+# enabled, and healthy; logging enabled while armed; position and altitude control enabled in
+# the modes that have them; the proximity health bit set though no sensor is present.
+_PRESENT = (
+    _S | m.MAV_SYS_STATUS_SENSOR_3D_MAG | m.MAV_SYS_STATUS_SENSOR_ABSOLUTE_PRESSURE
+    | m.MAV_SYS_STATUS_SENSOR_ANGULAR_RATE_CONTROL | m.MAV_SYS_STATUS_SENSOR_ATTITUDE_STABILIZATION
+    | m.MAV_SYS_STATUS_SENSOR_YAW_POSITION | m.MAV_SYS_STATUS_SENSOR_Z_ALTITUDE_CONTROL
+    | m.MAV_SYS_STATUS_SENSOR_XY_POSITION_CONTROL | m.MAV_SYS_STATUS_SENSOR_MOTOR_OUTPUTS
+    | m.MAV_SYS_STATUS_SENSOR_RC_RECEIVER | m.MAV_SYS_STATUS_GEOFENCE | m.MAV_SYS_STATUS_AHRS
+    | m.MAV_SYS_STATUS_TERRAIN | m.MAV_SYS_STATUS_LOGGING | m.MAV_SYS_STATUS_SENSOR_BATTERY
+    | m.MAV_SYS_STATUS_PREARM_CHECK | m.MAV_SYS_STATUS_SENSOR_PROPULSION
 )
 _GPS = m.MAV_SYS_STATUS_SENSOR_GPS
 _PREARM = m.MAV_SYS_STATUS_PREARM_CHECK
+_XY, _Z = m.MAV_SYS_STATUS_SENSOR_XY_POSITION_CONTROL, m.MAV_SYS_STATUS_SENSOR_Z_ALTITUDE_CONTROL
+NO_XY_CONTROL = {"STABILIZE", "ALT_HOLD", "MANUAL", "STABILIZED", "ALTCTL"}
+NO_Z_CONTROL = {"STABILIZE", "MANUAL", "STABILIZED"}
+
+
+def sensor_bits(v: Vehicle) -> tuple[int, int, int]:
+    """SYS_STATUS (present, enabled, health), as ArduCopter sets them in this state."""
+    ap, now = v.autopilot, v.now_us
+    gps = _GPS if ap.position_ready(now) else 0
+    present = _PRESENT | gps
+    control = (0 if ap.mode.name in NO_XY_CONTROL else _XY) | (0 if ap.mode.name in NO_Z_CONTROL else _Z)
+    enabled = present & ~(m.MAV_SYS_STATUS_GEOFENCE | _XY | _Z) | control
+    if not ap.armed:
+        enabled &= ~m.MAV_SYS_STATUS_LOGGING
+    if not ap.position_ready(now):
+        enabled &= ~m.MAV_SYS_STATUS_AHRS
+    health = present & ~(_XY | _Z) | control | m.MAV_SYS_STATUS_SENSOR_PROXIMITY
+    if not ap.ready(now):
+        health &= ~_PREARM
+    if not ap.position_ready(now):
+        health &= ~m.MAV_SYS_STATUS_AHRS
+    return present, enabled, health
+
+
 U16_MAX = 65535
 
 
@@ -45,12 +74,10 @@ def heartbeat(v: Vehicle) -> m.MAVLink_message:
 
 
 def sys_status(v: Vehicle) -> m.MAVLink_message:
-    ready = v.autopilot.ready(v.now_us)
-    present = _SENSORS | _GPS | _PREARM
-    health = _SENSORS | (_GPS | _PREARM if ready else 0)
+    present, enabled, health = sensor_bits(v)
     volts = bat.voltage_v(v.battery_params, v.battery)
     return m.MAVLink_sys_status_message(
-        present, present, health, 0, int(volts * 1000), int(v.power_w / volts * 100),
+        present, enabled, health, 0, int(volts * 1000), int(v.power_w / volts * 100),
         int(100 * bat.remaining_fraction(v.battery_params, v.battery)), 0, 0, 0, 0, 0, 0,
     )
 

@@ -56,6 +56,14 @@ class MavProxy:
         self.proc.stdin.write(cmd + "\n")
         self.proc.stdin.flush()
 
+    def printed(self) -> list[str]:
+        """Every line it printed so far that no expect() took."""
+        while True:
+            try:
+                self.seen.append(self.lines.get_nowait())
+            except queue.Empty:
+                return list(self.seen)
+
     def close(self) -> None:
         if self.proc.poll() is None:
             try:
@@ -92,6 +100,10 @@ def test_mavproxy_flies_the_fleet(fleet_factory, tmp_path):
         mp.send("takeoff 5")
         mp.expect("NAV_TAKEOFF: ACCEPTED")
         time.sleep(4.5)
+        # SYS_STATUS carries ArduCopter's bits: a geofence present, not enabled, healthy
+        # (MAVProxy says "fence present", as it does for ArduCopter, and never "fence breach")
+        printed = mp.printed()
+        assert "fence present" in printed and not [ln for ln in printed if "breach" in ln], printed
     finally:
         mp.close()
     assert fleet.alive()

@@ -7,6 +7,7 @@ import pytest
 from sim_vehicles.modes import PX4
 from sim_vehicles.vehicle import Vehicle
 from sim_vehicles.wire.codec import FrameCodec
+from sim_vehicles.wire.dialect import command_long
 from sim_vehicles.wire.dialect import mavlink as m
 
 GCS = FrameCodec(255, 190)
@@ -20,8 +21,7 @@ def from_gcs(msg):
 
 
 def cmd(v, now, command, *p, tgt=1):
-    p = list(p) + [0.0] * (7 - len(p))
-    msg = m.MAVLink_command_long_message(tgt, 1, command, 0, *p)
+    msg = command_long(tgt, command, *p)
     # round-trip through real frames so the source ids are what a GCS would send
     (msg,) = GCS.decode(GCS.encode(msg))
     v.receive(msg, now)
@@ -258,3 +258,35 @@ def test_params_list_read_set():
     v.receive(m.MAVLink_param_request_read_message(2, 1, b"SYSID_THISMAV", -1), 0)
     (val,) = [o for o in v.tick(0) if o.get_type() == "PARAM_VALUE"]
     assert val.param_value == 2.0
+
+
+def _sys_status(v, now):
+    v.streams.set(m.MAVLINK_MSG_ID_SYS_STATUS, 100_000, v.now_us)
+    msgs = [o for o in v.tick(now) if o.get_type() == "SYS_STATUS"]
+    msg = msgs[-1]
+    return msg.onboard_control_sensors_present, msg.onboard_control_sensors_enabled, msg.onboard_control_sensors_health
+
+
+def test_sys_status_bits_are_arducopters():
+    """The (present, enabled, health) triples ArduCopter SITL sent in the fixture log, state by state."""
+    from pathlib import Path
+
+    from sim_vehicles.wire.tlog_read import read
+
+    log = read(Path(__file__).parent / "fixtures" / "arducopter-sitl-guided-square.tlog")
+    mav = m.MAVLink(None)
+    real = {(x.onboard_control_sensors_present, x.onboard_control_sensors_enabled, x.onboard_control_sensors_health)
+            for f in log.frames if f.msgid == m.MAVLINK_MSG_ID_SYS_STATUS for x in [mav.decode(bytearray(f.raw))]}
+    v = Vehicle(1)
+    booting = _sys_status(v, S // 2)  # STABILIZE, no position estimate, no GPS yet
+    assert booting == (0x5371FC0F, 0x52419C0F, 0x47519C0F) and booting in real
+    v.tick(3 * S)
+    cmd(v, 3 * S, m.MAV_CMD_DO_SET_MODE, 1, 4)
+    ready = _sys_status(v, 3 * S + 200_000)  # GUIDED, estimate and pre-arm checks good, disarmed
+    assert ready == (0x5371FC2F, 0x5261FC2F, 0x5771FC2F) and ready in real
+    assert cmd(v, 4 * S, m.MAV_CMD_COMPONENT_ARM_DISARM, 1)[0].result == m.MAV_RESULT_ACCEPTED
+    flying = _sys_status(v, 4 * S + 200_000)  # armed: logging on
+    assert flying == (0x5371FC2F, 0x5361FC2F, 0x5771FC2F) and flying in real
+    # the geofence is present and healthy but never enabled: ground stations see no breach
+    for present, enabled, health in (booting, ready, flying):
+        assert present & health & m.MAV_SYS_STATUS_GEOFENCE and not enabled & m.MAV_SYS_STATUS_GEOFENCE
