@@ -10,7 +10,7 @@ import math
 from typing import TYPE_CHECKING, Callable
 
 from .autopilot import ACCEPTED, DENIED, FAILED, FORCE_MAGIC
-from .streams import STREAMABLE
+from .streams import streamable
 from .telemetry import BUILDERS
 from .wire.dialect import mavlink as m
 
@@ -60,7 +60,7 @@ def set_message_interval(v: Vehicle, p: list[float]) -> Result:
     if not _finite(p[0], p[1]):
         return DENIED, "Interval: parameters must be finite"
     msg_id, interval = int(p[0]), p[1]
-    if msg_id not in STREAMABLE:
+    if not streamable(msg_id, v.autopilot.flavour.name):
         return DENIED, f"Interval: message {msg_id} is not streamed"
     if interval == 0:
         v.streams.set(msg_id, v.streams.defaults_us.get(msg_id), v.now_us)

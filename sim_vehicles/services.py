@@ -7,7 +7,7 @@ from typing import TYPE_CHECKING, Callable
 
 from . import commands, setpoints
 from .autopilot import ACCEPTED, DENIED
-from .streams import GROUPS
+from .streams import GROUPS, streamable
 from .wire.dialect import mavlink as m
 
 if TYPE_CHECKING:
@@ -92,7 +92,7 @@ def set_position_target_global_int(v: Vehicle, msg) -> None:
 def request_data_stream(v: Vehicle, msg) -> None:
     ids = GROUPS.get(msg.req_stream_id, ())
     rate = min(msg.req_message_rate, MAX_STREAM_HZ)
-    for msg_id in ids:
+    for msg_id in (i for i in ids if streamable(i, v.autopilot.flavour.name)):
         v.streams.set(msg_id, int(1e6 / rate) if msg.start_stop and rate > 0 else None, v.now_us)
 
 

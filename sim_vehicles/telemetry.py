@@ -50,8 +50,8 @@ def sensor_bits(v: Vehicle) -> tuple[int, int, int]:
     if not ap.position_ready(now):
         enabled &= ~m.MAV_SYS_STATUS_AHRS
     health = present & ~(_XY | _Z) | control | m.MAV_SYS_STATUS_SENSOR_PROXIMITY
-    if not ap.ready(now):
-        health &= ~_PREARM
+    if not ap.position_ready(now):  # the pre-arm bit is healthy before arming is allowed, as on
+        health &= ~_PREARM  # ArduCopter, which then still refuses "Need Position Estimate"
     if not ap.position_ready(now):
         health &= ~m.MAV_SYS_STATUS_AHRS
     return present, enabled, health
@@ -183,6 +183,25 @@ def autopilot_version(v: Vehicle) -> m.MAVLink_message:
     )
 
 
+EKF_ATTITUDE_S = 0.5
+"""Vehicle seconds after boot until the EKF has an attitude (before: uninitialised)."""
+_EKF_NO_POSITION = (m.EKF_ATTITUDE | m.EKF_VELOCITY_HORIZ | m.EKF_VELOCITY_VERT | m.EKF_POS_VERT_ABS
+                    | m.EKF_CONST_POS_MODE)  # 0x0a7: attitude, no GPS yet, holding a constant position
+_EKF_POSITION = (m.EKF_ATTITUDE | m.EKF_VELOCITY_HORIZ | m.EKF_VELOCITY_VERT | m.EKF_POS_HORIZ_REL | m.EKF_POS_HORIZ_ABS
+                 | m.EKF_POS_VERT_ABS | m.EKF_PRED_POS_HORIZ_REL | m.EKF_PRED_POS_HORIZ_ABS)  # 0x33f: GPS in use
+
+
+def ekf_status_report(v: Vehicle) -> m.MAVLink_message:
+    """The flags ArduCopter's EKF reports (the fixture log: 0x400, then 0x0a7, then 0x33f),
+    following the simulator's own estimate: uninitialised, attitude only, then the absolute
+    position it needs to arm (SIM_PREARM_S)."""
+    if v.now_us < EKF_ATTITUDE_S * 1e6:
+        return m.MAVLink_ekf_status_report_message(m.EKF_UNINITIALIZED, 0.0, 0.0, 0.0, 0.0, 0.0)
+    if not v.autopilot.ready(v.now_us):
+        return m.MAVLink_ekf_status_report_message(_EKF_NO_POSITION, 0.0, 0.0, 0.0, 0.0, 0.0)
+    return m.MAVLink_ekf_status_report_message(_EKF_POSITION, 0.02, 0.01, 0.01, 0.02, 0.0)
+
+
 BUILDERS = {
     m.MAVLINK_MSG_ID_HEARTBEAT: heartbeat,
     m.MAVLINK_MSG_ID_SYS_STATUS: sys_status,
@@ -196,4 +215,5 @@ BUILDERS = {
     m.MAVLINK_MSG_ID_SYSTEM_TIME: system_time,
     m.MAVLINK_MSG_ID_VFR_HUD: vfr_hud,
     m.MAVLINK_MSG_ID_AUTOPILOT_VERSION: autopilot_version,
+    m.MAVLINK_MSG_ID_EKF_STATUS_REPORT: ekf_status_report,
 }

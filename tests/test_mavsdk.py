@@ -50,3 +50,40 @@ def test_mavsdk_sees_fleet_and_flies(fleet_factory):
     finally:
         sdk.destroy()
     assert fleet.alive()
+
+
+def test_mavsdk_health_follows_the_estimate(fleet_factory):
+    """set_rate_health asks for SYS_STATUS and EKF_STATUS_REPORT, as on ArduCopter; health turns
+    all-OK once the estimate and the pre-arm checks are good, and not before."""
+    import math
+
+    port = free_port()
+    # a late estimate (4 s) and pre-arm (6 s) leave a window to see health not yet OK
+    fleet_factory(1, "--out", f"udpout:{HOST}:{port}", "--param", "SIM_EKF_ORIGIN_S=4,SIM_PREARM_S=6")
+    sdk = Mavsdk(Configuration.create_with_component_type(ComponentType.GROUND_STATION))
+    try:
+        sdk.add_any_connection(f"udpin://{HOST}:{port}")
+        deadline = time.monotonic() + 15
+        while sdk.system_count() < 1 and time.monotonic() < deadline:
+            time.sleep(0.1)
+        tel = Telemetry(sdk.get_systems()[0])
+        t0 = time.monotonic()
+        tel.set_rate_health(2.0)  # refused before: "message 193 is not streamed"
+        time.sleep(1.0)
+        early = tel.health()
+        assert not tel.health_all_ok() and not early.is_global_position_ok and not early.is_armable
+        assert math.isnan(tel.position().latitude_deg)  # no position stream asked for: NaN, as on ArduCopter
+        first = {}
+        while "all_ok" not in first and time.monotonic() - t0 < 20:
+            if tel.health().is_armable:
+                first.setdefault("armable", time.monotonic())
+            if tel.health_all_ok():
+                first.setdefault("all_ok", time.monotonic())
+            time.sleep(0.1)
+        # as on ArduCopter: armable (the pre-arm bit) first, all OK once the EKF uses GPS
+        assert first["armable"] < first["all_ok"], first
+        h = tel.health()
+        assert tel.health_all_ok() and h.is_armable and h.is_global_position_ok and h.is_local_position_ok, {k: getattr(h, k) for k in dir(h) if k.startswith("is_")}
+        assert time.monotonic() - t0 > 2.0  # it waited for the estimate and the checks
+    finally:
+        sdk.destroy()
