@@ -81,3 +81,20 @@ def test_nan_velocity_refused_before_the_wire():
     s = VehicleSession()
     with pytest.raises(ValueError, match="finite"):
         s.send_velocity(float("nan"), 0.0)
+
+
+def test_ready_means_at_altitude_and_no_longer_climbing():
+    s, v = VehicleSession(), Vehicle(2)
+    t, dt = 0.0, 0.05
+    vcodec = FrameCodec(v.sysid, 1)
+    while s.phase is not Phase.READY and t < 30:
+        t += dt
+        for buf in s.datagrams_to_send(t):
+            for msg in vcodec.decode(buf):
+                v.receive(msg, int(t * 1e6))
+        for msg in v.tick(int(t * 1e6)):
+            s.receive_datagram(vcodec.encode(msg), t)
+    assert s.ready
+    # the vehicle's own state at that moment, not just the mirror's
+    assert abs(-v.state.z - 5.0) <= 0.2 and abs(v.state.vz) < 0.2, v.state
+    assert abs(-s.mirror.ned[2] - 5.0) <= 0.2 and abs(s.mirror.vel[2]) < 0.2

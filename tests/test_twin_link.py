@@ -38,7 +38,8 @@ def test_lockstep_mirror_matches_simulator_and_traffic_matches_the_wire():
         assert all(sim.vehicle(k).autopilot.armed for k in (1, 2))
         fleet.align_streams()
         for i in range(20):
-            v = [(8.0, 0.0, 0.0), (0.0, -6.0, 0.5)] if i < 10 else [(0.0, 8.0, 0.0), (5.0, 5.0, -0.5)]
+            # vehicle 2 sinks 3 m, not into the ground: a landed copter ignores set-points
+            v = [(8.0, 0.0, 0.0), (0.0, -6.0, 0.3)] if i < 10 else [(0.0, 8.0, 0.0), (5.0, 5.0, -0.5)]
             fleet.step(v)
             for k, mir in enumerate(fleet.mirrors, 1):
                 s = sim.vehicle(k).state
@@ -47,12 +48,17 @@ def test_lockstep_mirror_matches_simulator_and_traffic_matches_the_wire():
                 assert mir.ned == pytest.approx((s.x, s.y, s.z), abs=1e-3)
                 assert mir.vel == pytest.approx((s.vx, s.vy, s.vz), abs=1e-3)
         assert fleet.mirrors[0].ned[0] > 60  # it really flew
+        fleet.align_streams()
+        fleet.go_home(5.0)
+        for k in (1, 2):  # homing ends settled over home: at altitude and no longer climbing or sinking
+            st = sim.vehicle(k).state
+            assert (st.x**2 + st.y**2) ** 0.5 < 0.6 and abs(-st.z - 5.0) <= 0.25 and abs(st.vz) < 0.25, st
         time.sleep(0.3)  # let the relays finish forwarding
         for s, r in zip(fleet.sessions, relays):
             assert s.traffic.bytes_out == r.to_vehicle
             assert s.traffic.bytes_in == r.to_twin
             assert s.traffic.lost == 0 and s.traffic.msgs_in > 40
-            assert s.traffic.by_type_out["SET_POSITION_TARGET_LOCAL_NED"] == 20
+            assert s.traffic.by_type_out["SET_POSITION_TARGET_LOCAL_NED"] >= 20  # 20 slots, then homing
         assert all(m.energy_j > 0 for m in fleet.mirrors)
     finally:
         if fleet:

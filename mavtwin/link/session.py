@@ -11,6 +11,7 @@ time, or wall time when free-running.
 from __future__ import annotations
 
 import math
+from collections import Counter
 from dataclasses import dataclass, field
 from enum import Enum
 from typing import Callable
@@ -58,6 +59,10 @@ class SessionConfig:
     arm_timeout_s: float = 90.0
     retry_s: float = 1.0
     backoff_max_s: float = 4.0
+    settle_alt_m: float = 0.2
+    """Settled: within this of the commanded altitude..."""
+    settle_vz_mps: float = 0.2
+    """...and climbing or sinking slower than this (bring-up and homing alike)."""
 
 
 @dataclass
@@ -83,6 +88,11 @@ class Mirror:
     seen: set = field(default_factory=set)
 
 
+def settled(mir: Mirror, alt_m: float, cfg: SessionConfig) -> bool:
+    """At the commanded altitude and no longer climbing: where a slot may begin."""
+    return abs(-mir.ned[2] - alt_m) <= cfg.settle_alt_m and abs(mir.vel[2]) < cfg.settle_vz_mps
+
+
 class VehicleSession:
     def __init__(self, cfg: SessionConfig = SessionConfig(), name: str = "vehicle", signing: Signing | None = None) -> None:
         self.cfg = cfg
@@ -99,6 +109,8 @@ class VehicleSession:
         self._phase_since = 0.0
         self._requested: dict[int, float] = {}
         self.arm_attempts = 0
+        self.acks: Counter = Counter()
+        """COMMAND_ACKs addressed to us, by command: what a driver waits on."""
         self._fallback = False
         self.on_frame: Callable[[bool, float, bytes], None] | None = None
         """Called with (outbound, now, raw frame) for every frame either way: the tlog hook."""
@@ -195,6 +207,8 @@ class VehicleSession:
         self._advance(now)
 
     def _on_ack(self, ack, now: float) -> None:
+        if ack.target_system in (0, self.cfg.gcs_sysid):
+            self.acks[ack.command] += 1
         ok = ack.result == m.MAV_RESULT_ACCEPTED
         if ack.command == m.MAV_CMD_SET_MESSAGE_INTERVAL and not ok:
             self._fallback = True
@@ -231,7 +245,7 @@ class VehicleSession:
             self._enter(Phase.ARM, now)
         if self.phase is Phase.CLIMB and not mir.armed and mir.mode is not None and now - self._phase_since > 2.0:
             self._enter(Phase.ARM, now)  # it disarmed on the ground: start again
-        if self.phase is Phase.CLIMB and -mir.ned[2] >= self.cfg.takeoff_alt_m - 0.3:
+        if self.phase is Phase.CLIMB and settled(mir, self.cfg.takeoff_alt_m, self.cfg):
             self._enter(Phase.READY, now)
 
     def _timers(self, now: float) -> None:

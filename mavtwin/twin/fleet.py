@@ -21,7 +21,7 @@ from pathlib import Path
 
 from mavtwin.errors import ConfigError
 from mavtwin.link.lockstep import LockstepClock
-from mavtwin.link.session import LinkError, Phase, SessionConfig, VehicleSession
+from mavtwin.link.session import LinkError, Phase, SessionConfig, VehicleSession, settled
 from mavtwin.link.udp import Link, open_link
 from mavtwin.twin.slot_sync import SlotSync
 from sim_vehicles.wire.datagram import CallbackDatagrams
@@ -248,7 +248,8 @@ class PhysicalFleet:
         t0 = time.monotonic()
 
         def home() -> bool:
-            return all(math.dist(s.mirror.ned, (0.0, 0.0, -alt_m)) < tol_m and math.hypot(*s.mirror.vel[:2]) < 0.3 for s in self.sessions)
+            return all(math.hypot(*s.mirror.ned[:2]) < tol_m and math.hypot(*s.mirror.vel[:2]) < 0.3 and settled(s.mirror, alt_m, s.cfg)
+                       for s in self.sessions)
 
         while not home():
             self._check_alive()
@@ -265,16 +266,21 @@ class PhysicalFleet:
             else:
                 await asyncio.sleep(0.25)
 
-    def align_streams(self) -> None:
-        """Lockstep: restart the position stream now, so its samples land on slot ends."""
+    def align_streams(self, timeout_s: float = 2.0) -> None:
+        """Lockstep: restart the position stream now, so its samples land on slot ends. It waits
+        for each vehicle's ACK (lockstep vehicles answer at once): the fleet's drain-before-step
+        barrier sees only datagrams already at its sockets, not ones a router or relay still holds."""
         if not self.lockstep:
             return
         hz = dict(self.sessions[0].cfg.streams_hz).get(m.MAVLINK_MSG_ID_LOCAL_POSITION_NED, 1.0 / self.tau_s)
+        cmd = m.MAV_CMD_SET_MESSAGE_INTERVAL
 
         async def go():
+            before = [s.acks[cmd] for s in self.sessions]
             for s, link in zip(self.sessions, self._links):
-                s.command(m.MAV_CMD_SET_MESSAGE_INTERVAL, m.MAVLINK_MSG_ID_LOCAL_POSITION_NED, 1e6 / hz)
+                s.command(cmd, m.MAVLINK_MSG_ID_LOCAL_POSITION_NED, 1e6 / hz)
                 link.flush()
+            await self._until(lambda: all(s.acks[cmd] > b for s, b in zip(self.sessions, before)), timeout_s)
 
         self._call(go())
 
