@@ -96,3 +96,37 @@ def test_bring_up_failure_is_clear(fleet_factory):
         assert fleet.sessions[0].phase is Phase.FAILED
     finally:
         fleet.close(land=False)
+
+
+def test_priced_bytes_are_the_tlog_bytes_and_the_wire_bytes(tmp_path):
+    """The priced period runs from opening the links to each vehicle's ACK of the closing
+    NAV_LAND: then the priced traffic, the .tlog and a counting relay agree to the byte."""
+    from sim_vehicles.wire.tlog_read import read
+
+    base = free_udp_range(2)
+    sim = ThreadFleet(FleetConfig(count=2, base_port=base, lockstep=True))
+    relays = [CountingRelay(("127.0.0.1", base + k)) for k in range(2)]
+    fleet = None
+    try:
+        fleet = PhysicalFleet([f"udpout:127.0.0.1:{r.port}" for r in relays], f"udpout:127.0.0.1:{base - 1}",
+                              SessionConfig(takeoff_alt_m=5.0, streams_hz=STREAMS), tau_s=1.0, log_dir=tmp_path)
+        fleet.bring_up(timeout_s=30)
+        fleet.align_streams()
+        for _ in range(10):
+            fleet.step([(8.0, 0.0, 0.0), (0.0, 8.0, 0.0)])
+        fleet.close(land=True)
+        assert all(sim.vehicle(k).autopilot.mode.name == "LAND" for k in (1, 2))
+        time.sleep(0.3)  # let the relays finish forwarding
+        for k, (s, r) in enumerate(zip(fleet.sessions, relays), 1):
+            log = read(tmp_path / f"vehicle-{k:02d}.tlog")
+            out = sum(len(f.raw) for f in log.frames if f.src[0] == 255)
+            inn = sum(len(f.raw) for f in log.frames if f.src[0] == k)
+            assert s.acks[m.MAV_CMD_NAV_LAND] == 1  # the closing ACK is inside the priced period
+            assert s.traffic.bytes_out == out == r.to_vehicle, (s.traffic.bytes_out, out, r.to_vehicle)
+            assert s.traffic.bytes_in == inn == r.to_twin, (s.traffic.bytes_in, inn, r.to_twin)
+    finally:
+        if fleet:
+            fleet.close(land=False)
+        for r in relays:
+            r.close()
+        sim.close()

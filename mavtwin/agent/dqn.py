@@ -186,10 +186,10 @@ def train(cfg: DQNConfig, run: RunConfig = RunConfig(), run_dir: Path | str | No
                 select.offer(agent.qnet, loop.steps)
                 if ckpt is not None and ckpt.due(loop.steps):
                     save()
-        final = {**measured(), "staleness": env.measured()["staleness"]}
     finally:
         env.close()
         log.close()
+    final = {**measured(), "staleness": env.measured()["staleness"]}  # after the closing NAV_LAND and its ACK
     selected = select.finish(agent.qnet, loop.steps)
     phys = physical_return(agent.qnet, sc, cfg.eval_episodes)
     result = TrainResult(agent.qnet, phys, sc.episode.slots / scale, loop.history, time.perf_counter() - t0, sc.episode.slots, loop.steps)

@@ -67,6 +67,7 @@ class MixedWorlds:
         self.core.load_state(st)
 
     def close(self, land: bool = True) -> None:
+        """Land and close the vehicles; their measured costs stay readable (the priced period
+        ends with the vehicles' ACK of the closing NAV_LAND)."""
         if self.uavs is not None:
             self.uavs.close(land=land)
-            self.uavs = None

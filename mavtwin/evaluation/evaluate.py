@@ -50,11 +50,11 @@ def evaluate_run(run: str | Path, vehicles: list[str] | None = None, clock: str 
     try:
         env.home()
         flown = rollout(q, env, [cfg["seed"]], track=True)
-        measured = env.measured()
     except LinkError as exc:
         raise LinkError(f"evaluation stopped: {exc}") from exc
     finally:
         env.close()
+    measured = env.measured()  # the flight's costs, up to the ACK of the closing NAV_LAND
     size = np.array([sc.area.width_m, sc.area.height_m])
     track = [(o[0].reshape(-1, 2) * size).tolist() for o in flown.track_obs]
     slots = sc.episode.slots

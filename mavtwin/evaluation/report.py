@@ -22,7 +22,9 @@ def _physical_line(cfg: dict, result: dict) -> str:
         return "The physical UAVs moved in-process by the ideal rule during training (no MAVLink)."
     return (f"During training the K physical UAVs of {w} of {cfg['n_envs']} batched worlds flew as MAVLink vehicles "
             f"({w * cfg['physical']} vehicles): {result['training_traffic_bytes'] / 1000:.1f} kB of sync traffic and "
-            f"{result['training_energy_j'] / 1000:.1f} kJ of battery energy, as measured by the twin.")
+            f"{result['training_energy_j'] / 1000:.1f} kJ of battery energy, as measured by the twin. The priced period "
+            "runs from opening the links to each vehicle's ACK of the closing NAV_LAND; its bytes are those of the "
+            "run's .tlog files.")
 
 
 def write_report(run: str | Path) -> Path:

@@ -318,17 +318,23 @@ class PhysicalFleet:
     def mirrors(self):
         return [s.mirror for s in self.sessions]
 
-    def close(self, land: bool = True) -> None:
+    def close(self, land: bool = True, ack_timeout_s: float = 1.0) -> None:
+        """With ``land``, send NAV_LAND and wait (up to ``ack_timeout_s``) for each vehicle's ACK
+        before closing: the priced period ends there, so its bytes are what the wire carried
+        and what the .tlog holds, the ACK included."""
         if self._closed:
             return
         self._closed = True
 
         async def shut():
             if land:
+                landing = [s for s in self.sessions if s.mirror.sysid is not None]
+                before = [s.acks[m.MAV_CMD_NAV_LAND] for s in landing]
                 for s, link in zip(self.sessions, self._links):
-                    if s.mirror.sysid is not None:
+                    if s in landing:
                         s.command(m.MAV_CMD_NAV_LAND)
                         link.flush()
+                await self._until(lambda: all(s.acks[m.MAV_CMD_NAV_LAND] > b for s, b in zip(landing, before)), ack_timeout_s)
             if getattr(self, "_ticker", None):
                 self._ticker.cancel()
             for link in self._links:
