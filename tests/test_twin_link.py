@@ -11,6 +11,9 @@ from mavtwin.twin.launch import free_udp_range
 from sim_vehicles.server import FleetConfig
 from sim_vehicles.wire.dialect import mavlink as m
 
+# what the twin asks for in lockstep (twin/physical.py): battery only every 5 slots
+TWIN_STREAMS = ((m.MAVLINK_MSG_ID_LOCAL_POSITION_NED, 1.0), (m.MAVLINK_MSG_ID_GLOBAL_POSITION_INT, 0.2),
+                (m.MAVLINK_MSG_ID_BATTERY_STATUS, 0.2))
 STREAMS = (
     (m.MAVLINK_MSG_ID_LOCAL_POSITION_NED, 1.0),
     (m.MAVLINK_MSG_ID_GLOBAL_POSITION_INT, 1.0),
@@ -100,7 +103,8 @@ def test_bring_up_failure_is_clear(fleet_factory):
 
 def test_priced_bytes_are_the_tlog_bytes_and_the_wire_bytes(tmp_path):
     """The priced period runs from opening the links to each vehicle's ACK of the closing
-    NAV_LAND: then the priced traffic, the .tlog and a counting relay agree to the byte."""
+    NAV_LAND: then the priced traffic, the .tlog and a counting relay agree to the byte, and the
+    priced energy is the battery's at that instant."""
     from sim_vehicles.wire.tlog_read import read
 
     base = free_udp_range(2)
@@ -109,13 +113,18 @@ def test_priced_bytes_are_the_tlog_bytes_and_the_wire_bytes(tmp_path):
     fleet = None
     try:
         fleet = PhysicalFleet([f"udpout:127.0.0.1:{r.port}" for r in relays], f"udpout:127.0.0.1:{base - 1}",
-                              SessionConfig(takeoff_alt_m=5.0, streams_hz=STREAMS), tau_s=1.0, log_dir=tmp_path)
+                              SessionConfig(takeoff_alt_m=5.0, streams_hz=TWIN_STREAMS), tau_s=1.0, log_dir=tmp_path)
         fleet.bring_up(timeout_s=30)
         fleet.align_streams()
-        for _ in range(10):
-            fleet.step([(8.0, 0.0, 0.0), (0.0, 8.0, 0.0)])
+        for i in range(120):  # two minutes of flight: about 25 kJ, so BATTERY_STATUS's 100 J steps are < 0.5 %
+            fleet.step([(8.0 if i % 20 < 10 else -8.0, 0.0, 0.0), (0.0, 8.0 if i % 20 < 10 else -8.0, 0.0)])
         fleet.close(land=True)
         assert all(sim.vehicle(k).autopilot.mode.name == "LAND" for k in (1, 2))
+        for k, s in enumerate(fleet.sessions, 1):
+            # the priced energy is the battery's at the period's end (a sample asked for then),
+            # not the last 5-slot stream sample: within 0.5 % of the vehicle's own counter
+            own = sim.vehicle(k).battery.energy_j
+            assert abs(s.mirror.energy_j - own) <= 0.005 * own, (s.mirror.energy_j, own)
         time.sleep(0.3)  # let the relays finish forwarding
         for k, (s, r) in enumerate(zip(fleet.sessions, relays), 1):
             log = read(tmp_path / f"vehicle-{k:02d}.tlog")

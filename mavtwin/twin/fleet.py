@@ -319,9 +319,10 @@ class PhysicalFleet:
         return [s.mirror for s in self.sessions]
 
     def close(self, land: bool = True, ack_timeout_s: float = 1.0) -> None:
-        """With ``land``, send NAV_LAND and wait (up to ``ack_timeout_s``) for each vehicle's ACK
-        before closing: the priced period ends there, so its bytes are what the wire carried
-        and what the .tlog holds, the ACK included."""
+        """With ``land``, ask each vehicle for a BATTERY_STATUS now (REQUEST_MESSAGE), send
+        NAV_LAND, and wait (up to ``ack_timeout_s``) for the sample and the ACK before closing.
+        The priced period ends there: its energy is the battery's at its end, not up to five
+        slots old, and its bytes are what the wire carried and the .tlog holds, ACK included."""
         if self._closed:
             return
         self._closed = True
@@ -329,12 +330,18 @@ class PhysicalFleet:
         async def shut():
             if land:
                 landing = [s for s in self.sessions if s.mirror.sysid is not None]
-                before = [s.acks[m.MAV_CMD_NAV_LAND] for s in landing]
+                before = [(s.acks[m.MAV_CMD_NAV_LAND], s.traffic.by_type_in["BATTERY_STATUS"]) for s in landing]
                 for s, link in zip(self.sessions, self._links):
                     if s in landing:
+                        s.command(m.MAV_CMD_REQUEST_MESSAGE, m.MAVLINK_MSG_ID_BATTERY_STATUS)
                         s.command(m.MAV_CMD_NAV_LAND)
                         link.flush()
-                await self._until(lambda: all(s.acks[m.MAV_CMD_NAV_LAND] > b for s, b in zip(landing, before)), ack_timeout_s)
+
+                def ended() -> bool:
+                    return all(s.acks[m.MAV_CMD_NAV_LAND] > a and s.traffic.by_type_in["BATTERY_STATUS"] > b
+                               for s, (a, b) in zip(landing, before))
+
+                await self._until(ended, ack_timeout_s)
             if getattr(self, "_ticker", None):
                 self._ticker.cancel()
             for link in self._links:
