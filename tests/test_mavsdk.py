@@ -18,15 +18,21 @@ def _retry(fn, tries: int = 20, pause: float = 0.5):
             time.sleep(pause)
 
 
+def _ground_station(port: int, systems: int) -> Mavsdk:
+    """MAVSDK listening on udpin, once it has seen ``systems`` vehicles (the caller destroys it)."""
+    sdk = Mavsdk(Configuration.create_with_component_type(ComponentType.GROUND_STATION))
+    sdk.add_any_connection(f"udpin://{HOST}:{port}")
+    deadline = time.monotonic() + 15
+    while sdk.system_count() < systems and time.monotonic() < deadline:
+        time.sleep(0.1)
+    return sdk
+
+
 def test_mavsdk_sees_fleet_and_flies(fleet_factory):
     port = free_port()
     fleet = fleet_factory(3, "--out", f"udpout:{HOST}:{port}")
-    sdk = Mavsdk(Configuration.create_with_component_type(ComponentType.GROUND_STATION))
+    sdk = _ground_station(port, 3)
     try:
-        sdk.add_any_connection(f"udpin://{HOST}:{port}")
-        deadline = time.monotonic() + 15
-        while sdk.system_count() < 3 and time.monotonic() < deadline:
-            time.sleep(0.1)
         systems = {s.get_system_id(): s for s in sdk.get_systems()}
         assert sorted(systems) == [1, 2, 3]
         tels = {k: Telemetry(s) for k, s in systems.items()}
@@ -60,12 +66,8 @@ def test_mavsdk_health_follows_the_estimate(fleet_factory):
     port = free_port()
     # a late estimate (4 s) and pre-arm (6 s) leave a window to see health not yet OK
     fleet_factory(1, "--out", f"udpout:{HOST}:{port}", "--param", "SIM_EKF_ORIGIN_S=4,SIM_PREARM_S=6")
-    sdk = Mavsdk(Configuration.create_with_component_type(ComponentType.GROUND_STATION))
+    sdk = _ground_station(port, 1)
     try:
-        sdk.add_any_connection(f"udpin://{HOST}:{port}")
-        deadline = time.monotonic() + 15
-        while sdk.system_count() < 1 and time.monotonic() < deadline:
-            time.sleep(0.1)
         tel = Telemetry(sdk.get_systems()[0])
         t0 = time.monotonic()
         tel.set_rate_health(2.0)  # refused before: "message 193 is not streamed"

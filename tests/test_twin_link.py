@@ -1,5 +1,6 @@
 """The twin's link against a simulated fleet over real UDP: mirroring, traffic, bring-up."""
 
+import contextlib
 import time
 
 import pytest
@@ -21,19 +22,29 @@ STREAMS = (
 )
 
 
-def test_lockstep_mirror_matches_simulator_and_traffic_matches_the_wire():
+@contextlib.contextmanager
+def relayed_fleet(streams, params=(), **fleet_kw):
+    """Two lockstep vehicles in this process (their state readable), reached through counting
+    relays, and the twin's PhysicalFleet on them: yields (sim, relays, fleet)."""
     base = free_udp_range(2)
-    # pre-arm checks pass at 6 s, well after the position estimate: the twin must retry arming
-    sim = ThreadFleet(FleetConfig(count=2, base_port=base, lockstep=True, params=(("SIM_PREARM_S", 6.0),)))
+    sim = ThreadFleet(FleetConfig(count=2, base_port=base, lockstep=True, params=params))
     relays = [CountingRelay(("127.0.0.1", base + k)) for k in range(2)]
     fleet = None
     try:
-        fleet = PhysicalFleet(
-            [f"udpout:127.0.0.1:{r.port}" for r in relays],
-            f"udpout:127.0.0.1:{base - 1}",
-            SessionConfig(takeoff_alt_m=5.0, streams_hz=STREAMS),
-            tau_s=1.0,
-        )
+        fleet = PhysicalFleet([f"udpout:127.0.0.1:{r.port}" for r in relays], f"udpout:127.0.0.1:{base - 1}",
+                              SessionConfig(takeoff_alt_m=5.0, streams_hz=streams), tau_s=1.0, **fleet_kw)
+        yield sim, relays, fleet
+    finally:
+        if fleet:
+            fleet.close(land=False)
+        for r in relays:
+            r.close()
+        sim.close()
+
+
+def test_lockstep_mirror_matches_simulator_and_traffic_matches_the_wire():
+    # pre-arm checks pass at 6 s, well after the position estimate: the twin must retry arming
+    with relayed_fleet(STREAMS, params=(("SIM_PREARM_S", 6.0),)) as (sim, relays, fleet):
         fleet.bring_up(timeout_s=30)
         for s in fleet.sessions:
             # refused while pre-arm checks fail, retried with back-off, then accepted
@@ -63,12 +74,6 @@ def test_lockstep_mirror_matches_simulator_and_traffic_matches_the_wire():
             assert s.traffic.lost == 0 and s.traffic.msgs_in > 40
             assert s.traffic.by_type_out["SET_POSITION_TARGET_LOCAL_NED"] >= 20  # 20 slots, then homing
         assert all(m.energy_j > 0 for m in fleet.mirrors)
-    finally:
-        if fleet:
-            fleet.close(land=False)
-        for r in relays:
-            r.close()
-        sim.close()
 
 
 def test_free_running_with_speedup(fleet_factory):
@@ -107,13 +112,7 @@ def test_priced_bytes_are_the_tlog_bytes_and_the_wire_bytes(tmp_path):
     priced energy is the battery's at that instant."""
     from sim_vehicles.wire.tlog_read import read
 
-    base = free_udp_range(2)
-    sim = ThreadFleet(FleetConfig(count=2, base_port=base, lockstep=True))
-    relays = [CountingRelay(("127.0.0.1", base + k)) for k in range(2)]
-    fleet = None
-    try:
-        fleet = PhysicalFleet([f"udpout:127.0.0.1:{r.port}" for r in relays], f"udpout:127.0.0.1:{base - 1}",
-                              SessionConfig(takeoff_alt_m=5.0, streams_hz=TWIN_STREAMS), tau_s=1.0, log_dir=tmp_path)
+    with relayed_fleet(TWIN_STREAMS, log_dir=tmp_path) as (sim, relays, fleet):
         fleet.bring_up(timeout_s=30)
         fleet.align_streams()
         for i in range(120):  # two minutes of flight: about 25 kJ, so BATTERY_STATUS's 100 J steps are < 0.5 %
@@ -133,9 +132,3 @@ def test_priced_bytes_are_the_tlog_bytes_and_the_wire_bytes(tmp_path):
             assert s.acks[m.MAV_CMD_NAV_LAND] == 1  # the closing ACK is inside the priced period
             assert s.traffic.bytes_out == out == r.to_vehicle, (s.traffic.bytes_out, out, r.to_vehicle)
             assert s.traffic.bytes_in == inn == r.to_twin, (s.traffic.bytes_in, inn, r.to_twin)
-    finally:
-        if fleet:
-            fleet.close(land=False)
-        for r in relays:
-            r.close()
-        sim.close()
