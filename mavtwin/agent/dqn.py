@@ -12,7 +12,7 @@ TensorBoard, progress), ``checkpoint``, ``supervisor`` (lost vehicles) and ``sel
 from __future__ import annotations
 
 import time
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -60,14 +60,23 @@ class Loop:
     """The loop's own state: what a checkpoint holds beside the agent and the env."""
 
     obs: torch.Tensor
+    ep_train: np.ndarray
+    ep_phys: np.ndarray
     steps: int = 0
-    history: list = None
-    ep_train: np.ndarray = None
-    ep_phys: np.ndarray = None
+    history: list = field(default_factory=list)
+
+    @classmethod
+    def start(cls, obs: np.ndarray) -> Loop:
+        """At the first slot of every world's episode."""
+        return cls(torch.as_tensor(obs), np.zeros(len(obs)), np.zeros(len(obs)))
 
     def new_episodes(self, obs: np.ndarray) -> None:
+        """The worlds' episodes were cut short: start over from ``obs``."""
         self.obs = torch.as_tensor(obs)
-        self.ep_train, self.ep_phys = np.zeros(len(obs)), np.zeros(len(obs))
+        self.episode_done()
+
+    def episode_done(self) -> None:
+        self.ep_train, self.ep_phys = np.zeros(len(self.obs)), np.zeros(len(self.obs))
 
 
 def _resume_check(cfg: DQNConfig, saved: dict) -> None:
@@ -99,8 +108,7 @@ def train(cfg: DQNConfig, run: RunConfig = RunConfig(), run_dir: Path | str | No
     scale = 1.0 / best_placement(sc).sum_rate
     agent = Agent(cfg, 2 * m, m)
     env = MixedWorlds(sc, cfg.n_envs, physical=cfg.physical, delta=cfg.delta, noise_model=cfg.noise_model)
-    loop = Loop(torch.as_tensor(env.reset(cfg.seed * 100_003 + np.arange(cfg.n_envs))), history=[])
-    loop.new_episodes(loop.obs.numpy())
+    loop = Loop.start(env.reset(cfg.seed * 100_003 + np.arange(cfg.n_envs)))
     measured0 = {"traffic_bytes": 0, "energy_j": 0.0}  # by earlier sessions of this run
     warm = load_warm_start(agent.replay, run.warm_start, sc, scale, cfg.gamma) if run.warm_start and not resume else 0
     st = {}
@@ -109,7 +117,7 @@ def train(cfg: DQNConfig, run: RunConfig = RunConfig(), run_dir: Path | str | No
         _resume_check(cfg, st["config"])
         agent.load_state(st["agent"])
         env.load_state(st["env"])
-        loop = Loop(st["obs"], st["steps"], st["history"], st["ep_train"], st["ep_phys"])
+        loop = Loop(st["obs"], st["ep_train"], st["ep_phys"], st["steps"], st["history"])
         measured0, warm = st["measured"], st["warm"]
         if st["aborted"]:  # stopped mid-episode by a lost vehicle: start the next episode
             loop.new_episodes(env.next_episode())
@@ -176,7 +184,7 @@ def train(cfg: DQNConfig, run: RunConfig = RunConfig(), run_dir: Path | str | No
                                      "sum_rate_return": float(loop.ep_phys.mean()), "epsilon": eps, **measured()})
                 log.episode(loop.history[-1], losses)
                 losses = []
-                loop.ep_train, loop.ep_phys = np.zeros(cfg.n_envs), np.zeros(cfg.n_envs)
+                loop.episode_done()
                 try:
                     env.home()  # the worlds auto-reset: fly the vehicles back to the hangar
                 except LinkError as exc:

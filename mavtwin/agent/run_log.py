@@ -48,7 +48,10 @@ class Progress:
                   f"{time.monotonic() - self.t0:.1f} s", file=self.stream, flush=True)
 
     def note(self, text: str) -> None:
-        (self.bar.write if self.bar is not None else lambda t: print(t, file=self.stream, flush=True))(text)
+        if self.bar is not None:
+            self.bar.write(text)  # above the bar, which stays whole
+        else:
+            print(text, file=self.stream, flush=True)
 
     def close(self) -> None:
         if self.bar is not None:
