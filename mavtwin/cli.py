@@ -119,6 +119,10 @@ def _run_evaluate(run: str, vehicles, clock, signing_key, as_json: bool) -> dict
     print(f"physical-space evaluation of {res['run']}: {res['slots']} slots, return {res['return']:.0f}, "
           f"average sum rate R = {res['sum_rate']:.1f} bit/s/Hz per slot")
     print(res["report"])
+    from mavtwin.twin.cost_phases import split_table
+
+    print("\n".join(split_table({"training (priced)": res.get("training_cost_phases"),
+                                  "this flight (not priced)": res.get("evaluation_cost_phases")})))
     st = res["staleness"]
     print(f"mirror staleness: {sum(st['stale_slots'])} of {st['slots'] * len(st['stale_slots'])} vehicle-slots without their sample "
           f"(max {max(st['max_stale_ms'], default=0)} ms behind); frames lost on the link: {sum(st['lost_frames'])}")

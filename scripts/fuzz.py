@@ -56,9 +56,10 @@ def run(frames: int, seed: int = 0, min_seconds: float = 5.0) -> dict:
     rng = random.Random(seed)
     seeds = random_frames(rng, 400, target_system=77)
     foreign = random_frames(rng, 400, target_system=78)
-    fleet = FleetProcess(2, "--speedup", str(SPEEDUP))
+    quick = ("--param", "SIM_EKF_ORIGIN_S=0")  # position from boot: the mirror must move while fuzzed
+    fleet = FleetProcess(2, "--speedup", str(SPEEDUP), *quick)
     twin_port = free_udp_range(1)
-    lone = FleetProcess(1, "--speedup", str(SPEEDUP), "--out", f"udpout:{HOST}:{twin_port}")
+    lone = FleetProcess(1, "--speedup", str(SPEEDUP), *quick, "--out", f"udpout:{HOST}:{twin_port}")
     twin = PhysicalFleet([f"udpin:{HOST}:{twin_port}"], None, SessionConfig(streams_hz=((m.MAVLINK_MSG_ID_LOCAL_POSITION_NED, STREAM_HZ),)))
     clients = [_gcs(fleet.url(k)) for k in (1, 2)]
     for k, c in enumerate(clients, 1):

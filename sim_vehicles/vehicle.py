@@ -150,7 +150,9 @@ class Vehicle:
 
     @property
     def battery_params(self) -> bat.BatteryParams:
-        return bat.BatteryParams(capacity_mah=self.params["BATT_CAPACITY"], hover_w=self.params["SIM_HOVER_W"])
+        p = self.params
+        return bat.BatteryParams(capacity_mah=p["BATT_CAPACITY"], cells=int(p["SIM_BATT_CELLS"]), hover_w=p["SIM_HOVER_W"],
+                                 drag_w_per_ms2=p["SIM_DRAG_W"], climb_w_per_ms=p["SIM_CLIMB_W"], idle_w=p["SIM_IDLE_W"])
 
     # -- output ----------------------------------------------------------------------------
     def _queue(self, msg_id: int) -> bool:

@@ -13,6 +13,17 @@ from pymavlink import mavutil  # noqa: E402
 from mavtwin.twin.launch import HOST, FleetProcess, free_udp_range  # noqa: E402, F401  (HOST: for the tests)
 from sim_vehicles.wire.dialect import command_long  # noqa: E402
 
+QUICK_BOOT_PARAMS = {"SIM_EKF_ORIGIN_S": 1.0, "SIM_PREARM_S": 2.0}
+"""Most tests boot quickly; ArduCopter SITL's 20 s and 42 s (the defaults) are tested on their own."""
+QUICK_BOOT = ",".join(f"{k}={v:g}" for k, v in QUICK_BOOT_PARAMS.items())
+
+
+def quick_vehicle(*args, params=None, **kw):
+    """An in-process simulator vehicle with the quick boot (a test's own params win)."""
+    from sim_vehicles.vehicle import Vehicle
+
+    return Vehicle(*args, params={**QUICK_BOOT_PARAMS, **(params or {})}, **kw)
+
 
 def free_port() -> int:
     return free_udp_range(1)
@@ -23,7 +34,9 @@ def fleet_factory():
     made: list[FleetProcess] = []
 
     def make(count: int = 1, *args: str, base_port: int | None = None) -> FleetProcess:
-        f = FleetProcess(count, *args, base_port=base_port)
+        # a quick boot (ArduCopter's is 20 s to a position estimate, 42 s to pre-arm): a test's
+        # own --param comes later and wins
+        f = FleetProcess(count, "--param", QUICK_BOOT, *args, base_port=base_port)
         made.append(f)
         return f
 

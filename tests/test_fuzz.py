@@ -6,9 +6,9 @@ import socket
 import time
 
 from conftest import HOST, command, connect, mavutil, wait_msg
+from conftest import quick_vehicle as Vehicle  # the quick boot: ArduCopter's is tested apart
 
 from sim_vehicles.fuzz import mutate, random_frames
-from sim_vehicles.vehicle import Vehicle
 from sim_vehicles.wire.codec import FrameCodec
 
 m = mavutil.mavlink

@@ -49,12 +49,16 @@ def test_clip_xy_keeps_direction():
 
 
 def test_battery_drains_with_power_and_speed():
-    p = bat.BatteryParams(capacity_mah=5000, hover_w=180.0)
+    p = bat.BatteryParams(capacity_mah=5000, cells=4, hover_w=180.0)
     hover = bat.power_w(p, True, 0.0, 0.0)
     fast = bat.power_w(p, True, 10.0, 0.0)
     climb = bat.power_w(p, True, 0.0, 2.0)
     assert hover == 180.0 and fast > hover and climb > hover
     assert bat.power_w(p, False, 0.0, 0.0) == p.idle_w
+    # ArduCopter SITL's quad (the defaults): 349 W hovering, 365 W at 8 m/s
+    q = bat.BatteryParams()
+    assert bat.power_w(q, True, 0.0, 0.0) == 349.0 and bat.power_w(q, True, 8.0, 0.0) == pytest.approx(365.0)
+    assert bat.voltage_v(q, bat.BatteryState()) == pytest.approx(12.6)
     b = bat.drain(p, bat.BatteryState(), hover, 60.0)
     assert b.energy_j == pytest.approx(180.0 * 60.0)
     # charge = P/V * t: at 16.8 V, 180 W for 60 s is 178.6 mAh

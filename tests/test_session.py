@@ -1,10 +1,10 @@
 """The sans-IO session wired to a sans-IO vehicle in memory: no sockets, exact control."""
 
 import pytest
+from conftest import quick_vehicle as Vehicle  # the quick boot: ArduCopter's is tested apart
 
 from mavtwin.link.session import Phase, SessionConfig, VehicleSession
 from sim_vehicles import commands
-from sim_vehicles.vehicle import Vehicle
 from sim_vehicles.wire.codec import FrameCodec
 from sim_vehicles.wire.dialect import mavlink as m
 

@@ -2,8 +2,8 @@
 over which sample arrives."""
 
 from mavtwin.link.session import SessionConfig, VehicleSession
+from conftest import quick_vehicle as Vehicle
 from mavtwin.twin.slot_sync import SlotSync
-from sim_vehicles.vehicle import Vehicle
 from sim_vehicles.wire.codec import FrameCodec
 from sim_vehicles.wire.dialect import mavlink as m
 
@@ -53,7 +53,7 @@ def test_lockstep_slots_end_on_the_sample_stamped_at_their_end_and_count_the_sta
     assert not sync.done(mirrors, [False])
     assert sync.done(mirrors, [True])  # a lost vehicle ends the wait (the driver raises)
     sync.finish(mirrors)
-    assert sync.staleness([0]) == {"slots": 2, "stale_slots": [1], "max_stale_ms": [1000], "lost_frames": [0]}
+    assert sync.staleness([0]) == {"slots": 2, "stale_slots": [1], "max_stale_ms": [1000], "late_slots": [0], "lost_frames": [0]}
 
     sync.begin_lockstep(start_ms + 3000)
     w.to(w.t + 1_000_000)
@@ -62,13 +62,40 @@ def test_lockstep_slots_end_on_the_sample_stamped_at_their_end_and_count_the_sta
     assert sync.stale_slots == [1] and sync.slots == 3
 
 
-def test_free_running_slot_ends_tau_after_the_last_sample():
+def test_free_running_slots_lie_on_a_tau_grid_of_the_vehicle_clock():
     w = Wire()
     w.to(15_000_000)
     sync = SlotSync(1, 1000)
     mirrors = [w.s.mirror]
-    last = w.s.mirror.position_ms
+    a = w.s.mirror.position_ms  # the newest sample: the grid's anchor
+
+    def at(ms):  # run both to the anchor + ms of vehicle time
+        w.to((a + ms) * 1000)
+
     sync.begin_free(mirrors)
-    assert sync.ends == [last + 1000] and not sync.done(mirrors, [False])
-    w.to(w.t + 1_100_000)
-    assert sync.done(mirrors, [False]) and w.s.mirror.position_ms >= last + 1000
+    assert sync.ends == [a + 1000] and not sync.done(mirrors, [False])
+    at(1000)
+    assert sync.done(mirrors, [False]) and w.s.mirror.position_ms == a + 1000
+    sync.finish(mirrors)
+    # the twin spent 300 ms of vehicle time between slots: the grid does not move with it
+    at(1300)
+    sync.begin_free(mirrors)
+    assert sync.ends == [a + 2000] and not sync.done(mirrors, [False])
+    at(2000)
+    assert sync.done(mirrors, [False])
+    sync.finish(mirrors)
+    # a sample a little early (jitter) still closes its slot: the first within tau/2 of the end
+    sync.begin_free(mirrors)
+    at(2990)
+    mirrors[0].position_ms = a + 2990
+    assert sync.done(mirrors, [False])
+    sync.finish(mirrors)
+    assert sync.stale_slots == [0] and sync.late_slots == [0]
+    # the twin took longer than tau/2: the next end (a + 4000) is already sampled, so late
+    at(4600)
+    sync.begin_free(mirrors)
+    assert sync.late_slots == [1] and sync.ends == [a + 5000]
+    sync.realign()  # after homing: anchor afresh
+    at(5200)
+    sync.begin_free(mirrors)
+    assert sync.ends == [a + 6000] and sync.late_slots == [1]

@@ -4,6 +4,7 @@ import contextlib
 import time
 
 import pytest
+from conftest import QUICK_BOOT_PARAMS
 from sim_in_thread import CountingRelay, ThreadFleet
 
 from mavtwin.link.session import Phase, SessionConfig
@@ -27,7 +28,7 @@ def relayed_fleet(streams, params=(), **fleet_kw):
     """Two lockstep vehicles in this process (their state readable), reached through counting
     relays, and the twin's PhysicalFleet on them: yields (sim, relays, fleet)."""
     base = free_udp_range(2)
-    sim = ThreadFleet(FleetConfig(count=2, base_port=base, lockstep=True, params=params))
+    sim = ThreadFleet(FleetConfig(count=2, base_port=base, lockstep=True, params=(*QUICK_BOOT_PARAMS.items(), *params)))
     relays = [CountingRelay(("127.0.0.1", base + k)) for k in range(2)]
     fleet = None
     try:

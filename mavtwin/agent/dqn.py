@@ -33,6 +33,7 @@ from mavtwin.link.session import LinkError
 from mavtwin.model.baselines import best_placement
 from mavtwin.model.scenario import load
 from mavtwin.run.dir import RunDir
+from mavtwin.twin.cost_phases import add_splits
 from mavtwin.twin.physical import PhysicalUAVs
 
 
@@ -109,7 +110,7 @@ def train(cfg: DQNConfig, run: RunConfig = RunConfig(), run_dir: Path | str | No
     agent = Agent(cfg, 2 * m, m)
     env = MixedWorlds(sc, cfg.n_envs, physical=cfg.physical, delta=cfg.delta, noise_model=cfg.noise_model)
     loop = Loop.start(env.reset(cfg.seed * 100_003 + np.arange(cfg.n_envs)))
-    measured0 = {"traffic_bytes": 0, "energy_j": 0.0}  # by earlier sessions of this run
+    measured0 = {"traffic_bytes": 0, "energy_j": 0.0, "phases": None}  # by earlier sessions of this run
     warm = load_warm_start(agent.replay, run.warm_start, sc, scale, cfg.gamma) if run.warm_start and not resume else 0
     st = {}
     if resume:
@@ -140,10 +141,13 @@ def train(cfg: DQNConfig, run: RunConfig = RunConfig(), run_dir: Path | str | No
         now = env.measured()
         return {"traffic_bytes": measured0["traffic_bytes"] + now["traffic_bytes"], "energy_j": measured0["energy_j"] + now["energy_j"]}
 
+    def phases() -> dict:
+        return add_splits(measured0.get("phases"), env.measured().get("phases"))
+
     def save(aborted: bool = False) -> None:
         ckpt.save({"config": asdict(cfg), "agent": agent.state(), "env": env.state(), "obs": loop.obs, "steps": loop.steps,
                    "history": loop.history, "ep_train": loop.ep_train, "ep_phys": loop.ep_phys, "best": select.best,
-                   "measured": measured(), "aborted": aborted, "warm": warm}, loop.steps)
+                   "measured": {**measured(), "phases": phases()}, "aborted": aborted, "warm": warm}, loop.steps)
 
     def lost(exc: LinkError) -> None:
         """Wait for the vehicles; if they come back, drop the interrupted episode, else stop."""
@@ -197,7 +201,7 @@ def train(cfg: DQNConfig, run: RunConfig = RunConfig(), run_dir: Path | str | No
     finally:
         env.close()
         log.close()
-    final = {**measured(), "staleness": env.measured()["staleness"]}  # after the closing NAV_LAND and its ACK
+    final = {**measured(), "phases": phases(), "staleness": env.measured()["staleness"]}  # after the closing NAV_LAND and its ACK
     selected = select.finish(agent.qnet, loop.steps)
     phys = physical_return(agent.qnet, sc, cfg.eval_episodes)
     result = TrainResult(agent.qnet, phys, sc.episode.slots / scale, loop.history, time.perf_counter() - t0, sc.episode.slots, loop.steps)
@@ -207,6 +211,7 @@ def train(cfg: DQNConfig, run: RunConfig = RunConfig(), run_dir: Path | str | No
                          "selected_step": selected, "share_of_bound": result.share_of_bound, "seconds": result.seconds,
                          "mavlink_worlds": cfg.mavlink_worlds, "warm_start_transitions": warm,
                          "training_traffic_bytes": final["traffic_bytes"], "training_energy_j": final["energy_j"],
+                         "training_cost_phases": final["phases"],
                          "training_staleness": final["staleness"], "rejoins": supervisor.rejoins})
     return result
 

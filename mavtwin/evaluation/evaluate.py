@@ -63,6 +63,7 @@ def evaluate_run(run: str | Path, vehicles: list[str] | None = None, clock: str 
                        traffic_bytes=trained.get("training_traffic_bytes", 0), energy_j=trained.get("training_energy_j", 0.0))
     out = {"run": str(run), "slots": slots, "return": flown.physical, **rep.as_dict(),
            "evaluation_traffic_bytes": measured["traffic_bytes"], "evaluation_energy_j": measured["energy_j"],
+           "evaluation_cost_phases": measured["phases"], "training_cost_phases": trained.get("training_cost_phases"),
            "staleness": measured["staleness"], "report": rep.format()}
     (run / "evaluation.json").write_text(json.dumps({**out, "trajectory_xy_m": track}) + "\n")
     return out

@@ -14,6 +14,7 @@ import numpy as np
 from mavtwin.model.baselines import best_placement, heuristic_return
 from mavtwin.model.scenario import load
 from mavtwin.plots import figure, save, user_map
+from mavtwin.twin.cost_phases import split_table
 
 
 def _physical_line(cfg: dict, result: dict) -> str:
@@ -82,6 +83,15 @@ def write_report(run: str | Path) -> Path:
         lines += ["## Cost report", "", "R is measured in the physical-space evaluation; traffic and energy are those of "
                   "the physical UAVs during training.", "", "```", ev["report"], "```", "",
                   f"The evaluation flight itself exchanged {ev['evaluation_traffic_bytes'] / 1000:.1f} kB and used "
-                  f"{ev['evaluation_energy_j'] / 1000:.1f} kJ (all M vehicles; not priced).", "", "![trajectory](trajectory.png)", ""]
+                  f"{ev['evaluation_energy_j'] / 1000:.1f} kJ (all M vehicles; not priced).", ""]
+    split = split_table({"training (priced)": result.get("training_cost_phases"),
+                         "evaluation (not priced)": ev.get("evaluation_cost_phases") if ev else None})
+    if split:
+        lines += ["## Where the measured costs went", "", "Bring-up runs from first contact to every vehicle ready over "
+                  "home; slots are the flown slots; homing is the flights back over the hangar between episodes; "
+                  "landing is the closing exchange (the descent after the NAV_LAND ACK is the vehicle's own, not "
+                  "priced). Each boundary is a battery sample asked for there.", "", *split, ""]
+    if ev is not None:
+        lines += ["![trajectory](trajectory.png)", ""]
     (run / "report.md").write_text("\n".join(lines))
     return run / "report.md"

@@ -79,6 +79,9 @@ class Mirror:
     lon_deg: float = math.nan
     alt_m: float = math.nan
     energy_j: float = 0.0
+    """The vehicle's consumed-energy counter, newest sample."""
+    energy0_j: float | None = None
+    """The counter at first contact (its first sample): the twin prices energy from there."""
     battery_pct: int = -1
     voltage_v: float = math.nan
     mode: int | None = None
@@ -111,6 +114,9 @@ class VehicleSession:
         self.arm_attempts = 0
         self.acks: Counter = Counter()
         """COMMAND_ACKs addressed to us, by command: what a driver waits on."""
+        self.sent: Counter = Counter()
+        """COMMAND_LONGs sent, by command."""
+        self._given_up: Counter = Counter()
         self._fallback = False
         self.on_frame: Callable[[bool, float, bytes], None] | None = None
         """Called with (outbound, now, raw frame) for every frame either way: the tlog hook."""
@@ -158,7 +164,24 @@ class VehicleSession:
             0, self._sysid, 1, m.MAV_FRAME_LOCAL_NED, TYPEMASK_POSITION, n, e, d, 0, 0, 0, 0, 0, 0, 0, 0))
 
     def command(self, cmd: int, *p: float) -> None:
+        self.sent[cmd] += 1
         self.send(command_long(self._sysid, cmd, *p))
+
+    @property
+    def unanswered(self) -> bool:
+        """A command is still waiting for its ACK."""
+        return any(n > self.acks[c] + self._given_up[c] for c, n in self.sent.items())
+
+    def forget_unanswered(self) -> None:
+        """Give up on ACKs that did not come (lost on the way): stop waiting for them."""
+        for c, n in self.sent.items():
+            self._given_up[c] = max(0, n - self.acks[c])
+
+    @property
+    def energy_j(self) -> float:
+        """Energy since first contact, J (0 before the first battery sample)."""
+        e0 = self.mirror.energy0_j
+        return 0.0 if e0 is None else max(0.0, self.mirror.energy_j - e0)
 
     @property
     def _sysid(self) -> int:
@@ -194,6 +217,8 @@ class VehicleSession:
         elif kind == "BATTERY_STATUS":
             if msg.energy_consumed >= 0:
                 mir.energy_j = msg.energy_consumed * 100.0
+                if mir.energy0_j is None:
+                    mir.energy0_j = mir.energy_j
             mir.battery_pct = msg.battery_remaining
             mir.voltage_v = msg.voltages[0] / 1000 if msg.voltages[0] != 65535 else math.nan
         elif kind == "SYSTEM_TIME":
@@ -239,6 +264,8 @@ class VehicleSession:
         mir = self.mirror
         if self.phase is Phase.HEARTBEAT and mir.sysid is not None:
             self._enter(Phase.STREAMS, now)
+            # first contact: the battery now, so energy is priced from here, not from boot
+            self.command(m.MAV_CMD_REQUEST_MESSAGE, m.MAVLINK_MSG_ID_BATTERY_STATUS)
         if self.phase is Phase.STREAMS and all(m.mavlink_map[i].msgname in mir.seen for i, _ in self.cfg.streams_hz):
             self._enter(Phase.MODE, now)
         if self.phase is Phase.MODE and mir.mode == GUIDED:
@@ -250,7 +277,8 @@ class VehicleSession:
 
     def _timers(self, now: float) -> None:
         if now >= self._next_hb:
-            self._next_hb = now + self.cfg.heartbeat_period_s
+            p = self.cfg.heartbeat_period_s  # on a grid: checks between messages do not stretch it
+            self._next_hb = self._next_hb + p if now - self._next_hb < p else now + p
             self.send(m.MAVLink_heartbeat_message(m.MAV_TYPE_GCS, m.MAV_AUTOPILOT_INVALID, 0, 0, 0, 3))
         if self.phase in (Phase.READY, Phase.FAILED, Phase.HEARTBEAT, Phase.CLIMB) or now < self._next_try:
             return

@@ -5,10 +5,13 @@ background thread, so heartbeats go on between calls. In lockstep vehicle time m
 inside calls, so the loop runs in the caller's thread: a thread hop costs ~200 us here, a
 fifth of a slot. (A caller that already runs an event loop, a notebook say, gets the thread.)
 Slot timing follows the vehicles' own clocks: in lockstep the twin advances the fleet's
-clock and waits for each vehicle's sample stamped at the slot's end; free-running, it waits
-until each vehicle's time_boot_ms has moved on by tau. A sample that does not come (a lossy
-link) leaves that vehicle's mirror stale for the slot, and counted; a vehicle silent for 3
-heartbeat periods of its own clock is lost.
+clock and waits for each vehicle's sample stamped at the slot's end; free-running, slot ends
+lie on a tau grid of each vehicle's time_boot_ms (``SlotSync``), homing moves by the same
+samples, and each session's timers run on its vehicle's clock (``VehicleClock``), so a flight
+costs the same at any SITL speedup. A sample that does not come (a lossy link) leaves that
+vehicle's mirror stale for the slot, and counted; a vehicle silent for 3 heartbeat periods
+is lost. Costs are booked per phase (``CostLedger``) at each boundary, on a battery sample
+asked for there.
 """
 
 from __future__ import annotations
@@ -23,6 +26,8 @@ from mavtwin.errors import ConfigError
 from mavtwin.link.lockstep import LockstepClock
 from mavtwin.link.session import LinkError, Phase, SessionConfig, VehicleSession, settled
 from mavtwin.link.udp import Link, open_link
+from mavtwin.link.vehicle_clock import VehicleClock
+from mavtwin.twin.cost_phases import CostLedger
 from mavtwin.twin.slot_sync import SlotSync
 from sim_vehicles.wire.datagram import CallbackDatagrams
 from sim_vehicles.wire.dialect import mavlink as m
@@ -70,7 +75,8 @@ class PhysicalFleet:
         self.slot_timeout_s = slot_timeout_s
         self.sample_grace_s = 0.05
         """How long past a slot's end (wall time) to wait for its position sample."""
-        self.sync = SlotSync(len(urls), round(tau_s * 1000))
+        pos_hz = dict(cfg.streams_hz).get(m.MAVLINK_MSG_ID_LOCAL_POSITION_NED, 1.0 / tau_s)
+        self.sync = SlotSync(len(urls), round(tau_s * 1000), sample_ms=round(1000 / pos_hz))
         self.lockstep = clock_url is not None
         self.clock: LockstepClock | None = None  # set below, once signing() can read it
         epoch_us = int(time.time() * 1e6)  # the session clock starts at 0 in lockstep
@@ -82,11 +88,15 @@ class PhysicalFleet:
 
         self.clock = LockstepClock(signing=signing()) if self.lockstep else None
         self.sessions = [VehicleSession(cfg, name=f"vehicle at {u}", signing=signing()) for u in urls]
+        self.clocks = [None if self.lockstep else VehicleClock(time.monotonic()) for _ in urls]
+        self.ledger = CostLedger(len(urls))
+        self._energy_before = [0.0] * len(urls)
+        """Energy that earlier sessions of each vehicle measured (before a restart)."""
         self.logs: list[TlogWriter] = []
         if log_dir is not None:
             for k, s in enumerate(self.sessions, 1):
                 w = TlogWriter(Path(log_dir) / f"{log_prefix}-{k:02d}.tlog")
-                s.on_frame = lambda out, now, buf, w=w: w.write(epoch_us + int(now * 1e6), buf)
+                s.on_frame = lambda out, now, buf, w=w: w.write(epoch_us + int(self.now() * 1e6), buf)
                 self.logs.append(w)
         self._loop = asyncio.new_event_loop()
         self._thread: threading.Thread | None = None
@@ -112,15 +122,27 @@ class PhysicalFleet:
         return asyncio.run_coroutine_threadsafe(coro, self._loop).result(timeout)
 
     def now(self) -> float:
-        """The clock sessions run on: lockstep time in s, or the wall clock."""
+        """The fleet's clock: lockstep time in s, or the wall clock (logs and signing use it)."""
         if self.lockstep:
             return (self.clock.time_ms or 0) / 1000.0
         return time.monotonic()
 
+    def session_now(self, i: int) -> float:
+        """The clock vehicle i's session runs on: lockstep time, or that vehicle's own."""
+        return self.now() if self.lockstep else self.clocks[i].now(time.monotonic())
+
+    def _heard(self, i: int) -> None:
+        if not self.lockstep:
+            self.clocks[i].heard(time.monotonic(), self.sessions[i].mirror.time_boot_ms)
+        self._poke()
+
+    def _lost(self) -> list[bool]:
+        return [s.lost(self.session_now(i)) for i, s in enumerate(self.sessions)]
+
     async def _open(self, clock_url: str | None) -> None:
         self._waiters: list[tuple] = []
-        for s, u in zip(self.sessions, self.urls):
-            self._links.append(await open_link(u, s, self.now, self._poke))
+        for i, (s, u) in enumerate(zip(self.sessions, self.urls)):
+            self._links.append(await open_link(u, s, lambda i=i: self.session_now(i), lambda i=i: self._heard(i)))
         if clock_url:
             cu = parse(clock_url)
 
@@ -186,6 +208,7 @@ class PhysicalFleet:
 
     async def _rejoin(self, timeout_s: float) -> None:
         t0 = time.monotonic()
+        await self._mark("bring_up", fresh=False)  # a vehicle is silent: book what is known
         last_ms = self.clock.time_ms if self.lockstep else None
         while True:
             if time.monotonic() - t0 > timeout_s:
@@ -198,22 +221,24 @@ class PhysicalFleet:
                     await asyncio.sleep(0.25)
                     continue
                 self._flush_all()
-                await asyncio.sleep(0.001)
+                await self._answers()
                 if last_ms is not None and self.clock.time_ms < last_ms:  # a new fleet: time began again
                     for i in range(len(self.sessions)):
                         self._renew(i)
                 last_ms = self.clock.time_ms
             else:
                 await asyncio.sleep(0.1)
-            now = self.now()
             for i, sess in enumerate(self.sessions):
-                if sess.ready and sess.mirror.mode is not None and not sess.mirror.armed and not sess.lost(now):
+                if sess.ready and sess.mirror.mode is not None and not sess.mirror.armed and not sess.lost(self.session_now(i)):
                     self._renew(i)  # it is answering, but on the ground: it restarted
-            if all(sess.ready and not sess.lost(now) for sess in self.sessions):
+            if all(sess.ready for sess in self.sessions) and not any(self._lost()):
+                self.sync.realign()
+                await self._mark("slots")
                 return
 
     def _renew(self, i: int) -> None:
         old = self.sessions[i]
+        self._energy_before[i] += old.energy_j
         sig = old.codec.signing  # same key and clock; the stream state starts afresh with the vehicle
         new = VehicleSession(old.cfg, name=old.name, signing=Signing(sig.key, sig.clock_us) if sig else None)
         new.traffic, new.on_frame = old.traffic, old.on_frame
@@ -236,9 +261,37 @@ class PhysicalFleet:
             if self.lockstep:
                 await self._advance(100)
                 self._flush_all()  # retries and heartbeats fall due in vehicle time
-                await asyncio.sleep(0.001)  # let this slice's telemetry land
+                await self._answers()
             else:
                 await self._until(lambda: all(s.ready for s in self.sessions), 0.1)
+        self.sync.realign()
+        await self._mark("slots")
+
+    async def _answers(self) -> None:
+        """Lockstep: wait for the answers to what was just sent (the vehicles answer at once, at
+        this instant of their time), so the next advance never overtakes an ACK: bring-up
+        then takes the same vehicle time on every run, whatever the wall clock does."""
+        if await self._until(lambda: not any(s.unanswered for s in self.sessions), self.sample_grace_s):
+            await asyncio.sleep(0)  # the slice's telemetry, sent before the ACK, is read in this pass
+        else:
+            for s in self.sessions:
+                s.forget_unanswered()  # an ACK lost on the way: the retry timers take over
+
+    # -- costs by phase ----------------------------------------------------------------------
+    def readings(self) -> list[tuple[float, float]]:
+        """Per vehicle: (sync bytes both ways, battery energy since first contact), cumulative."""
+        return [(s.traffic.total_bytes, e0 + s.energy_j) for s, e0 in zip(self.sessions, self._energy_before)]
+
+    async def _mark(self, phase: str, fresh: bool = True) -> None:
+        """A phase boundary: ask every vehicle for its battery now and book the phase that ends."""
+        if fresh:
+            before = [s.traffic.by_type_in["BATTERY_STATUS"] for s in self.sessions]
+            for s, link in zip(self.sessions, self._links):
+                s.command(m.MAV_CMD_REQUEST_MESSAGE, m.MAVLINK_MSG_ID_BATTERY_STATUS)
+                link.flush()
+            await self._until(lambda: all(s.traffic.by_type_in["BATTERY_STATUS"] > b and not s.unanswered
+                                          for s, b in zip(self.sessions, before)), 1.0)
+        self.ledger.switch(phase, self.readings())
 
     def go_home(self, alt_m: float, tol_m: float = 0.5, timeout_s: float = 120.0) -> None:
         """Fly every vehicle back over home (the hangar) at ``alt_m`` and wait until it holds."""
@@ -251,6 +304,12 @@ class PhysicalFleet:
             return all(math.hypot(*s.mirror.ned[:2]) < tol_m and math.hypot(*s.mirror.vel[:2]) < 0.3 and settled(s.mirror, alt_m, s.cfg)
                        for s in self.sessions)
 
+        if home():
+            return
+        for s, link in zip(self.sessions, self._links):  # on the way first: the mark's round trip is flown
+            s.send_position(0.0, 0.0, -alt_m)
+            link.flush()
+        await self._mark("homing")
         while not home():
             self._check_alive()
             if time.monotonic() - t0 > timeout_s:
@@ -263,8 +322,17 @@ class PhysicalFleet:
                 self._flush_all()
                 end = self.clock.time_ms
                 await self._until(lambda: all(s.mirror.position_ms >= end for s in self.sessions), self.sample_grace_s)
-            else:
-                await asyncio.sleep(0.25)
+            else:  # whole slots of each vehicle's time: its next sample, one per slot
+                ends = [s.mirror.position_ms + 1 for s in self.sessions]
+                await self._until(lambda: all(s.mirror.position_ms >= e or gone
+                                              for s, e, gone in zip(self.sessions, ends, self._lost())), self._free_wait_s())
+        self.sync.realign()
+        await self._mark("slots")
+
+    def _free_wait_s(self) -> float:
+        """Free-running: the longest wait for a slot's sample, in wall time (the speedup is unknown)."""
+        cfg = self.sessions[0].cfg
+        return self.tau_s + cfg.heartbeat_period_s * cfg.lost_after_periods + 1.0
 
     def align_streams(self, timeout_s: float = 2.0) -> None:
         """Lockstep: restart the position stream now, so its samples land on slot ends. It waits
@@ -301,15 +369,13 @@ class PhysicalFleet:
             wait = self.sample_grace_s  # the samples were sent before the ACK: only loss delays them
         else:  # real time: wait for each sample, or until its vehicle has been silent too long
             sync.begin_free(self.mirrors)
-            cfg = self.sessions[0].cfg
-            wait = self.tau_s + cfg.heartbeat_period_s * cfg.lost_after_periods + 1.0
-        await self._until(lambda: sync.done(self.mirrors, [s.lost(self.now()) for s in self.sessions]), wait)
+            wait = self._free_wait_s()
+        await self._until(lambda: sync.done(self.mirrors, self._lost()), wait)
         sync.finish(self.mirrors)
         self._check_alive()
 
     def _check_alive(self) -> None:
-        now = self.now()
-        lost = [s.name for s in self.sessions if s.lost(now)]
+        lost = [s.name for s, gone in zip(self.sessions, self._lost()) if gone]
         if lost:
             raise VehicleLost(f"{', '.join(lost)} silent for {self.sessions[0].cfg.lost_after_periods:g} heartbeat periods: flagged lost")
 
@@ -317,6 +383,10 @@ class PhysicalFleet:
     @property
     def mirrors(self):
         return [s.mirror for s in self.sessions]
+
+    def cost_split(self) -> dict:
+        """Traffic and energy per phase (``cost_phases.PHASES``), summing to the totals."""
+        return self.ledger.split(self.readings())
 
     def close(self, land: bool = True, ack_timeout_s: float = 1.0) -> None:
         """With ``land``, ask each vehicle for a BATTERY_STATUS now (REQUEST_MESSAGE), send
@@ -331,6 +401,7 @@ class PhysicalFleet:
             if land:
                 landing = [s for s in self.sessions if s.mirror.sysid is not None]
                 before = [(s.acks[m.MAV_CMD_NAV_LAND], s.traffic.by_type_in["BATTERY_STATUS"]) for s in landing]
+                bytes_before = [b for b, _ in self.readings()]
                 for s, link in zip(self.sessions, self._links):
                     if s in landing:
                         s.command(m.MAV_CMD_REQUEST_MESSAGE, m.MAVLINK_MSG_ID_BATTERY_STATUS)
@@ -342,6 +413,8 @@ class PhysicalFleet:
                                for s, (a, b) in zip(landing, before))
 
                 await self._until(ended, ack_timeout_s)
+                # the phase that was flying ends on the closing battery sample; landing is the exchange
+                self.ledger.switch("landing", [(b, e) for b, (_, e) in zip(bytes_before, self.readings())])
             if getattr(self, "_ticker", None):
                 self._ticker.cancel()
             for link in self._links:

@@ -21,14 +21,15 @@ from sim_vehicles.wire.dialect import mavlink as m
 from sim_vehicles.wire.signing import read_key
 
 
-def session_config(sc: Scenario, lockstep: bool) -> SessionConfig:
-    """Streams the twin needs: a position sample per slot end (4 a slot free-running, where
-    slot ends are not aligned), position and battery every 5 slots."""
+def session_config(sc: Scenario) -> SessionConfig:
+    """Streams the twin needs, at one sync rate however the vehicles run (lockstep or
+    free-running): a position sample per slot, on its end; position and battery every 5 slots
+    (and the battery at each cost-phase boundary, asked for then)."""
     tau = sc.episode.tau_s
     return SessionConfig(
         takeoff_alt_m=sc.uavs.height_m,
         streams_hz=(
-            (m.MAVLINK_MSG_ID_LOCAL_POSITION_NED, (1.0 if lockstep else 4.0) / tau),
+            (m.MAVLINK_MSG_ID_LOCAL_POSITION_NED, 1.0 / tau),
             (m.MAVLINK_MSG_ID_GLOBAL_POSITION_INT, 0.2 / tau),
             (m.MAVLINK_MSG_ID_BATTERY_STATUS, 0.2 / tau),
         ),
@@ -54,7 +55,7 @@ class PhysicalUAVs:
             raise ConfigError(f"{worlds} MAVLink world(s) x K={k} need {worlds * k} vehicle URL(s), got {len(vehicles)}")
         try:
             key = read_key(signing_key_file) if signing_key_file else None
-            self.fleet = PhysicalFleet(list(vehicles), clock, session_config(sc, clock is not None), tau_s=sc.episode.tau_s,
+            self.fleet = PhysicalFleet(list(vehicles), clock, session_config(sc), tau_s=sc.episode.tau_s,
                                        log_dir=log_dir, signing_key=key)
         except BaseException:
             self._stop_process()
@@ -102,10 +103,12 @@ class PhysicalUAVs:
 
     # -- what they cost --------------------------------------------------------------------------
     def measured(self) -> dict:
-        """Sync traffic (bytes, both ways), battery energy (J) and mirror staleness so far."""
+        """Sync traffic (bytes, both ways), battery energy (J, since first contact), both split by
+        phase, and mirror staleness so far."""
         sessions = self.fleet.sessions
-        return {"traffic_bytes": sum(s.traffic.total_bytes for s in sessions),
-                "energy_j": sum(s.mirror.energy_j for s in sessions),
+        readings = self.fleet.readings()
+        return {"traffic_bytes": sum(b for b, _ in readings), "energy_j": sum(e for _, e in readings),
+                "phases": self.fleet.cost_split(),
                 "staleness": self.fleet.sync.staleness([s.traffic.lost for s in sessions])}
 
     def traffic(self) -> list[dict]:

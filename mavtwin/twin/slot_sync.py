@@ -3,7 +3,12 @@
 A slot ends, for each vehicle, with a position sample stamped at least at the slot's end on
 the vehicle's own clock (time_boot_ms):
 - lockstep: the end is the lockstep clock's time after the advance (every vehicle shares it);
-- free-running: the end is the vehicle's last sample plus tau.
+- free-running: the ends lie on a grid of tau on the vehicle's clock, anchored at the sample
+  the episode (or bring-up, or homing) ended on. The twin takes one sample per slot, and the
+  first sample within half a sample period (tau/2 at one a slot) of an end closes the slot: so a slot lasts tau of vehicle time
+  whatever the speedup, and the time the twin spends between slots does not stretch it. A twin
+  slower than tau/2 of vehicle time finds the next end already sampled: that slot is late, and
+  the grid re-anchors on the sample (counted).
 The ACK of an advance is no proof, since UDP does not promise order. A vehicle whose sample
 does not come (a lossy link) goes into the next slot with its last sample: its mirror is
 stale for that slot, and counted. Time and the mirrors are arguments; nothing here waits.
@@ -23,29 +28,50 @@ class SlotSync:
     stale_slots: list[int] = field(default_factory=list)
     max_stale_ms: list[int] = field(default_factory=list)
     ends: list[int] = field(default_factory=list)
-    """This slot's end per vehicle, ms of its own clock."""
+    """This slot's end per vehicle, ms of its own clock (empty: anchor on the next slot)."""
+    late_slots: list[int] = field(default_factory=list)
+    sample_ms: int = 0
+    """The position stream's period (0: one sample per slot, tau)."""
+    tol_ms: int = 0
 
     def __post_init__(self) -> None:
         self.stale_slots = self.stale_slots or [0] * self.n
         self.max_stale_ms = self.max_stale_ms or [0] * self.n
+        self.late_slots = self.late_slots or [0] * self.n
+
+    def realign(self) -> None:
+        """The next free-running slot anchors on each vehicle's newest sample (after bring-up
+        or homing, which the grid does not cover)."""
+        self.ends = []
 
     def begin_lockstep(self, clock_ms: int) -> None:
         """After the advance: every vehicle's slot ends at the clock's new time."""
-        self.ends = [clock_ms] * self.n
+        self.ends, self.tol_ms = [clock_ms] * self.n, 0
 
     def begin_free(self, mirrors) -> None:
-        """Free-running: each vehicle's slot ends tau after its last sample."""
-        self.ends = [m.position_ms + self.tau_ms for m in mirrors]
+        """Free-running: each vehicle's slot ends one tau on along its grid."""
+        self.tol_ms = min(self.tau_ms, self.sample_ms or self.tau_ms) // 2
+        if not self.ends:
+            self.ends = [m.position_ms + self.tau_ms for m in mirrors]
+            return
+        ends = []
+        for i, (m, e) in enumerate(zip(mirrors, self.ends)):
+            nxt = e + self.tau_ms
+            if m.position_ms >= nxt - self.tol_ms:  # already sampled: the twin fell behind
+                self.late_slots[i] += 1
+                nxt = m.position_ms + self.tau_ms
+            ends.append(nxt)
+        self.ends = ends
 
     def done(self, mirrors, lost: list[bool]) -> bool:
         """Every vehicle has its end-of-slot sample, or is lost (which the caller raises)."""
-        return all(m.position_ms >= e or gone for m, e, gone in zip(mirrors, self.ends, lost))
+        return all(m.position_ms >= e - self.tol_ms or gone for m, e, gone in zip(mirrors, self.ends, lost))
 
     def finish(self, mirrors) -> None:
         """Count the slot, and each mirror that goes on with an older sample."""
         self.slots += 1
         for i, (m, e) in enumerate(zip(mirrors, self.ends)):
-            if m.position_ms < e:
+            if m.position_ms < e - self.tol_ms:
                 self.stale_slots[i] += 1
                 self.max_stale_ms[i] = max(self.max_stale_ms[i], e - max(m.position_ms, 0))
 
@@ -53,4 +79,4 @@ class SlotSync:
         """How often a mirror went into a slot without that slot's sample, and by how much; and
         the frames the vehicles' sequence numbers say were lost on the way."""
         return {"slots": self.slots, "stale_slots": list(self.stale_slots), "max_stale_ms": list(self.max_stale_ms),
-                "lost_frames": list(lost_frames)}
+                "late_slots": list(self.late_slots), "lost_frames": list(lost_frames)}
