@@ -1,8 +1,9 @@
 """The slot protocol, sans-IO: a session and a vehicle wired together in memory, exact control
 over which sample arrives."""
 
-from mavtwin.link.session import SessionConfig, VehicleSession
 from conftest import quick_vehicle as Vehicle
+
+from mavtwin.link.session import SessionConfig, VehicleSession
 from mavtwin.twin.slot_sync import SlotSync
 from sim_vehicles.wire.codec import FrameCodec
 from sim_vehicles.wire.dialect import mavlink as m
