@@ -1,9 +1,6 @@
 """The physical part of the fleet: K MAVLink vehicles behind sessions, driven slot by slot.
 
-A synchronous facade over the asyncio link. Free-running, its event loop runs in a
-background thread, so heartbeats go on between calls. In lockstep vehicle time moves only
-inside calls, so the loop runs in the caller's thread: a thread hop costs ~200 us here, a
-fifth of a slot. (A caller that already runs an event loop, a notebook say, gets the thread.)
+A synchronous facade over the asyncio link; ``LoopHost`` says where its loop runs.
 Slot timing follows the vehicles' own clocks: in lockstep the twin advances the fleet's
 clock and waits for each vehicle's sample stamped at the slot's end; free-running, slot ends
 lie on a tau grid of each vehicle's time_boot_ms (``SlotSync``), homing moves by the same
@@ -18,7 +15,6 @@ from __future__ import annotations
 
 import asyncio
 import math
-import threading
 import time
 from pathlib import Path
 
@@ -28,20 +24,13 @@ from mavtwin.link.session import LinkError, Phase, SessionConfig, VehicleSession
 from mavtwin.link.udp import Link, open_link
 from mavtwin.link.vehicle_clock import VehicleClock
 from mavtwin.twin.cost_phases import CostLedger
+from mavtwin.twin.loop_host import LoopHost
 from mavtwin.twin.slot_sync import SlotSync
 from sim_vehicles.wire.datagram import CallbackDatagrams
 from sim_vehicles.wire.dialect import mavlink as m
 from sim_vehicles.wire.signing import Signing
 from sim_vehicles.wire.tlog_write import TlogWriter
 from sim_vehicles.wire.urls import parse
-
-
-def _loop_running_here() -> bool:
-    try:
-        asyncio.get_running_loop()
-        return True
-    except RuntimeError:
-        return False
 
 
 class VehicleLost(LinkError):
@@ -98,11 +87,8 @@ class PhysicalFleet:
                 w = TlogWriter(Path(log_dir) / f"{log_prefix}-{k:02d}.tlog")
                 s.on_frame = lambda out, now, buf, w=w: w.write(epoch_us + int(self.now() * 1e6), buf)
                 self.logs.append(w)
-        self._loop = asyncio.new_event_loop()
-        self._thread: threading.Thread | None = None
-        if not self.lockstep or _loop_running_here():
-            self._thread = threading.Thread(target=self._loop.run_forever, name="mavtwin-link", daemon=True)
-            self._thread.start()
+        self._host = LoopHost(threaded=not self.lockstep)
+        self._loop, self._call, self._poke, self._until = self._host.loop, self._host.call, self._host.poke, self._host.until
         self._links: list[Link] = []
         self._clock_send = None
         self._closed = False
@@ -116,11 +102,6 @@ class PhysicalFleet:
             raise
 
     # -- plumbing --------------------------------------------------------------------------
-    def _call(self, coro, timeout: float | None = None):
-        if self._thread is None:
-            return self._loop.run_until_complete(coro)  # every wait inside has its own timeout
-        return asyncio.run_coroutine_threadsafe(coro, self._loop).result(timeout)
-
     def now(self) -> float:
         """The fleet's clock: lockstep time in s, or the wall clock (logs and signing use it)."""
         if self.lockstep:
@@ -140,7 +121,6 @@ class PhysicalFleet:
         return [s.lost(self.session_now(i)) for i, s in enumerate(self.sessions)]
 
     async def _open(self, clock_url: str | None) -> None:
-        self._waiters: list[tuple] = []
         for i, (s, u) in enumerate(zip(self.sessions, self.urls)):
             self._links.append(await open_link(u, s, lambda i=i: self.session_now(i), lambda i=i: self._heard(i)))
         if clock_url:
@@ -161,33 +141,6 @@ class PhysicalFleet:
                 link.flush()
             self._poke()  # conditions on time (a vehicle going silent) are checked here
             await asyncio.sleep(0.05)
-
-    def _poke(self) -> None:
-        """New input arrived: resolve every waiter whose condition now holds."""
-        if not self._waiters:
-            return
-        keep = []
-        for cond, fut in self._waiters:
-            if fut.done():
-                continue
-            if cond():
-                fut.set_result(True)
-            else:
-                keep.append((cond, fut))
-        self._waiters = keep
-
-    async def _until(self, cond, timeout_s: float) -> bool:
-        """True once ``cond()`` holds (checked on every input), False after ``timeout_s``.
-        A future resolved by the input path: asyncio.wait_for per wait costs too much here."""
-        if cond():
-            return True
-        fut = self._loop.create_future()
-        self._waiters.append((cond, fut))
-        timer = self._loop.call_later(timeout_s, lambda: fut.done() or fut.set_result(False))
-        try:
-            return await fut
-        finally:
-            timer.cancel()
 
     async def _advance(self, dt_ms: float) -> None:
         n = self.clock.acks
@@ -423,14 +376,9 @@ class PhysicalFleet:
                 self._clock_transport.close()
 
         try:
-            if self._thread is None or self._thread.is_alive():
+            if self._host.alive:
                 self._call(shut(), timeout=5)
         finally:
-            if self._thread is not None:
-                self._loop.call_soon_threadsafe(self._loop.stop)
-                self._thread.join(timeout=5)
-            else:
-                self._loop.run_until_complete(asyncio.sleep(0))  # let closed transports finish
-                self._loop.close()
+            self._host.stop()
             for w in self.logs:
                 w.close()

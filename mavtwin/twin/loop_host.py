@@ -1,0 +1,75 @@
+"""Where the fleet's asyncio loop runs, and waits that the input path resolves.
+
+Free-running, the loop runs in a background thread, so heartbeats go on between calls. In
+lockstep vehicle time moves only inside calls, so the loop runs in the caller's thread: a
+thread hop costs ~200 us here, a fifth of a slot. (A caller that already runs an event loop,
+a notebook say, gets the thread.)
+"""
+
+from __future__ import annotations
+
+import asyncio
+import threading
+
+
+def _loop_running_here() -> bool:
+    try:
+        asyncio.get_running_loop()
+        return True
+    except RuntimeError:
+        return False
+
+
+class LoopHost:
+    def __init__(self, threaded: bool) -> None:
+        self.loop = asyncio.new_event_loop()
+        self._thread: threading.Thread | None = None
+        if threaded or _loop_running_here():
+            self._thread = threading.Thread(target=self.loop.run_forever, name="mavtwin-link", daemon=True)
+            self._thread.start()
+        self._waiters: list[tuple] = []
+
+    def call(self, coro, timeout: float | None = None):
+        """Run ``coro`` on the loop and return its result."""
+        if self._thread is None:
+            return self.loop.run_until_complete(coro)  # every wait inside has its own timeout
+        return asyncio.run_coroutine_threadsafe(coro, self.loop).result(timeout)
+
+    @property
+    def alive(self) -> bool:
+        return self._thread is None or self._thread.is_alive()
+
+    def poke(self) -> None:
+        """New input arrived: resolve every waiter whose condition now holds."""
+        if not self._waiters:
+            return
+        keep = []
+        for cond, fut in self._waiters:
+            if fut.done():
+                continue
+            if cond():
+                fut.set_result(True)
+            else:
+                keep.append((cond, fut))
+        self._waiters = keep
+
+    async def until(self, cond, timeout_s: float) -> bool:
+        """True once ``cond()`` holds (checked on every poke), False after ``timeout_s``.
+        A future resolved by the input path: asyncio.wait_for per wait costs too much here."""
+        if cond():
+            return True
+        fut = self.loop.create_future()
+        self._waiters.append((cond, fut))
+        timer = self.loop.call_later(timeout_s, lambda: fut.done() or fut.set_result(False))
+        try:
+            return await fut
+        finally:
+            timer.cancel()
+
+    def stop(self) -> None:
+        if self._thread is not None:
+            self.loop.call_soon_threadsafe(self.loop.stop)
+            self._thread.join(timeout=5)
+        else:
+            self.loop.run_until_complete(asyncio.sleep(0))  # let closed transports finish
+            self.loop.close()
