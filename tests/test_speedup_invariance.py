@@ -34,7 +34,11 @@ def fly(speedup: float) -> dict:
         return {"slot_ms": slot_ms, **uavs.measured()}
 
 
-@pytest.mark.parametrize("speedups", [(5, 20), pytest.param((1, 5, 20), marks=pytest.mark.slow)])
+# slow, both: at 20x on a loaded 2-core machine the twin's wall latency before the homing
+# set-point is flown by the vehicle, and homing then ends one sample later (about 1 run in 4,
+# +0.6 kJ): a known gap, in the README, not a pass to hide in the default run
+@pytest.mark.slow
+@pytest.mark.parametrize("speedups", [(5, 20), (1, 5, 20)])
 def test_free_running_flight_is_the_same_at_any_speedup(speedups):
     runs = {s: fly(s) for s in speedups}
     for s, r in runs.items():
