@@ -1,7 +1,9 @@
 """Flight logic: modes, arming, takeoff/land/RTL and set-point following. No I/O.
 
 Times are integer microseconds of vehicle time. Every decision returns a MAV_RESULT and,
-where a real autopilot would say why, a STATUSTEXT line.
+where a real autopilot would say why, a STATUSTEXT line. The px4 flavour follows PX4 where the
+two differ: set-points kept before OFFBOARD and needed to enter it, offboard loss as a
+failsafe, the takeoff ramp, landing detection and the disarm timers (``COM_*``).
 """
 
 from __future__ import annotations
@@ -37,6 +39,11 @@ class Autopilot:
     def __init__(self, flavour: Flavour, params: ParamTable) -> None:
         self.flavour = flavour
         self.params = params
+        self.px4 = flavour.name == "px4"
+        self._takeoff_us = 0
+        self._flew = False
+        """Airborne since arming: PX4 times a disarm on the ground by COM_DISARM_LAND, else PRFLT."""
+        self._touchdown_us: int | None = None
         self.mode: Mode = flavour.by_name(flavour.boot)
         self.armed = False
         self.landed = True
@@ -79,6 +86,7 @@ class Autopilot:
             return FAILED, f"Arm: Mode {self.mode.name} not armable"
         self.armed = True
         self._ground_since_us = now_us
+        self._flew = False
         return ACCEPTED, "Arming motors"
 
     def disarm(self, force: bool) -> tuple[int, str | None]:
@@ -93,23 +101,37 @@ class Autopilot:
         self.armed = False
         self.takeoff_alt = None
         self.setpoint = None
+        if self.px4 and self.mode.behaviour in (LAND, RTL, TAKEOFF):
+            self.mode = self.flavour.by_name(self.flavour.hold)  # PX4 leaves AUTO.LAND once disarmed
 
-    def set_mode(self, custom_mode: int, s: kin.State) -> tuple[int, str | None]:
+    def _sp_timeout_s(self) -> float:
+        """A velocity set-point lapses after this (PX4: offboard is lost, a failsafe follows)."""
+        return self.params["COM_OF_LOSS_T"] if self.px4 else self.params["GUID_TIMEOUT"]
+
+    def _offboard_fresh(self, now_us: int) -> bool:
+        sp = self.setpoint
+        return sp is not None and now_us - sp.t_us < self.params["COM_OF_LOSS_T"] * 1e6
+
+    def set_mode(self, custom_mode: int, s: kin.State, now_us: int) -> tuple[int, str | None]:
         mode = self.flavour.by_custom(custom_mode)
         if mode is None:
             return DENIED, f"Mode change to {custom_mode} refused: unknown mode"
+        if self.px4 and mode.behaviour == GUIDED and mode is not self.mode and not self._offboard_fresh(now_us):
+            # PX4 enters OFFBOARD only while set-points stream
+            return TEMPORARILY_REJECTED, "Switching to Offboard is currently not available"
         self._enter(mode, s)
         return ACCEPTED, None
 
     def _enter(self, mode: Mode, s: kin.State) -> None:
         if mode is not self.mode:
-            self.setpoint = None
+            if not (self.px4 and mode.behaviour == GUIDED):  # PX4 flies the set-point it was streamed
+                self.setpoint = None
             if mode.behaviour != TAKEOFF:
                 self.takeoff_alt = None
         self.mode = mode
         self.hold = (s.x, s.y, s.z)
 
-    def takeoff(self, alt_m: float, s: kin.State) -> tuple[int, str | None]:
+    def takeoff(self, alt_m: float, s: kin.State, now_us: int) -> tuple[int, str | None]:
         if not math.isfinite(alt_m) or not 0.5 <= alt_m <= 1000.0:
             return DENIED, "Takeoff: altitude must be in [0.5, 1000] m"
         if not self.armed:
@@ -122,6 +144,7 @@ class Autopilot:
         if takeoff_mode is not None:
             self._enter(self.flavour.by_name(takeoff_mode), s)
         self.takeoff_alt = alt_m
+        self._takeoff_us = now_us
         self.hold = (s.x, s.y, -alt_m)
         return ACCEPTED, None
 
@@ -134,8 +157,9 @@ class Autopilot:
         return ACCEPTED, None
 
     def set_target(self, sp: Setpoint) -> int:
-        """Velocity/position set-point; obeyed only in the guided (offboard) mode."""
-        if self.mode.behaviour != GUIDED:
+        """Velocity/position set-point; obeyed only in the guided (offboard) mode. PX4 keeps one
+        silently in any mode: it is the stream that lets OFFBOARD be entered."""
+        if self.mode.behaviour != GUIDED and not self.px4:
             return TEMPORARILY_REJECTED
         self.setpoint = sp
         return ACCEPTED
@@ -150,6 +174,9 @@ class Autopilot:
         vmax = p["WPNAV_SPEED"] / 100.0
         if self.takeoff_alt is not None:
             hx, hy, _ = self.hold or (s.x, s.y, 0.0)
+            if self.px4:  # MPC_TKO_SPEED, reached over MPC_TKO_RAMP_T
+                ramp = p["MPC_TKO_RAMP_T"] * 1e6
+                up = p["MPC_TKO_SPEED"] * (min(1.0, (now_us - self._takeoff_us) / ramp) if ramp > 0 else 1.0)
             vz = -max(0.3, min(up, GAIN * (self.takeoff_alt + s.z)))
             return (_p_law(hx - s.x, vmax), _p_law(hy - s.y, vmax), vz), True
         behaviour = self.mode.behaviour
@@ -159,11 +186,14 @@ class Autopilot:
                 tx, ty, tz = sp.position
                 vx, vy = kin.clip_xy(GAIN * (tx - s.x), GAIN * (ty - s.y), vmax)
                 return (vx, vy, max(-up, min(dn, GAIN * (tz - s.z)))), True
-            if now_us - sp.t_us < p["GUID_TIMEOUT"] * 1e6:
+            if now_us - sp.t_us < self._sp_timeout_s() * 1e6:
                 return sp.velocity, False
         if behaviour == LAND:
             hx, hy, _ = self.hold or (s.x, s.y, 0.0)
-            rate = p["LAND_SPEED"] / 100.0 if -s.z < 10.0 else dn
+            if self.px4:
+                rate = p["MPC_LAND_SPEED"] if -s.z < 5.0 else dn
+            else:
+                rate = p["LAND_SPEED"] / 100.0 if -s.z < 10.0 else dn
             return (_p_law(hx - s.x, vmax), _p_law(hy - s.y, vmax), rate), True
         if behaviour == RTL:
             return self._rtl_target(s, vmax, up, dn), True
@@ -187,6 +217,7 @@ class Autopilot:
         alt = -s.z
         if self.landed and alt > AIRBORNE_M:
             self.landed = False
+            self._flew = True
         if self.takeoff_alt is not None and alt >= self.takeoff_alt - 0.1:
             self.hold = (s.x, s.y, -self.takeoff_alt)
             self.takeoff_alt = None
@@ -201,21 +232,24 @@ class Autopilot:
             self.gcs_heard_us = None  # RTL now owns the flight; it lands and disarms
             self._enter(self.flavour.by_name(self.flavour.rtl), s)
             said.append("GCS Failsafe: RTL")
+        if self.px4 and self.armed and self.mode.behaviour == GUIDED and not self._offboard_fresh(now_us):
+            said.append(self._offboard_lost(s))
         sp = self.setpoint
         if (
-            sp is not None
+            not self.px4
+            and sp is not None
             and sp.velocity is not None
             and now_us - sp.t_us >= self.params["GUID_TIMEOUT"] * 1e6
         ):
             self.setpoint = None
             self.hold = (s.x, s.y, s.z)
-        if not self.landed and alt <= 0.02 and s.vz >= 0.0 and self.takeoff_alt is None:
+        if not self.landed and alt <= 0.02 and s.vz >= 0.0 and self.takeoff_alt is None and self._detected_landing(now_us):
             self.landed = True
             self._ground_since_us = now_us
-            if self.armed and self.mode.behaviour in (LAND, RTL):
+            if self.armed and self.mode.behaviour in (LAND, RTL) and not self.px4:
                 self._disarm()
                 said.append("Disarming motors")
-        delay = self.params["DISARM_DELAY"]
+        delay = self._ground_delay_s()
         if (
             self.armed
             and self.landed
@@ -227,14 +261,40 @@ class Autopilot:
             said.append("Disarming motors")
         return said
 
+    def _detected_landing(self, now_us: int) -> bool:
+        """ArduCopter: on touchdown. PX4's land detector takes SIM_LAND_DET_S more, armed."""
+        if not self.px4 or not self.armed:
+            return True
+        if self._touchdown_us is None:
+            self._touchdown_us = now_us
+        if now_us - self._touchdown_us >= self.params["SIM_LAND_DET_S"] * 1e6:
+            self._touchdown_us = None
+            return True
+        return False
+
+    def _ground_delay_s(self) -> float:
+        """Armed on the ground with no takeoff: disarm after this (0 or less: never)."""
+        if not self.px4:
+            return self.params["DISARM_DELAY"]
+        return self.params["COM_DISARM_LAND"] if self._flew else self.params["COM_DISARM_PRFLT"]
+
+    def _offboard_lost(self, s: kin.State) -> str:
+        """PX4's offboard-loss failsafe (COM_OBL_RC_ACT; with no RC the manual modes fall to Hold)."""
+        act = int(self.params["COM_OBL_RC_ACT"])
+        name = {3: self.flavour.rtl, 4: self.flavour.land}.get(act, self.flavour.hold)
+        self._enter(self.flavour.by_name(name), s)
+        return f"Failsafe: offboard control lost, {self.mode.name}"
+
     def next_event_us(self, now_us: int) -> float:
         """The next instant a timer of ``update`` fires, strictly after ``now_us``."""
         times = [self.params["SIM_PREARM_S"] * 1e6, self.params["SIM_EKF_ORIGIN_S"] * 1e6]
         sp = self.setpoint
-        if sp is not None and sp.velocity is not None:
-            times.append(sp.t_us + self.params["GUID_TIMEOUT"] * 1e6)
-        if self.armed and self.landed and self.takeoff_alt is None and self.params["DISARM_DELAY"] > 0:
-            times.append(self._ground_since_us + self.params["DISARM_DELAY"] * 1e6)
+        if sp is not None and (sp.velocity is not None or self.px4):
+            times.append(sp.t_us + self._sp_timeout_s() * 1e6)
+        if self.armed and self.landed and self.takeoff_alt is None and self._ground_delay_s() > 0:
+            times.append(self._ground_since_us + self._ground_delay_s() * 1e6)
+        if self._touchdown_us is not None:
+            times.append(self._touchdown_us + self.params["SIM_LAND_DET_S"] * 1e6)
         if self.params["FS_GCS_ENABLE"] >= 1 and self.gcs_heard_us is not None and self.failsafe_since_us is None:
             times.append(self.gcs_heard_us + self.params["FS_GCS_TIMEOUT"] * 1e6)
         if self.failsafe_since_us is not None:

@@ -12,7 +12,7 @@ import threading
 from .geo import Home
 from .impair import Impairment
 from .modes import FLAVOURS
-from .params import SPECS
+from .params import ALL_NAMES
 from .server import Fleet, FleetConfig
 from .wire.cli_args import OneLineParser, list_of, positive
 from .wire.errors import UserError
@@ -38,7 +38,7 @@ def _home(text: str) -> Home:
 
 def _param(text: str) -> tuple[str, float]:
     name, sep, value = text.partition("=")
-    names = {s.name for s in SPECS}
+    names = ALL_NAMES
     if not sep or name not in names:
         raise argparse.ArgumentTypeError(f"--param wants NAME=VALUE with NAME one of {sorted(names)}, got {text!r}")
     try:
@@ -65,7 +65,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--lockstep", action="store_true", help="time advances only on request (see README)")
     p.add_argument("--clock-port", type=positive(int), default=None, help="lockstep simulator port (default P-1)")
     p.add_argument("--seed", type=int, default=0, help="sensor-noise seed")
-    p.add_argument("--flavour", choices=sorted(FLAVOURS), default="ardupilot", help="which autopilot the vehicles answer as")
+    p.add_argument("--flavour", default="ardupilot", metavar="|".join(sorted(FLAVOURS)),
+                   help="which autopilot the vehicles answer as; a comma list is cycled over them (ardupilot,px4)")
     p.add_argument("--home", type=_home, default=Home(), help="LAT,LON,ALT of home (AMSL m)")
     p.add_argument("--param", type=list_of(_param), action="extend", default=[], metavar="NAME=VALUE[,...]",
                    help="parameter overrides at launch (comma-separated or repeated)")

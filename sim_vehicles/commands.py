@@ -1,7 +1,9 @@
 """COMMAND_LONG / COMMAND_INT handling: one function per command, each -> MAV_RESULT.
 
 Every parameter a command relies on is checked before anything changes; NaN or
-out-of-range values are DENIED and never reach the autopilot or the kinematics.
+out-of-range values are DENIED and never reach the autopilot or the kinematics. NaN in a
+parameter that may be left out means "the default", as the MAVLink spec, PX4 and ArduPilot
+have it (MAVSDK sends NaN there).
 """
 
 from __future__ import annotations
@@ -25,27 +27,38 @@ def _finite(*xs: float) -> bool:
     return all(math.isfinite(x) for x in xs)
 
 
+def _or(x: float, default: float) -> float:
+    """An optional parameter: NaN means its default."""
+    return default if math.isnan(x) else x
+
+
 def arm_disarm(v: Vehicle, p: list[float]) -> Result:
-    if not _finite(p[0], p[1]) or p[0] not in (0.0, 1.0):
+    if not _finite(p[0]) or p[0] not in (0.0, 1.0):
         return DENIED, "Arm: param1 must be 0 or 1"
-    force = int(p[1]) == FORCE_MAGIC
+    force2 = _or(p[1], 0.0)
+    if not math.isfinite(force2):
+        return DENIED, "Arm: param2 must be finite"
+    force = int(force2) == FORCE_MAGIC
     return v.autopilot.arm(v.now_us, force) if p[0] == 1.0 else v.autopilot.disarm(force)
 
 
 def do_set_mode(v: Vehicle, p: list[float]) -> Result:
-    if not _finite(p[0], p[1], p[2] if v.autopilot.flavour.name == "px4" else 0.0):
+    sub = _or(p[2], 0.0)  # PX4's sub mode; a main mode alone leaves it out
+    if not _finite(p[0], p[1], sub if v.autopilot.flavour.name == "px4" else 0.0):
         return DENIED, "Mode: parameters must be finite"
     if not int(p[0]) & m.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED:
         return DENIED, "Mode: only custom modes are supported"
-    return v.autopilot.set_mode(v.autopilot.flavour.custom_from_command(p[1], p[2]), v.state)
+    return v.autopilot.set_mode(v.autopilot.flavour.custom_from_command(p[1], sub), v.state, v.now_us)
 
 
 def nav_takeoff(v: Vehicle, p: list[float]) -> Result:
     alt = p[6]
     if v.autopilot.flavour.name == "px4":
-        # PX4 reads param7 as AMSL and NaN as "use the default altitude".
-        alt = 2.5 if math.isnan(alt) else alt - v.home.alt_m
-    return v.autopilot.takeoff(alt, v.state)
+        # PX4 reads param7 as AMSL, and NaN as "climb MIS_TAKEOFF_ALT above home"
+        alt = v.params["MIS_TAKEOFF_ALT"] if math.isnan(alt) else alt - v.home.alt_m
+        if alt < -v.state.z:
+            return DENIED, "Already higher than takeoff altitude"
+    return v.autopilot.takeoff(alt, v.state, v.now_us)
 
 
 def nav_land(v: Vehicle, p: list[float]) -> Result:

@@ -1,7 +1,8 @@
 """The parameter table a vehicle serves over the MAVLink parameter protocol.
 
-Names follow ArduCopter where the meaning matches; SIM_* are the simulator's own.
-Values travel as float (C-cast encoding, as ArduPilot does); each has a valid range and a
+Names follow ArduCopter where the meaning matches; SIM_* are the simulator's own. The px4
+flavour serves these and, on top, PX4's own names for what only it does (``PX4_SPECS``), with
+PX4 SITL's boot timing (``FLAVOUR_DEFAULTS``). Values travel as float (C-cast encoding, as ArduPilot does); each has a valid range and a
 PARAM_SET outside it is refused by echoing the unchanged value.
 """
 
@@ -58,12 +59,36 @@ SPECS: tuple[ParamSpec, ...] = (
 )
 
 
+PX4_SPECS: tuple[ParamSpec, ...] = (
+    # PX4's names and defaults (v1.15); SITL with SIH showed them acting as described
+    ParamSpec("MIS_TAKEOFF_ALT", 2.5, 0, 80, REAL32, "Takeoff altitude above home when NAV_TAKEOFF gives none (NaN), m"),
+    ParamSpec("MPC_TKO_SPEED", 1.5, 1, 5, REAL32, "Takeoff climb rate, m/s"),
+    ParamSpec("MPC_TKO_RAMP_T", 3, 0, 5, REAL32, "Takeoff: the climb rate ramps up over this, s"),
+    ParamSpec("MPC_LAND_SPEED", 0.7, 0.6, 5, REAL32, "Landing descent rate below 5 m, m/s"),
+    ParamSpec("COM_OF_LOSS_T", 1, 0, 60, REAL32, "Offboard lost when no set-point came for, s"),
+    ParamSpec("COM_OBL_RC_ACT", 0, 0, 7, INT32, "Offboard-loss action; with no RC: 3 Return, 4 Land, else Hold"),
+    ParamSpec("COM_DISARM_PRFLT", 10, -1, 20, REAL32, "Disarm when armed on the ground with no takeoff for, s (< 0: never)"),
+    ParamSpec("COM_DISARM_LAND", 2, -1, 20, REAL32, "Disarm this long after landing is detected, s (< 0: never)"),
+    ParamSpec("SIM_LAND_DET_S", 10, 0, 60, REAL32, "Touchdown until the land detector says landed, s (PX4 SITL SIH)"),
+)
+FLAVOUR_SPECS = {"ardupilot": SPECS, "px4": SPECS + PX4_SPECS}
+FLAVOUR_DEFAULTS: dict[str, dict[str, float]] = {
+    # PX4 SITL (SIH quad): estimator valid ~34 s after boot, checks pass (health all OK) ~36 s
+    "px4": {"SIM_EKF_ORIGIN_S": 34, "SIM_PREARM_S": 36,
+            # PX4 SITL overshot a 2 m/s offboard leg by 0.97 m when it stopped: about 2 m/s/s
+            "SIM_ACCEL_XY": 2},
+}
+ALL_NAMES = frozenset(s.name for specs in FLAVOUR_SPECS.values() for s in specs)
+
+
 class ParamTable:
-    def __init__(self, overrides: dict[str, float] | None = None) -> None:
-        self.specs = SPECS
-        self.index = {s.name: i for i, s in enumerate(SPECS)}
-        self.values = [float(s.default) for s in SPECS]
-        for name, v in (overrides or {}).items():
+    def __init__(self, overrides: dict[str, float] | None = None, flavour: str = "ardupilot") -> None:
+        self.specs = FLAVOUR_SPECS[flavour]
+        self.index = {s.name: i for i, s in enumerate(self.specs)}
+        self.values = [float(s.default) for s in self.specs]
+        for name, v in {**FLAVOUR_DEFAULTS.get(flavour, {}), **(overrides or {})}.items():
+            if name not in self.index:
+                raise ValueError(f"{name} is not a parameter of the {flavour} flavour")
             self.values[self.index[name]] = float(v)
 
     def __len__(self) -> int:

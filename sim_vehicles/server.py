@@ -19,6 +19,7 @@ from .clock import LockstepClock, RealTimeClock, parse_advance
 from .geo import Home
 from .impair import ImpairedPath, Impairment
 from .modes import FLAVOURS
+from .params import FLAVOUR_SPECS
 from .vehicle import COMPID, Vehicle
 from .wire.codec import FrameCodec, coalesce
 from .wire.datagram import CallbackDatagrams
@@ -50,6 +51,8 @@ class FleetConfig:
     """Port of the simulator component in lockstep; default base_port - 1."""
     seed: int = 0
     flavour: str = "ardupilot"
+    """Which autopilot the vehicles answer as; a comma list is cycled over them ("ardupilot,px4":
+    odd system ids ArduPilot, even ones PX4), so one fleet, one lockstep clock, can mix them."""
     home: Home = field(default_factory=Home)
     params: tuple[tuple[str, float], ...] = ()
     """Parameter overrides applied to every vehicle."""
@@ -62,11 +65,22 @@ class FleetConfig:
     signing_key: bytes | None = field(default=None, repr=False)
     """MAVLink 2 signing: accept only frames signed with this key, and sign every frame."""
 
+    @property
+    def flavours(self) -> list[str]:
+        return self.flavour.split(",")
+
+    def flavour_of(self, sysid: int) -> str:
+        return self.flavours[(sysid - 1) % len(self.flavours)]
+
     def __post_init__(self) -> None:
         if not 1 <= self.count <= 250:
             raise BadValue(f"count must be in [1, 250], got {self.count}")
-        if self.flavour not in FLAVOURS:
-            raise BadValue(f"flavour must be one of {sorted(FLAVOURS)}, got {self.flavour!r}")
+        for name in self.flavours:
+            if name not in FLAVOURS:
+                raise BadValue(f"flavour must be one of {sorted(FLAVOURS)} (or a comma list of them), got {self.flavour!r}")
+            known = {spec.name for spec in FLAVOUR_SPECS[name]}
+            if foreign := sorted(n for n, _ in self.params if n not in known):
+                raise BadValue(f"{', '.join(foreign)}: not a parameter of the {name} flavour")
         if not 1 <= self.base_port <= 65535 - self.count + 1:
             raise BadValue(f"base port {self.base_port} leaves no room for {self.count} vehicles")
         if self.lockstep and not 1 <= self.resolved_clock_port <= 65535:
@@ -114,13 +128,12 @@ class Fleet:
         self.clock = LockstepClock() if cfg.lockstep else RealTimeClock(cfg.speedup)
         epoch = LOCKSTEP_EPOCH_US if cfg.lockstep else int(time.time() * 1e6)
         self.epoch_us = epoch  # log timestamps are vehicle time: epoch + clock
-        flavour = FLAVOURS[cfg.flavour]
         # signing time is the wall clock at start plus vehicle time (never the fixed lockstep
         # epoch: a ground station would take months-old timestamps for a replay)
         sign_epoch = int(time.time() * 1e6)
         signing = (lambda: Signing(cfg.signing_key, lambda: sign_epoch + self.clock.now_us())) if cfg.signing_key else (lambda: None)
         self.slots = [
-            Slot(Vehicle(k, flavour=flavour, home=cfg.home, seed=cfg.seed, params=dict(cfg.params), epoch_unix_us=epoch,
+            Slot(Vehicle(k, flavour=FLAVOURS[cfg.flavour_of(k)], home=cfg.home, seed=cfg.seed, params=dict(cfg.params), epoch_unix_us=epoch,
                          allow=frozenset(cfg.allow_sysids) if cfg.allow_sysids else None), signing())
             for k in range(1, cfg.count + 1)
         ]

@@ -36,7 +36,7 @@ def set_mode(v: Vehicle, msg) -> None:
     if not msg.base_mode & m.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED:
         v.ack(msg, m.MAVLINK_MSG_ID_SET_MODE, DENIED, "Mode: only custom modes are supported")
         return
-    result, text = v.autopilot.set_mode(msg.custom_mode, v.state)
+    result, text = v.autopilot.set_mode(msg.custom_mode, v.state, v.now_us)
     v.ack(msg, m.MAVLINK_MSG_ID_SET_MODE, result, text)
 
 

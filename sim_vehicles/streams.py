@@ -7,9 +7,12 @@ stream's average rate is exact even when ticks arrive late.
 
 from __future__ import annotations
 
+from .telemetry_px4 import BUILDERS as PX4_BUILDERS
 from .wire.dialect import mavlink as m
 
 HEARTBEAT = m.MAVLINK_MSG_ID_HEARTBEAT
+#: Messages only the px4 flavour streams (its onboard port's extras).
+PX4_ONLY = frozenset(PX4_BUILDERS)
 
 #: Every periodic message a vehicle can produce.
 STREAMABLE = (
@@ -25,13 +28,15 @@ STREAMABLE = (
     m.MAVLINK_MSG_ID_SYSTEM_TIME,
     m.MAVLINK_MSG_ID_VFR_HUD,
     m.MAVLINK_MSG_ID_EKF_STATUS_REPORT,
+    *PX4_ONLY,
 )
 #: Messages only ArduPilot sends (PX4 has no EKF_STATUS_REPORT).
 ARDUPILOT_ONLY = frozenset({m.MAVLINK_MSG_ID_EKF_STATUS_REPORT})
 
 
 def streamable(msg_id: int, flavour: str) -> bool:
-    return msg_id in STREAMABLE and (flavour == "ardupilot" or msg_id not in ARDUPILOT_ONLY)
+    only = ARDUPILOT_ONLY if flavour == "px4" else PX4_ONLY
+    return msg_id in STREAMABLE and msg_id not in only
 
 GROUPS: dict[int, tuple[int, ...]] = {
     m.MAV_DATA_STREAM_EXTENDED_STATUS: (

@@ -12,6 +12,7 @@ from typing import TYPE_CHECKING
 from . import battery as bat
 from . import kinematics as kin
 from .geo import ned_to_geodetic
+from .telemetry_px4 import BUILDERS as PX4_BUILDERS
 from .wire.dialect import mavlink as m
 
 if TYPE_CHECKING:
@@ -52,6 +53,8 @@ def sensor_bits(v: Vehicle) -> tuple[int, int, int]:
     health = present & ~(_XY | _Z) | control | m.MAV_SYS_STATUS_SENSOR_PROXIMITY
     if not ap.position_ready(now):  # the pre-arm bit is healthy before arming is allowed, as on
         health &= ~_PREARM  # ArduCopter, which then still refuses "Need Position Estimate"
+    if ap.px4 and not ap.ready(now):
+        health &= ~_PREARM  # PX4 sets it when its checks pass (MAVSDK's health_all_ok follows)
     if not ap.position_ready(now):
         health &= ~m.MAV_SYS_STATUS_AHRS
     return present, enabled, health
@@ -60,14 +63,30 @@ def sensor_bits(v: Vehicle) -> tuple[int, int, int]:
 U16_MAX = 65535
 
 
+PX4_MANUAL_INPUT = {"MANUAL", "ALTCTL", "POSCTL", "STABILIZED"}
+
+
+def _base_mode(v: Vehicle) -> int:
+    """ArduCopter: manual input always, guided in GUIDED (81 / 89). PX4: stabilised but in
+    MANUAL, manual input in the stick modes, auto and guided in AUTO.* (29 disarmed in
+    AUTO.LOITER, 145 armed in OFFBOARD, as PX4 SITL sends)."""
+    ap = v.autopilot
+    base = m.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED | (m.MAV_MODE_FLAG_SAFETY_ARMED if ap.armed else 0)
+    if not ap.px4:
+        base |= m.MAV_MODE_FLAG_STABILIZE_ENABLED | m.MAV_MODE_FLAG_MANUAL_INPUT_ENABLED
+        return base | (m.MAV_MODE_FLAG_GUIDED_ENABLED if ap.mode.behaviour == "guided" else 0)
+    name = ap.mode.name
+    base |= 0 if name == "MANUAL" else m.MAV_MODE_FLAG_STABILIZE_ENABLED
+    base |= m.MAV_MODE_FLAG_MANUAL_INPUT_ENABLED if name in PX4_MANUAL_INPUT else 0
+    return base | (m.MAV_MODE_FLAG_AUTO_ENABLED | m.MAV_MODE_FLAG_GUIDED_ENABLED if name.startswith("AUTO.") else 0)
+
+
 def heartbeat(v: Vehicle) -> m.MAVLink_message:
     ap = v.autopilot
-    base = m.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED | m.MAV_MODE_FLAG_STABILIZE_ENABLED | m.MAV_MODE_FLAG_MANUAL_INPUT_ENABLED
-    if ap.mode.behaviour == "guided":
-        base |= m.MAV_MODE_FLAG_GUIDED_ENABLED
-    if ap.armed:
-        base |= m.MAV_MODE_FLAG_SAFETY_ARMED
+    base = _base_mode(v)
     status = m.MAV_STATE_ACTIVE if ap.armed else m.MAV_STATE_STANDBY
+    if ap.px4 and not ap.armed and not ap.ready(v.now_us):
+        status = m.MAV_STATE_UNINIT  # PX4 reports UNINIT until its pre-flight checks pass
     return m.MAVLink_heartbeat_message(
         m.MAV_TYPE_QUADROTOR, ap.flavour.autopilot, base, ap.mode.custom_mode, status, 3
     )
@@ -100,7 +119,9 @@ def _geodetic(v: Vehicle) -> tuple[int, int, int]:
     return int(round(lat * 1e7)), int(round(lon * 1e7)), int(round(alt * 1000))
 
 
-def global_position_int(v: Vehicle) -> m.MAVLink_message:
+def global_position_int(v: Vehicle) -> m.MAVLink_message | None:
+    if v.autopilot.px4 and not v.autopilot.position_ready(v.now_us):
+        return None  # PX4 sends none before its estimate; ArduCopter sends lat/lon 0
     s = v.state
     lat, lon, alt = _geodetic(v) if v.autopilot.position_ready(v.now_us) else (0, 0, 0)
     hdg = int(round(math.degrees(v.yaw) % 360 * 100)) % 36000
@@ -117,7 +138,9 @@ def local_position_ned(v: Vehicle) -> m.MAVLink_message | None:
     return m.MAVLink_local_position_ned_message(v.now_us // 1000, s.x, s.y, s.z, s.vx, s.vy, s.vz)
 
 
-def attitude(v: Vehicle) -> m.MAVLink_message:
+def attitude(v: Vehicle) -> m.MAVLink_message | None:
+    if v.autopilot.px4 and not v.autopilot.position_ready(v.now_us):
+        return None
     s = v.state
     c, sn = math.cos(v.yaw), math.sin(v.yaw)
     fwd, right = s.ax * c + s.ay * sn, -s.ax * sn + s.ay * c
@@ -216,4 +239,5 @@ BUILDERS = {
     m.MAVLINK_MSG_ID_VFR_HUD: vfr_hud,
     m.MAVLINK_MSG_ID_AUTOPILOT_VERSION: autopilot_version,
     m.MAVLINK_MSG_ID_EKF_STATUS_REPORT: ekf_status_report,
+    **PX4_BUILDERS,
 }

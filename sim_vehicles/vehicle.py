@@ -22,24 +22,11 @@ from .modes import ARDUPILOT, Flavour
 from .params import ParamTable
 from .services import DISPATCH
 from .streams import HEARTBEAT, StreamSchedule
+from .telemetry_px4 import ONBOARD_HZ
 from .wire.dialect import mavlink as m
 
 COMPID = m.MAV_COMP_ID_AUTOPILOT1
 HEARTBEAT_US = 1_000_000
-
-#: PX4 streams on its own; ArduPilot sends only heartbeats until a ground station asks.
-PX4_DEFAULT_HZ = {
-    m.MAVLINK_MSG_ID_SYS_STATUS: 1,
-    m.MAVLINK_MSG_ID_BATTERY_STATUS: 1,
-    m.MAVLINK_MSG_ID_GLOBAL_POSITION_INT: 5,
-    m.MAVLINK_MSG_ID_LOCAL_POSITION_NED: 5,
-    m.MAVLINK_MSG_ID_ATTITUDE: 10,
-    m.MAVLINK_MSG_ID_GPS_RAW_INT: 1,
-    m.MAVLINK_MSG_ID_HOME_POSITION: 0.5,
-    m.MAVLINK_MSG_ID_EXTENDED_SYS_STATE: 1,
-    m.MAVLINK_MSG_ID_SYSTEM_TIME: 1,
-    m.MAVLINK_MSG_ID_VFR_HUD: 4,
-}
 
 
 class Vehicle:
@@ -62,7 +49,7 @@ class Vehicle:
         self.allow = allow
         """System ids that may fly it; None: the one that armed it."""
         self.owner: int | None = None
-        self.params = ParamTable({"SYSID_THISMAV": sysid, **(params or {})})
+        self.params = ParamTable({"SYSID_THISMAV": sysid, **(params or {})}, flavour.name)
         self.autopilot = Autopilot(flavour, self.params)
         self.state = kin.State()
         self.battery = bat.BatteryState()
@@ -70,8 +57,8 @@ class Vehicle:
         self.yaw = 0.0
         self.rng = random.Random(f"{seed}:{sysid}")
         defaults = {HEARTBEAT: HEARTBEAT_US}
-        if flavour.name == "px4":
-            defaults |= {k: int(1e6 / hz) for k, hz in PX4_DEFAULT_HZ.items()}
+        if flavour.name == "px4":  # PX4 streams on its own; ArduPilot sends only heartbeats until asked
+            defaults |= {k: int(1e6 / hz) for k, hz in ONBOARD_HZ.items()}
         self.streams = StreamSchedule(defaults)
         self.now_us = 0
         self.ignored: Counter = Counter()

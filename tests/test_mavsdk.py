@@ -89,3 +89,29 @@ def test_mavsdk_health_follows_the_estimate(fleet_factory):
         assert time.monotonic() - t0 > 2.0  # it waited for the estimate and the checks
     finally:
         sdk.destroy()
+
+
+def test_mavsdk_offboard_script_flies_the_px4_flavour(fleet_factory):
+    """The MAVSDK script PX4 users run first (scripts/mavsdk_offboard.py), unchanged, against
+    ``--flavour px4``: health, arm (NaN parameters), MIS_TAKEOFF_ALT, OFFBOARD, land, disarm."""
+    import json
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    port = free_port()
+    # the land detector's 10 s cut to 2 s to keep the suite short (tests/test_px4_flavour.py times the default)
+    fleet_factory(1, "--flavour", "px4", "--out", f"udpout:{HOST}:{port}", "--param", "SIM_LAND_DET_S=2")
+    script = Path(__file__).resolve().parents[1] / "scripts" / "mavsdk_offboard.py"
+    r = subprocess.run([sys.executable, str(script), "--url", f"udpin://{HOST}:{port}", "--timeout", "30"],
+                       capture_output=True, text=True, timeout=120)
+    lines = [json.loads(x) for x in r.stdout.splitlines() if x.startswith("{")]
+    assert r.returncode == 0, r.stdout + r.stderr[-2000:]
+    steps = [x["step"] for x in lines if "step" in x]
+    assert steps == ["healthy", "armed", "took off", "offboard", "landed"], lines
+    out = lines[-1]["summary"]
+    assert abs(out["takeoff_alt_m"] - 5.0) <= 0.3  # MAVSDK's set_takeoff_altitude is MIS_TAKEOFF_ALT
+    assert out["offboard_mode"] == "OFFBOARD" and 7.0 < out["offboard_north_m"] < 10.5
+    assert abs(out["offboard_end_speed_mps"] - 2.0) < 0.3
+    assert out["land_disarmed_s"] > out["land_on_ground_s"] > 6.0  # 5 m at 0.7 m/s, detected, then disarmed
+    assert out["mode_after_landing"] == "HOLD"  # PX4's AUTO.LOITER, as MAVSDK names it

@@ -5,7 +5,6 @@ import math
 import pytest
 from conftest import quick_vehicle as Vehicle  # the quick boot: ArduCopter's is tested apart
 
-from sim_vehicles.modes import PX4
 from sim_vehicles.wire.codec import FrameCodec
 from sim_vehicles.wire.dialect import command_long
 from sim_vehicles.wire.dialect import mavlink as m
@@ -200,21 +199,6 @@ def test_home_unavailable_before_position_estimate():
     v = Vehicle(1)
     ack, _ = cmd(v, S // 2, m.MAV_CMD_GET_HOME_POSITION)
     assert ack.result == m.MAV_RESULT_FAILED  # as ArduCopter before EKF origin
-
-
-def test_px4_flavour_modes_and_takeoff():
-    v = Vehicle(1, flavour=PX4)
-    out = v.tick(3 * S)
-    hb = [o for o in out if o.get_type() == "HEARTBEAT"][-1]
-    assert hb.autopilot == m.MAV_AUTOPILOT_PX4
-    assert any(o.get_type() == "ATTITUDE" for o in out)  # PX4 streams by default
-    assert cmd(v, 3 * S, m.MAV_CMD_COMPONENT_ARM_DISARM, 1)[0].result == m.MAV_RESULT_ACCEPTED
-    assert cmd(v, 3 * S, m.MAV_CMD_NAV_TAKEOFF, 0, 0, 0, 0, 0, 0, math.nan)[0].result == m.MAV_RESULT_ACCEPTED
-    assert v.autopilot.mode.name == "AUTO.TAKEOFF"
-    v.tick(13 * S)
-    assert v.autopilot.mode.name == "AUTO.LOITER" and -v.state.z == pytest.approx(2.5, abs=0.1)
-    assert cmd(v, 13 * S, m.MAV_CMD_DO_SET_MODE, 1, 6, 0)[0].result == m.MAV_RESULT_ACCEPTED
-    assert v.autopilot.mode.name == "OFFBOARD"
 
 
 def test_battery_telemetry_reports_energy():

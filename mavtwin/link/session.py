@@ -4,8 +4,10 @@ It brings the vehicle up the way real autopilots need:
 HEARTBEAT -> streams (SET_MESSAGE_INTERVAL, REQUEST_DATA_STREAM fallback, confirmed by
 arrival) -> GUIDED (confirmed by heartbeat) -> arm, retried with bounded back-off while
 pre-arm checks fail -> takeoff right after the arm ACK -> climb -> READY; then it mirrors
-telemetry and sends velocity set-points. ``now`` is the driver's clock in seconds: lockstep
-time, or wall time when free-running.
+telemetry and sends velocity set-points. A PX4 vehicle (``autopilots.PX4``, picked from its
+heartbeat) goes arm -> takeoff -> climb -> OFFBOARD instead, with its set-point streaming
+from before the switch. ``now`` is the driver's clock in seconds: lockstep time, or the
+vehicle's clock when free-running.
 """
 
 from __future__ import annotations
@@ -16,20 +18,23 @@ from dataclasses import dataclass, field
 from enum import Enum
 from typing import Callable
 
+from mavtwin.link.autopilots import ARDUPILOT, Control, for_autopilot, setpoint_period_s, takeoff_param7
 from mavtwin.link.traffic import Traffic
 from sim_vehicles.wire.codec import FrameCodec
-from sim_vehicles.wire.dialect import TYPEMASK_POSITION, TYPEMASK_VELOCITY, CopterMode, command_long
+from sim_vehicles.wire.dialect import TYPEMASK_POSITION, TYPEMASK_VELOCITY, command_long
 from sim_vehicles.wire.dialect import mavlink as m
 from sim_vehicles.wire.errors import UserError
 from sim_vehicles.wire.signing import Signing
 
-GUIDED = CopterMode.GUIDED
+#: Never switched off: the protocol's own messages, not telemetry streams.
+NEVER_QUIET = frozenset({"HEARTBEAT", "COMMAND_ACK", "STATUSTEXT", "PARAM_VALUE", "AUTOPILOT_VERSION", "MISSION_COUNT",
+                         "FILE_TRANSFER_PROTOCOL", "PROTOCOL_VERSION", "MISSION_ACK", "MISSION_CURRENT"})
 
 
 class Phase(Enum):
     HEARTBEAT = "waiting for heartbeat"
     STREAMS = "requesting streams"
-    MODE = "switching to GUIDED"
+    MODE = "switching to the guided mode"
     ARM = "arming"
     TAKEOFF = "taking off"
     CLIMB = "climbing"
@@ -63,6 +68,9 @@ class SessionConfig:
     """Settled: within this of the commanded altitude..."""
     settle_vz_mps: float = 0.2
     """...and climbing or sinking slower than this (bring-up and homing alike)."""
+    setpoint_period_s: float = 0.25
+    """Where set-points must stream (PX4): resend the last one at least this often; a quarter
+    of the vehicle's COM_OF_LOSS_T when that is shorter."""
 
 
 @dataclass
@@ -78,6 +86,8 @@ class Mirror:
     lat_deg: float = math.nan
     lon_deg: float = math.nan
     alt_m: float = math.nan
+    home_alt_m: float = math.nan
+    """Home's altitude AMSL (GLOBAL_POSITION_INT alt - relative_alt): PX4's takeoff wants AMSL."""
     energy_j: float = 0.0
     """The vehicle's consumed-energy counter, newest sample."""
     energy0_j: float | None = None
@@ -112,12 +122,20 @@ class VehicleSession:
         self._phase_since = 0.0
         self._requested: dict[int, float] = {}
         self.arm_attempts = 0
+        self.control: Control = ARDUPILOT
+        """How this vehicle is flown, from its first heartbeat."""
+        self._sp = None
+        self._sp_at = -math.inf
+        self._loss_s = math.nan
+        self._quieted: set[str] = set()
+        self._wanted = {m.mavlink_map[i].msgname for i, _ in cfg.streams_hz}
         self.acks: Counter = Counter()
         """COMMAND_ACKs addressed to us, by command: what a driver waits on."""
         self.sent: Counter = Counter()
         """COMMAND_LONGs sent, by command."""
         self._given_up: Counter = Counter()
         self._fallback = False
+        self._now = -math.inf
         self.on_frame: Callable[[bool, float, bytes], None] | None = None
         """Called with (outbound, now, raw frame) for every frame either way: the tlog hook."""
 
@@ -133,6 +151,7 @@ class VehicleSession:
         return got
 
     def datagrams_to_send(self, now: float) -> list[bytes]:
+        self._now = now
         self._timers(now)
         out, self._out = self._out, []
         if self.on_frame is not None:
@@ -156,12 +175,34 @@ class VehicleSession:
     def send_velocity(self, vn: float, ve: float, vd: float = 0.0) -> None:
         if not all(math.isfinite(v) for v in (vn, ve, vd)):
             raise ValueError(f"{self.name}: velocity set-point must be finite, got {(vn, ve, vd)}")
-        self.send(m.MAVLink_set_position_target_local_ned_message(
+        self._setpoint(m.MAVLink_set_position_target_local_ned_message(
             0, self._sysid, 1, m.MAV_FRAME_LOCAL_NED, TYPEMASK_VELOCITY, 0, 0, 0, vn, ve, vd, 0, 0, 0, 0, 0))
 
     def send_position(self, n: float, e: float, d: float) -> None:
-        self.send(m.MAVLink_set_position_target_local_ned_message(
+        self._setpoint(m.MAVLink_set_position_target_local_ned_message(
             0, self._sysid, 1, m.MAV_FRAME_LOCAL_NED, TYPEMASK_POSITION, n, e, d, 0, 0, 0, 0, 0, 0, 0, 0))
+
+    def _setpoint(self, msg) -> None:
+        self._sp, self._sp_at = msg, self._now
+        self.send(msg)
+
+    def stop_setpoints(self) -> None:
+        """No more set-points (landing): the stream that PX4 needs ends here."""
+        self._sp = None
+
+    @property
+    def setpoint_period(self) -> float | None:
+        """How often set-points must go out (None: once per slot will do)."""
+        if not self.control.stream_setpoints:
+            return None
+        return setpoint_period_s(self._loss_s, self.cfg.setpoint_period_s)
+
+    @property
+    def status(self) -> str:
+        """The phase in words, with this vehicle's guided mode named."""
+        if self.phase is Phase.MODE:
+            return f"switching to {self.control.guided_name}"
+        return self.phase.value
 
     def command(self, cmd: int, *p: float) -> None:
         self.sent[cmd] += 1
@@ -194,6 +235,7 @@ class VehicleSession:
         if msg.get_type() == "HEARTBEAT" and msg.get_srcComponent() == 1 and mir.sysid is None:
             if self.cfg.expect_sysid in (None, src) and msg.type != m.MAV_TYPE_GCS:
                 mir.sysid, mir.autopilot = src, msg.autopilot
+                self.control = for_autopilot(msg.autopilot)
         if mir.sysid is None or src != mir.sysid:
             self.traffic.unknown_system += 1
             return 0
@@ -213,6 +255,7 @@ class VehicleSession:
         elif kind == "GLOBAL_POSITION_INT":
             if msg.lat or msg.lon:
                 mir.lat_deg, mir.lon_deg, mir.alt_m = msg.lat / 1e7, msg.lon / 1e7, msg.alt / 1000
+                mir.home_alt_m = (msg.alt - msg.relative_alt) / 1000
             mir.time_boot_ms = max(mir.time_boot_ms, msg.time_boot_ms)
         elif kind == "BATTERY_STATUS":
             if msg.energy_consumed >= 0:
@@ -229,19 +272,25 @@ class VehicleSession:
             mir.last_text = msg.text
         elif kind == "COMMAND_ACK":
             self._on_ack(msg, now)
+        elif kind == "PARAM_VALUE" and msg.param_id == self.control.loss_param:
+            self._loss_s = msg.param_value
+        if self.control.quiet_unasked and kind not in self._wanted and kind not in NEVER_QUIET and kind not in self._quieted:
+            if self.phase is not Phase.HEARTBEAT:  # (PX4 takes SET_MESSAGE_INTERVAL: no fallback to spoil)
+                self._quieted.add(kind)
+                self.command(m.MAV_CMD_SET_MESSAGE_INTERVAL, msg.get_msgId(), -1)
         self._advance(now)
 
     def _on_ack(self, ack, now: float) -> None:
         if ack.target_system in (0, self.cfg.gcs_sysid):
             self.acks[ack.command] += 1
         ok = ack.result == m.MAV_RESULT_ACCEPTED
-        if ack.command == m.MAV_CMD_SET_MESSAGE_INTERVAL and not ok:
+        if ack.command == m.MAV_CMD_SET_MESSAGE_INTERVAL and not ok and self.phase is Phase.STREAMS:
             self._fallback = True
         elif ack.command == m.MAV_CMD_COMPONENT_ARM_DISARM and self.phase is Phase.ARM:
             if ok:
                 # ArduCopter disarms if the takeoff does not follow within seconds: send it now.
                 self._enter(Phase.TAKEOFF, now)
-                self.command(m.MAV_CMD_NAV_TAKEOFF, 0, 0, 0, 0, 0, 0, self.cfg.takeoff_alt_m)
+                self._takeoff()
                 self._next_try = now + self.cfg.retry_s
             else:
                 self._next_try = now + self._backoff
@@ -262,24 +311,41 @@ class VehicleSession:
 
     def _advance(self, now: float) -> None:
         mir = self.mirror
+        ctl = self.control
         if self.phase is Phase.HEARTBEAT and mir.sysid is not None:
             self._enter(Phase.STREAMS, now)
             # first contact: the battery now, so energy is priced from here, not from boot
             self.command(m.MAV_CMD_REQUEST_MESSAGE, m.MAVLINK_MSG_ID_BATTERY_STATUS)
-        if self.phase is Phase.STREAMS and all(m.mavlink_map[i].msgname in mir.seen for i, _ in self.cfg.streams_hz):
-            self._enter(Phase.MODE, now)
-        if self.phase is Phase.MODE and mir.mode == GUIDED:
-            self._enter(Phase.ARM, now)
+            if ctl.loss_param:  # how often set-points must come
+                self.send(m.MAVLink_param_request_read_message(self._sysid, 1, ctl.loss_param.encode(), -1))
+        if self.phase is Phase.STREAMS and all(m.mavlink_map[i].msgname in mir.seen and i in self._requested
+                                               for i, _ in self.cfg.streams_hz):
+            self._enter(Phase.MODE if ctl.mode_before_arm else Phase.ARM, now)
+        if self.phase is Phase.MODE and mir.mode == ctl.guided_mode:
+            self._enter(Phase.ARM if ctl.mode_before_arm else Phase.READY, now)
         if self.phase is Phase.CLIMB and not mir.armed and mir.mode is not None and now - self._phase_since > 2.0:
             self._enter(Phase.ARM, now)  # it disarmed on the ground: start again
         if self.phase is Phase.CLIMB and settled(mir, self.cfg.takeoff_alt_m, self.cfg):
-            self._enter(Phase.READY, now)
+            if ctl.mode_before_arm:
+                self._enter(Phase.READY, now)
+            else:  # PX4: hold here by set-point, streamed from before the switch to OFFBOARD
+                self._enter(Phase.MODE, now)
+                self._now = now
+                self.send_position(mir.ned[0], mir.ned[1], -self.cfg.takeoff_alt_m)
+
+    def _takeoff(self) -> None:
+        alt = takeoff_param7(self.control, self.cfg.takeoff_alt_m, self.mirror.home_alt_m)
+        self.command(m.MAV_CMD_NAV_TAKEOFF, 0, 0, 0, 0, 0, 0, alt)
 
     def _timers(self, now: float) -> None:
         if now >= self._next_hb:
             p = self.cfg.heartbeat_period_s  # on a grid: checks between messages do not stretch it
             self._next_hb = self._next_hb + p if now - self._next_hb < p else now + p
             self.send(m.MAVLink_heartbeat_message(m.MAV_TYPE_GCS, m.MAV_AUTOPILOT_INVALID, 0, 0, 0, 3))
+        period = self.setpoint_period
+        if period is not None and self._sp is not None and now - self._sp_at >= period - 1e-9:
+            self._sp_at = now  # the same set-point again: PX4 counts the stream, not the news
+            self.send(self._sp)
         if self.phase in (Phase.READY, Phase.FAILED, Phase.HEARTBEAT, Phase.CLIMB) or now < self._next_try:
             return
         if self.phase is Phase.ARM and now - self._phase_since > self.cfg.arm_timeout_s:
@@ -289,8 +355,8 @@ class VehicleSession:
         self._next_try = now + self.cfg.retry_s
         if self.phase is Phase.STREAMS:
             for msg_id, hz in self.cfg.streams_hz:
-                if m.mavlink_map[msg_id].msgname in self.mirror.seen:
-                    continue
+                if m.mavlink_map[msg_id].msgname in self.mirror.seen and msg_id in self._requested:
+                    continue  # asked for once even when it comes unasked (PX4): at the twin's rate
                 # A new request restarts the stream's phase: re-ask only after 3 silent intervals.
                 if now - self._requested.get(msg_id, -math.inf) < max(self.cfg.retry_s, 3.0 / hz):
                     continue
@@ -299,13 +365,15 @@ class VehicleSession:
                 if self._fallback:
                     self.send(m.MAVLink_request_data_stream_message(self._sysid, 1, _GROUP.get(msg_id, 0), max(1, round(hz)), 1))
         elif self.phase is Phase.MODE:
-            self.command(m.MAV_CMD_DO_SET_MODE, m.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, GUIDED)
+            self.command(m.MAV_CMD_DO_SET_MODE, *self.control.set_mode_params)
         elif self.phase is Phase.ARM:
+            if self.control.takeoff_amsl and not math.isfinite(self.mirror.home_alt_m):
+                return  # PX4's takeoff altitude is AMSL: wait for a global position with home
             self.arm_attempts += 1
             self.command(m.MAV_CMD_COMPONENT_ARM_DISARM, 1)
             self._next_try = now + max(self._backoff, self.cfg.retry_s)
         elif self.phase is Phase.TAKEOFF:
-            self.command(m.MAV_CMD_NAV_TAKEOFF, 0, 0, 0, 0, 0, 0, self.cfg.takeoff_alt_m)
+            self._takeoff()
 
 
 _GROUP = {

@@ -148,6 +148,19 @@ class PhysicalFleet:
         if not await self._until(lambda: self.clock.acks > n, self.slot_timeout_s):
             raise LinkError("the lockstep clock did not answer: is the fleet running with --lockstep?")
 
+    async def _advance_slot(self, ms: int) -> None:
+        """Lockstep: advance ``ms`` in pieces no longer than the shortest set-point period, the
+        set-points resent between them (a PX4 vehicle leaves OFFBOARD when its stream stops)."""
+        periods = [s.setpoint_period for s in self.sessions if s.setpoint_period]
+        piece = max(1, int(min(periods) * 1000)) if periods else ms
+        done = 0
+        while done < ms:
+            if done:
+                self._flush_all()
+            d = min(piece, ms - done)
+            await self._advance(d)
+            done += d
+
     def _flush_all(self) -> None:
         for link in self._links:
             link.flush()
@@ -166,7 +179,7 @@ class PhysicalFleet:
         while True:
             if time.monotonic() - t0 > timeout_s:
                 raise VehicleLost(f"vehicles did not come back within {timeout_s:.0f} s: "
-                                  + ", ".join(f"{s.name}: {s.phase.value}" for s in self.sessions))
+                                  + ", ".join(f"{s.name}: {s.status}" for s in self.sessions))
             if self.lockstep:
                 try:
                     await self._advance(100)
@@ -210,7 +223,7 @@ class PhysicalFleet:
             if failed:
                 raise LinkError("; ".join(failed))
             if time.monotonic() - t0 > timeout_s:
-                raise LinkError("bring-up timed out: " + ", ".join(f"{s.name}: {s.phase.value}" for s in self.sessions))
+                raise LinkError("bring-up timed out: " + ", ".join(f"{s.name}: {s.status}" for s in self.sessions))
             if self.lockstep:
                 await self._advance(100)
                 self._flush_all()  # retries and heartbeats fall due in vehicle time
@@ -271,7 +284,7 @@ class PhysicalFleet:
                 s.send_position(0.0, 0.0, -alt_m)
                 link.flush()
             if self.lockstep:  # whole slots: the aligned position samples land on their ends
-                await self._advance(round(self.tau_s * 1000))
+                await self._advance_slot(round(self.tau_s * 1000))
                 self._flush_all()
                 end = self.clock.time_ms
                 await self._until(lambda: all(s.mirror.position_ms >= end for s in self.sessions), self.sample_grace_s)
@@ -317,7 +330,7 @@ class PhysicalFleet:
             link.flush()
         sync = self.sync
         if self.lockstep:
-            await self._advance(sync.tau_ms)
+            await self._advance_slot(sync.tau_ms)
             sync.begin_lockstep(self.clock.time_ms)
             wait = self.sample_grace_s  # the samples were sent before the ACK: only loss delays them
         else:  # real time: wait for each sample, or until its vehicle has been silent too long
@@ -357,6 +370,7 @@ class PhysicalFleet:
                 bytes_before = [b for b, _ in self.readings()]
                 for s, link in zip(self.sessions, self._links):
                     if s in landing:
+                        s.stop_setpoints()
                         s.command(m.MAV_CMD_REQUEST_MESSAGE, m.MAVLINK_MSG_ID_BATTERY_STATUS)
                         s.command(m.MAV_CMD_NAV_LAND)
                         link.flush()

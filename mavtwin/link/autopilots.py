@@ -1,0 +1,68 @@
+"""How each autopilot family is flown: its guided mode, bring-up order, takeoff and set-points.
+
+Pure data and functions. A session picks one from the vehicle's first heartbeat (its
+``autopilot`` field), so one fleet may mix ArduPilot and PX4 vehicles and no flag is needed.
+
+- ArduPilot (ArduCopter): GUIDED first (custom mode 4), then arm, then NAV_TAKEOFF with param7
+  the altitude above home; a velocity set-point holds for GUID_TIMEOUT (3 s), so one per slot
+  is enough.
+- PX4: arm, NAV_TAKEOFF with param7 in AMSL (home's altitude plus the climb), then OFFBOARD,
+  encoded as main mode 6 in DO_SET_MODE param2. PX4 enters OFFBOARD only while set-points
+  stream, and leaves it as a failsafe once none came for COM_OF_LOSS_T (1 s by default), so
+  the session streams its set-point at a quarter of that, and asks for the value first.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from sim_vehicles.wire.dialect import CopterMode, Px4Mode
+from sim_vehicles.wire.dialect import mavlink as m
+
+
+@dataclass(frozen=True)
+class Control:
+    family: str
+    guided_name: str
+    guided_mode: int
+    """HEARTBEAT custom_mode of the guided mode: the switch is confirmed by heartbeat."""
+    set_mode_params: tuple[float, ...]
+    """DO_SET_MODE parameters that ask for the guided mode."""
+    mode_before_arm: bool
+    """ArduPilot takes off inside GUIDED; PX4 takes off in AUTO.TAKEOFF, then goes OFFBOARD."""
+    takeoff_amsl: bool
+    """NAV_TAKEOFF param7 is AMSL (PX4), not above home (ArduPilot)."""
+    stream_setpoints: bool
+    """Set-points must keep coming, not once per slot (PX4's offboard-loss failsafe)."""
+    quiet_unasked: bool
+    """Streams arrive unasked and cost bytes: switch off the ones the twin does not read. PX4's
+    offboard port streams about 30 types at up to 100 Hz; ArduPilot streams only what some
+    ground station asked for, and that station may be watching beside the twin."""
+    loss_param: str | None = None
+    """The parameter that says how soon set-points are missed."""
+
+
+ARDUPILOT = Control("ArduPilot", "GUIDED", CopterMode.GUIDED, (m.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, CopterMode.GUIDED),
+                    mode_before_arm=True, takeoff_amsl=False, stream_setpoints=False, quiet_unasked=False)
+PX4 = Control("PX4", "OFFBOARD", Px4Mode.OFFBOARD, (m.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, Px4Mode.OFFBOARD >> 16, 0),
+              mode_before_arm=False, takeoff_amsl=True, stream_setpoints=True, quiet_unasked=True, loss_param="COM_OF_LOSS_T")
+
+PX4_LOSS_DEFAULT_S = 1.0
+"""COM_OF_LOSS_T's default, used until the vehicle says otherwise."""
+
+
+def for_autopilot(autopilot: int | None) -> Control:
+    """The way to fly a vehicle whose heartbeat names this autopilot (anything else: ArduPilot's)."""
+    return PX4 if autopilot == m.MAV_AUTOPILOT_PX4 else ARDUPILOT
+
+
+def takeoff_param7(control: Control, alt_m: float, home_amsl_m: float) -> float:
+    return home_amsl_m + alt_m if control.takeoff_amsl else alt_m
+
+
+def setpoint_period_s(loss_s: float, ceiling_s: float) -> float:
+    """Resend a set-point this often: four times inside the loss timeout, never slower than asked."""
+    if not math.isfinite(loss_s) or loss_s <= 0:
+        loss_s = PX4_LOSS_DEFAULT_S
+    return max(0.02, min(ceiling_s, loss_s / 4))
