@@ -125,7 +125,6 @@ class VehicleSession:
         self.control: Control = ARDUPILOT
         """How this vehicle is flown, from its first heartbeat."""
         self._sp = None
-        self._sp_at = -math.inf
         self._loss_s = math.nan
         self._quieted: set[str] = set()
         self._wanted = {m.mavlink_map[i].msgname for i, _ in cfg.streams_hz}
@@ -135,7 +134,6 @@ class VehicleSession:
         """COMMAND_LONGs sent, by command."""
         self._given_up: Counter = Counter()
         self._fallback = False
-        self._now = -math.inf
         self.on_frame: Callable[[bool, float, bytes], None] | None = None
         """Called with (outbound, now, raw frame) for every frame either way: the tlog hook."""
 
@@ -151,7 +149,6 @@ class VehicleSession:
         return got
 
     def datagrams_to_send(self, now: float) -> list[bytes]:
-        self._now = now
         self._timers(now)
         out, self._out = self._out, []
         if self.on_frame is not None:
@@ -183,8 +180,16 @@ class VehicleSession:
             0, self._sysid, 1, m.MAV_FRAME_LOCAL_NED, TYPEMASK_POSITION, n, e, d, 0, 0, 0, 0, 0, 0, 0, 0))
 
     def _setpoint(self, msg) -> None:
-        self._sp, self._sp_at = msg, self._now
+        self._sp = msg
         self.send(msg)
+
+    def resend_setpoint(self) -> bool:
+        """The newest set-point once more (PX4 counts the stream, not the news); False if none.
+        The driver calls it every ``setpoint_period`` of the vehicle's time."""
+        if self._sp is None:
+            return False
+        self.send(self._sp)
+        return True
 
     def stop_setpoints(self) -> None:
         """No more set-points (landing): the stream that PX4 needs ends here."""
@@ -330,7 +335,6 @@ class VehicleSession:
                 self._enter(Phase.READY, now)
             else:  # PX4: hold here by set-point, streamed from before the switch to OFFBOARD
                 self._enter(Phase.MODE, now)
-                self._now = now
                 self.send_position(mir.ned[0], mir.ned[1], -self.cfg.takeoff_alt_m)
 
     def _takeoff(self) -> None:
@@ -342,10 +346,6 @@ class VehicleSession:
             p = self.cfg.heartbeat_period_s  # on a grid: checks between messages do not stretch it
             self._next_hb = self._next_hb + p if now - self._next_hb < p else now + p
             self.send(m.MAVLink_heartbeat_message(m.MAV_TYPE_GCS, m.MAV_AUTOPILOT_INVALID, 0, 0, 0, 3))
-        period = self.setpoint_period
-        if period is not None and self._sp is not None and now - self._sp_at >= period - 1e-9:
-            self._sp_at = now  # the same set-point again: PX4 counts the stream, not the news
-            self.send(self._sp)
         if self.phase in (Phase.READY, Phase.FAILED, Phase.HEARTBEAT, Phase.CLIMB) or now < self._next_try:
             return
         if self.phase is Phase.ARM and now - self._phase_since > self.cfg.arm_timeout_s:

@@ -34,7 +34,11 @@ from sim_vehicles.wire.urls import parse
 
 
 class VehicleLost(LinkError):
-    """A physical vehicle went silent for 3 heartbeat periods (or missed its slot sample)."""
+    """A physical vehicle went silent for 3 heartbeat periods, or left its guided mode."""
+
+
+def _left_guided(s: VehicleSession) -> bool:
+    return s.ready and s.mirror.mode is not None and s.mirror.mode != s.control.guided_mode
 
 
 class PhysicalFleet:
@@ -79,6 +83,8 @@ class PhysicalFleet:
         self.sessions = [VehicleSession(cfg, name=f"vehicle at {u}", signing=signing()) for u in urls]
         self.clocks = [None if self.lockstep else VehicleClock(time.monotonic()) for _ in urls]
         self.ledger = CostLedger(len(urls))
+        self._streamed = [-math.inf] * len(urls)
+        """When each vehicle's set-point last went out, in its time (the stream PX4 needs)."""
         self._energy_before = [0.0] * len(urls)
         """Energy that earlier sessions of each vehicle measured (before a restart)."""
         self.logs: list[TlogWriter] = []
@@ -134,6 +140,8 @@ class PhysicalFleet:
             self._clock_send = transport.sendto
             self._clock_transport = transport
         self._ticker = self._loop.create_task(self._tick())
+        if not self.lockstep:
+            self._streamer = self._loop.create_task(self._stream_free())
 
     async def _tick(self) -> None:
         while True:  # heartbeats and retries of every session
@@ -148,14 +156,41 @@ class PhysicalFleet:
         if not await self._until(lambda: self.clock.acks > n, self.slot_timeout_s):
             raise LinkError("the lockstep clock did not answer: is the fleet running with --lockstep?")
 
+    # -- the set-point stream (PX4 leaves OFFBOARD when it stops) -------------------------------
+    def _stream(self, fresh: bool = False) -> float:
+        """Resend each set-point due in its vehicle's time: every ``setpoint_period`` of lockstep
+        time, or of the vehicle's clock extrapolated at its speedup (``VehicleClock.lead``).
+        ``fresh``: new set-points just went out; their periods start now. Returns the wall time
+        until the next check (free-running)."""
+        wall = time.monotonic()
+        wait = 0.05
+        for i, (s, link) in enumerate(zip(self.sessions, self._links)):
+            period = s.setpoint_period
+            if period is None:
+                continue
+            t = self.now() if self.lockstep else self.clocks[i].lead(wall)
+            if fresh:
+                self._streamed[i] = t
+            elif t - self._streamed[i] >= period - 1e-6 and s.resend_setpoint():
+                self._streamed[i] = t
+                link.flush()
+            if not self.lockstep:
+                wait = min(wait, period / self.clocks[i].rate / 2)
+        return max(0.002, wait)
+
+    async def _stream_free(self) -> None:
+        while True:
+            await asyncio.sleep(self._stream())
+
     async def _advance_slot(self, ms: int) -> None:
         """Lockstep: advance ``ms`` in pieces no longer than the shortest set-point period, the
-        set-points resent between them (a PX4 vehicle leaves OFFBOARD when its stream stops)."""
+        set-points resent between them."""
         periods = [s.setpoint_period for s in self.sessions if s.setpoint_period]
         piece = max(1, int(min(periods) * 1000)) if periods else ms
         done = 0
         while done < ms:
             if done:
+                self._stream()
                 self._flush_all()
             d = min(piece, ms - done)
             await self._advance(d)
@@ -195,8 +230,9 @@ class PhysicalFleet:
             else:
                 await asyncio.sleep(0.1)
             for i, sess in enumerate(self.sessions):
-                if sess.ready and sess.mirror.mode is not None and not sess.mirror.armed and not sess.lost(self.session_now(i)):
-                    self._renew(i)  # it is answering, but on the ground: it restarted
+                if sess.ready and sess.mirror.mode is not None and (not sess.mirror.armed or _left_guided(sess)) \
+                        and not sess.lost(self.session_now(i)):
+                    self._renew(i)  # answering, but on the ground (it restarted) or out of guided: bring it up again
             if all(sess.ready for sess in self.sessions) and not any(self._lost()):
                 self.sync.realign()
                 await self._mark("slots")
@@ -225,6 +261,7 @@ class PhysicalFleet:
             if time.monotonic() - t0 > timeout_s:
                 raise LinkError("bring-up timed out: " + ", ".join(f"{s.name}: {s.status}" for s in self.sessions))
             if self.lockstep:
+                self._stream()
                 await self._advance(100)
                 self._flush_all()  # retries and heartbeats fall due in vehicle time
                 await self._answers()
@@ -283,6 +320,7 @@ class PhysicalFleet:
             for s, link in zip(self.sessions, self._links):
                 s.send_position(0.0, 0.0, -alt_m)
                 link.flush()
+            self._stream(fresh=True)
             if self.lockstep:  # whole slots: the aligned position samples land on their ends
                 await self._advance_slot(round(self.tau_s * 1000))
                 self._flush_all()
@@ -328,6 +366,7 @@ class PhysicalFleet:
         for s, link, (vn, ve, vd) in zip(self.sessions, self._links, velocities_ned):
             s.send_velocity(vn, ve, vd)
             link.flush()
+        self._stream(fresh=True)
         sync = self.sync
         if self.lockstep:
             await self._advance_slot(sync.tau_ms)
@@ -344,6 +383,10 @@ class PhysicalFleet:
         lost = [s.name for s, gone in zip(self.sessions, self._lost()) if gone]
         if lost:
             raise VehicleLost(f"{', '.join(lost)} silent for {self.sessions[0].cfg.lost_after_periods:g} heartbeat periods: flagged lost")
+        left = [s for s in self.sessions if _left_guided(s)]
+        if left:  # a failsafe or another station took it: its set-points are no longer flown
+            raise VehicleLost("; ".join(f"{s.name} left {s.control.guided_name} (now custom mode {s.mirror.mode}, "
+                                        f"last text {s.mirror.last_text!r})" for s in left))
 
     # -- reading -------------------------------------------------------------------------------
     @property
@@ -382,8 +425,9 @@ class PhysicalFleet:
                 await self._until(ended, ack_timeout_s)
                 # the phase that was flying ends on the closing battery sample; landing is the exchange
                 self.ledger.switch("landing", [(b, e) for b, (_, e) in zip(bytes_before, self.readings())])
-            if getattr(self, "_ticker", None):
-                self._ticker.cancel()
+            for task in (getattr(self, "_ticker", None), getattr(self, "_streamer", None)):
+                if task:
+                    task.cancel()
             for link in self._links:
                 link.close()
             if getattr(self, "_clock_transport", None):

@@ -1,0 +1,83 @@
+"""The session flies a PX4 vehicle (sans-IO, in memory): picked from the heartbeat, arm ->
+takeoff in AMSL -> climb -> set-point stream -> OFFBOARD, unasked streams switched off."""
+
+import pytest
+from conftest import quick_vehicle
+from test_session import run
+
+from mavtwin.link.autopilots import ARDUPILOT, PX4, for_autopilot, setpoint_period_s, takeoff_param7
+from mavtwin.link.session import Phase, VehicleSession
+from mavtwin.link.vehicle_clock import VehicleClock
+from sim_vehicles.modes import PX4 as PX4_FLAVOUR
+from sim_vehicles.wire.dialect import Px4Mode
+from sim_vehicles.wire.dialect import mavlink as m
+
+
+def fly(session, vehicle, seconds, streamed=True):
+    """``run`` in 0.25 s pieces, resending the set-point between them as the fleet does."""
+    t = 0.0
+    phases = []
+    while t < seconds:
+        run(session, vehicle, 0.25)
+        if streamed:
+            session.resend_setpoint()
+        t += 0.25
+        if not phases or phases[-1] != session.status:
+            phases.append(session.status)
+    return phases
+
+
+def test_the_session_flies_px4_in_offboard():
+    s, v = VehicleSession(), quick_vehicle(2, flavour=PX4_FLAVOUR)
+    phases = fly(s, v, 20)
+    assert s.control is PX4 and s.ready
+    # PX4's order: no mode switch before arming; OFFBOARD last, named in the status
+    assert phases.index("arming") < phases.index("climbing") < phases.index("switching to OFFBOARD") < phases.index("ready")
+    assert s.mirror.mode == Px4Mode.OFFBOARD and v.autopilot.mode.name == "OFFBOARD"
+    assert -v.state.z == pytest.approx(5.0, abs=0.25)  # param7 was AMSL: home + 5 m
+    assert s.mirror.home_alt_m == pytest.approx(v.home.alt_m, abs=0.01)
+    assert s.setpoint_period == pytest.approx(0.25)  # a quarter of COM_OF_LOSS_T, read from the vehicle
+    quiet = s.traffic.by_type_in["HIGHRES_IMU"]
+    fly(s, v, 5)
+    assert s.traffic.by_type_in["HIGHRES_IMU"] == quiet  # switched off: the twin does not read it
+    assert s.traffic.by_type_in["LOCAL_POSITION_NED"] > 0 and "SYS_STATUS" in s.mirror.seen
+    s.send_velocity(2.0, 0.0)
+    fly(s, v, 3)
+    assert v.autopilot.mode.name == "OFFBOARD" and v.state.vx == pytest.approx(2.0, abs=0.05)
+
+
+def test_without_the_stream_px4_leaves_offboard_and_the_session_says_so():
+    s, v = VehicleSession(), quick_vehicle(2, flavour=PX4_FLAVOUR)
+    fly(s, v, 20)
+    s.send_velocity(2.0, 0.0)
+    fly(s, v, 3, streamed=False)  # one set-point per slot is not enough for PX4
+    assert v.autopilot.mode.name == "AUTO.LOITER" and s.mirror.mode == Px4Mode.AUTO_LOITER
+    assert "offboard control lost" in s.mirror.last_text
+
+
+def test_the_loss_timeout_sets_the_stream_period():
+    s, v = VehicleSession(), quick_vehicle(1, flavour=PX4_FLAVOUR, params={"COM_OF_LOSS_T": 0.4})
+    fly(s, v, 2)
+    assert s.setpoint_period == pytest.approx(0.1)
+    assert setpoint_period_s(float("nan"), 0.25) == 0.25 and setpoint_period_s(10.0, 0.25) == 0.25
+    assert VehicleSession().setpoint_period is None  # ArduPilot (the default): one per slot
+
+
+def test_dialect_from_the_heartbeat():
+    assert for_autopilot(m.MAV_AUTOPILOT_PX4) is PX4
+    assert for_autopilot(m.MAV_AUTOPILOT_ARDUPILOTMEGA) is ARDUPILOT and for_autopilot(None) is ARDUPILOT
+    assert takeoff_param7(PX4, 5.0, 584.0) == 589.0 and takeoff_param7(ARDUPILOT, 5.0, 584.0) == 5.0
+    assert PX4.set_mode_params == (m.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, 6, 0)
+    assert Phase.MODE.value == "switching to the guided mode"
+
+
+def test_vehicle_clock_leads_at_the_measured_speedup():
+    c = VehicleClock(0.0)
+    assert c.rate == 1.0
+    for k in range(11):  # a 20x vehicle: 1 s of its time every 50 ms
+        c.heard(k * 0.05, 1000 * k)
+    assert c.rate == pytest.approx(20.0)
+    assert c.lead(0.525) == pytest.approx(10.5)  # 25 ms after the last sample: half a vehicle second
+    assert c.now(0.525) == pytest.approx(10.025)  # the loss clock still runs at the wall's pace
+    c.heard(0.6, 100)  # it restarted
+    assert c.rate == 1.0
