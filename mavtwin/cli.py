@@ -95,6 +95,11 @@ def _run_train(cfg, run, out: Path, resume: bool):
     print(f"run: {out}")
     print(f"physical-space return (greedy, noiseless): {res.physical_return:.0f} = {100 * res.share_of_bound:.2f} % of "
           f"the static bound x {res.slots} slots ({res.bound_return:.0f}); {res.seconds:.1f} s")
+    import json
+
+    unknown = json.loads((out / "result.json").read_text()).get("training_energy_unreported") or []
+    if unknown:
+        print(f"energy unknown, counted as 0 J (no energy counter or current in BATTERY_STATUS): {', '.join(unknown)}")
     return res
 
 
@@ -126,6 +131,9 @@ def _run_evaluate(run: str, vehicles, clock, signing_key, as_json: bool) -> dict
     st = res["staleness"]
     print(f"mirror staleness: {sum(st['stale_slots'])} of {st['slots'] * len(st['stale_slots'])} vehicle-slots without their sample "
           f"(max {max(st['max_stale_ms'], default=0)} ms behind); frames lost on the link: {sum(st['lost_frames'])}")
+    unknown = res.get("evaluation_energy_unreported") or []
+    if unknown:
+        print(f"energy unknown, counted as 0 J (no energy counter or current in BATTERY_STATUS): {', '.join(unknown)}")
     return res
 
 

@@ -1,11 +1,13 @@
 """The session flies a PX4 vehicle (sans-IO, in memory): picked from the heartbeat, arm ->
 takeoff in AMSL -> climb -> set-point stream -> OFFBOARD, unasked streams switched off."""
 
+import math
+
 import pytest
 from conftest import quick_vehicle
 from test_session import run
 
-from mavtwin.link.autopilots import ARDUPILOT, PX4, for_autopilot, setpoint_period_s, takeoff_param7
+from mavtwin.link.autopilots import ARDUPILOT, PX4, for_autopilot, setpoint_period_s, takeoff_params
 from mavtwin.link.session import Phase, VehicleSession
 from mavtwin.link.vehicle_clock import VehicleClock
 from sim_vehicles.modes import PX4 as PX4_FLAVOUR
@@ -66,7 +68,9 @@ def test_the_loss_timeout_sets_the_stream_period():
 def test_dialect_from_the_heartbeat():
     assert for_autopilot(m.MAV_AUTOPILOT_PX4) is PX4
     assert for_autopilot(m.MAV_AUTOPILOT_ARDUPILOTMEGA) is ARDUPILOT and for_autopilot(None) is ARDUPILOT
-    assert takeoff_param7(PX4, 5.0, 584.0) == 589.0 and takeoff_param7(ARDUPILOT, 5.0, 584.0) == 5.0
+    px4, ap = takeoff_params(PX4, 5.0, 584.0), takeoff_params(ARDUPILOT, 5.0, 584.0)
+    assert px4[6] == 589.0 and all(math.isnan(x) for x in (px4[3], px4[4], px4[5]))  # AMSL, and "here"
+    assert ap == (0, 0, 0, 0, 0, 0, 5.0)
     assert PX4.set_mode_params == (m.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, 6, 0)
     assert Phase.MODE.value == "switching to the guided mode"
 
@@ -81,3 +85,26 @@ def test_vehicle_clock_leads_at_the_measured_speedup():
     assert c.now(0.525) == pytest.approx(10.025)  # the loss clock still runs at the wall's pace
     c.heard(0.6, 100)  # it restarted
     assert c.rate == 1.0
+
+
+def _battery_msg(energy_hj, current_ca, mv=16000):
+    cells = [mv] + [65535] * 9
+    return m.MAVLink_battery_status_message(0, 0, 0, 32767, cells, current_ca, -1, energy_hj, 90)
+
+
+def test_energy_from_the_counter_else_volts_times_amps_else_unknown():
+    from mavtwin.link.session import Mirror, _battery
+
+    counter = Mirror()
+    counter.voltage_v = 16.0
+    _battery(counter, _battery_msg(50, 2000))
+    assert counter.energy_j == 5000.0 and counter.energy0_j == 5000.0  # the vehicle's own counter wins
+    vi = Mirror()  # PX4 with a power module: energy_consumed -1, current known
+    for t_ms in (1000, 2000, 4000):
+        vi.time_boot_ms, vi.voltage_v = t_ms, 16.0
+        _battery(vi, _battery_msg(-1, 2000))  # 16 V x 20 A = 320 W
+    assert vi.energy0_j == 0.0 and vi.energy_j == pytest.approx(320.0 * 3)
+    sih = Mirror()  # PX4 SITL's SIH: no counter, no current
+    sih.voltage_v = 16.2
+    _battery(sih, _battery_msg(-1, -1))
+    assert sih.energy0_j is None and sih.energy_j == 0.0

@@ -201,7 +201,8 @@ def train(cfg: DQNConfig, run: RunConfig = RunConfig(), run_dir: Path | str | No
     finally:
         env.close()
         log.close()
-    final = {**measured(), "phases": phases(), "staleness": env.measured()["staleness"]}  # after the closing NAV_LAND and its ACK
+    last = env.measured()
+    final = {**measured(), "phases": phases(), "staleness": last["staleness"], "unreported": last.get("energy_unreported", [])}  # after the closing NAV_LAND and its ACK
     selected = select.finish(agent.qnet, loop.steps)
     phys = physical_return(agent.qnet, sc, cfg.eval_episodes)
     result = TrainResult(agent.qnet, phys, sc.episode.slots / scale, loop.history, time.perf_counter() - t0, sc.episode.slots, loop.steps)
@@ -212,7 +213,8 @@ def train(cfg: DQNConfig, run: RunConfig = RunConfig(), run_dir: Path | str | No
                          "mavlink_worlds": cfg.mavlink_worlds, "warm_start_transitions": warm,
                          "training_traffic_bytes": final["traffic_bytes"], "training_energy_j": final["energy_j"],
                          "training_cost_phases": final["phases"],
-                         "training_staleness": final["staleness"], "rejoins": supervisor.rejoins})
+                         "training_staleness": final["staleness"], "training_energy_unreported": final["unreported"],
+                         "rejoins": supervisor.rejoins})
     return result
 
 

@@ -58,7 +58,8 @@ class MixedWorlds:
             self.uavs.home()
 
     def measured(self) -> dict:
-        return self.uavs.measured() if self.uavs is not None else {"traffic_bytes": 0, "energy_j": 0.0, "phases": None, "staleness": None}
+        return self.uavs.measured() if self.uavs is not None else {"traffic_bytes": 0, "energy_j": 0.0, "phases": None, "staleness": None,
+                                                                 "energy_unreported": []}
 
     def state(self) -> dict:
         return self.core.state()

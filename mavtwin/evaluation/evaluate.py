@@ -64,6 +64,7 @@ def evaluate_run(run: str | Path, vehicles: list[str] | None = None, clock: str 
     out = {"run": str(run), "slots": slots, "return": flown.physical, **rep.as_dict(),
            "evaluation_traffic_bytes": measured["traffic_bytes"], "evaluation_energy_j": measured["energy_j"],
            "evaluation_cost_phases": measured["phases"], "training_cost_phases": trained.get("training_cost_phases"),
+           "evaluation_energy_unreported": measured.get("energy_unreported", []),
            "staleness": measured["staleness"], "report": rep.format()}
     (run / "evaluation.json").write_text(json.dumps({**out, "trajectory_xy_m": track}) + "\n")
     return out

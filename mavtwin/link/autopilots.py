@@ -57,8 +57,14 @@ def for_autopilot(autopilot: int | None) -> Control:
     return PX4 if autopilot == m.MAV_AUTOPILOT_PX4 else ARDUPILOT
 
 
-def takeoff_param7(control: Control, alt_m: float, home_amsl_m: float) -> float:
-    return home_amsl_m + alt_m if control.takeoff_amsl else alt_m
+def takeoff_params(control: Control, alt_m: float, home_amsl_m: float) -> tuple[float, ...]:
+    """NAV_TAKEOFF's seven parameters. PX4 reads finite param5/6 as a takeoff position (0, 0 is
+    off the coast of Africa) and NaN as "here", as the MAVLink spec has it; ArduCopter reads
+    only param7 (above home), and is sent 0 in the others."""
+    if control.takeoff_amsl:
+        nan = math.nan
+        return (nan, 0.0, 0.0, nan, nan, nan, home_amsl_m + alt_m)
+    return (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, alt_m)
 
 
 def setpoint_period_s(loss_s: float, ceiling_s: float) -> float:

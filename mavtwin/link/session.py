@@ -18,7 +18,7 @@ from dataclasses import dataclass, field
 from enum import Enum
 from typing import Callable
 
-from mavtwin.link.autopilots import ARDUPILOT, Control, for_autopilot, setpoint_period_s, takeoff_param7
+from mavtwin.link.autopilots import ARDUPILOT, Control, for_autopilot, setpoint_period_s, takeoff_params
 from mavtwin.link.traffic import Traffic
 from sim_vehicles.wire.codec import FrameCodec
 from sim_vehicles.wire.dialect import TYPEMASK_POSITION, TYPEMASK_VELOCITY, command_long
@@ -28,7 +28,7 @@ from sim_vehicles.wire.signing import Signing
 
 #: Never switched off: the protocol's own messages, not telemetry streams.
 NEVER_QUIET = frozenset({"HEARTBEAT", "COMMAND_ACK", "STATUSTEXT", "PARAM_VALUE", "AUTOPILOT_VERSION", "MISSION_COUNT",
-                         "FILE_TRANSFER_PROTOCOL", "PROTOCOL_VERSION", "MISSION_ACK", "MISSION_CURRENT"})
+                         "FILE_TRANSFER_PROTOCOL", "PROTOCOL_VERSION", "MISSION_ACK"})
 
 
 class Phase(Enum):
@@ -91,7 +91,11 @@ class Mirror:
     energy_j: float = 0.0
     """The vehicle's consumed-energy counter, newest sample."""
     energy0_j: float | None = None
-    """The counter at first contact (its first sample): the twin prices energy from there."""
+    """The counter at first contact (its first sample): the twin prices energy from there. None:
+    the vehicle reports neither an energy counter nor a current, so its energy is not known."""
+    power_w: float = math.nan
+    """Battery power at the newest sample, where only voltage and current are reported."""
+    power_ms: int = -1
     battery_pct: int = -1
     voltage_v: float = math.nan
     mode: int | None = None
@@ -99,6 +103,21 @@ class Mirror:
     last_heard: float = -math.inf
     last_text: str = ""
     seen: set = field(default_factory=set)
+
+
+def _battery(mir: Mirror, msg) -> None:
+    """Energy from the vehicle's own counter (ArduPilot), else V x I integrated between samples
+    (PX4 often reports energy_consumed -1 with a current); neither: unknown (PX4 SITL's SIH)."""
+    if msg.energy_consumed >= 0:
+        mir.energy_j = msg.energy_consumed * 100.0
+    elif msg.current_battery >= 0 and math.isfinite(mir.voltage_v):
+        if math.isfinite(mir.power_w) and mir.time_boot_ms > mir.power_ms >= 0:
+            mir.energy_j += mir.power_w * (mir.time_boot_ms - mir.power_ms) / 1000.0
+        mir.power_w, mir.power_ms = mir.voltage_v * msg.current_battery / 100.0, mir.time_boot_ms
+    else:
+        return
+    if mir.energy0_j is None:
+        mir.energy0_j = mir.energy_j
 
 
 def settled(mir: Mirror, alt_m: float, cfg: SessionConfig) -> bool:
@@ -263,12 +282,9 @@ class VehicleSession:
                 mir.home_alt_m = (msg.alt - msg.relative_alt) / 1000
             mir.time_boot_ms = max(mir.time_boot_ms, msg.time_boot_ms)
         elif kind == "BATTERY_STATUS":
-            if msg.energy_consumed >= 0:
-                mir.energy_j = msg.energy_consumed * 100.0
-                if mir.energy0_j is None:
-                    mir.energy0_j = mir.energy_j
-            mir.battery_pct = msg.battery_remaining
             mir.voltage_v = msg.voltages[0] / 1000 if msg.voltages[0] != 65535 else math.nan
+            _battery(mir, msg)
+            mir.battery_pct = msg.battery_remaining
         elif kind == "SYSTEM_TIME":
             mir.time_boot_ms = max(mir.time_boot_ms, msg.time_boot_ms)
         elif kind == "HEARTBEAT" and msg.get_srcComponent() == 1:
@@ -289,8 +305,8 @@ class VehicleSession:
         if ack.target_system in (0, self.cfg.gcs_sysid):
             self.acks[ack.command] += 1
         ok = ack.result == m.MAV_RESULT_ACCEPTED
-        if ack.command == m.MAV_CMD_SET_MESSAGE_INTERVAL and not ok and self.phase is Phase.STREAMS:
-            self._fallback = True
+        if ack.command == m.MAV_CMD_SET_MESSAGE_INTERVAL and not ok and self.phase is Phase.STREAMS and not self.control.quiet_unasked:
+            self._fallback = True  # (PX4 has SET_MESSAGE_INTERVAL; its refusals are of quieting a non-stream)
         elif ack.command == m.MAV_CMD_COMPONENT_ARM_DISARM and self.phase is Phase.ARM:
             if ok:
                 # ArduCopter disarms if the takeoff does not follow within seconds: send it now.
@@ -338,8 +354,7 @@ class VehicleSession:
                 self.send_position(mir.ned[0], mir.ned[1], -self.cfg.takeoff_alt_m)
 
     def _takeoff(self) -> None:
-        alt = takeoff_param7(self.control, self.cfg.takeoff_alt_m, self.mirror.home_alt_m)
-        self.command(m.MAV_CMD_NAV_TAKEOFF, 0, 0, 0, 0, 0, 0, alt)
+        self.command(m.MAV_CMD_NAV_TAKEOFF, *takeoff_params(self.control, self.cfg.takeoff_alt_m, self.mirror.home_alt_m))
 
     def _timers(self, now: float) -> None:
         if now >= self._next_hb:

@@ -104,11 +104,13 @@ class PhysicalUAVs:
     # -- what they cost --------------------------------------------------------------------------
     def measured(self) -> dict:
         """Sync traffic (bytes, both ways), battery energy (J, since first contact), both split by
-        phase, and mirror staleness so far."""
+        phase, the vehicles whose energy is unknown (they report neither counter nor current),
+        and mirror staleness so far."""
         sessions = self.fleet.sessions
         readings = self.fleet.readings()
         return {"traffic_bytes": sum(b for b, _ in readings), "energy_j": sum(e for _, e in readings),
                 "phases": self.fleet.cost_split(),
+                "energy_unreported": [s.name for s in sessions if s.mirror.energy0_j is None],
                 "staleness": self.fleet.sync.staleness([s.traffic.lost for s in sessions])}
 
     def traffic(self) -> list[dict]:
