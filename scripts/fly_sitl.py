@@ -1,0 +1,69 @@
+"""Fly real vehicles through the twin's link, no training: bring up, N slots north, home, land.
+
+For checking a SITL (ArduPilot or PX4, picked from each heartbeat) or a real vehicle before
+training on it: it brings every URL up as the trainer does, flies --slots slots of --speed m/s
+north, flies home, lands, and prints one JSON line: what each vehicle did and what it cost.
+
+    .venv/bin/python scripts/fly_sitl.py udpin:127.0.0.1:14540 [--slots 10] [--speed 2]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from mavtwin.link.session import LinkError, SessionConfig  # noqa: E402
+from mavtwin.twin.fleet import PhysicalFleet  # noqa: E402
+from sim_vehicles.wire.dialect import mavlink as m  # noqa: E402
+
+# the twin's own streams: one position sample per slot, battery and global position every 5
+STREAMS = ((m.MAVLINK_MSG_ID_LOCAL_POSITION_NED, 1.0), (m.MAVLINK_MSG_ID_GLOBAL_POSITION_INT, 0.2),
+           (m.MAVLINK_MSG_ID_BATTERY_STATUS, 0.2))
+
+
+def fly(urls: list[str], slots: int, speed: float, alt: float, timeout: float, log_dir: str | None) -> dict:
+    t0 = time.monotonic()
+    fleet = PhysicalFleet(urls, None, SessionConfig(takeoff_alt_m=alt, streams_hz=STREAMS), tau_s=1.0, log_dir=log_dir)
+    out: dict = {"vehicles": urls}
+    try:
+        fleet.bring_up(timeout_s=timeout)
+        out["ready_s"] = round(time.monotonic() - t0, 1)
+        out["autopilots"] = [s.control.family for s in fleet.sessions]
+        start = [mir.ned for mir in fleet.mirrors]
+        for _ in range(slots):
+            fleet.step([(speed, 0.0, 0.0)] * len(urls))
+        out["moved_north_m"] = [round(mir.ned[0] - s[0], 2) for mir, s in zip(fleet.mirrors, start)]
+        out["guided_throughout"] = [s.mirror.mode == s.control.guided_mode for s in fleet.sessions]
+        fleet.go_home(alt)
+        out["home_error_m"] = [round((mir.ned[0] ** 2 + mir.ned[1] ** 2) ** 0.5, 2) for mir in fleet.mirrors]
+    except LinkError as exc:
+        out["error"] = str(exc)
+    finally:
+        fleet.close()
+    out["costs"] = fleet.cost_split()
+    out["energy_unreported"] = [s.name for s in fleet.sessions if s.mirror.energy0_j is None]
+    out["staleness"] = fleet.sync.staleness([s.traffic.lost for s in fleet.sessions])
+    return out
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("urls", nargs="+", help="vehicle URLs (udpin:HOST:PORT, udpout:..., tcp:...)")
+    p.add_argument("--slots", type=int, default=10)
+    p.add_argument("--speed", type=float, default=2.0, help="m/s north in each slot")
+    p.add_argument("--alt", type=float, default=5.0, help="takeoff and homing altitude, m")
+    p.add_argument("--timeout", type=float, default=150.0, help="bring-up limit, s (PX4 SITL checks pass ~36 s after boot)")
+    p.add_argument("--log", default=None, metavar="DIR", help="record each link as DIR/vehicle-NN.tlog")
+    a = p.parse_args(argv)
+    out = fly(a.urls, a.slots, a.speed, a.alt, a.timeout, a.log)
+    print(json.dumps(out))
+    return 1 if "error" in out else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
