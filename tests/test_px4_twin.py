@@ -5,6 +5,8 @@ import json
 import subprocess
 import sys
 
+from sim_vehicles.wire.signing import write_key
+
 ARGS = ["--n-envs", "64", "--physical", "2", "--delta", "0.8", "--seed", "3"]
 
 
@@ -17,13 +19,17 @@ def _priced(run) -> dict:
 
 
 def test_train_over_px4_lockstep_then_free_running_then_evaluate_a_mixed_fleet(tmp_path, fleet_factory):
-    px4 = fleet_factory(2, "--lockstep", "--flavour", "px4")
+    key = write_key(tmp_path / "fleet.key")  # signed, as for ArduPilot: PX4 vehicles obey only signed frames
+    px4 = fleet_factory(2, "--lockstep", "--flavour", "px4", "--signing-key", str(key))
     run = tmp_path / "lock"
     r = _mavtwin("train", *ARGS, "--steps", "12800", "--checkpoint-every", "6400", "--out", str(run),
-                 "--vehicles", ",".join(px4.urls), "--clock", px4.clock_url)
+                 "--vehicles", ",".join(px4.urls), "--clock", px4.clock_url, "--signing-key", str(key))
     assert r.returncode == 0, r.stderr[-3000:]
     res = _priced(run)
     assert res["mavlink_worlds"] == 1 and res["training_traffic_bytes"] > 20_000 and res["training_energy_j"] > 1_000
+    phases = res["training_cost_phases"]  # costs by phase, as for ArduPilot, summing to the totals
+    assert sum(p["traffic_bytes"] for p in phases.values()) == res["training_traffic_bytes"]
+    assert phases["slots"]["energy_j"] > 0 and phases["homing"]["traffic_bytes"] > 0 and res["training_energy_unreported"] == []
     assert px4.alive()
     px4.stop()
 

@@ -27,9 +27,10 @@ def test_the_twin_flies_px4_sitl_in_offboard(tmp_path):
     build = Path(PX4).resolve().parents[1]
     home = tmp_path / "home"
     home.mkdir()
-    script = (f"cd {build} && rm -rf rootfs/parameters*.bson && HOME={home} PX4_SIM_MODEL=sihsim_quadx ./bin/px4 -d > {tmp_path}/px4.log 2>&1 & "
-              f"sleep 2 && cd {ROOT} && {sys.executable} scripts/fly_sitl.py udpin:127.0.0.1:14540 --log {tmp_path}; rc=$?; "
-              "kill %1; exit $rc")
+    # PX4 holds /tmp/px4_lock-0 while it lives: it must not outlive the test
+    script = (f"cd {build} && rm -rf rootfs/parameters*.bson; HOME={home} PX4_SIM_MODEL=sihsim_quadx ./bin/px4 -d > {tmp_path}/px4.log 2>&1 & "
+              f"px4=$!; sleep 2; cd {ROOT} && {sys.executable} scripts/fly_sitl.py udpin:127.0.0.1:14540 --log {tmp_path}; rc=$?; "
+              "kill $px4; sleep 1; kill -9 $px4 2>/dev/null; exit $rc")
     r = _in_namespace(script, timeout=400)
     out = json.loads(r.stdout.strip().splitlines()[-1])
     assert r.returncode == 0, out
