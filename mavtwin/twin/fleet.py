@@ -254,6 +254,10 @@ class PhysicalFleet:
 
     async def _bring_up(self, timeout_s: float) -> None:
         t0 = time.monotonic()
+        if self.lockstep:  # the first exchange at time 0, before any advance: else it races the clock
+            await self._until(lambda: all(s.mirror.sysid is not None for s in self.sessions), 1.0)
+            self._flush_all()
+            await self._answers(1.0)  # a fleet just launched may take longer than the usual grace
         while not all(s.ready for s in self.sessions):
             failed = [s.error for s in self.sessions if s.phase is Phase.FAILED]
             if failed:
@@ -270,11 +274,11 @@ class PhysicalFleet:
         self.sync.realign()
         await self._mark("slots")
 
-    async def _answers(self) -> None:
+    async def _answers(self, grace_s: float | None = None) -> None:
         """Lockstep: wait for the answers to what was just sent (the vehicles answer at once, at
         this instant of their time), so the next advance never overtakes an ACK: bring-up
         then takes the same vehicle time on every run, whatever the wall clock does."""
-        if await self._until(lambda: not any(s.unanswered for s in self.sessions), self.sample_grace_s):
+        if await self._until(lambda: not any(s.unanswered for s in self.sessions), grace_s or self.sample_grace_s):
             await asyncio.sleep(0)  # the slice's telemetry, sent before the ACK, is read in this pass
         else:
             for s in self.sessions:
