@@ -108,3 +108,18 @@ def test_energy_from_the_counter_else_volts_times_amps_else_unknown():
     sih.voltage_v = 16.2
     _battery(sih, _battery_msg(-1, -1))
     assert sih.energy0_j is None and sih.energy_j == 0.0
+
+
+def test_setpoint_stream_timing():
+    from mavtwin.twin.setpoint_stream import SetpointStream
+
+    st = SetpointStream(3)
+    periods = [0.25, None, 0.1]
+    assert st.due(periods, [0.0, 0.0, 0.0]) == [0, 2]  # never sent: due at once; ArduPilot (None) never
+    st.due(periods, [1.0, 1.0, 1.0], fresh=True)  # new set-points went out at 1.0
+    assert st.due(periods, [1.2, 1.2, 1.05]) == []
+    assert st.due(periods, [1.25, 1.25, 1.1]) == [0, 2]
+    st.resent(0, 1.25)
+    assert st.due(periods, [1.4, 9.0, 1.1]) == [2]
+    assert SetpointStream.wall_wait(periods, [20.0, 1.0, 1.0]) == pytest.approx(0.00625)  # 0.25 s of a 20x vehicle
+    assert SetpointStream.wall_wait([None], [1.0]) == 0.05

@@ -69,8 +69,7 @@ class SessionConfig:
     settle_vz_mps: float = 0.2
     """...and climbing or sinking slower than this (bring-up and homing alike)."""
     setpoint_period_s: float = 0.25
-    """Where set-points must stream (PX4): resend the last one at least this often; a quarter
-    of the vehicle's COM_OF_LOSS_T when that is shorter."""
+    """Where set-points must stream (PX4): at least this often (a quarter of COM_OF_LOSS_T if shorter)."""
 
 
 @dataclass
@@ -93,8 +92,7 @@ class Mirror:
     energy0_j: float | None = None
     """The counter at first contact (its first sample): the twin prices energy from there. None:
     the vehicle reports neither an energy counter nor a current, so its energy is not known."""
-    power_w: float = math.nan
-    """Battery power at the newest sample, where only voltage and current are reported."""
+    power_w: float = math.nan  # battery power at the newest sample, where only V and I are reported
     power_ms: int = -1
     battery_pct: int = -1
     voltage_v: float = math.nan
@@ -220,6 +218,11 @@ class VehicleSession:
         if not self.control.stream_setpoints:
             return None
         return setpoint_period_s(self._loss_s, self.cfg.setpoint_period_s)
+
+    @property
+    def left_guided(self) -> bool:
+        """Flying, but no longer in the guided mode (a failsafe, another station): its set-points are not flown."""
+        return self.ready and self.mirror.mode is not None and self.mirror.mode != self.control.guided_mode
 
     @property
     def status(self) -> str:

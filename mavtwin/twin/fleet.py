@@ -25,6 +25,7 @@ from mavtwin.link.udp import Link, open_link
 from mavtwin.link.vehicle_clock import VehicleClock
 from mavtwin.twin.cost_phases import CostLedger
 from mavtwin.twin.loop_host import LoopHost
+from mavtwin.twin.setpoint_stream import SetpointStream
 from mavtwin.twin.slot_sync import SlotSync
 from sim_vehicles.wire.datagram import CallbackDatagrams
 from sim_vehicles.wire.dialect import mavlink as m
@@ -35,10 +36,6 @@ from sim_vehicles.wire.urls import parse
 
 class VehicleLost(LinkError):
     """A physical vehicle went silent for 3 heartbeat periods, or left its guided mode."""
-
-
-def _left_guided(s: VehicleSession) -> bool:
-    return s.ready and s.mirror.mode is not None and s.mirror.mode != s.control.guided_mode
 
 
 class PhysicalFleet:
@@ -83,8 +80,7 @@ class PhysicalFleet:
         self.sessions = [VehicleSession(cfg, name=f"vehicle at {u}", signing=signing()) for u in urls]
         self.clocks = [None if self.lockstep else VehicleClock(time.monotonic()) for _ in urls]
         self.ledger = CostLedger(len(urls))
-        self._streamed = [-math.inf] * len(urls)
-        """When each vehicle's set-point last went out, in its time (the stream PX4 needs)."""
+        self.stream = SetpointStream(len(urls))
         self._energy_before = [0.0] * len(urls)
         """Energy that earlier sessions of each vehicle measured (before a restart)."""
         self.logs: list[TlogWriter] = []
@@ -157,30 +153,19 @@ class PhysicalFleet:
             raise LinkError("the lockstep clock did not answer: is the fleet running with --lockstep?")
 
     # -- the set-point stream (PX4 leaves OFFBOARD when it stops) -------------------------------
-    def _stream(self, fresh: bool = False) -> float:
-        """Resend each set-point due in its vehicle's time: every ``setpoint_period`` of lockstep
-        time, or of the vehicle's clock extrapolated at its speedup (``VehicleClock.lead``).
-        ``fresh``: new set-points just went out; their periods start now. Returns the wall time
-        until the next check (free-running)."""
+    def _stream(self, fresh: bool = False) -> None:
+        """Resend each set-point due in its vehicle's time (``SetpointStream``)."""
         wall = time.monotonic()
-        wait = 0.05
-        for i, (s, link) in enumerate(zip(self.sessions, self._links)):
-            period = s.setpoint_period
-            if period is None:
-                continue
-            t = self.now() if self.lockstep else self.clocks[i].lead(wall)
-            if fresh:
-                self._streamed[i] = t
-            elif t - self._streamed[i] >= period - 1e-6 and s.resend_setpoint():
-                self._streamed[i] = t
-                link.flush()
-            if not self.lockstep:
-                wait = min(wait, period / self.clocks[i].rate / 2)
-        return max(0.002, wait)
+        times = [self.now() if self.lockstep else c.lead(wall) for c in self.clocks]
+        for i in self.stream.due([s.setpoint_period for s in self.sessions], times, fresh):
+            if self.sessions[i].resend_setpoint():
+                self.stream.resent(i, times[i])
+                self._links[i].flush()
 
     async def _stream_free(self) -> None:
         while True:
-            await asyncio.sleep(self._stream())
+            self._stream()
+            await asyncio.sleep(SetpointStream.wall_wait([s.setpoint_period for s in self.sessions], [c.rate for c in self.clocks]))
 
     async def _advance_slot(self, ms: int) -> None:
         """Lockstep: advance ``ms`` in pieces no longer than the shortest set-point period, the
@@ -230,7 +215,7 @@ class PhysicalFleet:
             else:
                 await asyncio.sleep(0.1)
             for i, sess in enumerate(self.sessions):
-                if sess.ready and sess.mirror.mode is not None and (not sess.mirror.armed or _left_guided(sess)) \
+                if sess.ready and sess.mirror.mode is not None and (not sess.mirror.armed or sess.left_guided) \
                         and not sess.lost(self.session_now(i)):
                     self._renew(i)  # answering, but on the ground (it restarted) or out of guided: bring it up again
             if all(sess.ready for sess in self.sessions) and not any(self._lost()):
@@ -387,7 +372,7 @@ class PhysicalFleet:
         lost = [s.name for s, gone in zip(self.sessions, self._lost()) if gone]
         if lost:
             raise VehicleLost(f"{', '.join(lost)} silent for {self.sessions[0].cfg.lost_after_periods:g} heartbeat periods: flagged lost")
-        left = [s for s in self.sessions if _left_guided(s)]
+        left = [s for s in self.sessions if s.left_guided]
         if left:  # a failsafe or another station took it: its set-points are no longer flown
             raise VehicleLost("; ".join(f"{s.name} left {s.control.guided_name} (now custom mode {s.mirror.mode}, "
                                         f"last text {s.mirror.last_text!r})" for s in left))
