@@ -51,7 +51,7 @@ def retry(fn, tries: int = 20, pause: float = 0.5):
             time.sleep(pause)
 
 
-def fly(url: str, alt: float, speed: float, seconds: float, timeout: float) -> dict:
+def fly(url: str, alt: float, speed: float, seconds: float, timeout: float, settle: float = 3.0) -> dict:
     sdk = Mavsdk(Configuration.create_with_component_type(ComponentType.GROUND_STATION))
     try:
         sdk.add_any_connection(url)
@@ -69,7 +69,7 @@ def fly(url: str, alt: float, speed: float, seconds: float, timeout: float) -> d
         t0 = time.monotonic()
         action.takeoff()
         out["takeoff_4_5m_s"] = wait("4.5 m", lambda: tel.position().relative_altitude_m >= alt - 0.5, timeout, t0)
-        time.sleep(3.0)  # settle at the takeoff altitude
+        time.sleep(settle)  # at the takeoff altitude
         out["takeoff_alt_m"] = round(tel.position().relative_altitude_m, 2)
         say(step="took off", alt_m=out["takeoff_alt_m"], mode=mode(tel))
         start = tel.position_velocity_ned().position
@@ -85,7 +85,7 @@ def fly(url: str, alt: float, speed: float, seconds: float, timeout: float) -> d
         out["offboard_end_speed_mps"] = round(math.hypot(pv.velocity.north_m_s, pv.velocity.east_m_s), 2)
         offboard.set_velocity_ned(VelocityNedYaw(0.0, 0.0, 0.0, 0.0))
         offboard.stop()
-        time.sleep(2.0)
+        time.sleep(settle * 2 / 3)
         out["offboard_overshoot_m"] = round(tel.position_velocity_ned().position.north_m - start.north_m - out["offboard_north_m"], 2)
         say(step="offboard", overshoot_m=out["offboard_overshoot_m"], north_m=out["offboard_north_m"], end_speed_mps=out["offboard_end_speed_mps"], mode=out["offboard_mode"])
         t0 = time.monotonic()
@@ -106,9 +106,10 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--speed", type=float, default=2.0, help="offboard speed north, m/s")
     p.add_argument("--seconds", type=float, default=5.0, help="offboard leg, s")
     p.add_argument("--timeout", type=float, default=90.0, help="give up on a step after, s")
+    p.add_argument("--settle", type=float, default=3.0, help="wait after the takeoff, s (and 2/3 of it after the leg, for the overshoot)")
     a = p.parse_args(argv)
     try:
-        say(summary=fly(a.url, a.alt, a.speed, a.seconds, a.timeout))
+        say(summary=fly(a.url, a.alt, a.speed, a.seconds, a.timeout, a.settle))
     except Exception as exc:  # a step that failed: say which, in one line
         say(error=f"{type(exc).__name__}: {exc}")
         return 1

@@ -100,10 +100,11 @@ def test_mavsdk_offboard_script_flies_the_px4_flavour(fleet_factory):
     from pathlib import Path
 
     port = free_port()
-    # the land detector's 10 s cut to 2 s to keep the suite short (tests/test_px4_flavour.py times the default)
-    fleet_factory(1, "--flavour", "px4", "--out", f"udpout:{HOST}:{port}", "--param", "SIM_LAND_DET_S=2")
+    # a quicker takeoff ramp and landing keep the suite short (tests/test_px4_flavour.py times PX4's defaults)
+    fleet_factory(1, "--flavour", "px4", "--out", f"udpout:{HOST}:{port}",
+                  "--param", "SIM_LAND_DET_S=0.5,MPC_LAND_SPEED=2,COM_DISARM_LAND=1,MPC_TKO_RAMP_T=0.5")
     script = Path(__file__).resolve().parents[1] / "scripts" / "mavsdk_offboard.py"
-    r = subprocess.run([sys.executable, str(script), "--url", f"udpin://{HOST}:{port}", "--timeout", "30"],
+    r = subprocess.run([sys.executable, str(script), "--url", f"udpin://{HOST}:{port}", "--timeout", "30", "--settle", "1.5"],
                        capture_output=True, text=True, timeout=120)
     lines = [json.loads(x) for x in r.stdout.splitlines() if x.startswith("{")]
     assert r.returncode == 0, r.stdout + r.stderr[-2000:]
@@ -113,5 +114,5 @@ def test_mavsdk_offboard_script_flies_the_px4_flavour(fleet_factory):
     assert abs(out["takeoff_alt_m"] - 5.0) <= 0.3  # MAVSDK's set_takeoff_altitude is MIS_TAKEOFF_ALT
     assert out["offboard_mode"] == "OFFBOARD" and 7.0 < out["offboard_north_m"] < 10.5
     assert abs(out["offboard_end_speed_mps"] - 2.0) < 0.3
-    assert out["land_disarmed_s"] > out["land_on_ground_s"] > 6.0  # 5 m at 0.7 m/s, detected, then disarmed
+    assert out["land_disarmed_s"] > out["land_on_ground_s"] > 2.5  # 5 m at 2 m/s, detected, then disarmed (COM_DISARM_LAND)
     assert out["mode_after_landing"] == "HOLD"  # PX4's AUTO.LOITER, as MAVSDK names it

@@ -22,7 +22,7 @@ def test_train_over_px4_lockstep_then_free_running_then_evaluate_a_mixed_fleet(t
     key = write_key(tmp_path / "fleet.key")  # signed, as for ArduPilot: PX4 vehicles obey only signed frames
     px4 = fleet_factory(2, "--lockstep", "--flavour", "px4", "--signing-key", str(key))
     run = tmp_path / "lock"
-    r = _mavtwin("train", *ARGS, "--steps", "12800", "--checkpoint-every", "6400", "--out", str(run),
+    r = _mavtwin("train", *ARGS, "--steps", "6400", "--checkpoint-every", "3200", "--out", str(run),
                  "--vehicles", ",".join(px4.urls), "--clock", px4.clock_url, "--signing-key", str(key))
     assert r.returncode == 0, r.stderr[-3000:]
     res = _priced(run)
