@@ -1,21 +1,17 @@
 """MAVSDK 4.x (its own C++ MAVLink stack) sees every vehicle, reads position, arms, takes off."""
 
+import sys
 import time
+from pathlib import Path
 
 from conftest import HOST, free_port
 from mavsdk import ComponentType, Configuration, Mavsdk
 from mavsdk.plugins.action import Action
 from mavsdk.plugins.telemetry import Telemetry
 
-
-def _retry(fn, tries: int = 20, pause: float = 0.5):
-    for i in range(tries):
-        try:
-            return fn()
-        except Exception:
-            if i == tries - 1:
-                raise
-            time.sleep(pause)
+SCRIPT = Path(__file__).resolve().parents[1] / "scripts" / "mavsdk_offboard.py"
+sys.path.insert(0, str(SCRIPT.parent))
+from mavsdk_offboard import retry as _retry  # noqa: E402  (the script's MAVSDK retry, one copy)
 
 
 def _ground_station(port: int, systems: int) -> Mavsdk:
@@ -96,15 +92,12 @@ def test_mavsdk_offboard_script_flies_the_px4_flavour(fleet_factory):
     ``--flavour px4``: health, arm (NaN parameters), MIS_TAKEOFF_ALT, OFFBOARD, land, disarm."""
     import json
     import subprocess
-    import sys
-    from pathlib import Path
 
     port = free_port()
     # a quicker takeoff ramp and landing keep the suite short (tests/test_px4_flavour.py times PX4's defaults)
     fleet_factory(1, "--flavour", "px4", "--out", f"udpout:{HOST}:{port}",
                   "--param", "SIM_LAND_DET_S=0.5,MPC_LAND_SPEED=2,COM_DISARM_LAND=1,MPC_TKO_RAMP_T=0.5")
-    script = Path(__file__).resolve().parents[1] / "scripts" / "mavsdk_offboard.py"
-    r = subprocess.run([sys.executable, str(script), "--url", f"udpin://{HOST}:{port}", "--timeout", "30", "--settle", "1.5"],
+    r = subprocess.run([sys.executable, str(SCRIPT), "--url", f"udpin://{HOST}:{port}", "--timeout", "30", "--settle", "1.5"],
                        capture_output=True, text=True, timeout=120)
     lines = [json.loads(x) for x in r.stdout.splitlines() if x.startswith("{")]
     assert r.returncode == 0, r.stdout + r.stderr[-2000:]

@@ -93,7 +93,8 @@ def _battery_msg(energy_hj, current_ca, mv=16000):
 
 
 def test_energy_from_the_counter_else_volts_times_amps_else_unknown():
-    from mavtwin.link.session import Mirror, _battery
+    from mavtwin.link.mirror import Mirror
+    from mavtwin.link.mirror import battery as _battery
 
     counter = Mirror()
     counter.voltage_v = 16.0

@@ -25,6 +25,7 @@ from mavtwin.link.udp import Link, open_link
 from mavtwin.link.vehicle_clock import VehicleClock
 from mavtwin.twin.cost_phases import CostLedger
 from mavtwin.twin.loop_host import LoopHost
+from mavtwin.twin.lost_vehicles import LostVehicles
 from mavtwin.twin.setpoint_stream import SetpointStream
 from mavtwin.twin.slot_sync import SlotSync
 from sim_vehicles.wire.datagram import CallbackDatagrams
@@ -34,11 +35,7 @@ from sim_vehicles.wire.tlog_write import TlogWriter
 from sim_vehicles.wire.urls import parse
 
 
-class VehicleLost(LinkError):
-    """A physical vehicle went silent for 3 heartbeat periods, or left its guided mode."""
-
-
-class PhysicalFleet:
+class PhysicalFleet(LostVehicles):
     def __init__(
         self,
         urls: list[str],
@@ -119,9 +116,6 @@ class PhysicalFleet:
             self.clocks[i].heard(time.monotonic(), self.sessions[i].mirror.time_boot_ms)
         self._poke()
 
-    def _lost(self) -> list[bool]:
-        return [s.lost(self.session_now(i)) for i, s in enumerate(self.sessions)]
-
     async def _open(self, clock_url: str | None) -> None:
         for i, (s, u) in enumerate(zip(self.sessions, self.urls)):
             self._links.append(await open_link(u, s, lambda i=i: self.session_now(i), lambda i=i: self._heard(i)))
@@ -184,53 +178,6 @@ class PhysicalFleet:
     def _flush_all(self) -> None:
         for link in self._links:
             link.flush()
-
-    # -- losing and finding vehicles ---------------------------------------------------------
-    def rejoin(self, timeout_s: float = 60.0) -> None:
-        """After ``VehicleLost``: wait until every vehicle is heard again and flying. One that
-        came back from a restart (disarmed, or its clock went back) gets a fresh session and
-        the whole bring-up; its traffic counters carry on. ``LinkError`` on timeout."""
-        self._call(self._rejoin(timeout_s))
-
-    async def _rejoin(self, timeout_s: float) -> None:
-        t0 = time.monotonic()
-        await self._mark("bring_up", fresh=False)  # a vehicle is silent: book what is known
-        last_ms = self.clock.time_ms if self.lockstep else None
-        while True:
-            if time.monotonic() - t0 > timeout_s:
-                raise VehicleLost(f"vehicles did not come back within {timeout_s:.0f} s: "
-                                  + ", ".join(f"{s.name}: {s.status}" for s in self.sessions))
-            if self.lockstep:
-                try:
-                    await self._advance(100)
-                except LinkError:  # the fleet (and its clock) is still down
-                    await asyncio.sleep(0.25)
-                    continue
-                self._flush_all()
-                await self._answers()
-                if last_ms is not None and self.clock.time_ms < last_ms:  # a new fleet: time began again
-                    for i in range(len(self.sessions)):
-                        self._renew(i)
-                last_ms = self.clock.time_ms
-            else:
-                await asyncio.sleep(0.1)
-            for i, sess in enumerate(self.sessions):
-                if sess.ready and sess.mirror.mode is not None and (not sess.mirror.armed or sess.left_guided) \
-                        and not sess.lost(self.session_now(i)):
-                    self._renew(i)  # answering, but on the ground (it restarted) or out of guided: bring it up again
-            if all(sess.ready for sess in self.sessions) and not any(self._lost()):
-                self.sync.realign()
-                await self._mark("slots")
-                return
-
-    def _renew(self, i: int) -> None:
-        old = self.sessions[i]
-        self._energy_before[i] += old.energy_j
-        sig = old.codec.signing  # same key and clock; the stream state starts afresh with the vehicle
-        new = VehicleSession(old.cfg, name=old.name, signing=Signing(sig.key, sig.clock_us) if sig else None)
-        new.traffic, new.on_frame = old.traffic, old.on_frame
-        self.sessions[i] = new
-        self._links[i].session = new
 
     # -- bring-up and homing -----------------------------------------------------------------
     def bring_up(self, timeout_s: float = 120.0) -> None:
@@ -367,15 +314,6 @@ class PhysicalFleet:
         await self._until(lambda: sync.done(self.mirrors, self._lost()), wait)
         sync.finish(self.mirrors)
         self._check_alive()
-
-    def _check_alive(self) -> None:
-        lost = [s.name for s, gone in zip(self.sessions, self._lost()) if gone]
-        if lost:
-            raise VehicleLost(f"{', '.join(lost)} silent for {self.sessions[0].cfg.lost_after_periods:g} heartbeat periods: flagged lost")
-        left = [s for s in self.sessions if s.left_guided]
-        if left:  # a failsafe or another station took it: its set-points are no longer flown
-            raise VehicleLost("; ".join(f"{s.name} left {s.control.guided_name} (now custom mode {s.mirror.mode}, "
-                                        f"last text {s.mirror.last_text!r})" for s in left))
 
     # -- reading -------------------------------------------------------------------------------
     @property

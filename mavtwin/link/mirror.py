@@ -1,0 +1,84 @@
+"""What telemetry says about a vehicle (the session's mirror), and how each message updates it.
+
+Pure: a message and the time it arrived in, the mirror's fields out. Nothing else is known of
+a vehicle than what these messages say.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+from sim_vehicles.wire.dialect import mavlink as m
+
+
+@dataclass
+class Mirror:
+    """What telemetry says about the vehicle; nothing else is known."""
+
+    sysid: int | None = None
+    autopilot: int | None = None
+    time_boot_ms: int = -1
+    ned: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    vel: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    position_ms: int = -1
+    lat_deg: float = math.nan
+    lon_deg: float = math.nan
+    alt_m: float = math.nan
+    home_alt_m: float = math.nan
+    """Home's altitude AMSL (GLOBAL_POSITION_INT alt - relative_alt): PX4's takeoff wants AMSL."""
+    energy_j: float = 0.0
+    """The vehicle's consumed-energy counter, newest sample."""
+    energy0_j: float | None = None
+    """The counter at first contact (its first sample): the twin prices energy from there. None:
+    the vehicle reports neither an energy counter nor a current, so its energy is not known."""
+    power_w: float = math.nan  # battery power at the newest sample, where only V and I are reported
+    power_ms: int = -1
+    battery_pct: int = -1
+    voltage_v: float = math.nan
+    mode: int | None = None
+    armed: bool = False
+    last_heard: float = -math.inf
+    last_text: str = ""
+    seen: set = field(default_factory=set)
+
+
+def battery(mir: Mirror, msg) -> None:
+    """Energy from the vehicle's own counter (ArduPilot), else V x I integrated between samples
+    (PX4 often reports energy_consumed -1 with a current); neither: unknown (PX4 SITL's SIH)."""
+    if msg.energy_consumed >= 0:
+        mir.energy_j = msg.energy_consumed * 100.0
+    elif msg.current_battery >= 0 and math.isfinite(mir.voltage_v):
+        if math.isfinite(mir.power_w) and mir.time_boot_ms > mir.power_ms >= 0:
+            mir.energy_j += mir.power_w * (mir.time_boot_ms - mir.power_ms) / 1000.0
+        mir.power_w, mir.power_ms = mir.voltage_v * msg.current_battery / 100.0, mir.time_boot_ms
+    else:
+        return
+    if mir.energy0_j is None:
+        mir.energy0_j = mir.energy_j
+
+
+def update_mirror(mir: Mirror, msg, now: float) -> None:
+    """Take one message from the vehicle into its mirror (``now``: the session's clock)."""
+    mir.last_heard = now
+    kind = msg.get_type()
+    mir.seen.add(kind)
+    if kind == "LOCAL_POSITION_NED":
+        mir.ned, mir.vel = (msg.x, msg.y, msg.z), (msg.vx, msg.vy, msg.vz)
+        mir.position_ms = max(mir.position_ms, msg.time_boot_ms)
+        mir.time_boot_ms = max(mir.time_boot_ms, msg.time_boot_ms)
+    elif kind == "GLOBAL_POSITION_INT":
+        if msg.lat or msg.lon:
+            mir.lat_deg, mir.lon_deg, mir.alt_m = msg.lat / 1e7, msg.lon / 1e7, msg.alt / 1000
+            mir.home_alt_m = (msg.alt - msg.relative_alt) / 1000
+        mir.time_boot_ms = max(mir.time_boot_ms, msg.time_boot_ms)
+    elif kind == "BATTERY_STATUS":
+        mir.voltage_v = msg.voltages[0] / 1000 if msg.voltages[0] != 65535 else math.nan
+        battery(mir, msg)
+        mir.battery_pct = msg.battery_remaining
+    elif kind == "SYSTEM_TIME":
+        mir.time_boot_ms = max(mir.time_boot_ms, msg.time_boot_ms)
+    elif kind == "HEARTBEAT" and msg.get_srcComponent() == 1:
+        mir.mode, mir.armed = msg.custom_mode, bool(msg.base_mode & m.MAV_MODE_FLAG_SAFETY_ARMED)
+    elif kind == "STATUSTEXT":
+        mir.last_text = msg.text
