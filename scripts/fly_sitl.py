@@ -13,22 +13,21 @@ import argparse
 import json
 import sys
 import time
+from dataclasses import replace
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from mavtwin.link.session import LinkError, SessionConfig  # noqa: E402
+from mavtwin.link.session import LinkError  # noqa: E402
+from mavtwin.model.scenario import load  # noqa: E402
 from mavtwin.twin.fleet import PhysicalFleet  # noqa: E402
-from sim_vehicles.wire.dialect import mavlink as m  # noqa: E402
-
-# the twin's own streams: one position sample per slot, battery and global position every 5
-STREAMS = ((m.MAVLINK_MSG_ID_LOCAL_POSITION_NED, 1.0), (m.MAVLINK_MSG_ID_GLOBAL_POSITION_INT, 0.2),
-           (m.MAVLINK_MSG_ID_BATTERY_STATUS, 0.2))
+from mavtwin.twin.physical import session_config  # noqa: E402
 
 
 def fly(urls: list[str], slots: int, speed: float, alt: float, timeout: float, log_dir: str | None) -> dict:
     t0 = time.monotonic()
-    fleet = PhysicalFleet(urls, None, SessionConfig(takeoff_alt_m=alt, streams_hz=STREAMS), tau_s=1.0, log_dir=log_dir)
+    cfg = replace(session_config(load()), takeoff_alt_m=alt)  # the trainer's streams, at one sample per 1 s slot
+    fleet = PhysicalFleet(urls, None, cfg, tau_s=1.0, log_dir=log_dir)
     out: dict = {"vehicles": urls}
     try:
         fleet.bring_up(timeout_s=timeout)

@@ -44,7 +44,7 @@ def arm_disarm(v: Vehicle, p: list[float]) -> Result:
 
 def do_set_mode(v: Vehicle, p: list[float]) -> Result:
     sub = _or(p[2], 0.0)  # PX4's sub mode; a main mode alone leaves it out
-    if not _finite(p[0], p[1], sub if v.autopilot.flavour.name == "px4" else 0.0):
+    if not _finite(p[0], p[1], sub if v.autopilot.px4 else 0.0):
         return DENIED, "Mode: parameters must be finite"
     if not int(p[0]) & m.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED:
         return DENIED, "Mode: only custom modes are supported"
@@ -53,7 +53,7 @@ def do_set_mode(v: Vehicle, p: list[float]) -> Result:
 
 def nav_takeoff(v: Vehicle, p: list[float]) -> Result:
     alt = p[6]
-    if v.autopilot.flavour.name == "px4":
+    if v.autopilot.px4:
         # PX4 reads param7 as AMSL, and NaN as "climb MIS_TAKEOFF_ALT above home"
         alt = v.params["MIS_TAKEOFF_ALT"] if math.isnan(alt) else alt - v.home.alt_m
         if alt < -v.state.z:

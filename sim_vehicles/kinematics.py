@@ -25,6 +25,13 @@ class State:
     ay: float = 0.0
 
 
+def tilt(s: State, yaw: float, g: float) -> tuple[float, float]:
+    """(roll, pitch) a multirotor shows to make its horizontal acceleration, heading ``yaw``."""
+    c, sn = math.cos(yaw), math.sin(yaw)
+    fwd, right = s.ax * c + s.ay * sn, -s.ax * sn + s.ay * c
+    return math.atan2(right, g), -math.atan2(fwd, g)
+
+
 @dataclass(frozen=True, slots=True)
 class Limits:
     accel_xy: float = 5.0

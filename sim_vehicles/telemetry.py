@@ -141,11 +141,7 @@ def local_position_ned(v: Vehicle) -> m.MAVLink_message | None:
 def attitude(v: Vehicle) -> m.MAVLink_message | None:
     if v.autopilot.px4 and not v.autopilot.position_ready(v.now_us):
         return None
-    s = v.state
-    c, sn = math.cos(v.yaw), math.sin(v.yaw)
-    fwd, right = s.ax * c + s.ay * sn, -s.ax * sn + s.ay * c
-    pitch = -math.atan2(fwd, bat.G)
-    roll = math.atan2(right, bat.G)
+    roll, pitch = kin.tilt(v.state, v.yaw, bat.G)
     return m.MAVLink_attitude_message(v.now_us // 1000, roll, pitch, v.yaw, 0.0, 0.0, 0.0)
 
 

@@ -12,6 +12,7 @@ import math
 from typing import TYPE_CHECKING
 
 from . import battery as bat
+from . import kinematics as kin
 from .geo import ned_to_geodetic
 from .wire.dialect import mavlink as m
 
@@ -30,13 +31,6 @@ def _quaternion(roll: float, pitch: float, yaw: float) -> list[float]:
     return [cr * cp * cy + sr * sp * sy, sr * cp * cy - cr * sp * sy, cr * sp * cy + sr * cp * sy, cr * cp * sy - sr * sp * cy]
 
 
-def _tilt(v: Vehicle) -> tuple[float, float]:
-    s = v.state
-    c, sn = math.cos(v.yaw), math.sin(v.yaw)
-    fwd, right = s.ax * c + s.ay * sn, -s.ax * sn + s.ay * c
-    return math.atan2(right, bat.G), -math.atan2(fwd, bat.G)
-
-
 def highres_imu(v: Vehicle) -> m.MAVLink_message:
     s = v.state
     alt = v.home.alt_m - s.z
@@ -48,7 +42,7 @@ def highres_imu(v: Vehicle) -> m.MAVLink_message:
 def attitude_quaternion(v: Vehicle) -> m.MAVLink_message | None:
     if not _estimate(v):
         return None
-    roll, pitch = _tilt(v)
+    roll, pitch = kin.tilt(v.state, v.yaw, bat.G)
     return m.MAVLink_attitude_quaternion_message(v.now_us // 1000, *_quaternion(roll, pitch, v.yaw), 0.0, 0.0, 0.0, [0.0] * 4)
 
 
@@ -56,14 +50,14 @@ def altitude(v: Vehicle) -> m.MAVLink_message | None:
     if not _estimate(v):
         return None
     amsl = v.home.alt_m - v.state.z
-    return m.MAVLink_altitude_message(v.now_us, amsl, amsl, v.state.z * -1, -v.state.z, NAN, NAN)
+    return m.MAVLink_altitude_message(v.now_us, amsl, amsl, -v.state.z, -v.state.z, NAN, NAN)
 
 
 def odometry(v: Vehicle) -> m.MAVLink_message | None:
     if not _estimate(v):
         return None
     s = v.state
-    roll, pitch = _tilt(v)
+    roll, pitch = kin.tilt(v.state, v.yaw, bat.G)
     return m.MAVLink_odometry_message(v.now_us, m.MAV_FRAME_LOCAL_NED, m.MAV_FRAME_BODY_FRD, s.x, s.y, s.z,
                                       _quaternion(roll, pitch, v.yaw), s.vx, s.vy, s.vz, 0.0, 0.0, 0.0,
                                       [NAN] * 21, [NAN] * 21, 0, m.MAV_ESTIMATOR_TYPE_GPS_INS, 100)
@@ -89,7 +83,7 @@ def position_target_global_int(v: Vehicle) -> m.MAVLink_message | None:
 
 
 def attitude_target(v: Vehicle) -> m.MAVLink_message:
-    roll, pitch = _tilt(v)
+    roll, pitch = kin.tilt(v.state, v.yaw, bat.G)
     thrust = min(1.0, 0.5 * v.power_w / max(v.battery_params.hover_w, 1.0)) if v.autopilot.armed else 0.0
     return m.MAVLink_attitude_target_message(v.now_us // 1000, 0, _quaternion(roll, pitch, v.yaw), 0.0, 0.0, 0.0, thrust)
 

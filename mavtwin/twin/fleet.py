@@ -149,9 +149,12 @@ class PhysicalFleet(LostVehicles):
     # -- the set-point stream (PX4 leaves OFFBOARD when it stops) -------------------------------
     def _stream(self, fresh: bool = False) -> None:
         """Resend each set-point due in its vehicle's time (``SetpointStream``)."""
+        periods = [s.setpoint_period for s in self.sessions]
+        if not any(periods):  # ArduPilot only: one set-point per slot
+            return
         wall = time.monotonic()
         times = [self.now() if self.lockstep else c.lead(wall) for c in self.clocks]
-        for i in self.stream.due([s.setpoint_period for s in self.sessions], times, fresh):
+        for i in self.stream.due(periods, times, fresh):
             if self.sessions[i].resend_setpoint():
                 self.stream.resent(i, times[i])
                 self._links[i].flush()
