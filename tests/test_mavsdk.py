@@ -97,7 +97,7 @@ def test_mavsdk_offboard_script_flies_the_px4_flavour(fleet_factory):
     # a quicker takeoff ramp and landing keep the suite short (tests/test_px4_flavour.py times PX4's defaults)
     fleet_factory(1, "--flavour", "px4", "--out", f"udpout:{HOST}:{port}",
                   "--param", "SIM_LAND_DET_S=0.5,MPC_LAND_SPEED=2,COM_DISARM_LAND=1,MPC_TKO_RAMP_T=0.5")
-    r = subprocess.run([sys.executable, str(SCRIPT), "--url", f"udpin://{HOST}:{port}", "--timeout", "30", "--settle", "1.5"],
+    r = subprocess.run([sys.executable, str(SCRIPT), "--url", f"udpin://{HOST}:{port}", "--timeout", "30", "--settle", "1"],
                        capture_output=True, text=True, timeout=120)
     lines = [json.loads(x) for x in r.stdout.splitlines() if x.startswith("{")]
     assert r.returncode == 0, r.stdout + r.stderr[-2000:]

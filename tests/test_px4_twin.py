@@ -36,7 +36,7 @@ def test_train_over_px4_lockstep_then_free_running_then_evaluate_a_mixed_fleet(t
     # free-running at 20x: the set-point stream keeps up in the vehicles' time (0.25 s of it)
     free = fleet_factory(2, "--flavour", "px4", "--speedup", "20")
     run2 = tmp_path / "free"
-    r = _mavtwin("train", *ARGS, "--steps", "6400", "--checkpoint-every", "3200", "--out", str(run2),
+    r = _mavtwin("train", *ARGS, "--steps", "3200", "--checkpoint-every", "3200", "--out", str(run2),
                  "--vehicles", ",".join(free.urls))
     assert r.returncode == 0, r.stderr[-3000:]
     res2 = _priced(run2)

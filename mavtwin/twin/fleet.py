@@ -231,8 +231,12 @@ class PhysicalFleet(LostVehicles):
             for s, link in zip(self.sessions, self._links):
                 s.command(m.MAV_CMD_REQUEST_MESSAGE, m.MAVLINK_MSG_ID_BATTERY_STATUS)
                 link.flush()
-            await self._until(lambda: all(s.traffic.by_type_in["BATTERY_STATUS"] > b and not s.unanswered
-                                          for s, b in zip(self.sessions, before)), 1.0)
+            # lockstep vehicles answer at this instant of their time: past a few graces it was lost
+            wait = 4 * self.sample_grace_s if self.lockstep else 1.0
+            if not await self._until(lambda: all(s.traffic.by_type_in["BATTERY_STATUS"] > b and not s.unanswered
+                                                 for s, b in zip(self.sessions, before)), wait):
+                for s in self.sessions:
+                    s.forget_unanswered()  # a lost ACK must not make every later boundary wait too
         self.ledger.switch(phase, self.readings())
 
     def go_home(self, alt_m: float, tol_m: float = 0.5, timeout_s: float = 120.0) -> None:
