@@ -97,7 +97,13 @@ def _run_train(cfg, run, out: Path, resume: bool):
           f"the static bound x {res.slots} slots ({res.bound_return:.0f}); {res.seconds:.1f} s")
     import json
 
-    unknown = json.loads((out / "result.json").read_text()).get("training_energy_unreported") or []
+    result = json.loads((out / "result.json").read_text())
+    if result.get("priced_traffic_bytes") is not None:
+        print(f"training cost: {result['training_traffic_bytes'] / 1000:.1f} kB and {result['training_energy_j'] / 1000:.1f} kJ "
+              f"measured over {result['training_measured_uav_slots']} UAV-slots on MAVLink; priced over all "
+              f"{result['training_physical_uav_slots']} physical UAV-slots: {result['priced_traffic_bytes'] / 1000:.1f} kB "
+              f"and {result['priced_energy_j'] / 1000:.1f} kJ")
+    unknown = result.get("training_energy_unreported") or []
     if unknown:
         print(f"energy unknown, counted as 0 J (no energy counter or current in BATTERY_STATUS): {', '.join(unknown)}")
     return res
@@ -126,7 +132,7 @@ def _run_evaluate(run: str, vehicles, clock, signing_key, as_json: bool) -> dict
     print(res["report"])
     from mavtwin.twin.cost_phases import split_table
 
-    print("\n".join(split_table({"training (priced)": res.get("training_cost_phases"),
+    print("\n".join(split_table({"training (measured)": res.get("training_cost_phases"),
                                   "this flight (not priced)": res.get("evaluation_cost_phases")})))
     st = res["staleness"]
     print(f"mirror staleness: {sum(st['stale_slots'])} of {st['slots'] * len(st['stale_slots'])} vehicle-slots without their sample "
@@ -190,9 +196,13 @@ def _keygen(args) -> int:
 
 
 def _reproduce(args) -> int:
-    from mavtwin.experiments.reproduce import reproduce
+    from mavtwin.experiments.design import FULL, QUICK
+    from mavtwin.experiments.reproduce import Overrides, reproduce
 
-    path = reproduce(args.out, quick=args.quick, workers=args.workers, ray_address=args.ray, scenario=args.scenario,
+    if args.seeds == 1:
+        raise ConfigError("--seeds: at least 2 seeds are needed for an interval")
+    plan = Overrides(args.seeds, args.steps).apply(QUICK if args.quick else FULL)
+    path = reproduce(args.out, workers=args.workers, ray_address=args.ray, scenario=args.scenario, plan=plan,
                      log=lambda s: print(s, file=sys.stderr, flush=True))
     print(f"summary: {path}")
     return 0
@@ -205,23 +215,30 @@ def _plan(args) -> int:
     from mavtwin.model.costs import Weights, planned_utility
     from mavtwin.model.scenario import load
     from mavtwin.planner.load import load_planner
-    from mavtwin.planner.oracle import grid_best
+    from mavtwin.planner.oracle import grid_best, indistinct
 
     sc = load(args.scenario)
     sur, g, mc = load_planner(Path(args.fit))
     w = replace(Weights.of(sc.costs), **given(args, Weights))
     k, d, k_relaxed = g.choose(w)
     u_g = float(planned_utility(w.array(), sur.predict(k, d), k, d, mc, sur.m))
+    lo, hi = (float(x) for x in sur.interval(k, d))
     best = grid_best(sur, w, mc)
-    out = {"weights": vars(w), "g": {"k": k, "k_relaxed": k_relaxed, "delta": d, "utility": u_g, "performance": float(sur.predict(k, d))},
-           "oracle": best, "fit": str(args.fit)}
+    tie = indistinct(sur, w, mc)
+    out = {"weights": vars(w), "g": {"k": k, "k_relaxed": k_relaxed, "delta": d, "utility": u_g, "performance": float(sur.predict(k, d)),
+                                     "performance_interval": [lo, hi]},
+           "oracle": best, "cannot_be_told_apart": tie, "fit": str(args.fit)}
     if args.json:
         print(json.dumps(out))
         return 0
     print("weights: " + ", ".join(f"{n}={v:g}" for n, v in vars(w).items()))
-    print(f"G's choice:     K = {k} (relaxed {k_relaxed:.2f}), delta = {d:.3f};  predicted R {out['g']['performance']:.1f}, U = {u_g:.2f}")
+    print(f"G's choice:     K = {k} (relaxed {k_relaxed:.2f}), delta = {d:.3f};  predicted R {out['g']['performance']:.1f} "
+          f"(95 % band {lo:.1f}-{hi:.1f}), U = {u_g:.2f}")
     print(f"oracle (grid):  K = {best['k']}, delta = {best['delta']:.3f};  predicted R {best['performance']:.1f}, U = {best['utility']:.2f}")
     print(f"G's shortfall from the oracle: {best['utility'] - u_g:.2f}")
+    print("cannot be told apart from the oracle's best (predicted U within the surrogate's 95 % interval of the best's):")
+    for t in tie:
+        print(f"  K = {t['k']}: delta {t['delta_min']:.3g} to {t['delta_max']:.3g} ({100 * t['share_of_delta_grid']:.0f} % of the fitted span's grid)")
     return 0
 
 
@@ -296,8 +313,12 @@ def build_parser() -> argparse.ArgumentParser:
     kg.add_argument("file", help="the new key file (never overwritten)")
     kg.set_defaults(func=_keygen)
     rr = sub.add_parser("reproduce", help="run the paper's five experiments: figures 2-6, CSVs, surrogate, G, summary.md")
-    rr.add_argument("--quick", action="store_true", help="a small budget that fits CI (about a minute)")
-    rr.add_argument("--out", default="runs/reproduce", help="output folder (default runs/reproduce)")
+    rr.add_argument("--quick", action="store_true", help="a smoke test (under 3 minutes, 2 seeds, no verdicts)")
+    rr.add_argument("--seeds", type=positive(int), default=None, metavar="N", help="train every point under seeds 0..N-1 "
+                    "(default 10; 2 with --quick); at least 2")
+    rr.add_argument("--steps", type=positive(int), default=None, help="transitions per training run (default 250000; 12800 with --quick)")
+    rr.add_argument("--out", default="runs/reproduce", help="output folder (default runs/reproduce); runs already in its "
+                    "runs.jsonl are kept, so a stopped reproduce goes on where it stopped")
     rr.add_argument("--scenario", default="paper", help="packaged name or path to a .toml file (default paper)")
     rr.add_argument("--workers", type=positive(int), default=None, help="local process pool size (default: the cores)")
     rr.add_argument("--ray", default=None, metavar="ADDRESS", help="run the sweep on this Ray cluster instead")

@@ -16,14 +16,21 @@ import numpy as np  # noqa: E402
 DPI = 120
 
 
-def figure(width: float, height: float):
-    """A new figure and its axes."""
-    return plt.subplots(figsize=(width, height))
+def figure(width: float, height: float, rows: int = 1):
+    """A new figure and its axes (a column of ``rows`` sharing x when more than one)."""
+    if rows == 1:
+        return plt.subplots(figsize=(width, height))
+    return plt.subplots(rows, 1, figsize=(width, height), sharex=True)
+
+
+def legend_outside(ax, **kw) -> None:
+    """The legend beside the axes, off the data."""
+    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0, **kw)
 
 
 def save(fig, path: Path) -> Path:
     fig.tight_layout()
-    fig.savefig(path, dpi=DPI)
+    fig.savefig(path, dpi=DPI, bbox_inches="tight")  # keeps a legend placed outside the axes
     plt.close(fig)
     return path
 

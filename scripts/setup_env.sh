@@ -14,7 +14,8 @@ if [ ! -f "$stamp" ] || [ "$root/pyproject.toml" -nt "$stamp" ] || [ "$0" -nt "$
   "$venv/bin/python" -m pip install -q --upgrade pip
   # Pinned first: the CPU wheel of this exact version; a looser spec pulls a multi-GB CUDA build.
   "$venv/bin/python" -m pip install -q "torch==2.13.0"
-  "$venv/bin/python" -m pip install -q -e "$root[test]"
+  # ray: the extra the Ray test needs (a local head in a private network namespace)
+  "$venv/bin/python" -m pip install -q -e "$root[test,ray]"
   # MAVProxy is an independent ground station for the integration tests. Its declared
   # dependencies include GUI stacks a headless run never loads, so it goes in without them.
   "$venv/bin/python" -m pip install -q --no-deps "MAVProxy==1.8.75"

@@ -6,8 +6,7 @@ import numpy as np
 import pytest
 import torch
 
-from mavtwin.model.costs import MeasuredCosts, Weights, planned_utility, report, utility
-from mavtwin.model.scenario import load
+from mavtwin.model.costs import MeasuredCosts, Weights, planned_utility, priced, report, utility
 
 W = Weights(eta=1.0, alpha=100.0, beta=-1.0, zeta=50.0, per_kbyte=0.01, per_kjoule=0.05)
 
@@ -23,9 +22,9 @@ def test_utility_is_pinned_to_a_hand_computed_value():
 
 
 def test_the_planner_and_the_report_use_the_same_formula():
-    mc = MeasuredCosts(kbyte_per_uav=60.0, kjoule_per_uav=15.0)
+    mc = MeasuredCosts(kbyte_per_uav_slot=0.006, kjoule_per_uav_slot=0.0015, transitions=10_000)  # 60 kB, 15 kJ a UAV
     planned = planned_utility(W.array(), 2000.0, 2, 0.8, mc, 4)
-    rep = report(load("paper").costs, 2000.0, 2, 0.8, 4, traffic_bytes=120_000, energy_j=30_000)
+    rep = report(W, 2000.0, 2, 0.8, 4, traffic_bytes=120_000, energy_j=30_000)
     assert rep.utility == pytest.approx(planned, abs=1e-9)
     # the torch form (G's gradients) gives the same number, and a relaxed K pays part of the twin
     t = planned_utility(torch.tensor(W.array()), torch.tensor(2000.0, dtype=torch.float64), torch.tensor(2.0, dtype=torch.float64),
@@ -36,7 +35,7 @@ def test_the_planner_and_the_report_use_the_same_formula():
 
 
 def test_report_shows_every_term_and_sums_to_utility():
-    r = report(load("paper").costs, sum_rate=2000.0, k=2, delta=0.8, m=4, traffic_bytes=120_000, energy_j=30_000)
+    r = report(W, sum_rate=2000.0, k=2, delta=0.8, m=4, traffic_bytes=120_000, energy_j=30_000)
     expected = 2000.0 - 100 * math.exp(-0.8) - 100.0 - 1.2 - 1.5
     assert r.utility == pytest.approx(expected)
     assert r.as_dict()["utility"] == pytest.approx(expected)
@@ -44,3 +43,16 @@ def test_report_shows_every_term_and_sums_to_utility():
     for label in ("performance", "twin", "physical", "traffic", "energy", "utility"):
         assert label in text
     assert "120.0 kB" in text and "30.00 kJ" in text
+
+
+def test_costs_are_priced_per_physical_uav_slot():
+    # 1 world of 128 flew K = 2 over 100 slots: 200 UAV-slots measured, for 2 x 12800 in the data
+    assert priced(1000.0, 200, 2 * 12_800) == pytest.approx(128_000.0)
+    with pytest.raises(ValueError, match="nothing was measured"):
+        priced(1000.0, 0, 100)
+    with pytest.raises(ValueError, match="kbyte_per_uav_slot"):
+        MeasuredCosts(float("nan"), 0.0, 100)
+    r = report(W, 2000.0, 2, 0.8, 4, traffic_bytes=128_000_000, energy_j=0.0,
+               measured={"traffic_bytes": 1_000_000, "energy_j": 0.0, "uav_slots": 200, "priced_uav_slots": 25_600})
+    assert r.traffic == pytest.approx(0.01 * 128_000) and r.measured_uav_slots == 200
+    assert "priced over 25600 physical UAV-slots from 1000.0 kB" in r.format()

@@ -10,9 +10,9 @@ from mavtwin.planner.g_net import train_g
 from mavtwin.planner.oracle import grid_best
 from mavtwin.planner.surrogate import Surrogate, fit
 
-SUR = Surrogate(4, (2000.0, 0.0, -2.0, 0.0, -60.0), (0.1, 20.0), 0.0, 10)
+SUR = Surrogate(4, (2000.0, 0.0, -2.0, 0.0, 0.0, -60.0), (0.1, 20.0), 0.0, 10)
 W = Weights(eta=1.0, alpha=100.0, beta=-1.0, zeta=30.0, per_kbyte=0.0, per_kjoule=0.0)
-MC = MeasuredCosts(0.0, 0.0)
+MC = MeasuredCosts(0.0, 0.0, 0)
 
 
 def known_optimum():
@@ -51,8 +51,35 @@ def test_fit_recovers_a_model_in_its_family():
     s = fit(4, k, d, perf)
     assert s.rmse < 1.0 and np.allclose(s.predict(k, d), SUR.predict(k, d), atol=1.0)
     assert s.delta_range == (0.2, 12.8)
-    with pytest.raises(ValueError, match="at least 5"):
+    with pytest.raises(ValueError, match="at least 6"):
         fit(4, k[:3], d[:3], perf[:3])
+
+
+def test_the_bootstrap_band_covers_the_truth_and_narrows_with_seeds():
+    rng = np.random.default_rng(1)
+    pts = [(k, d) for k in range(4) for d in np.geomspace(0.2, 12.8, 5)] + [(4, 0.0)]
+
+    def runs(n_seeds):
+        k = np.array([p[0] for p in pts for _ in range(n_seeds)], dtype=float)
+        d = np.array([p[1] for p in pts for _ in range(n_seeds)])
+        seeds = np.tile(np.arange(n_seeds), len(pts))
+        return k, d, seeds, SUR.predict(k, d) + rng.normal(0, 5.0, len(k))
+
+    def fitted(n_seeds):
+        k, d, seeds, perf = runs(n_seeds)
+        return fit(4, k, d, perf, seeds=seeds, n_boot=200)
+
+    few, many = fitted(3), fitted(12)
+    lo, hi = many.interval(0, 3.2)
+    assert lo < float(SUR.predict(0, 3.2)) < hi
+    w_few = np.subtract(*few.interval(0, 3.2)[::-1])
+    w_many = np.subtract(*many.interval(0, 3.2)[::-1])
+    assert 0 < w_many < w_few
+    assert many.inside(3.2) and not many.inside(50.0)
+    k, d, _, perf = runs(1)
+    assert fit(4, k, d, perf).boot == ()  # no seeds given: no band, and asking for one says so
+    with pytest.raises(ValueError, match="no bootstrap"):
+        fit(4, k, d, perf).interval(0, 3.2)
 
 
 def test_bad_weights_name_the_field():

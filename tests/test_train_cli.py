@@ -79,13 +79,19 @@ def test_evaluate_flies_the_policy_over_mavlink_and_prices_it(tmp_path):
     assert r.returncode == 0, r.stderr
     out = json.loads(r.stdout)
     assert out["slots"] == 50 and 1600 < out["sum_rate"] < 2113
-    # priced: what the 2 physical UAVs cost during training, measured on the wire and from batteries
+    # measured: what the 2 physical UAVs of the one MAVLink world cost, on the wire and from batteries
     assert trained["mavlink_worlds"] == 1 and trained["training_traffic_bytes"] > 100_000
-    assert (out["traffic_bytes"], out["energy_j"]) == (trained["training_traffic_bytes"], trained["training_energy_j"])
+    slots = trained["steps"] // 64
+    assert trained["training_measured_uav_slots"] == 2 * slots and trained["training_physical_uav_slots"] == 2 * trained["steps"]
+    # priced: per physical UAV-slot, over every world's physical UAVs (64 worlds, so 64x)
+    assert trained["priced_traffic_bytes"] == pytest.approx(64 * trained["training_traffic_bytes"])
+    assert trained["priced_energy_j"] == pytest.approx(64 * trained["training_energy_j"])
+    assert (out["traffic_bytes"], out["energy_j"]) == (trained["priced_traffic_bytes"], trained["priced_energy_j"])
+    assert (out["measured_traffic_bytes"], out["measured_uav_slots"]) == (trained["training_traffic_bytes"], 2 * slots)
     assert out["evaluation_traffic_bytes"] > 10_000 and out["evaluation_energy_j"] > 1_000  # the 4-vehicle flight
     terms = out["performance"] - out["twin"] - out["physical"] - out["traffic"] - out["energy"]
     assert out["utility"] == pytest.approx(terms)
-    assert out["physical"] == 2 * 50.0 and out["twin"] == pytest.approx(100 * 2.718281828 ** -0.8, rel=1e-6)
+    assert out["physical"] == 2 * 50.0 and out["twin"] == pytest.approx(100 * 2.718281828 ** (-0.001 * 0.8), rel=1e-6)
 
 
 def test_paper_preset_is_the_plain_dqn(tmp_path):

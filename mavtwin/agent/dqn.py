@@ -31,6 +31,7 @@ from mavtwin.envs.worlds import MixedWorlds
 from mavtwin.errors import ConfigError
 from mavtwin.link.session import LinkError
 from mavtwin.model.baselines import best_placement
+from mavtwin.model.costs import priced
 from mavtwin.model.scenario import load
 from mavtwin.run.dir import RunDir
 from mavtwin.twin.cost_phases import add_splits
@@ -212,10 +213,23 @@ def train(cfg: DQNConfig, run: RunConfig = RunConfig(), run_dir: Path | str | No
                          "selected_step": selected, "share_of_bound": result.share_of_bound, "seconds": result.seconds,
                          "mavlink_worlds": cfg.mavlink_worlds, "warm_start_transitions": warm,
                          "training_traffic_bytes": final["traffic_bytes"], "training_energy_j": final["energy_j"],
+                         **training_pricing(cfg, loop.steps, final),
                          "training_cost_phases": final["phases"],
                          "training_staleness": final["staleness"], "training_energy_unreported": final["unreported"],
                          "rejoins": supervisor.rejoins})
     return result
+
+
+def training_pricing(cfg: DQNConfig, steps: int, measured: dict) -> dict:
+    """The measured costs' UAV-slots, and the cost of all the training data's physical flying:
+    K UAV-slots per transition, priced at the MAVLink worlds' measured rate per UAV-slot."""
+    flown = cfg.mavlink_worlds * cfg.physical * (steps // cfg.n_envs)
+    out = {"training_measured_uav_slots": flown, "training_physical_uav_slots": cfg.physical * steps,
+           "priced_traffic_bytes": None, "priced_energy_j": None}
+    if flown:
+        out["priced_traffic_bytes"] = priced(measured["traffic_bytes"], flown, cfg.physical * steps)
+        out["priced_energy_j"] = priced(measured["energy_j"], flown, cfg.physical * steps)
+    return out
 
 
 __all__ = ["DQNConfig", "RunConfig", "TrainResult", "TrainingStopped", "train"]

@@ -1,8 +1,10 @@
 """Fly a trained policy in the physical space (all M UAVs as MAVLink vehicles, no noise) and
 price the run: sum rate, every cost term, utility.
 
-The measured cost terms are those of *training*: the sync traffic and battery energy of the
-physical UAVs while the agent learned (result.json), because that is what the twin saves.
+The cost terms are those of *training*: the sync traffic and battery energy of the physical
+UAVs while the agent learned (result.json), because that is what the twin saves. They are
+priced per physical UAV-slot: measured on the MAVLink worlds, scaled to every physical
+UAV-slot of the training data (``costs.priced``); both figures are reported.
 The evaluation flight's own traffic and energy are reported beside them, not priced: every
 configuration pays the same for it.
 """
@@ -37,6 +39,17 @@ def load_policy(run: Path, cfg: dict, sc: Scenario) -> QNet:
     return q
 
 
+def training_costs(trained: dict) -> dict:
+    """The priced training costs of a result.json, and what they were priced from. A run with
+    no MAVLink world measured nothing: its costs are 0, and nothing is extrapolated."""
+    if trained.get("priced_traffic_bytes") is None:
+        return {"traffic_bytes": trained.get("training_traffic_bytes", 0), "energy_j": trained.get("training_energy_j", 0.0)}
+    return {"traffic_bytes": trained["priced_traffic_bytes"], "energy_j": trained["priced_energy_j"],
+            "measured": {"traffic_bytes": trained["training_traffic_bytes"], "energy_j": trained["training_energy_j"],
+                         "uav_slots": trained["training_measured_uav_slots"],
+                         "priced_uav_slots": trained["training_physical_uav_slots"]}}
+
+
 def evaluate_run(run: str | Path, vehicles: list[str] | None = None, clock: str | None = None,
                  signing_key_file: str | None = None) -> dict:
     run = Path(run)
@@ -59,8 +72,7 @@ def evaluate_run(run: str | Path, vehicles: list[str] | None = None, clock: str 
     track = [(o[0].reshape(-1, 2) * size).tolist() for o in flown.track_obs]
     slots = sc.episode.slots
     trained = rd.read_result()
-    rep = costs.report(sc.costs, flown.physical / slots, cfg["physical"], cfg["delta"], m,
-                       traffic_bytes=trained.get("training_traffic_bytes", 0), energy_j=trained.get("training_energy_j", 0.0))
+    rep = costs.report(sc.costs, flown.physical / slots, cfg["physical"], cfg["delta"], m, **training_costs(trained))
     out = {"run": str(run), "slots": slots, "return": flown.physical, **rep.as_dict(),
            "evaluation_traffic_bytes": measured["traffic_bytes"], "evaluation_energy_j": measured["energy_j"],
            "evaluation_cost_phases": measured["phases"], "training_cost_phases": trained.get("training_cost_phases"),

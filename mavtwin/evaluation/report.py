@@ -25,7 +25,12 @@ def _physical_line(cfg: dict, result: dict) -> str:
             f"({w * cfg['physical']} vehicles): {result['training_traffic_bytes'] / 1000:.1f} kB of sync traffic and "
             f"{result['training_energy_j'] / 1000:.1f} kJ of battery energy, as measured by the twin. The priced period "
             "runs from opening the links to each vehicle's ACK of the closing NAV_LAND; its bytes are those of the "
-            "run's .tlog files.")
+            "run's .tlog files. "
+            + (f"Priced per physical UAV-slot, they stand for all {result['training_physical_uav_slots']} physical UAV-slots "
+               f"of the training data (K per transition, in every world), against the {result['training_measured_uav_slots']} "
+               f"flown on MAVLink: {result['priced_traffic_bytes'] / 1000:.1f} kB and {result['priced_energy_j'] / 1000:.1f} kJ, "
+               "assuming every world's physical UAVs fly, talk and spend as the measured ones did."
+               if result.get("priced_traffic_bytes") is not None else ""))
 
 
 def write_report(run: str | Path) -> Path:
@@ -84,7 +89,7 @@ def write_report(run: str | Path) -> Path:
                   "the physical UAVs during training.", "", "```", ev["report"], "```", "",
                   f"The evaluation flight itself exchanged {ev['evaluation_traffic_bytes'] / 1000:.1f} kB and used "
                   f"{ev['evaluation_energy_j'] / 1000:.1f} kJ (all M vehicles; not priced).", ""]
-    split = split_table({"training (priced)": result.get("training_cost_phases"),
+    split = split_table({"training (measured)": result.get("training_cost_phases"),
                          "evaluation (not priced)": ev.get("evaluation_cost_phases") if ev else None})
     if split:
         lines += ["## Where the measured costs went", "", "Bring-up runs from first contact to every vehicle ready over "

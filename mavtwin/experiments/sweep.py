@@ -41,7 +41,7 @@ def run_one(spec: RunSpec) -> dict:
     return {**asdict(spec), "physical_return": r.physical_return, "sum_rate": r.physical_return / r.slots,
             "share_of_bound": r.share_of_bound, "seconds": r.seconds,
             "twin_bias_per_slot": sum(bias) / len(bias) if bias else 0.0,
-            "curve": [h["sum_rate_return"] / r.slots for h in r.history]}
+            "curve": [h["sum_rate_return"] / r.slots for h in r.history], "curve_steps": [h["step"] for h in r.history]}
 
 
 def default_workers() -> int:
@@ -49,7 +49,7 @@ def default_workers() -> int:
 
 
 def run_all(specs: list[RunSpec], workers: int | None = None, ray_address: str | None = None, progress=None) -> list[dict]:
-    """Results in the order of ``specs``."""
+    """Results in the order of ``specs``; ``progress(i, n, result)`` sees each as it is had."""
     if ray_address is not None:
         return _run_ray(specs, ray_address, progress)
     workers = workers or default_workers()
@@ -58,7 +58,7 @@ def run_all(specs: list[RunSpec], workers: int | None = None, ray_address: str |
         for s in specs:
             out.append(run_one(s))
             if progress:
-                progress(len(out), len(specs))
+                progress(len(out), len(specs), out[-1])
         return out
     with ProcessPoolExecutor(workers, mp_context=get_context("spawn")) as pool:
         futures = [pool.submit(run_one, s) for s in specs]
@@ -66,7 +66,7 @@ def run_all(specs: list[RunSpec], workers: int | None = None, ray_address: str |
         for f in futures:
             out.append(f.result())
             if progress:
-                progress(len(out), len(specs))
+                progress(len(out), len(specs), out[-1])
         return out
 
 
@@ -74,7 +74,7 @@ def _run_ray(specs: list[RunSpec], address: str, progress) -> list[dict]:
     try:
         import ray
     except ImportError:
-        raise UserError("--ray needs Ray installed (pip install 'ray>=2.9')") from None
+        raise UserError("--ray needs Ray installed: pip install 'mavtwin[ray]'") from None
     ray.init(address=address, ignore_reinit_error=True, log_to_driver=False)
     remote = ray.remote(num_cpus=1)(run_one)
     refs = [remote.remote(s) for s in specs]
@@ -82,5 +82,5 @@ def _run_ray(specs: list[RunSpec], address: str, progress) -> list[dict]:
     for ref in refs:
         out.append(ray.get(ref))
         if progress:
-            progress(len(out), len(specs))
+            progress(len(out), len(specs), out[-1])
     return out

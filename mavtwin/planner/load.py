@@ -20,4 +20,7 @@ def load_planner(folder: Path) -> tuple[Surrogate, GNet, MeasuredCosts]:
     saved = torch.load(gf, map_location="cpu", weights_only=False)
     g = GNet(Weights(**saved["ref"]), sur)
     g.load_state_dict(saved["state"])
-    return sur, g, MeasuredCosts(**saved["measured_costs"])
+    mc = saved["measured_costs"]
+    if "kbyte_per_uav_slot" not in mc:
+        raise UserError(f"{folder} was fitted with costs per UAV and training run, not per UAV-slot: run 'mavtwin reproduce' again")
+    return sur, g, MeasuredCosts(**mc)

@@ -1,0 +1,122 @@
+"""What a reproduce measured, and the paper's claims judged on it: each claim one paired
+difference over the plan's seeds, under the one rule of ``stats.paired``."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from mavtwin.experiments.design import PER_PAIR, REWARD, Plan, Point, label
+from mavtwin.experiments.stats import Paired, paired
+from mavtwin.model.costs import MeasuredCosts, Weights, planned_utility
+from mavtwin.model.scenario import Scenario
+from mavtwin.planner.surrogate import Surrogate
+
+
+@dataclass(frozen=True)
+class Claim:
+    key: str
+    figure: str
+    statement: str
+    comparison: str
+    result: Paired
+
+
+@dataclass
+class Results:
+    sc: Scenario
+    plan: Plan
+    mc: MeasuredCosts
+    calibration: dict
+    by: dict[Point, list[dict]]
+    """Every measured point's runs, in the plan's seed order."""
+    sur: Surrogate
+    ref: Weights
+    tol: dict
+    d2: float
+    """Fig 2's second δ: the first grid δ past the per-pair 1 % tolerance."""
+    choices: dict
+    """(weight, factor) -> the weights, G's raw choice, its snapped measured point, the oracle's."""
+    fixed: Point
+    bound: float
+    heuristic: float
+
+    @property
+    def m(self) -> int:
+        return self.sc.uavs.count
+
+    @property
+    def allp(self) -> Point:
+        return (self.m, 0.0, PER_PAIR)
+
+    @property
+    def mean_pair_rate(self) -> float:
+        """A user's mean rate from its serving UAV at the static optimum: what per-pair noise is added to."""
+        return self.bound / self.sc.users.count
+
+    def R(self, p: Point) -> np.ndarray:
+        return np.array([r["sum_rate"] for r in self.by[p]])
+
+    def U(self, p: Point, w: Weights) -> np.ndarray:
+        return np.asarray(planned_utility(w.array(), self.R(p), p[0], p[1], self.mc, self.m), dtype=float)
+
+    def bias(self, p: Point) -> np.ndarray:
+        return np.array([r["twin_bias_per_slot"] for r in self.by[p]])
+
+    def default_point(self) -> Point:
+        return self.choices[("alpha", 1.0)]["point"]
+
+    def label(self, p: Point) -> str:
+        return label(p, self.m)
+
+    def grid(self, model: str) -> tuple[float, ...]:
+        return self.plan.per_pair_deltas if model == PER_PAIR else self.plan.reward_deltas
+
+    def sweep(self, field: str) -> dict:
+        """Figs 5-6: per factor, every strategy's measured utility per seed, G's predicted one
+        and the oracle's."""
+        rows = []
+        for f in self.plan.factors:
+            c = self.choices[(field, f)]
+            w, p = c["weights"], c["point"]
+            base = {"all-physical": self.U(self.allp, w), "fixed twin": self.U(self.fixed, w)}
+            best = max(base, key=lambda b: base[b].mean())
+            gk, gd = c["g"]
+            rows.append({"x": float(getattr(w, field)), "factor": f, "g_point": p, "g": self.U(p, w), **base, "best_baseline": best,
+                         "g_predicted": float(planned_utility(w.array(), self.sur.predict(gk, gd), gk, gd, self.mc, self.m)),
+                         "oracle": c["oracle"]})
+        return {"field": field, "rows": rows}
+
+    def claims(self) -> list[Claim]:
+        m, allp, r = self.m, self.allp, self.plan.resolve
+        out = []
+        for d, when in ((self.plan.paper_delta, "at the paper's δ"), (self.d2, "past the 1 % tolerance")):
+            v = (0, d, PER_PAIR)
+            out.append(Claim(f"fig2_{d:g}", "Fig 2", f"More virtual UAVs → worse convergence, {when} (δ = {d:g})",
+                             f"R(all-physical) − R({m} virtual, δ = {d:g})", paired(self.R(allp), self.R(v), 1, r)))
+        pp = self.plan.per_pair_deltas
+        paper_range = [d for d in pp if d <= 10]
+        spans = [(PER_PAIR, paper_range[0], paper_range[-1], "over the paper's range"),
+                 (PER_PAIR, pp[0], pp[-1], "over the whole sweep"),
+                 (REWARD, self.plan.reward_deltas[0], self.plan.reward_deltas[-1], "over the whole sweep")]
+        for model, lo, hi, span in spans:
+            out.append(Claim(f"fig3_{model}_{lo:g}_{hi:g}", "Fig 3", f"More noise → worse convergence ({model} noise, {span})",
+                             f"R({m} virtual, δ = {lo:g}) − R(δ = {hi:g})",
+                             paired(self.R((0, lo, model)), self.R((0, hi, model)), 1, r)))
+        g = self.default_point()
+        out.append(Claim("fig4", "Fig 4", "The twin beats all-physical on utility (default weights)",
+                         f"U(G's choice: {self.label(g)}) − U(all-physical)", paired(self.U(g, self.ref), self.U(allp, self.ref), 1, r)))
+        for field, fig in (("alpha", "Fig 5"), ("beta", "Fig 6")):
+            rows = self.sweep(field)["rows"]
+            d = np.mean([row["g"] - row[row["best_baseline"]] for row in rows], axis=0)
+            out.append(Claim(f"fig{5 if field == 'alpha' else 6}", fig, f"G's choice is best across {field}",
+                             f"U(G's choice) − U(better baseline), averaged over the {len(rows)} values of {field}",
+                             paired(d, np.zeros_like(d), 1, r)))
+        return out
+
+    def choices_json(self) -> dict:
+        def js(c):
+            return {"weights": vars(c["weights"]), "g": list(c["g"]), "measured_point": list(c["point"]), "oracle": c["oracle"]}
+
+        return {"choices": [{"weight": f, "factor": x, **js(c)} for (f, x), c in self.choices.items()]}

@@ -1,0 +1,69 @@
+"""The sweep's runs, kept as they finish: ``runs.jsonl`` in the output folder, one line a run.
+
+A reproduce that stops (a crash, a killed job) loses no finished run: started again with the
+same output folder it trains only what is missing. A torn last line is dropped and retrained.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from dataclasses import asdict
+from pathlib import Path
+
+from mavtwin.experiments.design import Plan, Point
+from mavtwin.experiments.sweep import RunSpec, run_all
+
+
+def _key(spec: RunSpec) -> str:
+    return json.dumps(asdict(spec), sort_keys=True)
+
+
+class Measurements:
+    def __init__(self, out: Path, plan: Plan, scenario: str, workers: int | None, ray_address: str | None, log) -> None:
+        self.file, self.plan, self.scenario = out / "runs.jsonl", plan, scenario
+        self.workers, self.ray_address, self.log = workers, ray_address, log
+        self.done: dict[str, dict] = {}
+        if self.file.exists():
+            torn = 0
+            for line in self.file.read_text().splitlines():
+                try:
+                    r = json.loads(line)
+                    self.done[_key(RunSpec(**{f: r[f] for f in RunSpec.__dataclass_fields__}))] = r
+                except (json.JSONDecodeError, TypeError, KeyError):
+                    torn += 1  # torn by a crash mid-write, or not a run: retrained
+            if torn:  # rewrite without it, so that what is appended next starts on a line of its own
+                tmp = self.file.with_suffix(".tmp")
+                tmp.write_text("".join(json.dumps(r) + "\n" for r in self.done.values()))
+                os.replace(tmp, self.file)
+            if self.done:
+                log(f"  {len(self.done)} runs already in {self.file}: kept" + (f"; {torn} unreadable line(s) dropped" if torn else ""))
+
+    def spec(self, p: Point, seed: int) -> RunSpec:
+        k, d, model = p
+        return RunSpec(k, d, seed, self.plan.steps, self.plan.n_envs, self.scenario, model)
+
+    def _append(self, r: dict) -> None:
+        with self.file.open("a") as f:
+            f.write(json.dumps(r) + "\n")
+            f.flush()
+            os.fsync(f.fileno())
+
+    def measure(self, points: list[Point], stage: str) -> dict[Point, list[dict]]:
+        """Every point under every seed, in the plan's seed order."""
+        specs = [self.spec(p, s) for p in points for s in self.plan.seeds]
+        todo = list({_key(s): s for s in specs if _key(s) not in self.done}.values())
+        self.log(f"{stage}: {len(points)} points x {len(self.plan.seeds)} seeds, {len(todo)} runs to train")
+        step = max(1, len(todo) // 10)
+
+        def got(i: int, n: int, r: dict) -> None:
+            self._append(r)
+            if i % step == 0 or i == n:
+                self.log(f"  run {i}/{n}")
+
+        for s, r in zip(todo, run_all(todo, self.workers, self.ray_address, progress=got)):
+            self.done[_key(s)] = r
+        return {p: [self.done[_key(self.spec(p, s))] for s in self.plan.seeds] for p in points}
+
+    def all_runs(self) -> list[dict]:
+        return list(self.done.values())
