@@ -7,6 +7,7 @@ import csv
 from pathlib import Path
 
 import numpy as np
+from matplotlib.ticker import NullFormatter
 
 from mavtwin.experiments.claims import Results
 from mavtwin.experiments.design import PER_PAIR, REWARD
@@ -131,6 +132,8 @@ def sweep(out: Path, res: Results, field: str) -> list[Path]:
     ax.plot(xs, [r["oracle"]["utility"] for r in s], "+--", color="k", lw=0.8, ms=8, label="oracle grid search (surrogate prediction)")
     rows += [[r["x"], "g_predicted", "", r["g_predicted"]] for r in s] + [[r["x"], "oracle_predicted", "", r["oracle"]["utility"]] for r in s]
     ax.set_xscale("log")
+    ax.set_xticks(xs, [f"{x:g}" for x in xs], fontsize=7)
+    ax.xaxis.set_minor_formatter(NullFormatter())  # the weights themselves label the axis, nothing between
     ax.set_xlabel(field if field != "beta" else "−beta (beta < 0: how fast a noisier twin gets cheaper)")
     ax.set_ylabel("network utility U")
     fig_no = 5 if field == "alpha" else 6

@@ -24,6 +24,8 @@ class Measurements:
         self.file, self.plan, self.scenario = out / "runs.jsonl", plan, scenario
         self.workers, self.ray_address, self.log = workers, ray_address, log
         self.done: dict[str, dict] = {}
+        self.kept = 0
+        """Runs found in runs.jsonl at the start, not trained by this invocation."""
         if self.file.exists():
             torn = 0
             for line in self.file.read_text().splitlines():
@@ -36,6 +38,7 @@ class Measurements:
                 tmp = self.file.with_suffix(".tmp")
                 tmp.write_text("".join(json.dumps(r) + "\n" for r in self.done.values()))
                 os.replace(tmp, self.file)
+            self.kept = len(self.done)
             if self.done:
                 log(f"  {len(self.done)} runs already in {self.file}: kept" + (f"; {torn} unreadable line(s) dropped" if torn else ""))
 

@@ -115,6 +115,6 @@ def reproduce(out: str | Path, quick: bool = False, workers: int | None = None, 
         "runs": [r for rs in by.values() for r in rs]}) + "\n")
     (out / "figures.json").write_text(json.dumps(res.choices_json()) + "\n")
     seconds = time.perf_counter() - t0
-    summary = write_summary(out, res, seconds, ray_address)
+    summary = write_summary(out, res, seconds, ray_address, kept=runs.kept)
     log(f"reproduce: {len(files)} figure files and {summary.name} in {out} ({seconds:.0f} s)")
     return summary

@@ -28,7 +28,7 @@ def _delta(t: dict) -> str:
     return f"{t['delta']:.3g} (95 % interval {t['lo']:.3g} to {hi})"
 
 
-def write_summary(out: Path, res: Results, seconds: float, ray_address: str | None) -> Path:
+def write_summary(out: Path, res: Results, seconds: float, ray_address: str | None, kept: int = 0) -> Path:
     sc, plan, mc, m = res.sc, res.plan, res.mc, res.m
     cal = res.calibration
     runs = sum(len(v) for v in res.by.values())
@@ -39,7 +39,8 @@ def write_summary(out: Path, res: Results, seconds: float, ray_address: str | No
     lines += [
         f"{runs} training runs: {len(res.by)} (K, δ, noise model) points × seeds {list(plan.seeds)}, {plan.steps} transitions "
         f"each over {plan.n_envs} batched worlds, tuned DQN, physical UAVs in-process (ideal backend). Ran in {seconds:.0f} s "
-        f"on {'Ray at ' + ray_address if ray_address else 'a local process pool'}. R is the trained greedy policy's average "
+        f"on {'Ray at ' + ray_address if ray_address else 'a local process pool'}"
+        f"{f', with {kept} runs kept from an earlier invocation (runs.jsonl), so the time is not a full run' if kept else ''}. R is the trained greedy policy's average "
         f"per-slot sum rate in the physical space (noiseless). Static bound {res.bound:.1f}, fly-to-placement heuristic "
         f"{res.heuristic:.1f} per slot.",
         "",
