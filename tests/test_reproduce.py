@@ -61,7 +61,10 @@ def test_reproduce_quick_writes_every_figure_the_summary_and_goes_on_where_it_st
     again = _reproduce(out, "--quick", timeout=900)
     assert again.returncode == 0, again.stderr[-3000:]
     assert f"{len(lines) - 1} runs already in" in again.stderr and "1 runs to train" in again.stderr
-    assert json.loads((out / "measurements.json").read_text())["runs"] == m["runs"]  # the same numbers, retrained or kept
+    def numbers(runs):  # all but the wall time a run took
+        return [{k: v for k, v in r.items() if k != "seconds"} for r in runs]
+
+    assert numbers(json.loads((out / "measurements.json").read_text())["runs"]) == numbers(m["runs"])  # retrained or kept
     p = subprocess.run([sys.executable, "-m", "mavtwin", "plan", "--fit", str(out), "--alpha", "200", "--json"],
                        capture_output=True, text=True, timeout=120)
     assert p.returncode == 0, p.stderr

@@ -86,7 +86,7 @@ def write_report(run: str | Path) -> Path:
     lines += [f"| fly-to-placement heuristic | {heur:.0f} | {100 * heur / bound:.1f} % |", "", "![convergence](convergence.png)", ""]
     if ev is not None:
         lines += ["## Cost report", "", "R is measured in the physical-space evaluation; traffic and energy are those of "
-                  "the physical UAVs during training.", "", "```", ev["report"], "```", "",
+                  "the physical UAVs during training, priced per physical UAV-slot (above).", "", "```", ev["report"], "```", "",
                   f"The evaluation flight itself exchanged {ev['evaluation_traffic_bytes'] / 1000:.1f} kB and used "
                   f"{ev['evaluation_energy_j'] / 1000:.1f} kJ (all M vehicles; not priced).", ""]
     split = split_table({"training (measured)": result.get("training_cost_phases"),
