@@ -11,7 +11,7 @@ from matplotlib.ticker import NullFormatter
 
 from mavtwin.experiments.claims import Results
 from mavtwin.experiments.design import PER_PAIR, REWARD
-from mavtwin.experiments.stats import t95
+from mavtwin.experiments.stats import half_width, mean_ci
 from mavtwin.experiments.tolerance import relative_noise
 from mavtwin.plots import figure, legend_outside, save
 
@@ -32,7 +32,7 @@ def _band(ax, x, per_seed, label: str, **kw):
     mean = y.mean(axis=0)
     line, = ax.plot(x, mean, label=f"{label}", **kw)
     if len(y) > 1:
-        h = t95(len(y) - 1) * y.std(axis=0, ddof=1) / np.sqrt(len(y))
+        h = half_width(y)
         ax.fill_between(x, mean - h, mean + h, color=line.get_color(), alpha=0.2, lw=0)
     return line
 
@@ -80,8 +80,8 @@ def noise(out: Path, res: Results) -> list[Path]:
         for j, d in enumerate(g):
             rel = relative_noise(d, res.mean_pair_rate) if model == PER_PAIR else relative_noise(d, res.bound, res.m)
             rows += [[model, d, float(rel), s, R[i, j], B[i, j]] for i, s in enumerate(res.plan.seeds)]
-    ax.axhspan(*(lambda mu, h: (mu - h, mu + h))(base.mean(), t95(len(base) - 1) * base.std(ddof=1) / np.sqrt(len(base))),
-               color="0.5", alpha=0.25, label="all-physical (95 % band)")
+    mu, h = mean_ci(base)
+    ax.axhspan(mu - h, mu + h, color="0.5", alpha=0.25, label="all-physical (95 % band)")
     _refs(ax, res)
     ax.set_xscale("log")
     ax.set_ylabel("physical-space R per slot")
@@ -103,7 +103,7 @@ def bars(out: Path, res: Results, points) -> list[Path]:
     fig, ax = figure(8, 4.5)
     us = [res.U(p, res.ref) for p in points]
     means = [u.mean() for u in us]
-    errs = [t95(len(u) - 1) * u.std(ddof=1) / np.sqrt(len(u)) for u in us]
+    errs = [half_width(u) for u in us]
     g = res.default_point()
     colors = ["tab:gray" if p == res.allp else "tab:green" if p == g else "tab:blue" for p in points]
     ax.bar(range(len(points)), means, yerr=errs, capsize=3, color=colors)
@@ -145,7 +145,10 @@ def sweep(out: Path, res: Results, field: str) -> list[Path]:
 
 def draw_all(out: Path, res: Results) -> list[Path]:
     m, pp, d0 = res.m, PER_PAIR, res.plan.paper_delta
-    fig2 = lambda d: [res.allp] + [(k, d, pp) for k in range(m - 1, -1, -1)]  # noqa: E731
+
+    def fig2(d: float) -> list:
+        return [res.allp] + [(k, d, pp) for k in range(m - 1, -1, -1)]
+
     files = curves(out, "fig2_virtual_uavs", f"Fig 2: convergence vs virtual UAVs (δ = {d0:g})", res, fig2(d0))
     files += curves(out, "fig2_past_tolerance", f"Fig 2 past the 1 % tolerance (δ = {res.d2:g})", res, fig2(res.d2))
     files += noise(out, res)

@@ -98,7 +98,14 @@ def mean_ci(xs) -> tuple[float, float]:
         return math.nan, math.nan
     if len(x) == 1:
         return float(x[0]), math.nan
-    return float(x.mean()), float(t95(len(x) - 1) * x.std(ddof=1) / math.sqrt(len(x)))
+    return float(x.mean()), float(half_width(x))
+
+
+def half_width(x, axis: int = 0):
+    """Half-width of the 95 % interval of the mean over ``axis`` (seeds); nan for one sample."""
+    x = np.asarray(x, dtype=float)
+    n = x.shape[axis]
+    return t95(n - 1) * x.std(axis=axis, ddof=1) / math.sqrt(n) if n > 1 else np.full(np.delete(x.shape, axis), math.nan)
 
 
 def moving_average(x, k: int) -> np.ndarray:
