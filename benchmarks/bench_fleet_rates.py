@@ -39,7 +39,8 @@ def run_once(count: int, window: float, warmup: float = 3.0) -> dict:
         mav = m.MAVLink(None, 255, 190)
         for k in range(1, count + 1):
             for msg_id in STREAMS:
-                frame = m.MAVLink_command_long_message(k, 1, m.MAV_CMD_SET_MESSAGE_INTERVAL, 0, msg_id, 1e6 / RATE_HZ, 0, 0, 0, 0, 0).pack(mav)
+                sysid = (k - 1) % 250 + 1  # past 250 vehicles the simulator hosts a further fleet of 250 system ids
+                frame = m.MAVLink_command_long_message(sysid, 1, m.MAV_CMD_SET_MESSAGE_INTERVAL, 0, msg_id, 1e6 / RATE_HZ, 0, 0, 0, 0, 0).pack(mav)
                 sock.sendto(frame, (HOST, base + k - 1))
         sock.settimeout(0.2)
         counts: Counter = Counter()

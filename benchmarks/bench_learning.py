@@ -1,52 +1,97 @@
 """Learning quality: the DQN's greedy physical-space return as a share of the static bound,
-against the fly-to-placement heuristic and a random policy, over seeds.
+per seed and per scenario, beside the model-based baselines (the fly-to-placement heuristic,
+the one-step greedy planner and the receding-horizon beam planner, all on the noiseless
+model) and a random policy.
 
-Scenario: mavtwin/scenarios/paper.toml. Default configuration: all-physical (K = M, no twin
-noise), 1M transitions, 128 batched envs, the 'tuned' preset; --preset paper runs the
-paper's plain DQN for comparison.
+Default: the paper scenario and its two other user layouts (paper-users1, paper-users2),
+all-physical (K = M, no twin noise), 1M transitions, 128 batched envs, the 'tuned' preset,
+seeds 0-9, two runs at a time of one torch thread each. ``--set key=value`` changes one
+DQNConfig field (repeatable): that is how the ablations in the README were run.
 
-    .venv/bin/python benchmarks/bench_learning.py [--seeds 0,1,2] [--steps 1000000] [--physical 4] [--delta 0] [--preset tuned|paper]
+    .venv/bin/python benchmarks/bench_learning.py [--scenarios paper,paper-users1] [--seeds 0-9]
+        [--steps 1000000] [--preset tuned|paper] [--set n_step=1] [--jobs 2] [--horizon 3 --beam 16]
 """
 
 from __future__ import annotations
 
 import argparse
+import ast
 import statistics
+from concurrent.futures import ProcessPoolExecutor, as_completed
 
-import numpy as np
-
-from mavtwin.agent.dqn import DQNConfig, train
-from mavtwin.envs.batched import BatchedMixedFleet
-from mavtwin.model.baselines import best_placement, heuristic_return
+from mavtwin.agent.dqn import DQNConfig, RunConfig, train
+from mavtwin.model.baselines import best_placement, named_baselines, random_return
 from mavtwin.model.scenario import load
+
+
+def _seeds(text: str) -> list[int]:
+    if "-" in text:
+        a, b = text.split("-")
+        return list(range(int(a), int(b) + 1))
+    return [int(s) for s in text.split(",")]
+
+
+def _override(text: str) -> tuple[str, object]:
+    key, _, value = text.partition("=")
+    try:
+        return key, ast.literal_eval(value)
+    except (ValueError, SyntaxError):
+        return key, value
+
+
+def _one(job: tuple) -> tuple:
+    scenario, seed, preset, steps, over = job
+    sc = load(scenario)
+    cfg = DQNConfig.preset(preset, **{"steps": steps, "n_envs": 128, "physical": sc.uavs.count, "delta": 0.0,
+                                      "mavlink_worlds": 0, **over, "scenario": scenario, "seed": seed})
+    r = train(cfg, RunConfig(threads=1))
+    return scenario, seed, 100 * r.share_of_bound, r.seconds
 
 
 def main() -> None:
     ap = argparse.ArgumentParser()
-    ap.add_argument("--seeds", default="0,1,2")
+    ap.add_argument("--scenarios", default="paper,paper-users1,paper-users2")
+    ap.add_argument("--seeds", default="0-9", help="a list (0,1,2) or a range (0-9)")
     ap.add_argument("--steps", type=int, default=1_000_000)
-    ap.add_argument("--physical", type=int, default=4)
-    ap.add_argument("--delta", type=float, default=0.0)
     ap.add_argument("--preset", default="tuned")
+    ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="a DQNConfig field (repeatable)")
+    ap.add_argument("--jobs", type=int, default=2, help="runs at a time, one torch thread each")
+    ap.add_argument("--horizon", type=int, default=3)
+    ap.add_argument("--beam", type=int, default=16)
     args = ap.parse_args()
-    sc = load("paper")
-    p = best_placement(sc)
-    bound = p.sum_rate * sc.episode.slots
-    heur = heuristic_return(sc, p)
-    env = BatchedMixedFleet(sc, 200, physical=sc.uavs.count, delta=0.0)
-    env.reset(np.arange(200))
-    rng, rnd = np.random.default_rng(0), np.zeros(200)
-    for _ in range(sc.episode.slots):
-        rnd += env.step(rng.integers(0, 4, (200, sc.uavs.count))).sum_rate
-    print(f"scenario: paper.toml; K={args.physical}, delta={args.delta:g}, preset {args.preset}, {args.steps} transitions, 128 envs")
-    print(f"static bound x slots: {bound:.0f};  heuristic {100 * heur / bound:.2f} %;  random {100 * rnd.mean() / bound:.2f} %")
-    shares = []
-    for seed in (int(s) for s in args.seeds.split(",")):
-        cfg = DQNConfig.preset(args.preset, steps=args.steps, n_envs=128, physical=args.physical, delta=args.delta, seed=seed, mavlink_worlds=0)
-        r = train(cfg)
-        shares.append(100 * r.share_of_bound)
-        print(f"seed {seed}: {shares[-1]:.2f} % of the bound ({r.seconds:.0f} s)", flush=True)
-    print(f"median {statistics.median(shares):.2f} %, mean {statistics.mean(shares):.2f} %, vs heuristic {100 * heur / bound:.2f} %")
+    over = dict(_override(s) for s in args.set)
+    scenarios, seeds = args.scenarios.split(","), _seeds(args.seeds)
+    print(f"K = M, delta = 0, preset {args.preset}, overrides {over or 'none'}, {args.steps} transitions, 128 envs, seeds {seeds}")
+    base = {}
+    for name in scenarios:
+        sc = load(name)
+        bound = best_placement(sc).sum_rate * sc.episode.slots
+        base[name] = {k: 100 * v / bound for k, v in named_baselines(sc, args.horizon, args.beam).items()}
+        base[name]["random"] = 100 * random_return(sc) / bound
+        print(f"{name}: M={sc.uavs.count}, users.seed={sc.users.seed}; " + ";  ".join(f"{k} {v:.2f} %" for k, v in base[name].items()))
+    jobs = [(name, seed, args.preset, args.steps, over) for name in scenarios for seed in seeds]
+    done = {}
+    with ProcessPoolExecutor(args.jobs) as pool:
+        for fut in as_completed([pool.submit(_one, job) for job in jobs]):
+            n, s, share, sec = fut.result()
+            done[(n, s)] = (share, sec)
+            print(f"  {n} seed {s}: {share:.2f} % ({sec:.0f} s)", flush=True)
+    for name in scenarios:
+        b = base[name]
+        planners = {k: v for k, v in b.items() if k not in ("heuristic", "random")}
+        best_name = max(planners, key=planners.get)
+        print(f"\n{name} (share of the static bound, %)")
+        print(f"| seed | DQN | DQN - heuristic ({b['heuristic']:.2f}) | DQN - best planner ({best_name}, {planners[best_name]:.2f}) | s |")
+        print("| --- | --- | --- | --- | --- |")
+        shares = []
+        for seed in seeds:
+            share, sec = done[(name, seed)]
+            shares.append(share)
+            print(f"| {seed} | {share:.2f} | {share - b['heuristic']:+.2f} | {share - planners[best_name]:+.2f} | {sec:.0f} |")
+        lead = [s - b["heuristic"] for s in shares]
+        print(f"mean {statistics.mean(shares):.2f}, median {statistics.median(shares):.2f}, min {min(shares):.2f}; "
+              f"over the heuristic: mean {statistics.mean(lead):+.2f}, worst {min(lead):+.2f}; "
+              f"seeds at or above it: {sum(x >= 0 for x in lead)} of {len(lead)}")
 
 
 if __name__ == "__main__":

@@ -19,11 +19,14 @@ Paths:
 Return: greedy, noiseless physical-space episode from the hangar, as a share of 50 x the
 static bound. Figures are medians over the seeds.
 
+Threads: every agent runs under the same torch thread count (``--threads``, default 1, the
+trainer's default; SB3 is given ``torch.set_num_threads`` of the same).
+
 ``--hyper sb3-defaults`` instead gives both agents SB3's own DQN defaults (lr 1e-4, batch
 32, replay 1M, learning starts 100, gamma 0.99, one gradient step per 4 transitions, target
 copy every 10k, epsilon 1 -> 0.05 over 10 %, MLP 64-64), the set-up SB3's users get.
 
-    .venv/bin/python benchmarks/bench_sb3.py [--steps 200000] [--seeds 0,1,2] [--hyper matched|sb3-defaults]
+    .venv/bin/python benchmarks/bench_sb3.py [--steps 200000] [--seeds 0,1,2] [--hyper matched|sb3-defaults] [--threads 1]
 """
 
 from __future__ import annotations
@@ -33,13 +36,15 @@ import statistics
 import time
 
 import gymnasium as gym
+import torch
 
 import mavtwin  # noqa: F401  (registers the env)
-from mavtwin.agent.dqn import DQNConfig, train
+from mavtwin.agent.dqn import DQNConfig, RunConfig, train
 from mavtwin.model.baselines import best_placement
 from mavtwin.model.scenario import load
 
 K, DELTA, ENVS = 2, 0.8, 128
+THREADS = [1]
 
 
 def matched(steps: int, seed: int) -> DQNConfig:
@@ -84,6 +89,7 @@ def run_sb3(steps: int, seed: int, n_envs: int, scale: float, sc, defaults: bool
                     gamma=0.9, train_freq=freq, gradient_steps=grads, target_update_interval=32_000, exploration_fraction=0.3,
                     exploration_initial_eps=1.0, exploration_final_eps=0.02, max_grad_norm=10,
                     policy_kwargs={"net_arch": [256, 256]}, seed=seed, device="cpu", verbose=0)
+    torch.set_num_threads(THREADS[0])
     t0 = time.perf_counter()
     model.learn(total_timesteps=steps)
     return steps / (time.perf_counter() - t0), sb3_return(model, sc)
@@ -91,7 +97,7 @@ def run_sb3(steps: int, seed: int, n_envs: int, scale: float, sc, defaults: bool
 
 def run_ours(cfg: DQNConfig) -> tuple[float, float]:
     t0 = time.perf_counter()
-    r = train(cfg)
+    r = train(cfg, RunConfig(threads=THREADS[0]))
     return cfg.steps / (time.perf_counter() - t0), r.physical_return
 
 
@@ -100,12 +106,14 @@ def main() -> None:
     ap.add_argument("--steps", type=int, default=200_000)
     ap.add_argument("--seeds", default="0,1,2")
     ap.add_argument("--hyper", choices=("matched", "sb3-defaults"), default="matched")
+    ap.add_argument("--threads", type=int, default=1, help="torch threads, the same for every agent")
     args = ap.parse_args()
+    THREADS[0] = args.threads
     sc = load("paper")
     bound = best_placement(sc).sum_rate
     seeds = [int(s) for s in args.seeds.split(",")]
     print(f"scenario: paper.toml; K={K} physical + {sc.uavs.count - K} virtual, delta={DELTA}, ideal backend; "
-          f"{args.steps} transitions; seeds {seeds}; hyperparameters: {args.hyper}")
+          f"{args.steps} transitions; seeds {seeds}; hyperparameters: {args.hyper}; {args.threads} torch thread(s) each")
     if args.hyper == "sb3-defaults":
         rows = {"mavtwin (SB3 defaults)": [], "SB3, 1 env": []}
     else:

@@ -1,12 +1,16 @@
-"""The twin's lockstep slot rate with K = 4 physical UAVs over UDP, and messages per slot.
+"""The twin's lockstep slot rate over UDP: K = 4 physical UAVs, and every world on MAVLink.
 
-Scenario: mavtwin/scenarios/paper.toml (M = 4, tau = 1 s), all four UAVs physical
-(sim_vehicles --lockstep), LOCAL_POSITION_NED at 1 Hz, GLOBAL_POSITION_INT and
-BATTERY_STATUS at 0.2 Hz. Measured: (a) PhysicalFleet.step alone, (b) the Gymnasium env
-MixedFleetEnv(physical=4).step, random actions. Baseline, same run: a pymavlink (mavutil)
-client doing the same slot exchange (benchmarks/bench_lockstep.py); ratio = twin / baseline.
+Scenario: mavtwin/scenarios/paper.toml (M = 4, tau = 1 s), sim_vehicles --lockstep,
+LOCAL_POSITION_NED at 1 Hz, GLOBAL_POSITION_INT and BATTERY_STATUS at 0.2 Hz. Measured:
+(a) PhysicalFleet.step alone, K = 4; (b) the Gymnasium env MixedFleetEnv(physical=4).step,
+random actions, homing between episodes included; (c) training with every world on MAVLink
+(``--mavlink-worlds all``): 128 worlds x K = 2 = 256 vehicles in 2 simulator fleets on one
+clock, the DQN learning as usual; transitions/s from the first episode's end to the last (the
+bring-up apart), and the frames lost and samples stale over the run. Baseline, same run: a
+pymavlink (mavutil) client doing the (a) slot exchange (benchmarks/bench_lockstep.py);
+ratio = twin / baseline.
 
-    .venv/bin/python benchmarks/bench_twin_lockstep.py [--slots 2000] [--repeats 3]
+    .venv/bin/python benchmarks/bench_twin_lockstep.py [--slots 2000] [--repeats 3] [--all-steps 128000]
 """
 
 from __future__ import annotations
@@ -22,6 +26,7 @@ sys.path.insert(0, os.path.dirname(__file__))
 from _common import launch_fleet, median  # noqa: E402
 from bench_lockstep import run_once as mavutil_baseline  # noqa: E402
 
+from mavtwin.agent.dqn import DQNConfig, train  # noqa: E402
 from mavtwin.envs.mixed_fleet import MixedFleetEnv  # noqa: E402
 
 
@@ -53,10 +58,29 @@ def twin_run(slots: int) -> dict:
         fleet.stop()
 
 
+def all_worlds_run(steps: int) -> dict:
+    """Train with every world's K = 2 physical UAVs on MAVLink (256 vehicles)."""
+    import json
+    import tempfile
+
+    stamps = []
+    with tempfile.TemporaryDirectory() as d:
+        cfg = DQNConfig(physical=2, delta=0.8, n_envs=128, mavlink_worlds=128, steps=steps, select_every=0, checkpoint_every=10**9)
+        r = train(cfg, run_dir=f"{d}/run", on_episode=lambda row: stamps.append((row["step"], time.perf_counter())))
+        res = json.loads(open(f"{d}/run/result.json").read())
+    (s0, t0), (s1, t1) = stamps[0], stamps[-1]
+    st = res["training_staleness"]
+    return {"tps": (s1 - s0) / (t1 - t0), "tps_total": r.steps / r.seconds, "lost": sum(st["lost_frames"]),
+            "stale": sum(st["stale_slots"]), "vehicle_slots": st["slots"] * 256, "seconds": r.seconds,
+            "kb": res["training_traffic_bytes"] / 1000, "kj": res["training_energy_j"] / 1000,
+            "priced_equal": res["priced_traffic_bytes"] == res["training_traffic_bytes"]}
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--slots", type=int, default=2000)
     ap.add_argument("--repeats", type=int, default=3)
+    ap.add_argument("--all-steps", type=int, default=128_000, help="transitions of the all-worlds run (0: skip it)")
     args = ap.parse_args()
     twin = [twin_run(args.slots) for _ in range(args.repeats)]
     base = [mavutil_baseline(4, args.slots) for _ in range(args.repeats)]
@@ -66,6 +90,12 @@ def main() -> None:
     print(f"twin env.step (K=4):     {e:7.0f} slots/s   ratio to mavutil baseline {e / b:.2f}")
     print(f"mavutil baseline:        {b:7.0f} slots/s")
     print(f"twin messages per slot (both directions, 4 vehicles): {median([r['msgs_per_slot'] for r in twin]):.2f}")
+    if args.all_steps:
+        a = all_worlds_run(args.all_steps)
+        print(f"--mavlink-worlds all (128 worlds x K=2 = 256 vehicles, 2 fleets, {args.all_steps} transitions, {a['seconds']:.0f} s):")
+        print(f"  {a['tps']:7.0f} transitions/s after bring-up ({a['tps_total']:.0f} over the whole run)")
+        print(f"  lost frames {a['lost']}, stale samples {a['stale']} of {a['vehicle_slots']} vehicle-slots")
+        print(f"  measured on every physical UAV: {a['kb']:.1f} kB, {a['kj']:.1f} kJ (priced = measured: {a['priced_equal']})")
 
 
 if __name__ == "__main__":

@@ -16,6 +16,7 @@ from mavtwin.flags import add_fields, given
 from sim_vehicles.wire.cli_args import OneLineParser, checked, list_of, positive
 from sim_vehicles.wire.urls import parse as parse_url
 
+ALL_WORLDS = "all"
 MAIN_DEFAULTS = {"physical": 2}
 """The main job's K: 2 physical and 2 virtual UAVs (the rest are DQNConfig's defaults)."""
 
@@ -42,22 +43,23 @@ def _scenario(args) -> int:
     import numpy as np
 
     from mavtwin.model import channel
-    from mavtwin.model.baselines import best_placement, heuristic_return
+    from mavtwin.model.baselines import best_placement, named_baselines
     from mavtwin.model.scenario import SECTIONS, load
 
     sc = load(args.scenario)
     users = sc.user_xy()
     start = np.tile(np.asarray(sc.uavs.hangar_xy_m, dtype=float), (sc.uavs.count, 1))
     placement = best_placement(sc)
-    total = heuristic_return(sc, placement)
+    baselines = named_baselines(sc, args.horizon, args.beam)
     bound = placement.sum_rate * sc.episode.slots
     figures = {
         "start_sum_rate": float(channel.sum_rate_noiseless(start, users, sc.uavs.height_m, sc.channel)),
         "static_bound_per_slot": placement.sum_rate,
         "static_bound_per_user": placement.sum_rate / sc.users.count,
         "static_placement_xy_m": placement.xy.round(2).tolist(),
-        "heuristic_return": total,
-        "heuristic_share_of_bound": total / bound,
+        "heuristic_return": baselines["heuristic"],
+        "heuristic_share_of_bound": baselines["heuristic"] / bound,
+        "baselines": {name: {"return": v, "share_of_bound": v / bound} for name, v in baselines.items()},
     }
     if args.json:
         print(json.dumps({"scenario": sc.name, **{k: asdict(getattr(sc, k)) for k in SECTIONS}, **figures}))
@@ -67,7 +69,9 @@ def _scenario(args) -> int:
     print(f"twin: noise model {sc.twin.noise_model}, delta={sc.twin.delta:g};  costs: {asdict(sc.costs)}")
     print(f"start sum rate (all at the hangar):   {figures['start_sum_rate']:9.1f} bit/s/Hz per slot")
     print(f"static-placement upper bound:         {placement.sum_rate:9.1f} per slot ({figures['static_bound_per_user']:.2f} per user)")
-    print(f"fly-to-placement heuristic:           {total:9.0f} per episode = {100 * figures['heuristic_share_of_bound']:.1f} % of {sc.episode.slots} x bound")
+    labels = {"heuristic": "fly-to-placement heuristic", "greedy": "one-step greedy planner"}
+    for name, v in baselines.items():
+        print(f"{labels.get(name, name + ' planner') + ':':38}{v:9.0f} per episode = {100 * v / bound:.2f} % of {sc.episode.slots} x bound")
     return 0
 
 
@@ -77,6 +81,8 @@ def _train_configs(args, defaults: dict | None = None):
 
     over = {**(defaults or {}), **given(args, DQNConfig)}
     run = RunConfig(**given(args, RunConfig))
+    if over.get("mavlink_worlds") == ALL_WORLDS:  # every world's physical UAVs: as many fleets as they need
+        over["mavlink_worlds"] = over.get("n_envs", DQNConfig.n_envs)
     if run.vehicles and "mavlink_worlds" not in over:  # as many worlds as the vehicles fill
         k = over.get("physical", 0)
         if k == 0 or len(run.vehicles) % k:
@@ -265,6 +271,27 @@ def _main_job(args) -> int:
     return 0
 
 
+def _worlds_flag(parser) -> None:
+    """--mavlink-worlds: a count, or 'all' (every batched world; past 250 vehicles the launched
+    simulator hosts them as several fleets on one lockstep clock)."""
+    from mavtwin.agent.config import DQNConfig
+    from mavtwin.flags import field_docs
+
+    def worlds(text: str):
+        if text == ALL_WORLDS:
+            return text
+        try:
+            n = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected a count of worlds or 'all', got {text!r}") from None
+        if n < 0:
+            raise argparse.ArgumentTypeError(f"must be >= 0 or 'all', got {n}")
+        return n
+
+    parser.add_argument("--mavlink-worlds", type=worlds, default=None, metavar="W|all",
+                        help=f"{field_docs(DQNConfig)['mavlink_worlds']} 'all': every world (default: {DQNConfig.mavlink_worlds})")
+
+
 def build_parser() -> argparse.ArgumentParser:
     from mavtwin.agent.config import PRESETS, DQNConfig, RunConfig
     from mavtwin.model.costs import Weights
@@ -283,10 +310,13 @@ def build_parser() -> argparse.ArgumentParser:
     sc = sub.add_parser("scenario", help="print a scenario's constants, its static bound and the heuristic's score")
     sc.add_argument("--scenario", default="paper", help="packaged name or path to a .toml file (default paper)")
     sc.add_argument("--json", action="store_true", help="machine-readable output")
+    sc.add_argument("--horizon", type=positive(int), default=3, help="the beam planner's horizon, slots (default 3)")
+    sc.add_argument("--beam", type=positive(int), default=16, help="the beam planner's width (default 16)")
     sc.set_defaults(func=_scenario)
     t = sub.add_parser("train", help="train the DQN over the mixed fleet (physical UAVs over MAVLink)")
     t.add_argument("--preset", choices=sorted(PRESETS), default=None, help="'paper': the paper's plain DQN; flags given override it (default tuned)")
-    add_fields(t, DQNConfig)
+    add_fields(t, DQNConfig, skip=("mavlink_worlds",))
+    _worlds_flag(t)
     add_fields(t, RunConfig)
     t.add_argument("--out", default=None, help="run directory (default runs/<time>-K<k>-d<delta>-s<seed>)")
     t.add_argument("--resume", action="store_true", help="continue from the run directory's checkpoint")
@@ -331,6 +361,8 @@ def build_parser() -> argparse.ArgumentParser:
     pl.set_defaults(func=_plan)
     mj = sub.add_parser("main", help="the main job: train, evaluate over MAVLink in the physical space, report")
     add_fields(mj, DQNConfig, only=("scenario", "physical", "delta", "steps", "seed"), defaults=MAIN_DEFAULTS)
+    _worlds_flag(mj)
+    add_fields(mj, RunConfig, only=("threads",))
     mj.add_argument("--out", default="runs/main", help="run directory (default runs/main)")
     mj.add_argument("--resume", action="store_true", help="continue an interrupted main job")
     mj.set_defaults(func=_main_job)

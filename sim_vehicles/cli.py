@@ -13,7 +13,7 @@ from .geo import Home
 from .impair import Impairment
 from .modes import FLAVOURS
 from .params import ALL_NAMES
-from .server import Fleet, FleetConfig
+from .server import FLEET_SIZE, Fleet, FleetConfig
 from .wire.cli_args import OneLineParser, list_of, positive
 from .wire.errors import UserError
 from .wire.signing import read_key
@@ -56,7 +56,8 @@ def _impair(text: str) -> Impairment:
 
 def build_parser() -> argparse.ArgumentParser:
     p = OneLineParser(prog="sim-vehicles", description=__doc__)
-    p.add_argument("--count", type=positive(int), default=4, help="number of vehicles (system ids 1..N)")
+    p.add_argument("--count", type=positive(int), default=4, help="number of vehicles: system ids 1..N, and past 250 "
+                   "further fleets of 250 system ids each, on the following ports (one lockstep clock for all)")
     p.add_argument("--base-port", type=positive(int), default=14560, help="vehicle k listens on P+k-1")
     p.add_argument("--host", default="127.0.0.1", help="address the vehicle sockets bind")
     p.add_argument("--out", type=list_of(parse_out), action="extend", default=[], metavar="URL[,URL...]",
@@ -102,7 +103,9 @@ async def _serve(cfg: FleetConfig, stop_on_eof: bool = False) -> dict:
             _stop_on_eof(loop, fleet.stop)
         last = cfg.base_port + cfg.count - 1
         clock = f"; lockstep clock on {cfg.host}:{cfg.resolved_clock_port}" if cfg.lockstep else ""
-        print(f"sim-vehicles: {cfg.count} {cfg.flavour} vehicles on {cfg.host}:{cfg.base_port}-{last}{clock}", flush=True)
+        fleets = -(-cfg.count // FLEET_SIZE)
+        shape = f" in {fleets} fleets of up to {FLEET_SIZE} system ids" if fleets > 1 else ""
+        print(f"sim-vehicles: {cfg.count} {cfg.flavour} vehicles{shape} on {cfg.host}:{cfg.base_port}-{last}{clock}", flush=True)
         await fleet.run()
         return fleet.summary()
 

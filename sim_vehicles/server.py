@@ -1,7 +1,10 @@
 """asyncio UDP host for a whole fleet in one process: the thin adapter around the cores.
 
 Frames due together travel in one datagram (up to 1200 bytes), as ArduPilot packs them.
-Vehicle k listens on ``host:base_port+k-1`` and streams to every address that talked to it
+Vehicle k listens on ``host:base_port+k-1``. Past ``FLEET_SIZE`` vehicles the process hosts
+several fleets, each its own system-id space (vehicle k is system ``(k-1) % 250 + 1`` of
+fleet ``(k-1) // 250``), all on the one lockstep clock; a ground station tells them apart
+by port, as it would two SITL instances. and streams to every address that talked to it
 in the last ``PEER_TIMEOUT_S`` (at most ``MAX_PEERS``), plus the fixed ``--out`` addresses,
 as ArduPilot SITL does. In lockstep the simulator component listens on ``clock_port``.
 """
@@ -29,16 +32,26 @@ from .wire.errors import BadValue
 from .wire.signing import Signing
 from .wire.tlog_write import TlogWriter
 
+FLEET_SIZE = 250
+"""Vehicles per system-id space (1..250; 255 is the ground station's)."""
+MAX_VEHICLES = 4000
 PEER_TIMEOUT_S = 60.0
 MAX_PEERS = 8
 IDLE_TICK_S = 0.02
+LOOP_S = 0.0025
+"""Real time: the host wakes at most once per 2.5 ms, like ArduCopter's 400 Hz main loop, and
+sends everything that fell due since. Why: with hundreds of vehicles at 10 Hz each their
+events fall at thousands of distinct instants a second, and a wake per instant (each a pass
+over every vehicle) was what capped one process at about 200 vehicles. A frame's content is
+still that of its own due time (a vehicle moves event to event); only its wall delivery
+waits up to one loop period, SITL's own jitter."""
 LOCKSTEP_EPOCH_US = 1_767_225_600_000_000  # 2026-01-01T00:00Z: a fixed epoch keeps lockstep byte-identical
 
 
 @dataclass(frozen=True)
 class FleetConfig:
     count: int = 4
-    """Number of vehicles; vehicle k (1..count) has system id k."""
+    """Number of vehicles; vehicle k (1..count) has system id (k-1) % 250 + 1 of fleet (k-1) // 250."""
     host: str = "127.0.0.1"
     """Address every vehicle socket binds."""
     base_port: int = 14560
@@ -72,9 +85,14 @@ class FleetConfig:
     def flavour_of(self, sysid: int) -> str:
         return self.flavours[(sysid - 1) % len(self.flavours)]
 
+    @staticmethod
+    def placed(k: int) -> tuple[int, int]:
+        """(fleet, system id) of vehicle k (1-based)."""
+        return (k - 1) // FLEET_SIZE, (k - 1) % FLEET_SIZE + 1
+
     def __post_init__(self) -> None:
-        if not 1 <= self.count <= 250:
-            raise BadValue(f"count must be in [1, 250], got {self.count}")
+        if not 1 <= self.count <= MAX_VEHICLES:
+            raise BadValue(f"count must be in [1, {MAX_VEHICLES}] (fleets of {FLEET_SIZE} system ids), got {self.count}")
         for name in self.flavours:
             if name not in FLAVOURS:
                 raise BadValue(f"flavour must be one of {sorted(FLAVOURS)} (or a comma list of them), got {self.flavour!r}")
@@ -118,6 +136,8 @@ class Slot:
         self.log: TlogWriter | None = None
         self.uplink: ImpairedPath | None = None
         self.downlink: ImpairedPath | None = None
+        self.next_us: float = 0.0
+        """The vehicle's next event as of its last tick (only input moves it, and input ticks)."""
 
 
 class Fleet:
@@ -132,10 +152,12 @@ class Fleet:
         # epoch: a ground station would take months-old timestamps for a replay)
         sign_epoch = int(time.time() * 1e6)
         signing = (lambda: Signing(cfg.signing_key, lambda: sign_epoch + self.clock.now_us())) if cfg.signing_key else (lambda: None)
+        # a later fleet's vehicle draws its own sensor noise: its seed names the fleet
         self.slots = [
-            Slot(Vehicle(k, flavour=FLAVOURS[cfg.flavour_of(k)], home=cfg.home, seed=cfg.seed, params=dict(cfg.params), epoch_unix_us=epoch,
-                         allow=frozenset(cfg.allow_sysids) if cfg.allow_sysids else None), signing())
-            for k in range(1, cfg.count + 1)
+            Slot(Vehicle(sysid, flavour=FLAVOURS[cfg.flavour_of(sysid)], home=cfg.home, seed=cfg.seed if not f else f"{cfg.seed}/{f}",
+                         params=dict(cfg.params), epoch_unix_us=epoch, allow=frozenset(cfg.allow_sysids) if cfg.allow_sysids else None),
+                 signing())
+            for f, sysid in map(cfg.placed, range(1, cfg.count + 1))
         ]
         self.sim_codec = FrameCodec(SIM_SYSID, SIM_COMPID, signing())
         self._sim_endpoint: CallbackDatagrams | None = None
@@ -153,12 +175,12 @@ class Fleet:
                     sock=slot.sock,
                 )
             if self.cfg.impair.active:
-                for slot in self.slots:
-                    slot.uplink = ImpairedPath(self.cfg.impair, f"up:{slot.vehicle.sysid}")
-                    slot.downlink = ImpairedPath(self.cfg.impair, f"down:{slot.vehicle.sysid}")
+                for k, slot in enumerate(self.slots, 1):  # k: the vehicle's place (its system id in the first fleet)
+                    slot.uplink = ImpairedPath(self.cfg.impair, f"up:{k}")
+                    slot.downlink = ImpairedPath(self.cfg.impair, f"down:{k}")
             if self.cfg.log_dir is not None:
-                for slot in self.slots:
-                    slot.log = TlogWriter(Path(self.cfg.log_dir) / f"vehicle-{slot.vehicle.sysid}.tlog")
+                for i, slot in enumerate(self.slots):
+                    slot.log = TlogWriter(Path(self.cfg.log_dir) / self._log_name(i + 1))
             if self.cfg.lockstep:
                 _, self._sim_endpoint = await loop.create_datagram_endpoint(
                     lambda: CallbackDatagrams(self._on_sim_datagram),
@@ -188,6 +210,7 @@ class Fleet:
     # -- I/O -------------------------------------------------------------------------------
     def _flush(self, slot: Slot, now_us: int) -> None:
         msgs = slot.vehicle.tick(now_us)
+        slot.next_us = slot.vehicle.next_event_us()
         if not msgs or slot.endpoint is None or slot.endpoint.transport is None:
             return
         wall = time.monotonic()
@@ -273,6 +296,10 @@ class Fleet:
                     break
                 self._arrive(slot, data, addr)
 
+    def _log_name(self, k: int) -> str:
+        fleet, sysid = self.cfg.placed(k)
+        return f"vehicle-{sysid}.tlog" if not fleet else f"fleet{fleet + 1}-vehicle-{sysid}.tlog"
+
     def advance(self, dt_us: int) -> int:
         """Lockstep: move every vehicle to now + dt and send what fell due, then return now."""
         self._drain_pending()
@@ -290,12 +317,13 @@ class Fleet:
             now = self.clock.now_us()
             nxt = float("inf")
             for slot in self.slots:
-                if slot.vehicle.next_event_us() <= now:
+                if slot.next_us <= now:
                     self._flush(slot, now)
-                nxt = min(nxt, slot.vehicle.next_event_us())
+                if slot.next_us < nxt:
+                    nxt = slot.next_us
             self._wake.clear()
             try:
-                await asyncio.wait_for(self._wake.wait(), min(self.clock.wall_seconds_until(nxt), IDLE_TICK_S))
+                await asyncio.wait_for(self._wake.wait(), min(max(self.clock.wall_seconds_until(nxt), LOOP_S), IDLE_TICK_S))
             except asyncio.TimeoutError:
                 pass
 
@@ -304,6 +332,7 @@ class Fleet:
             "vehicles": [
                 {
                     "sysid": s.vehicle.sysid,
+                    "fleet": i // FLEET_SIZE + 1,
                     "frames_in": s.codec.frames_in,
                     "frames_out": s.codec.frames_out,
                     "bytes_in": s.codec.bytes_in,
@@ -312,7 +341,7 @@ class Fleet:
                     "ignored": dict(s.vehicle.ignored),
                     **({"impaired_up": s.uplink.counts(), "impaired_down": s.downlink.counts()} if s.uplink else {}),
                 }
-                for s in self.slots
+                for i, s in enumerate(self.slots)
             ],
             "sim_component": {"frames_in": self.sim_codec.frames_in, "rejected": dict(self.sim_codec.rejects.by_reason)},
             "handler_errors": self.errors[-20:],

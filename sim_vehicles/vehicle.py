@@ -36,7 +36,7 @@ class Vehicle:
         *,
         flavour: Flavour = ARDUPILOT,
         home: Home = Home(),
-        seed: int = 0,
+        seed: int | str = 0,
         params: dict[str, float] | None = None,
         epoch_unix_us: int = 0,
         allow: frozenset[int] | None = None,

@@ -8,7 +8,7 @@ from mavtwin.agent.dqn import DQNConfig, train
 from mavtwin.agent.qnet import QNet
 from mavtwin.agent.replay import NStep, Replay
 from mavtwin.agent.rollout import physical_return
-from mavtwin.envs.batched import BatchedMixedFleet
+from mavtwin.model.baselines import random_return
 from mavtwin.model.scenario import load
 
 
@@ -53,6 +53,14 @@ def test_replay_ring_wraps():
     assert sorted(r.ret.tolist()) == [0.0, 1.0, 1.0, 2.0, 2.0]
 
 
+def test_presets_set_their_fields_and_overrides_win():
+    q = DQNConfig.preset("quality", seed=4)
+    assert (q.grad_steps, q.select_every, q.seed, q.head) == (4, 10_000, 4, "factored")
+    assert DQNConfig.preset("quality", grad_steps=2).grad_steps == 2
+    with pytest.raises(ValueError, match="preset"):
+        DQNConfig.preset("best")
+
+
 def test_bad_config_names_the_field():
     with pytest.raises(ValueError, match="gamma"):
         DQNConfig(gamma=1.5)
@@ -62,18 +70,9 @@ def test_bad_config_names_the_field():
         train(DQNConfig(physical=9, steps=100))
 
 
-def _random_return(sc, episodes=200, seed=0) -> float:
-    env = BatchedMixedFleet(sc, episodes, physical=sc.uavs.count, delta=0.0)
-    env.reset(np.arange(episodes))
-    rng, total = np.random.default_rng(seed), np.zeros(episodes)
-    for _ in range(sc.episode.slots):
-        total += env.step(rng.integers(0, 4, (episodes, sc.uavs.count))).sum_rate
-    return float(total.mean())
-
-
 def test_short_training_beats_random_by_a_margin():
     sc = load("paper")
-    rand = _random_return(sc)  # about 83 % of the bound
+    rand = random_return(sc)  # about 83 % of the bound
     for seed in (0, 1):
         res = train(DQNConfig(steps=100_000, n_envs=128, seed=seed, physical=2, delta=0.8, mavlink_worlds=0))
         assert res.physical_return >= rand + 0.03 * res.bound_return, (seed, res.share_of_bound, rand / res.bound_return)
@@ -86,3 +85,46 @@ def test_same_seed_same_result():
     b = train(DQNConfig(steps=8_000, n_envs=32, seed=3, learning_starts=1_000))
     assert a.physical_return == b.physical_return
     assert [h["train_return"] for h in a.history] == [h["train_return"] for h in b.history]
+
+
+def test_rate_state_says_what_each_uav_serves():
+    from mavtwin.agent.state import RateState
+    from mavtwin.model import channel
+    from mavtwin.model.baselines import best_placement
+
+    sc = load("paper")
+    bound = best_placement(sc).sum_rate
+    st = RateState(sc, bound)
+    xy = np.random.default_rng(0).uniform(0, 200, (3, 4, 2))
+    obs = torch.as_tensor(xy / 200, dtype=torch.float32).reshape(3, 8)
+    x = st(obs).numpy()
+    assert x.shape == (3, 17) and np.allclose(x[:, :8], obs.numpy())
+    assert np.allclose(x[:, 8:12].sum(-1), 1, atol=1e-5) and np.allclose(x[:, 12:16].sum(-1), 1, atol=1e-6)
+    total = channel.sum_rate_noiseless(xy, sc.user_xy(), sc.uavs.height_m, sc.channel)
+    assert np.allclose(x[:, 16], total / bound, rtol=1e-5) and (x[:, 16] <= 1 + 1e-6).all()
+
+
+def test_a_rates_state_policy_trains_and_is_rebuilt_from_its_config(tmp_path):
+    from mavtwin.evaluation.evaluate import load_policy
+
+    cfg = DQNConfig(steps=4_000, n_envs=32, state="rates", learning_starts=1_000, select_every=0)
+    res = train(cfg, run_dir=tmp_path / "r")
+    import json
+
+    saved = json.loads((tmp_path / "r" / "config.json").read_text())
+    q = load_policy(tmp_path / "r", saved, load("paper"))
+    obs = torch.rand(6, 8)
+    assert q.net[0].in_features == 17 and torch.equal(q.greedy(obs), res.qnet.greedy(obs))
+    with pytest.raises(ValueError, match="state"):
+        DQNConfig(state="everything")
+
+
+def test_training_runs_under_its_thread_count_and_gives_the_old_one_back():
+    from mavtwin.agent.dqn import RunConfig
+
+    before, seen = torch.get_num_threads(), []
+    train(DQNConfig(steps=2_000, n_envs=20, learning_starts=500, select_every=0), RunConfig(threads=2),
+          on_episode=lambda row: seen.append(torch.get_num_threads()))
+    assert seen and set(seen) == {2} and torch.get_num_threads() == before
+    with pytest.raises(ValueError, match="threads"):
+        RunConfig(threads=0)

@@ -1,7 +1,6 @@
 """Fleets past the paper's M = 4: per-UAV headings end to end, so the factored head trains at
 M = 16; the joint head keeps its cap, and says why."""
 
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -10,22 +9,13 @@ from gymnasium.utils.env_checker import check_env
 
 from mavtwin.agent.dqn import DQNConfig, train
 from mavtwin.agent.qnet import QNet
-from mavtwin.envs.batched import BatchedMixedFleet
 from mavtwin.envs.mixed_fleet import MixedFleetEnv
 from mavtwin.errors import ConfigError
+from mavtwin.model.baselines import random_return
 from mavtwin.model.scenario import load
 
-M16 = str(Path(__file__).parent / "scenarios" / "paper-m16.toml")
-M32 = str(Path(__file__).parent / "scenarios" / "paper-m32.toml")
-
-
-def _random_return(sc, episodes=64) -> float:
-    env = BatchedMixedFleet(sc, episodes, physical=sc.uavs.count, delta=0.0)
-    env.reset(np.arange(episodes))
-    rng, total = np.random.default_rng(0), np.zeros(episodes)
-    for _ in range(sc.episode.slots):
-        total += env.step(rng.integers(0, 4, (episodes, sc.uavs.count))).sum_rate
-    return float(total.mean())
+M16 = "paper-m16"
+M32 = "paper-m32"
 
 
 def test_m16_factored_head_trains_and_beats_random():
@@ -33,7 +23,7 @@ def test_m16_factored_head_trains_and_beats_random():
     assert sc.uavs.count == 16
     res = train(DQNConfig(scenario=M16, steps=64_000, n_envs=128, physical=16, delta=0.0, mavlink_worlds=0, select_every=0))
     assert res.qnet.head == "factored" and res.qnet(torch.zeros(1, 32)).shape == (1, 16, 4)
-    assert res.physical_return > _random_return(sc) + 0.01 * res.bound_return, (res.share_of_bound, _random_return(sc) / res.bound_return)
+    assert res.physical_return > random_return(sc, 64) + 0.01 * res.bound_return, (res.share_of_bound, random_return(sc, 64) / res.bound_return)
 
 
 def test_m32_builds_and_trains():

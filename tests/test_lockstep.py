@@ -121,3 +121,23 @@ def test_same_seed_gives_byte_identical_telemetry(fleet_factory):
     track = [x for x in frames if x.get_type() == "LOCAL_POSITION_NED"]
     assert max(p.x for p in track) > 35 and max(p.y for p in track) > 35
     assert track[-1].z < -4.5
+
+
+def test_past_250_vehicles_a_second_fleet_shares_the_clock(fleet_factory):
+    """Vehicle 251 is system 1 of fleet 2, on the next port, and its time moves with the one clock."""
+    fleet = fleet_factory(252, "--lockstep")
+    assert "252 ardupilot vehicles in 2 fleets of up to 250 system ids" in fleet.banner
+    clock = mavutil.mavlink_connection(f"udpout:{HOST}:{fleet.clock_port}", source_system=255)
+    seen = {}
+    for k in (250, 251, 252):
+        conn = mavutil.mavlink_connection(fleet.url(k), source_system=255)
+        conn.mav.heartbeat_send(6, 8, 0, 0, 0)
+        seen[k] = conn
+    advance(clock, 0)
+    assert advance(clock, 1000).result_param2 == 1000
+    for k, sysid in ((250, 250), (251, 1), (252, 2)):
+        hb = wait_msg(seen[k], "HEARTBEAT", cond=lambda h: h.get_srcComponent() == 1)
+        assert hb.get_srcSystem() == sysid
+    summary = fleet.stop()
+    places = [(v["fleet"], v["sysid"]) for v in summary["vehicles"]]
+    assert places[249] == (1, 250) and places[250:] == [(2, 1), (2, 2)]

@@ -36,6 +36,9 @@ def test_scenario_command_prints_reference_figures(tmp_path):
     out = json.loads(r.stdout)
     assert abs(out["start_sum_rate"] - 1669.54) < 0.01
     assert 2100 < out["static_bound_per_slot"] < 2130 and 0.92 < out["heuristic_share_of_bound"] < 0.97
+    shares = {k: v["share_of_bound"] for k, v in out["baselines"].items()}
+    assert list(shares) == ["heuristic", "greedy", "beam (horizon 3, beam 16)"]
+    assert shares["greedy"] < shares["beam (horizon 3, beam 16)"] < shares["heuristic"] < 1  # as measured here
     bad = tmp_path / "bad.toml"
     bad.write_text("[channel]\ntheta = -2.0\n")
     r = subprocess.run([sys.executable, "-m", "mavtwin", "scenario", "--scenario", str(bad)], capture_output=True, text=True, timeout=60)
@@ -57,6 +60,7 @@ def test_main_job_trains_evaluates_over_mavlink_and_reports(tmp_path):
     assert ev["trajectory_xy_m"][0] == [[0.0, 0.0]] * 4  # every UAV starts at the hangar
     report = (out / "report.md").read_text()
     assert "over MAVLink" in report and "utility U" in report and "fly-to-placement heuristic" in report
+    assert "one-step greedy planner" in report and "beam (horizon 3, beam 16) planner" in report
     assert (out / "convergence.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     ea = pytest.importorskip("tensorboard.backend.event_processing.event_accumulator").EventAccumulator(str(out))
     ea.Reload()

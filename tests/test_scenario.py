@@ -56,3 +56,31 @@ def test_unknown_name_and_broken_file(tmp_path):
         load(f)
     with pytest.raises(ScenarioError, match="cannot read"):
         load(tmp_path / "missing.toml")
+
+
+@pytest.mark.parametrize("name, changed", [("paper-m8", {"uavs": {"count": 8}}), ("paper-m16", {"uavs": {"count": 16}}),
+                                           ("paper-m32", {"uavs": {"count": 32}}), ("paper-users1", {"users": {"seed": 1}}),
+                                           ("paper-users2", {"users": {"seed": 2}})])
+def test_packaged_variants_are_the_paper_but_for_what_they_name(name, changed):
+    from dataclasses import asdict
+
+    paper, s = load("paper"), load(name)
+    for sec in ("users", "uavs", "area", "channel", "episode", "twin", "costs"):
+        want = {**asdict(getattr(paper, sec)), **changed.get(sec, {})}
+        assert asdict(getattr(s, sec)) == want, sec
+
+
+def test_a_base_is_merged_relative_to_the_file_and_errors_name_the_problem(tmp_path):
+    (tmp_path / "a.toml").write_text('base = "paper"\n[uavs]\ncount = 6\n')
+    (tmp_path / "b.toml").write_text('base = "a.toml"\n[users]\nseed = 9\n')
+    s = load(tmp_path / "b.toml")
+    assert (s.uavs.count, s.users.seed, s.uavs.speed_mps) == (6, 9, 8.0)
+    (tmp_path / "c.toml").write_text('base = "c.toml"\n')
+    with pytest.raises(ScenarioError, match="deeper than 8"):
+        load(tmp_path / "c.toml")
+    (tmp_path / "d.toml").write_text("base = 3\n")
+    with pytest.raises(ScenarioError, match="base must be"):
+        load(tmp_path / "d.toml")
+    (tmp_path / "e.toml").write_text('base = "paper"\n[uavs]\ncount = 0\n')
+    with pytest.raises(ScenarioError, match="uavs.count"):
+        load(tmp_path / "e.toml")

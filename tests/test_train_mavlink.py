@@ -107,3 +107,21 @@ def test_a_restarted_fleet_rejoins_and_training_goes_on(tmp_path, fleet_factory)
     assert "waiting up to" in err and "the vehicles are back" in err
     res = json.loads((run / "result.json").read_text())
     assert res["rejoins"] >= 1 and res["steps"] == 25600
+
+
+def test_every_world_on_mavlink_spans_two_fleets_and_measures_every_uav(tmp_path):
+    """--mavlink-worlds all: 130 worlds x K = 2 = 260 vehicles, past one fleet's 250 system ids."""
+    run = tmp_path / "all"
+    r = subprocess.run([sys.executable, "-m", "mavtwin", "train", "--steps", "6500", "--n-envs", "130", "--physical", "2",
+                        "--mavlink-worlds", "all", "--select-every", "0", "--learning-starts", "2000", "--out", str(run)],
+                       capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
+    res = json.loads((run / "result.json").read_text())
+    assert res["mavlink_worlds"] == 130 and json.loads((run / "config.json").read_text())["mavlink_worlds"] == 130
+    # every physical UAV-slot of the data was flown: the costs are measured, not extrapolated
+    assert res["training_measured_uav_slots"] == res["training_physical_uav_slots"] == 2 * 6500
+    assert res["priced_traffic_bytes"] == res["training_traffic_bytes"] > 260 * 1000
+    assert res["priced_energy_j"] == res["training_energy_j"] > 0
+    st = res["training_staleness"]
+    assert len(st["lost_frames"]) == 260 and sum(st["lost_frames"]) == 0 and sum(st["stale_slots"]) == 0
+    assert len(list((run / "tlog" / "train").glob("*.tlog"))) == 260

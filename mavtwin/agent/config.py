@@ -10,15 +10,20 @@ import math
 from dataclasses import dataclass
 from pathlib import Path
 
+from mavtwin.agent.threads import DEFAULT_THREADS
 from mavtwin.errors import ConfigError
 from sim_vehicles.wire.signing import read_key
 from sim_vehicles.wire.urls import parse as parse_url
 
 PRESETS = {
     "tuned": {},
-    "paper": {"head": "joint", "double": False, "n_step": 1, "gamma": 0.99, "select_every": 0, "eps_per_uav": False},
+    "quality": {"grad_steps": 4, "select_every": 10_000},
+    "paper": {"head": "joint", "double": False, "n_step": 1, "gamma": 0.99, "select_every": 0, "eps_per_uav": False,
+              "state": "positions"},
 }
-"""'tuned': the defaults. 'paper': the paper's plain DQN."""
+"""'tuned': the defaults. 'quality': twice the gradient steps per transition and a snapshot
+rollout every 10k transitions, the best return measured at 1M transitions (README, "The
+learning recipe"), for about twice the compute. 'paper': the paper's plain DQN."""
 
 
 @dataclass(frozen=True)
@@ -48,6 +53,7 @@ class DQNConfig:
     """Discount; the task is nearly myopic (0.99 -> 0.9 was the largest single gain measured)."""
     lr: float = 5e-4
     """Adam learning rate."""
+
     batch_size: int = 256
     """Transitions per gradient step."""
     buffer_size: int = 200_000
@@ -71,6 +77,10 @@ class DQNConfig:
     """Gradient-norm clip."""
     hidden: int = 256
     """Width of the two hidden layers."""
+
+    state: str = "positions"
+    """What the Q-network sees: 'positions' (the observation) or 'rates' (the positions, and each
+    UAV's share of the sum rate and of the users, and the sum rate over the bound)."""
     eval_episodes: int = 1
     """Physical-space evaluation episodes (deterministic: greedy, noiseless)."""
     checkpoint_every: int = 50_000
@@ -108,6 +118,7 @@ class DQNConfig:
             "eps_fraction": 0 < self.eps_fraction <= 1,
             "max_grad_norm": self.max_grad_norm > 0,
             "hidden": self.hidden >= 1,
+            "state": self.state in ("positions", "rates"),
             "eval_episodes": self.eval_episodes >= 1,
             "checkpoint_every": self.checkpoint_every >= 1,
             "select_every": self.select_every >= 0,
@@ -124,8 +135,10 @@ class DQNConfig:
 
     @classmethod
     def preset(cls, name: str, **overrides) -> DQNConfig:
-        """'tuned' (the defaults) or 'paper': the paper's plain DQN (eq.7), a joint 4^M head,
-        one-step targets, no double DQN, gamma 0.99, joint epsilon-greedy, the last snapshot."""
+        """'tuned' (the defaults); 'quality' (4 gradient steps per batched step, a snapshot
+        rollout every 10k transitions); or 'paper': the paper's plain DQN (eq.7), a joint 4^M
+        head, one-step targets, no double DQN, gamma 0.99, joint epsilon-greedy, the last
+        snapshot. Overrides win over the preset."""
         base = PRESETS
         if name not in base:
             raise ConfigError(f"bad DQNConfig preset {name!r}: choose from {sorted(base)}")
@@ -149,9 +162,13 @@ class RunConfig:
     """After a lost vehicle, wait this long for it to come back (0: stop at once)."""
     warm_start: str | None = None
     """Put logged transitions (replay --to-transitions) in the replay buffer first."""
+    threads: int = DEFAULT_THREADS
+    """CPU threads for torch while training (the measured best on a 2-core machine is 1; see the README)."""
 
     def __post_init__(self) -> None:
         """Checked before a run writes anything: a bad argument leaves no run directory behind."""
+        if not 1 <= self.threads <= 1024:
+            raise ConfigError(f"bad RunConfig value: threads={self.threads!r} (must be in [1, 1024])")
         if not (self.rejoin_s >= 0 and math.isfinite(self.rejoin_s)):
             raise ConfigError(f"bad RunConfig value: rejoin_s={self.rejoin_s!r}")
         if self.clock is not None and not self.vehicles:

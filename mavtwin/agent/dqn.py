@@ -26,6 +26,7 @@ from mavtwin.agent.rollout import physical_return
 from mavtwin.agent.run_log import RunLog
 from mavtwin.agent.selection import SnapshotSelector
 from mavtwin.agent.supervisor import FleetSupervisor, TrainingStopped
+from mavtwin.agent.threads import torch_threads
 from mavtwin.agent.warm_start import load_warm_start
 from mavtwin.envs.worlds import MixedWorlds
 from mavtwin.errors import ConfigError
@@ -51,6 +52,9 @@ class TrainResult:
     """Slots per episode of the scenario."""
     steps: int
     """Transitions collected (steps rounded up to whole batches)."""
+    selections: list[dict] = field(default_factory=list)
+    """The snapshot selector's rollouts: {"step", "score" (the twin's return), "seconds"
+    (since the run started)}; at delta = 0 and K = M the score is the physical return."""
 
     @property
     def share_of_bound(self) -> float:
@@ -83,13 +87,20 @@ class Loop:
 
 def _resume_check(cfg: DQNConfig, saved: dict) -> None:
     """A resumed run must be the same experiment; only its length may grow."""
+    defaults = asdict(DQNConfig())  # a field newer than the checkpoint had its default then
     for k, v in asdict(cfg).items():
-        if k != "steps" and saved.get(k) != v:
+        if k != "steps" and saved.get(k, defaults[k]) != v:
             raise ConfigError(f"cannot resume: config field {k} is {v!r} here but {saved.get(k)!r} in the checkpoint")
 
 
 def train(cfg: DQNConfig, run: RunConfig = RunConfig(), run_dir: Path | str | None = None, resume: bool = False,
           progress: bool = False, on_episode=None) -> TrainResult:
+    """Train under ``run.threads`` torch threads; see ``_train``."""
+    with torch_threads(run.threads):
+        return _train(cfg, run, run_dir, resume, progress, on_episode)
+
+
+def _train(cfg: DQNConfig, run: RunConfig, run_dir: Path | str | None, resume: bool, progress: bool, on_episode) -> TrainResult:
     """Train; with ``run_dir``, write config, episode CSV, TensorBoard events and atomic
     checkpoints there, and with ``resume`` continue exactly where the last checkpoint left off.
 
@@ -108,11 +119,11 @@ def train(cfg: DQNConfig, run: RunConfig = RunConfig(), run_dir: Path | str | No
     if rd is not None and not resume:
         rd.check_new()
     scale = 1.0 / best_placement(sc).sum_rate
-    agent = Agent(cfg, 2 * m, m)
+    agent = Agent(cfg, sc)
     env = MixedWorlds(sc, cfg.n_envs, physical=cfg.physical, delta=cfg.delta, noise_model=cfg.noise_model)
     loop = Loop.start(env.reset(cfg.seed * 100_003 + np.arange(cfg.n_envs)))
     measured0 = {"traffic_bytes": 0, "energy_j": 0.0, "phases": None}  # by earlier sessions of this run
-    warm = load_warm_start(agent.replay, run.warm_start, sc, scale, cfg.gamma) if run.warm_start and not resume else 0
+    warm = load_warm_start(agent.replay, run.warm_start, sc, scale, cfg.gamma, agent.qnet.inputs) if run.warm_start and not resume else 0
     st = {}
     if resume:
         st = checkpoint.load(rd.path)
@@ -206,7 +217,8 @@ def train(cfg: DQNConfig, run: RunConfig = RunConfig(), run_dir: Path | str | No
     final = {**measured(), "phases": phases(), "staleness": last["staleness"], "unreported": last.get("energy_unreported", [])}  # after the closing NAV_LAND and its ACK
     selected = select.finish(agent.qnet, loop.steps)
     phys = physical_return(agent.qnet, sc, cfg.eval_episodes)
-    result = TrainResult(agent.qnet, phys, sc.episode.slots / scale, loop.history, time.perf_counter() - t0, sc.episode.slots, loop.steps)
+    result = TrainResult(agent.qnet, phys, sc.episode.slots / scale, loop.history, time.perf_counter() - t0, sc.episode.slots, loop.steps,
+                         [{"step": s["step"], "score": s["score"], "seconds": s["clock"] - t0} for s in select.scores])
     if rd is not None:
         torch.save({"qnet": agent.qnet.state_dict(), "obs_dim": 2 * m, "config": asdict(cfg)}, rd.path / "policy.pt")
         rd.write_result({"steps": loop.steps, "physical_return": phys, "bound_return": result.bound_return,

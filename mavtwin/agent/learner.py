@@ -12,8 +12,9 @@ import numpy as np
 import torch
 
 from mavtwin.agent.config import DQNConfig
-from mavtwin.agent.qnet import QNet
+from mavtwin.agent.qnet import QNet, build
 from mavtwin.agent.replay import NStep, Replay
+from mavtwin.model.scenario import Scenario
 
 
 def _adam(qnet: QNet, lr: float) -> torch.optim.Adam:
@@ -26,12 +27,13 @@ def _adam(qnet: QNet, lr: float) -> torch.optim.Adam:
 
 
 class Agent:
-    def __init__(self, cfg: DQNConfig, obs_dim: int, n_uavs: int) -> None:
+    def __init__(self, cfg: DQNConfig, sc: Scenario) -> None:
         self.cfg = cfg
         torch.manual_seed(cfg.seed)
         self.gen = torch.Generator().manual_seed(cfg.seed)
         self.rng = np.random.default_rng(cfg.seed)
-        self.qnet = QNet(obs_dim, n_uavs, cfg.head, cfg.hidden)
+        self.qnet = build(cfg, sc)
+        obs_dim, n_uavs = self.qnet.net[0].in_features, sc.uavs.count  # the replay keeps the network's inputs
         self.target = copy.deepcopy(self.qnet)
         self.opt = _adam(self.qnet, cfg.lr)
         self.replay = Replay(cfg.buffer_size, obs_dim, n_uavs)
@@ -47,8 +49,9 @@ class Agent:
 
     def record(self, obs, heads, reward_scaled, final_obs, truncated) -> None:
         """One slot of every world; complete n-step transitions go to the replay buffer."""
-        for tr in self.nstep.push(obs, torch.as_tensor(heads), torch.as_tensor(reward_scaled, dtype=torch.float32),
-                                  torch.as_tensor(final_obs), torch.as_tensor(truncated)):
+        x, x_final = self.qnet.inputs(torch.as_tensor(obs)), self.qnet.inputs(torch.as_tensor(final_obs))
+        for tr in self.nstep.push(x, torch.as_tensor(heads), torch.as_tensor(reward_scaled, dtype=torch.float32),
+                                  x_final, torch.as_tensor(truncated)):
             self.replay.add(*tr)
 
     def drop_window(self) -> None:

@@ -19,7 +19,9 @@ JOINT_MAX_M = 8
 
 
 class QNet(nn.Module):
-    def __init__(self, obs_dim: int, n_uavs: int, head: str = "factored", hidden: int = 256) -> None:
+    def __init__(self, obs_dim: int, n_uavs: int, head: str = "factored", hidden: int = 256, state: nn.Module | None = None) -> None:
+        """``obs_dim`` is the network's input: the observation's size, or what ``state`` (a
+        fixed map of the observation, ``agent/state.py``) turns it into."""
         super().__init__()
         if head not in ("joint", "factored"):
             raise ConfigError(f"head must be 'joint' or 'factored', got {head!r}")
@@ -29,12 +31,21 @@ class QNet(nn.Module):
         self.head, self.m = head, n_uavs
         out = HEADINGS**n_uavs if head == "joint" else HEADINGS * n_uavs
         self.net = nn.Sequential(nn.Linear(obs_dim, hidden), nn.ReLU(), nn.Linear(hidden, hidden), nn.ReLU(), nn.Linear(hidden, out))
+        # not a submodule: it holds no weights, so the policy file keeps only the net's
+        object.__setattr__(self, "state", state)
+        self.obs_dim = 2 * n_uavs  # the env's observation: every UAV's (x, y)
         # the joint integer's digit weights (unused by the factored head, whose M may pass 64 bits)
         self.register_buffer("_pow", torch.as_tensor(joint_weights(n_uavs)) if head == "joint" else torch.zeros(n_uavs, dtype=torch.long))
 
+    def inputs(self, obs: torch.Tensor) -> torch.Tensor:
+        """The network's input for an observation (B, 2M): the observation, or its ``state``
+        map. An input already mapped (the replay buffer stores them so, computed once per
+        transition rather than at every sample) passes as it is: 2M never equals 4M + 1."""
+        return obs if self.state is None or obs.shape[-1] != self.obs_dim else self.state(obs)
+
     def forward(self, obs: torch.Tensor) -> torch.Tensor:
         """(B, 4^M) for the joint head, (B, M, 4) for the factored one."""
-        q = self.net(obs)
+        q = self.net(self.inputs(obs))
         return q if self.head == "joint" else q.view(-1, self.m, HEADINGS)
 
     def greedy(self, obs: torch.Tensor) -> torch.Tensor:
@@ -58,3 +69,14 @@ class QNet(nn.Module):
             q = self(obs)
             return q.max(-1).values.mean(-1) if self.head == "factored" else q.max(-1).values
         return self.value(obs, online.greedy(obs))
+
+
+def build(cfg, sc) -> QNet:
+    """The Q-network a config (DQNConfig, or its saved dict) trains, for scenario ``sc``."""
+    from mavtwin.agent.state import RateState, input_dim
+    from mavtwin.model.baselines import best_placement
+
+    get = (lambda k, d=None: cfg.get(k, d)) if isinstance(cfg, dict) else (lambda k, d=None: getattr(cfg, k, d))
+    state, m = get("state", "positions"), sc.uavs.count
+    extra = RateState(sc, best_placement(sc).sum_rate) if state == "rates" else None
+    return QNet(input_dim(state, m), m, get("head"), get("hidden"), extra)

@@ -5,6 +5,7 @@ the one kept."""
 from __future__ import annotations
 
 import copy
+import time
 
 import numpy as np
 
@@ -22,16 +23,20 @@ class SnapshotSelector:
         self.next = (steps // self.every + 1) * self.every if self.every else None
         self.best = best
         """{"score", "step", "qnet"} of the best snapshot so far (checkpointed)."""
+        self.scores: list[dict] = []
+        """Every rollout of this session: {"step", "score", "clock"} (clock: time.perf_counter())."""
 
-    def _score(self, qnet: QNet) -> float:
-        return rollout(qnet, self.twin, self.seeds).train
+    def _score(self, qnet: QNet, steps: int) -> float:
+        score = rollout(qnet, self.twin, self.seeds).train
+        self.scores.append({"step": steps, "score": score, "clock": time.perf_counter()})
+        return score
 
     def offer(self, qnet: QNet, steps: int) -> None:
         """At an episode end: score the current network if a selection is due."""
         if self.next is None or steps < self.next:
             return
         self.next += self.every
-        score = self._score(qnet)
+        score = self._score(qnet, steps)
         if self.best is None or score > self.best["score"]:
             self.best = {"score": score, "step": steps, "qnet": copy.deepcopy(qnet.state_dict())}
 
@@ -39,7 +44,7 @@ class SnapshotSelector:
         """Load the kept snapshot into ``qnet`` (the last one if it scores as well); its step."""
         if self.best is None:
             return steps
-        last = self._score(qnet)
+        last = self._score(qnet, steps)
         if last >= self.best["score"]:
             self.best = {"score": last, "step": steps, "qnet": copy.deepcopy(qnet.state_dict())}
         qnet.load_state_dict(self.best["qnet"])

@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from mavtwin.agent.qnet import QNet
+from mavtwin.agent.qnet import QNet, build
 from mavtwin.agent.rollout import rollout
 from mavtwin.envs.worlds import MixedWorlds
 from mavtwin.errors import UserError
@@ -34,7 +34,7 @@ def load_policy(run: Path, cfg: dict, sc: Scenario) -> QNet:
     if not f.exists():
         raise UserError(f"{run} has no policy.pt: train it to the end (or --resume it) first")
     saved = torch.load(f, map_location="cpu", weights_only=False)
-    q = QNet(2 * sc.uavs.count, sc.uavs.count, cfg["head"], cfg["hidden"])
+    q = build(cfg, sc)
     q.load_state_dict(saved["qnet"])
     return q
 

@@ -11,7 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
-from mavtwin.model.baselines import best_placement, heuristic_return
+from mavtwin.model.baselines import best_placement, named_baselines
 from mavtwin.model.scenario import load
 from mavtwin.plots import figure, save, user_map
 from mavtwin.twin.cost_phases import split_table
@@ -44,7 +44,8 @@ def write_report(run: str | Path) -> Path:
     sc = load(cfg["scenario"])
     placement = best_placement(sc)
     bound = placement.sum_rate * sc.episode.slots
-    heur = heuristic_return(sc, placement)
+    baselines = named_baselines(sc)
+    heur = baselines["heuristic"]
 
     steps = np.array([float(r["step"]) for r in rows])
     ret = np.array([float(r["sum_rate_return"]) for r in rows])
@@ -83,7 +84,9 @@ def write_report(run: str | Path) -> Path:
     ]
     if ev is not None:
         lines.append(f"| trained, greedy, physical space over MAVLink | {ev['return']:.0f} | {100 * ev['return'] / bound:.1f} % |")
-    lines += [f"| fly-to-placement heuristic | {heur:.0f} | {100 * heur / bound:.1f} % |", "", "![convergence](convergence.png)", ""]
+    labels = {"heuristic": "fly-to-placement heuristic", "greedy": "one-step greedy planner (noiseless model)"}
+    lines += [f"| {labels.get(name, name + ' planner (noiseless model)')} | {v:.0f} | {100 * v / bound:.1f} % |" for name, v in baselines.items()]
+    lines += ["", "![convergence](convergence.png)", ""]
     if ev is not None:
         lines += ["## Cost report", "", "R is measured in the physical-space evaluation; traffic and energy are those of "
                   "the physical UAVs during training, priced per physical UAV-slot (above).", "", "```", ev["report"], "```", "",

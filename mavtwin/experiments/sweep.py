@@ -29,14 +29,11 @@ class RunSpec:
 
 def run_one(spec: RunSpec) -> dict:
     """Train one configuration; the physical-space figures it reached and its curve."""
-    import torch
+    from mavtwin.agent.dqn import DQNConfig, RunConfig, train
 
-    from mavtwin.agent.dqn import DQNConfig, train
-
-    torch.set_num_threads(1)
     cfg = DQNConfig(scenario=spec.scenario, physical=spec.physical, delta=spec.delta, noise_model=spec.noise_model, seed=spec.seed,
                     steps=spec.steps, n_envs=spec.n_envs, select_every=max(spec.steps // 4, spec.n_envs * 50), mavlink_worlds=0)
-    r = train(cfg)
+    r = train(cfg, RunConfig(threads=1))  # one process per core: a run's own pool would oversubscribe them
     bias = [(h["train_return"] - h["sum_rate_return"]) / r.slots for h in r.history]
     return {**asdict(spec), "physical_return": r.physical_return, "sum_rate": r.physical_return / r.slots,
             "share_of_bound": r.share_of_bound, "seconds": r.seconds,

@@ -96,15 +96,42 @@ def heading_toward(xy: np.ndarray, target: np.ndarray) -> np.ndarray:
     return np.where(along_x, hx, hy)
 
 
-def heuristic_return(sc: Scenario, placement: Placement | None = None) -> float:
-    """Noiseless episode return of the fly-to-placement heuristic from the hangar."""
-    pol, users = FlyToPlacement(sc, placement), sc.user_xy()
+def episode_return(sc: Scenario, policy) -> float:
+    """Noiseless return of ``policy.headings(xy, slots_left)`` over one episode from the hangar."""
+    users = sc.user_xy()
     xy = np.tile(np.asarray(sc.uavs.hangar_xy_m, dtype=float), (sc.uavs.count, 1))
     total = 0.0
-    for _ in range(sc.episode.slots):
-        xy = motion.move(xy, pol.headings(xy), sc.step_m, (sc.area.width_m, sc.area.height_m))
+    for t in range(sc.episode.slots):
+        xy = motion.move(xy, policy.headings(xy, sc.episode.slots - t), sc.step_m, (sc.area.width_m, sc.area.height_m))
         total += float(channel.sum_rate_noiseless(xy, users, sc.uavs.height_m, sc.channel))
     return total
+
+
+def random_return(sc: Scenario, episodes: int = 200, seed: int = 0) -> float:
+    """Mean noiseless return of uniformly random headings over ``episodes`` episodes."""
+    rng, users = np.random.default_rng(seed), sc.user_xy()
+    xy = np.tile(np.asarray(sc.uavs.hangar_xy_m, dtype=float), (episodes, sc.uavs.count, 1))
+    total = np.zeros(episodes)
+    for _ in range(sc.episode.slots):
+        xy = motion.move(xy, rng.integers(0, 4, (episodes, sc.uavs.count)), sc.step_m, (sc.area.width_m, sc.area.height_m))
+        total += channel.sum_rate_noiseless(xy, users, sc.uavs.height_m, sc.channel)
+    return float(total.mean())
+
+
+def heuristic_return(sc: Scenario, placement: Placement | None = None) -> float:
+    """Noiseless episode return of the fly-to-placement heuristic from the hangar."""
+    return episode_return(sc, FlyToPlacement(sc, placement))
+
+
+@functools.lru_cache(maxsize=64)
+def named_baselines(sc: Scenario, horizon: int = 3, beam: int = 16) -> dict[str, float]:
+    """Every model-based baseline's noiseless episode return, by name: the heuristic, the
+    one-step greedy planner and the receding-horizon beam planner. The one table the bench,
+    the report and ``mavtwin scenario`` print (cached: the beam costs seconds)."""
+    from mavtwin.model.planners import Beam, Greedy
+
+    beam_pol = Beam(sc, horizon, beam)
+    return {"heuristic": heuristic_return(sc), "greedy": episode_return(sc, Greedy(sc)), beam_pol.name: episode_return(sc, beam_pol)}
 
 
 class FlyToPlacement:
@@ -116,6 +143,6 @@ class FlyToPlacement:
         hangar = np.tile(np.asarray(sc.uavs.hangar_xy_m, dtype=float), (sc.uavs.count, 1))
         self.targets = self.placement.xy[assign_targets(hangar, self.placement.xy)]
 
-    def headings(self, xy: np.ndarray) -> np.ndarray:
-        """Heading per UAV for positions (..., M, 2) in metres."""
+    def headings(self, xy: np.ndarray, slots_left: int = 0) -> np.ndarray:
+        """Heading per UAV for positions (..., M, 2) in metres (the slots left do not matter)."""
         return heading_toward(xy, self.targets)

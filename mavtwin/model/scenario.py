@@ -2,6 +2,10 @@
 
 ``load("paper")`` reads the packaged ``scenarios/paper.toml``; any other argument is a path.
 A bad value raises ``ScenarioError`` naming the key, e.g. ``channel.theta``.
+
+A file may start from another with a top-level ``base = "paper"`` (a packaged name, or a
+path relative to the file) and list only what differs, so a variant such as ``paper-m8``
+cannot drift from the paper's constants.
 """
 
 from __future__ import annotations
@@ -189,10 +193,31 @@ def from_dict(name: str, data: dict) -> Scenario:
     return s
 
 
-def load(name_or_path: str | Path = "paper") -> Scenario:
-    """A packaged scenario by name, or a TOML file by path."""
-    text_path = Path(name_or_path)
+def _merged(data: dict, name: str, here: Path | None, depth: int) -> dict:
+    """``data`` over its ``base`` scenario's tables (recursively, at most 8 deep)."""
+    base = data.pop("base", None)
+    if base is None:
+        return data
+    if not isinstance(base, str):
+        raise ScenarioError(f"scenario {name}: base must be a scenario name or path, got {base!r}")
+    if depth >= 8:
+        raise ScenarioError(f"scenario {name}: base chain deeper than 8 (a cycle?)")
+    if here is not None and base.endswith(".toml"):
+        base = str(here / base)
+    under = _read(base, depth + 1)[1]
+    for sec, table in data.items():
+        if isinstance(table, dict) and isinstance(under.get(sec), dict):
+            under[sec] = {**under[sec], **table}
+        else:
+            under[sec] = table
+    return under
+
+
+def _read(name_or_path: str | Path, depth: int = 0) -> tuple[str, dict]:
+    """(name, tables with any base merged in) of a packaged scenario or a TOML file."""
+    text_path, here = Path(name_or_path), None
     if text_path.suffix == ".toml" or text_path.exists():
+        here = text_path.parent
         try:
             text = text_path.read_text()
         except OSError as exc:
@@ -208,4 +233,9 @@ def load(name_or_path: str | Path = "paper") -> Scenario:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise ScenarioError(f"scenario {name}: not valid TOML: {exc}") from None
-    return from_dict(name, data)
+    return name, _merged(data, name, here, depth)
+
+
+def load(name_or_path: str | Path = "paper") -> Scenario:
+    """A packaged scenario by name, or a TOML file by path (its ``base`` merged in)."""
+    return from_dict(*_read(name_or_path))

@@ -1,0 +1,26 @@
+"""How many CPU threads torch's intra-op pool may use while a run trains.
+
+Why pin it: torch's default pool is as large as the machine, and the trainer's tensors are
+small (batch 256, width 256), so extra threads mostly wait on each other; two runs side by
+side, or a run beside its own lockstep fleet, then oversubscribe the cores. The default (1)
+and its measurements are in the README ("Threads").
+"""
+
+from __future__ import annotations
+
+import contextlib
+
+import torch
+
+DEFAULT_THREADS = 1
+
+
+@contextlib.contextmanager
+def torch_threads(n: int):
+    """torch.set_num_threads(n) for the block, the earlier count restored after it."""
+    before = torch.get_num_threads()
+    torch.set_num_threads(n)
+    try:
+        yield
+    finally:
+        torch.set_num_threads(before)
