@@ -10,10 +10,16 @@ from mavtwin.twin.launch import HOST, FleetProcess
 __all__ = ["HOST", "launch_fleet", "median"]
 
 
+QUICK_BOOT = "SIM_EKF_ORIGIN_S=1,SIM_PREARM_S=2"
+"""The benchmarks measure vehicles in steady state: without this a vehicle sends no position
+stream for ArduCopter's 20 s until a position estimate, which a 10 s window would count as
+loss (a window that began before it counted 2 of 3 streams)."""
+
+
 def launch_fleet(count: int, *extra: str, core: int | None = None) -> FleetProcess:
-    """A fleet process, optionally pinned to one CPU core."""
+    """A fleet process booting quickly, optionally pinned to one CPU core."""
     pre = (lambda: os.sched_setaffinity(0, {core})) if core is not None else None
-    return FleetProcess(count, *extra, preexec_fn=pre)
+    return FleetProcess(count, "--param", QUICK_BOOT, *extra, preexec_fn=pre)
 
 
 def median(xs):

@@ -38,13 +38,6 @@ MAX_VEHICLES = 4000
 PEER_TIMEOUT_S = 60.0
 MAX_PEERS = 8
 IDLE_TICK_S = 0.02
-LOOP_S = 0.0025
-"""Real time: the host wakes at most once per 2.5 ms, like ArduCopter's 400 Hz main loop, and
-sends everything that fell due since. Why: with hundreds of vehicles at 10 Hz each their
-events fall at thousands of distinct instants a second, and a wake per instant (each a pass
-over every vehicle) was what capped one process at about 200 vehicles. A frame's content is
-still that of its own due time (a vehicle moves event to event); only its wall delivery
-waits up to one loop period, SITL's own jitter."""
 LOCKSTEP_EPOCH_US = 1_767_225_600_000_000  # 2026-01-01T00:00Z: a fixed epoch keeps lockstep byte-identical
 
 
@@ -137,7 +130,10 @@ class Slot:
         self.uplink: ImpairedPath | None = None
         self.downlink: ImpairedPath | None = None
         self.next_us: float = 0.0
-        """The vehicle's next event as of its last tick (only input moves it, and input ticks)."""
+        """The vehicle's next event as of its last tick (only input moves it, and input ticks).
+        Why cached: the real-time loop passes over every vehicle at each wake, and asking each
+        vehicle anew (its streams' and autopilot's next times) was what capped one process at
+        about 250 vehicles at 10 Hz."""
 
 
 class Fleet:
@@ -323,7 +319,7 @@ class Fleet:
                     nxt = slot.next_us
             self._wake.clear()
             try:
-                await asyncio.wait_for(self._wake.wait(), min(max(self.clock.wall_seconds_until(nxt), LOOP_S), IDLE_TICK_S))
+                await asyncio.wait_for(self._wake.wait(), min(self.clock.wall_seconds_until(nxt), IDLE_TICK_S))
             except asyncio.TimeoutError:
                 pass
 

@@ -8,6 +8,8 @@ import subprocess
 import sys
 import time
 
+import pytest
+
 from mavtwin.agent import checkpoint
 
 ARGS = ["--steps", "25600", "--n-envs", "64", "--physical", "2", "--delta", "0.8", "--checkpoint-every", "6400", "--seed", "3"]
@@ -109,6 +111,7 @@ def test_a_restarted_fleet_rejoins_and_training_goes_on(tmp_path, fleet_factory)
     assert res["rejoins"] >= 1 and res["steps"] == 25600
 
 
+@pytest.mark.slow  # 260 vehicles' bring-up: about 15-30 s
 def test_every_world_on_mavlink_spans_two_fleets_and_measures_every_uav(tmp_path):
     """--mavlink-worlds all: 130 worlds x K = 2 = 260 vehicles, past one fleet's 250 system ids."""
     run = tmp_path / "all"
