@@ -74,7 +74,7 @@ def test_configurations_under_one_seed_share_their_random_numbers():
     sc = load("paper")
     a = DQNConfig(physical=0, delta=800.0, seed=3, n_envs=8)
     b = DQNConfig(physical=4, delta=0.0, seed=3, n_envs=8)
-    qa, qb = Agent(a, 8, 4), Agent(b, 8, 4)
+    qa, qb = Agent(a, sc), Agent(b, sc)
     for pa, pb in zip(qa.qnet.parameters(), qb.qnet.parameters()):
         assert torch.equal(pa, pb)  # the same initialisation
     obs = torch.zeros(8, 8)
@@ -85,5 +85,5 @@ def test_configurations_under_one_seed_share_their_random_numbers():
     wa.reset(seeds)
     wb.reset(seeds)
     assert np.array_equal(wa.core.keys, wb.core.keys)  # the same noise key
-    fresh = Agent(DQNConfig(seed=3, n_envs=8), 8, 4).act(obs, 1.0)
-    assert not np.array_equal(Agent(DQNConfig(seed=4, n_envs=8), 8, 4).act(obs, 1.0), fresh)  # another seed, another stream
+    fresh = Agent(DQNConfig(seed=3, n_envs=8), sc).act(obs, 1.0)
+    assert not np.array_equal(Agent(DQNConfig(seed=4, n_envs=8), sc).act(obs, 1.0), fresh)  # another seed, another stream
