@@ -9,10 +9,21 @@ and its measurements are in the README ("Threads").
 from __future__ import annotations
 
 import contextlib
+import os
 
 import torch
 
-DEFAULT_THREADS = 1
+from mavtwin.errors import ConfigError
+
+
+def _default() -> int:
+    raw = os.environ.get("MAVTWIN_THREADS", "1")
+    if not raw.isdigit() or not 1 <= int(raw) <= 1024:
+        raise ConfigError(f"MAVTWIN_THREADS={raw!r}: must be a whole number in [1, 1024]")
+    return int(raw)
+
+
+DEFAULT_THREADS = _default()
 
 
 @contextlib.contextmanager
