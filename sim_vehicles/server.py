@@ -4,7 +4,7 @@ Frames due together travel in one datagram (up to 1200 bytes), as ArduPilot pack
 Vehicle k listens on ``host:base_port+k-1``. Past ``FLEET_SIZE`` vehicles the process hosts
 several fleets, each its own system-id space (vehicle k is system ``(k-1) % 250 + 1`` of
 fleet ``(k-1) // 250``), all on the one lockstep clock; a ground station tells them apart
-by port, as it would two SITL instances. and streams to every address that talked to it
+by port, as it would two SITL instances. A vehicle streams to every address that talked to it
 in the last ``PEER_TIMEOUT_S`` (at most ``MAX_PEERS``), plus the fixed ``--out`` addresses,
 as ArduPilot SITL does. In lockstep the simulator component listens on ``clock_port``.
 """
@@ -328,7 +328,7 @@ class Fleet:
             "vehicles": [
                 {
                     "sysid": s.vehicle.sysid,
-                    "fleet": i // FLEET_SIZE + 1,
+                    "fleet": self.cfg.placed(i + 1)[0] + 1,
                     "frames_in": s.codec.frames_in,
                     "frames_out": s.codec.frames_out,
                     "bytes_in": s.codec.bytes_in,

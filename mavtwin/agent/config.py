@@ -10,6 +10,7 @@ import math
 from dataclasses import dataclass
 from pathlib import Path
 
+from mavtwin.agent.state import STATES
 from mavtwin.agent.threads import DEFAULT_THREADS
 from mavtwin.errors import ConfigError
 from sim_vehicles.wire.signing import read_key
@@ -53,7 +54,6 @@ class DQNConfig:
     """Discount; the task is nearly myopic (0.99 -> 0.9 was the largest single gain measured)."""
     lr: float = 5e-4
     """Adam learning rate."""
-
     batch_size: int = 256
     """Transitions per gradient step."""
     buffer_size: int = 200_000
@@ -77,7 +77,6 @@ class DQNConfig:
     """Gradient-norm clip."""
     hidden: int = 256
     """Width of the two hidden layers."""
-
     state: str = "positions"
     """What the Q-network sees: 'positions' (the observation) or 'rates' (the positions, and each
     UAV's share of the sum rate and of the users, and the sum rate over the bound)."""
@@ -118,7 +117,7 @@ class DQNConfig:
             "eps_fraction": 0 < self.eps_fraction <= 1,
             "max_grad_norm": self.max_grad_norm > 0,
             "hidden": self.hidden >= 1,
-            "state": self.state in ("positions", "rates"),
+            "state": self.state in STATES,
             "eval_episodes": self.eval_episodes >= 1,
             "checkpoint_every": self.checkpoint_every >= 1,
             "select_every": self.select_every >= 0,

@@ -73,10 +73,12 @@ class QNet(nn.Module):
 
 def build(cfg, sc) -> QNet:
     """The Q-network a config (DQNConfig, or its saved dict) trains, for scenario ``sc``."""
+    from dataclasses import asdict
+
     from mavtwin.agent.state import RateState, input_dim
     from mavtwin.model.baselines import best_placement
 
-    get = (lambda k, d=None: cfg.get(k, d)) if isinstance(cfg, dict) else (lambda k, d=None: getattr(cfg, k, d))
-    state, m = get("state", "positions"), sc.uavs.count
+    c = cfg if isinstance(cfg, dict) else asdict(cfg)
+    state, m = c.get("state", "positions"), sc.uavs.count  # a run saved before 'state' saw positions
     extra = RateState(sc, best_placement(sc).sum_rate) if state == "rates" else None
-    return QNet(input_dim(state, m), m, get("head"), get("hidden"), extra)
+    return QNet(input_dim(state, m), m, c["head"], c["hidden"], extra)
