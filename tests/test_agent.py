@@ -70,14 +70,14 @@ def test_bad_config_names_the_field():
         train(DQNConfig(physical=9, steps=100))
 
 
-def test_short_training_beats_random_by_a_margin():
+@pytest.mark.parametrize("seed", [0, pytest.param(1, marks=pytest.mark.slow)])  # the second seed: 7 s more
+def test_short_training_beats_random_by_a_margin(seed):
     sc = load("paper")
     rand = random_return(sc)  # about 83 % of the bound
-    for seed in (0, 1):
-        res = train(DQNConfig(steps=100_000, n_envs=128, seed=seed, physical=2, delta=0.8, mavlink_worlds=0))
-        assert res.physical_return >= rand + 0.03 * res.bound_return, (seed, res.share_of_bound, rand / res.bound_return)
-        assert res.history and res.history[-1]["step"] <= 100_000 + 128
-        assert physical_return(res.qnet, sc) == res.physical_return  # greedy and noiseless: repeatable
+    res = train(DQNConfig(steps=100_000, n_envs=128, seed=seed, physical=2, delta=0.8, mavlink_worlds=0))
+    assert res.physical_return >= rand + 0.03 * res.bound_return, (seed, res.share_of_bound, rand / res.bound_return)
+    assert res.history and res.history[-1]["step"] <= 100_000 + 128
+    assert physical_return(res.qnet, sc) == res.physical_return  # greedy and noiseless: repeatable
 
 
 def test_same_seed_same_result():

@@ -4,6 +4,8 @@ import sys
 import time
 from pathlib import Path
 
+import pytest
+
 from conftest import HOST, free_port
 from mavsdk import ComponentType, Configuration, Mavsdk
 from mavsdk.plugins.action import Action
@@ -87,6 +89,7 @@ def test_mavsdk_health_follows_the_estimate(fleet_factory):
         sdk.destroy()
 
 
+@pytest.mark.slow  # 18 s; the PX4 flavour stays in the default run through tests/test_px4_twin.py
 def test_mavsdk_offboard_script_flies_the_px4_flavour(fleet_factory):
     """The MAVSDK script PX4 users run first (scripts/mavsdk_offboard.py), unchanged, against
     ``--flavour px4``: health, arm (NaN parameters), MIS_TAKEOFF_ALT, OFFBOARD, land, disarm."""

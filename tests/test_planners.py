@@ -55,3 +55,14 @@ def test_named_baselines_lists_the_planners_beside_the_heuristic():
     b = named_baselines(SMALL, 2, 4)
     assert list(b) == ["heuristic", "greedy", "beam (horizon 2, beam 4)"]
     assert all(0 < v for v in b.values())
+
+
+@pytest.mark.parametrize("m", [4, 8])
+def test_child_values_are_the_model_values_of_the_moved_fleets(m):
+    """The beam's shortcut (each UAV's 4 moves, then each child's nearest) gives the very floats
+    of moving every child and evaluating it, clipped walls included."""
+    md = _Model(SMALL.replace(uavs__count=m))
+    rng = np.random.default_rng(m)
+    xy = rng.uniform(-5, 205, (3, m, 2)).clip(0, 200)
+    kids = rng.integers(0, 4, (3, 40, m))
+    assert np.array_equal(md.child_values(xy, kids), md.value(md.move(xy[:, None], kids)))

@@ -48,7 +48,7 @@ def test_sigkill_then_resume_matches_an_uninterrupted_run(tmp_path):
 
 
 def test_resume_refuses_a_different_experiment(tmp_path):
-    first = _train(tmp_path / "r")
+    first = _train(tmp_path / "r", "--steps", "19200")  # the later --steps wins: half the run, 6 episodes
     assert first.returncode == 0, first.stderr
     # off a terminal the progress display is plain lines, a tenth of the run each, no carriage returns
     lines = [ln for ln in first.stderr.splitlines() if ln.startswith("train: ")]

@@ -118,16 +118,17 @@ def _train(cfg: DQNConfig, run: RunConfig, run_dir: Path | str | None, resume: b
     rd = RunDir(run_dir) if run_dir is not None else None
     if rd is not None and not resume:
         rd.check_new()
+    st = {}
+    if resume:  # checked before any work, so a refused resume answers at once
+        st = checkpoint.load(rd.path)
+        _resume_check(cfg, st["config"])
     scale = 1.0 / best_placement(sc).sum_rate
     agent = Agent(cfg, sc)
     env = MixedWorlds(sc, cfg.n_envs, physical=cfg.physical, delta=cfg.delta, noise_model=cfg.noise_model)
     loop = Loop.start(env.reset(cfg.seed * 100_003 + np.arange(cfg.n_envs)))
     measured0 = {"traffic_bytes": 0, "energy_j": 0.0, "phases": None}  # by earlier sessions of this run
     warm = load_warm_start(agent.replay, run.warm_start, sc, scale, cfg.gamma, agent.qnet.inputs) if run.warm_start and not resume else 0
-    st = {}
     if resume:
-        st = checkpoint.load(rd.path)
-        _resume_check(cfg, st["config"])
         agent.load_state(st["agent"])
         env.load_state(st["env"])
         loop = Loop(st["obs"], st["ep_train"], st["ep_phys"], st["steps"], st["history"])

@@ -64,6 +64,19 @@ class _Model:
                 break
         return heads
 
+    def child_values(self, xy: np.ndarray, kids: np.ndarray) -> np.ndarray:
+        """value(move(xy, kids)) for kids (B, C, M), from each UAV's 4 moves: every child's
+        UAV stands at one of 4 known points, so the distances are found 4M times per fleet,
+        not C*M times. The same floats as ``value``: each user's nearest UAV, then the rate."""
+        opts = self.move(xy[:, :, None, :], np.arange(motion.HEADINGS)[None, None, :])  # (B, M, 4, 2)
+        d2 = channel.distance_sq(opts, self.users, self.sc.uavs.height_m).swapaxes(-1, -2)  # (B, M, 4, N)
+        near = None
+        for j in range(self.m):
+            dj = np.take_along_axis(d2[:, j], kids[:, :, j, None], axis=1)  # (B, C, N), C-ordered
+            near = dj if near is None else np.minimum(near, dj)
+        # summed along a contiguous axis, as value() sums: the same pairwise order, the same bits
+        return channel.rate_from_dist_sq(near, self.sc.channel).sum(axis=-1)
+
     def children(self, xy: np.ndarray) -> np.ndarray:
         """Candidate joint headings per fleet: (B, C, M)."""
         if self.joint is not None:
@@ -106,11 +119,10 @@ class Beam:
         nodes, score, first = xy[None], np.zeros(1), None
         for depth in range(max(1, min(self.horizon, slots_left))):
             kids = md.children(nodes)  # (B, C, M)
-            nxt = md.move(nodes[:, None], kids)  # (B, C, M, 2)
-            total = (score[:, None] + md.value(nxt)).ravel()
+            total = (score[:, None] + md.child_values(nodes, kids)).ravel()
             keep = np.argsort(-total, kind="stable")[: self.beam]
             b, c = np.divmod(keep, kids.shape[1])
             first = kids[b, c] if depth == 0 else first[b]
-            nodes, score = nxt[b, c], total[keep]
+            nodes, score = md.move(nodes[b], kids[b, c]), total[keep]
         return first[0]
 
