@@ -5,7 +5,6 @@ import time
 from pathlib import Path
 
 import pytest
-
 from conftest import HOST, free_port
 from mavsdk import ComponentType, Configuration, Mavsdk
 from mavsdk.plugins.action import Action
