@@ -40,22 +40,35 @@ class Limits:
     """Vertical acceleration bound, m/s^2."""
 
 
-def _approach(v: tuple[float, ...], vt: tuple[float, ...], a: float, dt: float):
-    """Move velocity ``v`` toward ``vt`` at acceleration ``a`` for ``dt``.
+def _approach_xy(vx: float, vy: float, tx: float, ty: float, a: float, dt: float):
+    """Move the horizontal velocity (vx, vy) toward (tx, ty) at acceleration ``a`` for ``dt``.
 
-    Returns (displacement, new velocity, applied acceleration).
+    Returns (dx, dy, new vx, new vy, ax, ay). Scalars, not vectors: this runs once per
+    vehicle event, the simulator's innermost loop.
     """
-    dv = [t - c for t, c in zip(vt, v)]
-    gap = math.sqrt(sum(d * d for d in dv))
+    ddx, ddy = tx - vx, ty - vy
+    gap = math.sqrt(ddx * ddx + ddy * ddy)
     if gap == 0.0:
-        return [c * dt for c in v], list(v), [0.0] * len(v)
-    unit = [d / gap for d in dv]
+        return vx * dt, vy * dt, vx, vy, 0.0, 0.0
+    ux, uy = ddx / gap, ddy / gap
     t_reach = gap / a
     if dt >= t_reach:
-        disp = [c * t_reach + 0.5 * a * u * t_reach**2 + t * (dt - t_reach) for c, u, t in zip(v, unit, vt)]
-        return disp, list(vt), [a * u for u in unit]
-    disp = [c * dt + 0.5 * a * u * dt * dt for c, u in zip(v, unit)]
-    return disp, [c + a * u * dt for c, u in zip(v, unit)], [a * u for u in unit]
+        return (vx * t_reach + 0.5 * a * ux * t_reach**2 + tx * (dt - t_reach),
+                vy * t_reach + 0.5 * a * uy * t_reach**2 + ty * (dt - t_reach), tx, ty, a * ux, a * uy)
+    return vx * dt + 0.5 * a * ux * dt * dt, vy * dt + 0.5 * a * uy * dt * dt, vx + a * ux * dt, vy + a * uy * dt, a * ux, a * uy
+
+
+def _approach_z(vz: float, tz: float, a: float, dt: float) -> tuple[float, float]:
+    """The same along one axis: (dz, new vz)."""
+    d = tz - vz
+    gap = math.sqrt(d * d)
+    if gap == 0.0:
+        return vz * dt, vz
+    u = d / gap
+    t_reach = gap / a
+    if dt >= t_reach:
+        return vz * t_reach + 0.5 * a * u * t_reach**2 + tz * (dt - t_reach), tz
+    return vz * dt + 0.5 * a * u * dt * dt, vz + a * u * dt
 
 
 def step(s: State, v_target: tuple[float, float, float], limits: Limits, dt: float) -> State:
@@ -65,8 +78,8 @@ def step(s: State, v_target: tuple[float, float, float], limits: Limits, dt: flo
     """
     if dt <= 0.0:
         return s
-    (dx, dy), (vx, vy), (ax, ay) = _approach((s.vx, s.vy), v_target[:2], limits.accel_xy, dt)
-    (dz,), (vz,), _ = _approach((s.vz,), v_target[2:], limits.accel_z, dt)
+    dx, dy, vx, vy, ax, ay = _approach_xy(s.vx, s.vy, v_target[0], v_target[1], limits.accel_xy, dt)
+    dz, vz = _approach_z(s.vz, v_target[2], limits.accel_z, dt)
     z = s.z + dz
     if z > 0.0:
         z, vz = 0.0, min(vz, 0.0)

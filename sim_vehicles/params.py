@@ -90,6 +90,8 @@ class ParamTable:
             if name not in self.index:
                 raise ValueError(f"{name} is not a parameter of the {flavour} flavour")
             self.values[self.index[name]] = float(v)
+        self.version = 0
+        """Bumped on every change, so what is derived from the values can be cached."""
 
     def __len__(self) -> int:
         return len(self.specs)
@@ -108,4 +110,5 @@ class ParamTable:
         if not math.isfinite(value) or not s.lo <= value <= s.hi:
             return f"{name} must be in [{s.lo:g}, {s.hi:g}]"
         self.values[i] = float(round(value)) if s.kind == INT32 else float(value)
+        self.version += 1
         return None

@@ -50,6 +50,7 @@ class Vehicle:
         """System ids that may fly it; None: the one that armed it."""
         self.owner: int | None = None
         self.params = ParamTable({"SYSID_THISMAV": sysid, **(params or {})}, flavour.name)
+        self._physics_cache: tuple = (-1, None)
         self.autopilot = Autopilot(flavour, self.params)
         self.state = kin.State()
         self.battery = bat.BatteryState()
@@ -123,23 +124,30 @@ class Vehicle:
 
     def _integrate(self, dt_us: int, v_target: tuple[float, float, float]) -> None:
         dt = dt_us / 1e6
-        p = self.params
-        vx, vy = kin.clip_xy(v_target[0], v_target[1], p["SIM_SPEED_MAX"])
+        speed_max, limits, bp = self._physics()
+        vx, vy = kin.clip_xy(v_target[0], v_target[1], speed_max)
         before = self.state
-        self.state = kin.step(before, (vx, vy, v_target[2]), kin.Limits(p["SIM_ACCEL_XY"], p["SIM_ACCEL_Z"]), dt)
-        s = self.state
-        if kin.speed_xy(s) > 0.5:
+        self.state = s = kin.step(before, (vx, vy, v_target[2]), limits, dt)
+        speed = kin.speed_xy(s)
+        if speed > 0.5:
             self.yaw = math.atan2(s.vy, s.vx)
-        bp = self.battery_params
-        mid_speed = 0.5 * (kin.speed_xy(before) + kin.speed_xy(s))
+        mid_speed = 0.5 * (kin.speed_xy(before) + speed)
         self.power_w = bat.power_w(bp, self.autopilot.armed, mid_speed, -0.5 * (before.vz + s.vz))
         self.battery = bat.drain(bp, self.battery, self.power_w, dt)
 
+    def _physics(self) -> tuple[float, kin.Limits, bat.BatteryParams]:
+        """The airframe's limits and battery, rebuilt only when a parameter changed: this is
+        read at every event, and 500 vehicles in real time have ~40 µs per event in all."""
+        p = self.params
+        if self._physics_cache[0] != p.version:
+            bp = bat.BatteryParams(capacity_mah=p["BATT_CAPACITY"], cells=int(p["SIM_BATT_CELLS"]), hover_w=p["SIM_HOVER_W"],
+                                   drag_w_per_ms2=p["SIM_DRAG_W"], climb_w_per_ms=p["SIM_CLIMB_W"], idle_w=p["SIM_IDLE_W"])
+            self._physics_cache = (p.version, (p["SIM_SPEED_MAX"], kin.Limits(p["SIM_ACCEL_XY"], p["SIM_ACCEL_Z"]), bp))
+        return self._physics_cache[1]
+
     @property
     def battery_params(self) -> bat.BatteryParams:
-        p = self.params
-        return bat.BatteryParams(capacity_mah=p["BATT_CAPACITY"], cells=int(p["SIM_BATT_CELLS"]), hover_w=p["SIM_HOVER_W"],
-                                 drag_w_per_ms2=p["SIM_DRAG_W"], climb_w_per_ms=p["SIM_CLIMB_W"], idle_w=p["SIM_IDLE_W"])
+        return self._physics()[2]
 
     # -- output ----------------------------------------------------------------------------
     def _queue(self, msg_id: int) -> bool:

@@ -83,3 +83,27 @@ def test_bad_frames_counted_and_streams_unharmed(fleet_factory):
     assert v["rejected"]["garbage"] >= reps
     assert v["ignored"]["foreign_target"] == reps
     assert summary["handler_errors"] == []
+
+
+def test_encode_frames_every_message_as_pymavlink_does():
+    """The codec's own framing (header, trailing zeros, CRC) is pymavlink's, byte for byte, on
+    random messages of every dialect type, STATUSTEXT (a field named ``id``) included."""
+    import random
+
+    from sim_vehicles.fuzz import MSG_CLASSES, random_message
+    from sim_vehicles.wire.dialect import mavlink as m
+
+    rng = random.Random(7)
+    codec, ref = FrameCodec(42, 1), m.MAVLink(None, srcSystem=42, srcComponent=1)
+    seen = set()
+    for _ in range(6000):
+        msg = random_message(rng)
+        try:
+            want = msg.pack(ref)
+        except Exception:
+            continue  # a value pymavlink refuses to pack
+        assert codec.encode(msg) == want, msg.get_type()
+        ref.seq = (ref.seq + 1) % 256
+        seen.add(msg.get_msgId())
+    # 252 of the 301 types at this seed: the rest hold a value pymavlink itself will not pack
+    assert len(seen) > 0.8 * len(MSG_CLASSES) and m.MAVLINK_MSG_ID_STATUSTEXT in seen

@@ -9,6 +9,7 @@ whatever is left over is counted as truncated.
 
 from __future__ import annotations
 
+import struct
 from collections import Counter
 from dataclasses import dataclass, field
 
@@ -68,6 +69,7 @@ class FrameCodec:
         self.frames_out = 0
         self.bytes_in = 0
         self.bytes_out = 0
+        self._msg_id = 0  # of the message being framed (encode -> _frame)
 
     def decode(self, datagram: bytes, stream: bool = False) -> list[mavlink.MAVLink_message]:
         """Messages in one datagram. ``stream=True`` (TCP, serial) keeps a partial frame
@@ -79,13 +81,15 @@ class FrameCodec:
             mav.expected_length = mavlink.HEADER_LEN_V1 + 2
             mav.have_prefix_error = False
         self.bytes_in += len(datagram)
-        try:
-            parsed = mav.parse_buffer(datagram) or []
-        except Exception:  # pymavlink raises odd types on pathological input
-            self.rejects.add("malformed")
-            return []
-        if mav.buf_len() > 0 and not stream:
-            self.rejects.add("truncated")
+        parsed = None if stream else self._clean(datagram)
+        if parsed is None:
+            try:
+                parsed = mav.parse_buffer(datagram) or []
+            except Exception:  # pymavlink raises odd types on pathological input
+                self.rejects.add("malformed")
+                return []
+            if mav.buf_len() > 0 and not stream:
+                self.rejects.add("truncated")
         out = []
         for msg in parsed:
             if isinstance(msg, mavlink.MAVLink_bad_data):
@@ -101,16 +105,58 @@ class FrameCodec:
                 out.append(msg)
         return out
 
+    def _clean(self, datagram: bytes) -> list[mavlink.MAVLink_message] | None:
+        """The messages of a datagram of whole, unsigned, known MAVLink 2 frames with good CRCs,
+        the usual case, decoded frame by frame without pymavlink's byte-stream parser; None for
+        anything else, which the parser then takes, with its reasons."""
+        frames, i, n = [], 0, len(datagram)
+        while i < n:
+            if n - i < 12 or datagram[i] != mavlink.PROTOCOL_MARKER_V2 or datagram[i + 2]:
+                return None
+            end = i + 12 + datagram[i + 1]
+            if end > n:
+                return None
+            frames.append(datagram[i:end])
+            i = end
+        try:
+            msgs = [self._mav.decode(bytearray(f)) for f in frames]
+        except Exception:
+            return None
+        return None if any(isinstance(msg, mavlink.MAVLink_unknown) for msg in msgs) else msgs
+
     def encode(self, msg: mavlink.MAVLink_message) -> bytes:
         tx = self._tx
-        if self.signing is not None:
+        if self.signing is not None:  # pymavlink signs
             tx.signing.timestamp = max(tx.signing.timestamp, self.signing.now())
-        buf = msg.pack(tx)
+            buf = msg.pack(tx)
+        else:
+            # The message's own pack() lays out its payload; the framing is done here, in
+            # one CRC call: pymavlink's framing was a third of a simulated vehicle's time.
+            self._msg_id = msg.get_msgId()  # not msg.id: STATUSTEXT has a field of that name
+            msg._pack = self._frame
+            try:
+                buf = msg.pack(tx)
+            finally:
+                del msg._pack
         tx.seq = (tx.seq + 1) % 256
         self.frames_out += 1
         self.bytes_out += len(buf)
         return buf
 
+
+    def _frame(self, mav: mavlink.MAVLink, crc_extra: int, payload: bytes, force_mavlink1: bool = False) -> bytes:
+        """An unsigned MAVLink 2 frame, byte for byte what pymavlink packs."""
+        payload = payload.rstrip(b"\0") or payload[:1]  # MAVLink 2 drops trailing zeros, keeps one byte
+        mid = self._msg_id
+        body = _HEADER.pack(mavlink.PROTOCOL_MARKER_V2, len(payload), 0, 0, mav.seq, mav.srcSystem, mav.srcComponent,
+                            mid & 0xFFFF, mid >> 16) + payload
+        return body + _CRC.pack(_crc16(body[1:] + bytes((crc_extra,))))
+
+
+_HEADER = struct.Struct("<BBBBBBBHB")
+_CRC = struct.Struct("<H")
+# CRC-16/MCRF4XX: fastcrc's where pymavlink found it, else pymavlink's own
+_crc16 = (lambda b: mavlink.mcrf4xx(b, 0xFFFF)) if getattr(mavlink, "mcrf4xx", None) else (lambda b: mavlink.x25crc(b).crc)
 
 MAX_DATAGRAM = 1200  # below common path MTUs, as ArduPilot's UDP packets are
 
