@@ -19,6 +19,11 @@ Paths:
 Return: greedy, noiseless physical-space episode from the hangar, as a share of 50 x the
 static bound. Figures are medians over the seeds.
 
+Ceiling: the SB3 one-env run's time in its training calls (``model.train``: replay sampling
+and the gradient steps) is measured too. At matched hyperparameters those are the same work
+for every agent (batches of 256 through the same MLP, one per 64 transitions), so total /
+training time bounds the speed ratio of any agent that does that work at SB3's speed.
+
 Threads: every agent runs under the same torch thread count (``--threads``, default 1, the
 trainer's default; SB3 is given ``torch.set_num_threads`` of the same).
 
@@ -45,6 +50,8 @@ from mavtwin.model.scenario import load
 
 K, DELTA, ENVS = 2, 0.8, 128
 THREADS = [1]
+GRAD_SHARE: dict[int, list[float]] = {}
+"""Per SB3 env count: the share of its run spent in gradient steps."""
 
 
 def matched(steps: int, seed: int) -> DQNConfig:
@@ -90,9 +97,20 @@ def run_sb3(steps: int, seed: int, n_envs: int, scale: float, sc, defaults: bool
                     exploration_initial_eps=1.0, exploration_final_eps=0.02, max_grad_norm=10,
                     policy_kwargs={"net_arch": [256, 256]}, seed=seed, device="cpu", verbose=0)
     torch.set_num_threads(THREADS[0])
+    grad_s = [0.0]
+    fit = model.train
+
+    def timed_train(*a, **kw):  # replay sampling and gradient steps: the work any agent at these settings does
+        t = time.perf_counter()
+        fit(*a, **kw)
+        grad_s[0] += time.perf_counter() - t
+
+    model.train = timed_train
     t0 = time.perf_counter()
     model.learn(total_timesteps=steps)
-    return steps / (time.perf_counter() - t0), sb3_return(model, sc)
+    total = time.perf_counter() - t0
+    GRAD_SHARE.setdefault(n_envs, []).append(grad_s[0] / total)
+    return steps / total, sb3_return(model, sc)
 
 
 def run_ours(cfg: DQNConfig) -> tuple[float, float]:
@@ -134,6 +152,10 @@ def main() -> None:
         sps = statistics.median(s for s, _ in v)
         share = statistics.median(100 * r / (50 * bound) for _, r in v)
         print(f"{k:<20}{sps:>10.0f}{sps / base:>13.1f}{share:>19.2f}")
+    if GRAD_SHARE.get(1):
+        g = statistics.median(GRAD_SHARE[1])
+        print(f"SB3 1 env spent {100 * g:.1f} % of its run in training calls (replay sampling, gradient steps): an agent doing "
+              f"that work at the same speed, with env and acting free, is at most {1 / g:.1f}x SB3 (the ceiling at equal work)")
 
 
 if __name__ == "__main__":
