@@ -19,10 +19,11 @@ Paths:
 Return: greedy, noiseless physical-space episode from the hangar, as a share of 50 x the
 static bound. Figures are medians over the seeds.
 
-Ceiling: the SB3 one-env run's time in its training calls (``model.train``: replay sampling
-and the gradient steps) is measured too. At matched hyperparameters those are the same work
-for every agent (batches of 256 through the same MLP, one per 64 transitions), so total /
-training time bounds the speed ratio of any agent that does that work at SB3's speed.
+Ceiling: each run's time in its training calls (SB3's ``model.train``, mavtwin's
+``Agent.learn``: replay sampling and the gradient steps) is measured too. At matched
+hyperparameters that is the same work for every agent (batches of 256 through the same MLP,
+one per 64 transitions), so SB3's one-env time over mavtwin's training time is the most
+mavtwin could reach with its env and acting made free.
 
 Threads: every agent runs under the same torch thread count (``--threads``, default 1, the
 trainer's default; SB3 is given ``torch.set_num_threads`` of the same).
@@ -45,13 +46,16 @@ import torch
 
 import mavtwin  # noqa: F401  (registers the env)
 from mavtwin.agent.dqn import DQNConfig, RunConfig, train
+from mavtwin.agent.learner import Agent
 from mavtwin.model.baselines import best_placement
 from mavtwin.model.scenario import load
 
 K, DELTA, ENVS = 2, 0.8, 128
 THREADS = [1]
 GRAD_SHARE: dict[int, list[float]] = {}
-"""Per SB3 env count: the share of its run spent in gradient steps."""
+"""Per SB3 env count: the share of its run spent in training calls."""
+LEARN_S: dict[str, list[float]] = {}
+"""Per mavtwin agent: seconds spent in ``Agent.learn`` (replay sampling, gradient steps)."""
 
 
 def matched(steps: int, seed: int) -> DQNConfig:
@@ -113,10 +117,25 @@ def run_sb3(steps: int, seed: int, n_envs: int, scale: float, sc, defaults: bool
     return steps / total, sb3_return(model, sc)
 
 
-def run_ours(cfg: DQNConfig) -> tuple[float, float]:
-    t0 = time.perf_counter()
-    r = train(cfg, RunConfig(threads=THREADS[0]))
-    return cfg.steps / (time.perf_counter() - t0), r.physical_return
+def run_ours(cfg: DQNConfig, key: str) -> tuple[float, float]:
+    spent = [0.0]
+    learn = Agent.learn
+
+    def timed_learn(self):  # replay sampling and gradient steps, as SB3's model.train
+        t = time.perf_counter()
+        out = learn(self)
+        spent[0] += time.perf_counter() - t
+        return out
+
+    Agent.learn = timed_learn
+    try:
+        t0 = time.perf_counter()
+        r = train(cfg, RunConfig(threads=THREADS[0]))
+        total = time.perf_counter() - t0
+    finally:
+        Agent.learn = learn
+    LEARN_S.setdefault(key, []).append(spent[0])
+    return cfg.steps / total, r.physical_return
 
 
 def main() -> None:
@@ -138,13 +157,14 @@ def main() -> None:
         rows = {"mavtwin (matched)": [], "SB3, 1 env": [], "SB3, 128 envs": [], "mavtwin (tuned)": []}
     for seed in seeds:
         if args.hyper == "sb3-defaults":
-            rows["mavtwin (SB3 defaults)"].append(run_ours(sb3_defaults(args.steps, seed)))
+            rows["mavtwin (SB3 defaults)"].append(run_ours(sb3_defaults(args.steps, seed), "mavtwin (SB3 defaults)"))
             rows["SB3, 1 env"].append(run_sb3(args.steps, seed, 1, 1.0 / bound, sc, defaults=True))
         else:
-            rows["mavtwin (matched)"].append(run_ours(matched(args.steps, seed)))
+            rows["mavtwin (matched)"].append(run_ours(matched(args.steps, seed), "mavtwin (matched)"))
             rows["SB3, 1 env"].append(run_sb3(args.steps, seed, 1, 1.0 / bound, sc))
             rows["SB3, 128 envs"].append(run_sb3(args.steps, seed, ENVS, 1.0 / bound, sc))
-            rows["mavtwin (tuned)"].append(run_ours(DQNConfig(physical=K, delta=DELTA, seed=seed, steps=args.steps, n_envs=ENVS, mavlink_worlds=0)))
+            rows["mavtwin (tuned)"].append(run_ours(DQNConfig(physical=K, delta=DELTA, seed=seed, steps=args.steps, n_envs=ENVS, mavlink_worlds=0),
+                                                     "mavtwin (tuned)"))
         print(f"seed {seed}: " + "; ".join(f"{k} {v[-1][0]:.0f}/s {100 * v[-1][1] / (50 * bound):.2f} %" for k, v in rows.items()), flush=True)
     base = statistics.median(s for s, _ in rows["SB3, 1 env"])
     print(f"{'agent':<20}{'steps/s':>10}{'x SB3 1 env':>13}{'return % of bound':>19}")
@@ -153,9 +173,12 @@ def main() -> None:
         share = statistics.median(100 * r / (50 * bound) for _, r in v)
         print(f"{k:<20}{sps:>10.0f}{sps / base:>13.1f}{share:>19.2f}")
     if GRAD_SHARE.get(1):
-        g = statistics.median(GRAD_SHARE[1])
-        print(f"SB3 1 env spent {100 * g:.1f} % of its run in training calls (replay sampling, gradient steps): an agent doing "
-              f"that work at the same speed, with env and acting free, is at most {1 / g:.1f}x SB3 (the ceiling at equal work)")
+        print(f"SB3 1 env spent {100 * statistics.median(GRAD_SHARE[1]):.1f} % of its run in training calls (replay sampling, gradient steps)")
+    sb3_s = args.steps / base
+    for k, spent in LEARN_S.items():
+        s = statistics.median(spent)
+        print(f"{k} spent {s:.1f} s in Agent.learn (replay sampling, gradient steps): with env and acting free it would be "
+              f"at most {sb3_s / s:.1f}x SB3 1 env (the ceiling at its own gradient speed)")
 
 
 if __name__ == "__main__":
