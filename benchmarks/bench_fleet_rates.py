@@ -6,7 +6,7 @@ LOCAL_POSITION_NED and ATTITUDE at 10 Hz plus HEARTBEAT at 1 Hz. The counter run
 separate process on the other core and reads only MAVLink 2 headers (sysid, msgid), so it
 is not the bottleneck.
 
-    .venv/bin/python benchmarks/bench_fleet_rates.py [--counts 10,50,100,200] [--window 10] [--repeats 3]
+    .venv/bin/python benchmarks/bench_fleet_rates.py [--counts 200,500,1000] [--window 10] [--repeats 3]
 """
 
 from __future__ import annotations
@@ -66,7 +66,7 @@ def run_once(count: int, window: float, warmup: float = 3.0) -> dict:
 
 def main() -> None:
     ap = argparse.ArgumentParser()
-    ap.add_argument("--counts", default="10,50,100,200")
+    ap.add_argument("--counts", default="200,500,1000")
     ap.add_argument("--window", type=float, default=10.0)
     ap.add_argument("--repeats", type=int, default=3)
     args = ap.parse_args()
