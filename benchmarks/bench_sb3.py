@@ -71,6 +71,17 @@ def sb3_defaults(steps: int, seed: int) -> DQNConfig:
                      eps_per_uav=False, select_every=0, mavlink_worlds=0)
 
 
+def _timed(fn, spent: list[float]):
+    """``fn``, adding the seconds of each call to ``spent[0]``."""
+    def timed(*a, **kw):
+        t = time.perf_counter()
+        try:
+            return fn(*a, **kw)
+        finally:
+            spent[0] += time.perf_counter() - t
+    return timed
+
+
 def sb3_env(scale: float):
     env = gym.make("mavtwin/MixedFleet-v0", physical=K, delta=DELTA, backend="ideal")
     return gym.wrappers.TransformReward(env, lambda r: r * scale)
@@ -102,14 +113,7 @@ def run_sb3(steps: int, seed: int, n_envs: int, scale: float, sc, defaults: bool
                     policy_kwargs={"net_arch": [256, 256]}, seed=seed, device="cpu", verbose=0)
     torch.set_num_threads(THREADS[0])
     grad_s = [0.0]
-    fit = model.train
-
-    def timed_train(*a, **kw):  # replay sampling and gradient steps: the work any agent at these settings does
-        t = time.perf_counter()
-        fit(*a, **kw)
-        grad_s[0] += time.perf_counter() - t
-
-    model.train = timed_train
+    model.train = _timed(model.train, grad_s)  # replay sampling and gradient steps: the work any agent at these settings does
     t0 = time.perf_counter()
     model.learn(total_timesteps=steps)
     total = time.perf_counter() - t0
@@ -120,14 +124,7 @@ def run_sb3(steps: int, seed: int, n_envs: int, scale: float, sc, defaults: bool
 def run_ours(cfg: DQNConfig, key: str) -> tuple[float, float]:
     spent = [0.0]
     learn = Agent.learn
-
-    def timed_learn(self):  # replay sampling and gradient steps, as SB3's model.train
-        t = time.perf_counter()
-        out = learn(self)
-        spent[0] += time.perf_counter() - t
-        return out
-
-    Agent.learn = timed_learn
+    Agent.learn = _timed(learn, spent)  # replay sampling and gradient steps, as SB3's model.train
     try:
         t0 = time.perf_counter()
         r = train(cfg, RunConfig(threads=THREADS[0]))

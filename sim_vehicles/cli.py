@@ -103,7 +103,7 @@ async def _serve(cfg: FleetConfig, stop_on_eof: bool = False) -> dict:
             _stop_on_eof(loop, fleet.stop)
         last = cfg.base_port + cfg.count - 1
         clock = f"; lockstep clock on {cfg.host}:{cfg.resolved_clock_port}" if cfg.lockstep else ""
-        fleets = -(-cfg.count // FLEET_SIZE)
+        fleets = cfg.placed(cfg.count)[0] + 1
         shape = f" in {fleets} fleets of up to {FLEET_SIZE} system ids" if fleets > 1 else ""
         print(f"sim-vehicles: {cfg.count} {cfg.flavour} vehicles{shape} on {cfg.host}:{cfg.base_port}-{last}{clock}", flush=True)
         await fleet.run()

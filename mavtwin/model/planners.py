@@ -102,7 +102,7 @@ class Greedy:
         md = self.model
         if md.joint is None:
             return md.ascent(xy[None])[0]
-        return md.joint[int(np.argmax(md.value(md.move(xy[None], md.joint))))]
+        return md.joint[int(np.argmax(md.child_values(xy[None], md.joint[None])[0]))]
 
 
 class Beam:

@@ -9,6 +9,7 @@ whatever is left over is counted as truncated.
 
 from __future__ import annotations
 
+import functools
 import struct
 from collections import Counter
 from dataclasses import dataclass, field
@@ -69,7 +70,6 @@ class FrameCodec:
         self.frames_out = 0
         self.bytes_in = 0
         self.bytes_out = 0
-        self._msg_id = 0  # of the message being framed (encode -> _frame)
 
     def decode(self, datagram: bytes, stream: bool = False) -> list[mavlink.MAVLink_message]:
         """Messages in one datagram. ``stream=True`` (TCP, serial) keeps a partial frame
@@ -132,8 +132,8 @@ class FrameCodec:
         else:
             # The message's own pack() lays out its payload; the framing is done here, in
             # one CRC call: pymavlink's framing was a third of a simulated vehicle's time.
-            self._msg_id = msg.get_msgId()  # not msg.id: STATUSTEXT has a field of that name
-            msg._pack = self._frame
+            # (get_msgId, not msg.id: STATUSTEXT has a field of that name.)
+            msg._pack = functools.partial(_frame, msg.get_msgId())
             try:
                 buf = msg.pack(tx)
             finally:
@@ -144,13 +144,12 @@ class FrameCodec:
         return buf
 
 
-    def _frame(self, mav: mavlink.MAVLink, crc_extra: int, payload: bytes, force_mavlink1: bool = False) -> bytes:
-        """An unsigned MAVLink 2 frame, byte for byte what pymavlink packs."""
-        payload = payload.rstrip(b"\0") or payload[:1]  # MAVLink 2 drops trailing zeros, keeps one byte
-        mid = self._msg_id
-        body = _HEADER.pack(mavlink.PROTOCOL_MARKER_V2, len(payload), 0, 0, mav.seq, mav.srcSystem, mav.srcComponent,
-                            mid & 0xFFFF, mid >> 16) + payload
-        return body + _CRC.pack(_crc16(body[1:] + bytes((crc_extra,))))
+def _frame(msg_id: int, mav: mavlink.MAVLink, crc_extra: int, payload: bytes, force_mavlink1: bool = False) -> bytes:
+    """An unsigned MAVLink 2 frame, byte for byte what pymavlink packs."""
+    payload = payload.rstrip(b"\0") or payload[:1]  # MAVLink 2 drops trailing zeros, keeps one byte
+    body = _HEADER.pack(mavlink.PROTOCOL_MARKER_V2, len(payload), 0, 0, mav.seq, mav.srcSystem, mav.srcComponent,
+                        msg_id & 0xFFFF, msg_id >> 16) + payload
+    return body + _CRC.pack(_crc16(body[1:] + bytes((crc_extra,))))
 
 
 _HEADER = struct.Struct("<BBBBBBBHB")
