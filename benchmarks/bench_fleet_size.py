@@ -15,7 +15,7 @@ Per M it prints:
 The baseline is M = 4, the paper's fleet: each per-transition time is also given as a ratio to
 it, beside M / 4 (what near-linear growth would give).
 
-    .venv/bin/python benchmarks/bench_fleet_size.py [--sizes 2,4,8,16,32] [--per-uav 250000] [--preset quality] [--set state=rates]
+    .venv/bin/python benchmarks/bench_fleet_size.py [--sizes 2,4,8,16,32] [--per-uav 250000] [--preset quality] [--set credit=marginal]
 """
 
 from __future__ import annotations
@@ -50,7 +50,7 @@ def grad_step_ms(cfg: DQNConfig, sc, repeats: int = 200) -> float:
     rng, m = np.random.default_rng(0), sc.uavs.count
     n = max(cfg.learning_starts, cfg.batch_size * 8)  # learn() waits for learning_starts transitions
     obs = agent.qnet.inputs(torch.as_tensor(rng.random((n, 2 * m)), dtype=torch.float32))  # what the replay keeps
-    agent.replay.add(obs, torch.as_tensor(rng.integers(0, 4, (n, m))), torch.rand(n), obs.roll(1, 0), torch.full((n,), 0.9))
+    agent.replay.add(obs, torch.as_tensor(rng.integers(0, 4, (n, m))), torch.rand(agent.replay.ret[:n].shape), obs.roll(1, 0), torch.full((n,), 0.9))
     times = []
     for _ in range(repeats):
         t0 = time.perf_counter()

@@ -57,6 +57,8 @@ def test_presets_set_their_fields_and_overrides_win():
     q = DQNConfig.preset("quality", seed=4)
     assert (q.grad_steps, q.select_every, q.seed, q.head) == (4, 10_000, 4, "factored")
     assert DQNConfig.preset("quality", grad_steps=2).grad_steps == 2
+    f = DQNConfig.preset("fleet", scenario="paper-m8")
+    assert (f.grad_steps, f.select_every, f.credit, f.guide, f.scenario) == (4, 10_000, "marginal", 0.5, "paper-m8")
     with pytest.raises(ValueError, match="preset"):
         DQNConfig.preset("best")
 
@@ -128,3 +130,18 @@ def test_training_runs_under_its_thread_count_and_gives_the_old_one_back():
     assert seen and set(seen) == {2} and torch.get_num_threads() == before
     with pytest.raises(ValueError, match="threads"):
         RunConfig(threads=0)
+
+
+def test_plan_state_points_each_uav_at_its_slot_of_the_placement():
+    from mavtwin.agent.qnet import build
+    from mavtwin.model.baselines import FlyToPlacement
+
+    sc = load("paper-m8")
+    q = build(DQNConfig(scenario="paper-m8", state="plan"), sc)
+    targets = FlyToPlacement(sc).targets
+    obs = torch.as_tensor(targets / 200.0, dtype=torch.float32).reshape(1, 16)  # every UAV on its slot
+    x = q.inputs(obs)
+    assert x.shape == (1, 32) and q.net[0].in_features == 32
+    assert torch.equal(x[:, :16], obs) and x[:, 16:].abs().max() < 1e-6
+    hangar = torch.zeros(1, 16)  # from the hangar corner the offsets are the slots themselves
+    assert torch.allclose(q.inputs(hangar)[:, 16:], obs)

@@ -19,12 +19,16 @@ from sim_vehicles.wire.urls import parse as parse_url
 PRESETS = {
     "tuned": {},
     "quality": {"grad_steps": 4, "select_every": 10_000},
+    "fleet": {"grad_steps": 4, "select_every": 10_000, "credit": "marginal", "guide": 0.5},
     "paper": {"head": "joint", "double": False, "n_step": 1, "gamma": 0.99, "select_every": 0, "eps_per_uav": False,
               "state": "positions"},
 }
 """'tuned': the defaults. 'quality': twice the gradient steps per transition and a snapshot
 rollout every 10k transitions, the best return measured at 1M transitions (README, "The
-learning recipe"), for about twice the compute. 'paper': the paper's plain DQN."""
+learning recipe"), for about twice the compute. 'fleet': 'quality' with each UAV learning
+from its own marginal gain and half its exploration along the heuristic's flight, the best
+measured past M = 4 (README, "Fleets past the paper's four UAVs"). 'paper': the paper's
+plain DQN."""
 
 
 @dataclass(frozen=True)
@@ -73,13 +77,22 @@ class DQNConfig:
     eps_per_uav: bool = True
     """Each UAV explores on its own with probability epsilon; False: the whole joint action
     is random with probability epsilon (SB3's and the paper's epsilon-greedy)."""
+    guide: float = 0.0
+    """Share of the exploratory headings taken from the fly-to-placement heuristic instead of
+    at random (each UAV toward its slot of the static placement): 0 explores at random only."""
     max_grad_norm: float = 10.0
     """Gradient-norm clip."""
     hidden: int = 256
     """Width of the two hidden layers."""
     state: str = "positions"
-    """What the Q-network sees: 'positions' (the observation) or 'rates' (the positions, and each
-    UAV's share of the sum rate and of the users, and the sum rate over the bound)."""
+    """What the Q-network sees: 'positions' (the observation), 'rates' (the positions, and each
+    UAV's share of the sum rate and of the users, and the sum rate over the bound) or 'plan'
+    (the positions, and each UAV's offset to its slot of the heuristic's static placement)."""
+    credit: str = "shared"
+    """What each UAV's head learns from: 'shared', the fleet's sum rate (the paper's reward),
+    or 'marginal', the UAV's own marginal gain, the sum rate less what it would be without
+    that UAV (a difference reward). 'marginal' needs the factored head and the per-pair noise
+    model."""
     eval_episodes: int = 1
     """Physical-space evaluation episodes (deterministic: greedy, noiseless)."""
     checkpoint_every: int = 50_000
@@ -115,9 +128,11 @@ class DQNConfig:
             "eps_start": 0 <= self.eps_start <= 1,
             "eps_end": 0 <= self.eps_end <= 1,
             "eps_fraction": 0 < self.eps_fraction <= 1,
+            "guide": 0 <= self.guide <= 1,
             "max_grad_norm": self.max_grad_norm > 0,
             "hidden": self.hidden >= 1,
             "state": self.state in STATES,
+            "credit": self.credit in ("shared", "marginal"),
             "eval_episodes": self.eval_episodes >= 1,
             "checkpoint_every": self.checkpoint_every >= 1,
             "select_every": self.select_every >= 0,
@@ -127,6 +142,10 @@ class DQNConfig:
         bad = [k for k, ok in checks.items() if not ok]
         if bad:
             raise ConfigError(f"bad DQNConfig value: {bad[0]}={getattr(self, bad[0])!r}")
+        if self.credit == "marginal" and (self.head, self.noise_model) != ("factored", "per_pair"):
+            raise ConfigError(f"bad DQNConfig value: credit='marginal' needs head 'factored' (one branch per UAV to credit) and "
+                              f"noise_model 'per_pair' (the 'reward' model's noise is on the sum alone); got head {self.head!r}, "
+                              f"noise_model {self.noise_model!r}")
 
     def epsilon(self, steps: int) -> float:
         """Exploration at ``steps`` transitions: linear from eps_start to eps_end."""

@@ -122,9 +122,13 @@ def _train(cfg: DQNConfig, run: RunConfig, run_dir: Path | str | None, resume: b
     if resume:  # checked before any work, so a refused resume answers at once
         st = checkpoint.load(rd.path)
         _resume_check(cfg, st["config"])
+    if run.warm_start and cfg.credit == "marginal":
+        raise ConfigError("warm_start: a transitions file holds the fleet's sum rate only, not the marginal gains "
+                          "credit 'marginal' learns from; train with credit 'shared'")
     scale = 1.0 / best_placement(sc).sum_rate
     agent = Agent(cfg, sc)
-    env = MixedWorlds(sc, cfg.n_envs, physical=cfg.physical, delta=cfg.delta, noise_model=cfg.noise_model)
+    env = MixedWorlds(sc, cfg.n_envs, physical=cfg.physical, delta=cfg.delta, noise_model=cfg.noise_model,
+                      marginal=cfg.credit == "marginal")
     loop = Loop.start(env.reset(cfg.seed * 100_003 + np.arange(cfg.n_envs)))
     measured0 = {"traffic_bytes": 0, "energy_j": 0.0, "phases": None}  # by earlier sessions of this run
     warm = load_warm_start(agent.replay, run.warm_start, sc, scale, cfg.gamma, agent.qnet.inputs) if run.warm_start and not resume else 0
@@ -194,7 +198,7 @@ def _train(cfg: DQNConfig, run: RunConfig, run_dir: Path | str | None, resume: b
             loop.steps += cfg.n_envs
             loop.ep_train += out.reward
             loop.ep_phys += out.sum_rate
-            agent.record(loop.obs, heads, out.reward * scale, out.final_obs, out.truncated)
+            agent.record(loop.obs, heads, (out.reward if out.marginal is None else out.marginal) * scale, out.final_obs, out.truncated)
             loop.obs = torch.as_tensor(out.obs)
             if out.truncated.any():
                 loop.history.append({"step": loop.steps, "train_return": float(loop.ep_train.mean()),

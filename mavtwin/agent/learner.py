@@ -14,6 +14,7 @@ import torch
 from mavtwin.agent.config import DQNConfig
 from mavtwin.agent.qnet import QNet, build
 from mavtwin.agent.replay import NStep, Replay
+from mavtwin.model.baselines import FlyToPlacement, heading_toward
 from mavtwin.model.scenario import Scenario
 
 
@@ -26,6 +27,13 @@ def _adam(qnet: QNet, lr: float) -> torch.optim.Adam:
         return torch.optim.Adam(qnet.parameters(), lr=lr)
 
 
+class _Guide:
+    """Where the heuristic flies each UAV: its slot of the static placement, in metres."""
+
+    def __init__(self, sc: Scenario) -> None:
+        self.targets, self.size = FlyToPlacement(sc).targets, np.array([sc.area.width_m, sc.area.height_m])
+
+
 class Agent:
     def __init__(self, cfg: DQNConfig, sc: Scenario) -> None:
         self.cfg = cfg
@@ -36,19 +44,27 @@ class Agent:
         obs_dim, n_uavs = self.qnet.net[0].in_features, sc.uavs.count  # the replay keeps the network's inputs
         self.target = copy.deepcopy(self.qnet)
         self.opt = _adam(self.qnet, cfg.lr)
-        self.replay = Replay(cfg.buffer_size, obs_dim, n_uavs)
+        self.marginal = cfg.credit == "marginal"
+        self.replay = Replay(cfg.buffer_size, obs_dim, n_uavs, returns=n_uavs if self.marginal else 0)
         self.nstep = NStep(cfg.n_step, cfg.gamma)
         self.updates = 0
+        self.guide = _Guide(sc) if cfg.guide else None
 
     def act(self, obs: torch.Tensor, eps: float) -> np.ndarray:
-        """Headings (E, M): greedy, each replaced by a random one with probability eps."""
+        """Headings (E, M): greedy, each replaced by an exploratory one with probability eps:
+        the heuristic's with probability ``guide``, else a random one."""
         with torch.no_grad():
             heads = self.qnet.greedy(obs).numpy()
         explore = self.rng.random(heads.shape if self.cfg.eps_per_uav else (len(heads), 1)) < eps
-        return np.where(explore, self.rng.integers(0, 4, heads.shape), heads)
+        other = self.rng.integers(0, 4, heads.shape)
+        if self.guide is not None:
+            xy = np.asarray(obs).reshape(heads.shape + (2,)) * self.guide.size
+            other = np.where(self.rng.random(heads.shape) < self.cfg.guide, heading_toward(xy, self.guide.targets), other)
+        return np.where(explore, other, heads)
 
     def record(self, obs, heads, reward_scaled, final_obs, truncated) -> None:
-        """One slot of every world; complete n-step transitions go to the replay buffer."""
+        """One slot of every world; complete n-step transitions go to the replay buffer. The
+        reward is (E,), or (E, M) with credit 'marginal'."""
         x, x_final = self.qnet.inputs(torch.as_tensor(obs)), self.qnet.inputs(torch.as_tensor(final_obs))
         for tr in self.nstep.push(x, torch.as_tensor(heads), torch.as_tensor(reward_scaled, dtype=torch.float32),
                                   x_final, torch.as_tensor(truncated)):
@@ -65,9 +81,14 @@ class Agent:
             return losses
         for _ in range(cfg.grad_steps):
             o, h, ret, o2, disc = self.replay.sample(cfg.batch_size, self.gen)
+            online = self.qnet if cfg.double else None
             with torch.no_grad():  # TD target: n-step return + discounted bootstrap
-                y = ret + disc * self.target.max_value(o2, self.qnet if cfg.double else None)
-            loss = torch.nn.functional.smooth_l1_loss(self.qnet.value(o, h), y)
+                if self.marginal:  # each branch bootstraps on its own gains
+                    y = ret + disc[:, None] * self.target.branch_max(o2, online)
+                else:
+                    y = ret + disc * self.target.max_value(o2, online)
+            q = self.qnet.branch_values(o, h) if self.marginal else self.qnet.value(o, h)
+            loss = torch.nn.functional.smooth_l1_loss(q, y)
             losses.append(loss.item())
             self.opt.zero_grad()
             loss.backward()

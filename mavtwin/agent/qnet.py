@@ -58,27 +58,36 @@ class QNet(nn.Module):
 
     def value(self, obs: torch.Tensor, headings: torch.Tensor) -> torch.Tensor:
         """Q(s, a) for headings (B, M) -> (B,)."""
-        q = self(obs)
         if self.head == "factored":
-            return q.gather(-1, headings.unsqueeze(-1)).squeeze(-1).mean(-1)
-        return q.gather(-1, (headings * self._pow).sum(-1, keepdim=True)).squeeze(-1)
+            return self.branch_values(obs, headings).mean(-1)
+        return self(obs).gather(-1, (headings * self._pow).sum(-1, keepdim=True)).squeeze(-1)
 
     def max_value(self, obs: torch.Tensor, online: QNet | None = None) -> torch.Tensor:
         """max_a Q(s, a) (B,); with ``online``, double DQN: online picks, self evaluates."""
+        if self.head == "factored":
+            return self.branch_max(obs, online).mean(-1)
         if online is None:
-            q = self(obs)
-            return q.max(-1).values.mean(-1) if self.head == "factored" else q.max(-1).values
+            return self(obs).max(-1).values
         return self.value(obs, online.greedy(obs))
+
+    def branch_values(self, obs: torch.Tensor, headings: torch.Tensor) -> torch.Tensor:
+        """Factored head: each UAV's branch value of its heading, (B, M)."""
+        return self(obs).gather(-1, headings.unsqueeze(-1)).squeeze(-1)
+
+    def branch_max(self, obs: torch.Tensor, online: QNet | None = None) -> torch.Tensor:
+        """Factored head: each branch's best value (B, M); with ``online``, at online's pick."""
+        return self(obs).max(-1).values if online is None else self.branch_values(obs, online.greedy(obs))
 
 
 def build(cfg, sc) -> QNet:
     """The Q-network a config (DQNConfig, or its saved dict) trains, for scenario ``sc``."""
     from dataclasses import asdict
 
-    from mavtwin.agent.state import RateState, input_dim
-    from mavtwin.model.baselines import best_placement
+    from mavtwin.agent.state import PlanState, RateState, input_dim
+    from mavtwin.model.baselines import FlyToPlacement, best_placement
 
     c = cfg if isinstance(cfg, dict) else asdict(cfg)
     state, m = c.get("state", "positions"), sc.uavs.count  # a run saved before 'state' saw positions
-    extra = RateState(sc, best_placement(sc).sum_rate) if state == "rates" else None
+    extra = {"rates": lambda: RateState(sc, best_placement(sc).sum_rate), "plan": lambda: PlanState(sc, FlyToPlacement(sc).targets),
+             "positions": lambda: None}[state]()
     return QNet(input_dim(state, m), m, c["head"], c["hidden"], extra)

@@ -6,14 +6,15 @@ import torch
 
 
 class Replay:
-    """Transitions (obs, headings, n-step return, next obs, discount) in fixed tensors."""
+    """Transitions (obs, headings, n-step return, next obs, discount) in fixed tensors. The
+    return is one per transition, or ``returns`` per transition (one per UAV's head)."""
 
-    def __init__(self, capacity: int, obs_dim: int, n_uavs: int, device: str = "cpu") -> None:
+    def __init__(self, capacity: int, obs_dim: int, n_uavs: int, device: str = "cpu", returns: int = 0) -> None:
         self.capacity = capacity
         self.obs = torch.zeros(capacity, obs_dim, device=device)
         self.next_obs = torch.zeros(capacity, obs_dim, device=device)
         self.heads = torch.zeros(capacity, n_uavs, dtype=torch.long, device=device)
-        self.ret = torch.zeros(capacity, device=device)
+        self.ret = torch.zeros((capacity, returns) if returns else capacity, device=device)
         self.disc = torch.zeros(capacity, device=device)
         self.pos = 0
         self.size = 0
@@ -76,5 +77,5 @@ class NStep:
         for k, (_, _, r) in enumerate(seg):
             ret = ret + (self.gamma**k) * r
         obs, heads, _ = seg[0]
-        disc = torch.full_like(ret, self.gamma ** len(seg))
+        disc = torch.full(ret.shape[:1], self.gamma ** len(seg))
         return obs[mask], heads[mask], ret[mask], final_obs[mask], disc[mask]

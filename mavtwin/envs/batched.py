@@ -39,10 +39,13 @@ class BatchedStep:
     truncated: np.ndarray
     final_obs: np.ndarray
     """Observation at the end of each env's slot, before any auto-reset."""
+    marginal: np.ndarray | None = None
+    """(E, M) each UAV's marginal gain in the twin's view, where the core was asked for it."""
 
 
 class BatchedMixedFleet:
-    def __init__(self, sc: Scenario, n_envs: int, physical: int = 0, delta: float | None = None, noise_model: str | None = None) -> None:
+    def __init__(self, sc: Scenario, n_envs: int, physical: int = 0, delta: float | None = None, noise_model: str | None = None,
+                 marginal: bool = False) -> None:
         m = sc.uavs.count
         if not 0 <= physical <= m:
             raise ConfigError(f"physical must be in [0, {m}], got {physical}")
@@ -55,6 +58,9 @@ class BatchedMixedFleet:
         if not self.delta >= 0:
             raise ConfigError(f"delta is a variance: must be >= 0, got {delta}")
         self.noise_model = noise_model or sc.twin.noise_model
+        if marginal and self.noise_model != "per_pair":
+            raise ConfigError(f"marginal gains need noise_model 'per_pair' (the {self.noise_model!r} model's noise is on the sum alone)")
+        self.marginal = marginal
         self.virtual = np.arange(m) >= physical
         self.users = sc.user_xy()
         self.size = (sc.area.width_m, sc.area.height_m)
@@ -102,7 +108,7 @@ class BatchedMixedFleet:
         self.xy = self._intended if xy is None else np.asarray(xy, dtype=float)
         self._intended = None
         counters = self.episode * EPISODE_STRIDE + self.slot.astype(np.uint64)
-        r = slot_rewards(self.xy, self.users, self.sc, self.virtual, self.delta, self.noise_model, self.keys, counters)
+        r = slot_rewards(self.xy, self.users, self.sc, self.virtual, self.delta, self.noise_model, self.keys, counters, self.marginal)
         self.slot += 1
         truncated = self.slot >= self.sc.episode.slots
         final_obs = observe(self.xy, self.sc)
@@ -110,7 +116,7 @@ class BatchedMixedFleet:
         if truncated.any():
             self.next_episode(truncated)
             obs = observe(self.xy, self.sc)
-        return BatchedStep(obs, r.train, r.sum_rate, r.per_uav, np.zeros(self.n_envs, dtype=bool), truncated, final_obs)
+        return BatchedStep(obs, r.train, r.sum_rate, r.per_uav, np.zeros(self.n_envs, dtype=bool), truncated, final_obs, r.marginal)
 
     def step(self, headings) -> BatchedStep:
         """One slot of all-in-process worlds: intend, then commit where intended."""

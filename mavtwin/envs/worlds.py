@@ -20,8 +20,8 @@ from mavtwin.twin.physical import PhysicalUAVs
 
 class MixedWorlds:
     def __init__(self, sc: Scenario, n_envs: int, physical: int = 0, delta: float | None = None,
-                 noise_model: str | None = None, uavs: PhysicalUAVs | None = None) -> None:
-        self.core = BatchedMixedFleet(sc, n_envs, physical=physical, delta=delta, noise_model=noise_model)
+                 noise_model: str | None = None, uavs: PhysicalUAVs | None = None, marginal: bool = False) -> None:
+        self.core = BatchedMixedFleet(sc, n_envs, physical=physical, delta=delta, noise_model=noise_model, marginal=marginal)
         self.sc, self.n_envs, self.physical = sc, n_envs, physical
         self.uavs = uavs
 

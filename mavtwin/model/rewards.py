@@ -21,6 +21,22 @@ class SlotRewards:
     """(E,) the noiseless sum rate: what the physical space would give."""
     per_uav: np.ndarray
     """(E, M) rate each UAV delivers to the users it serves (noiseless)."""
+    marginal: np.ndarray | None = None
+    """(E, M) each UAV's marginal gain in the twin's view: ``train`` less what it would be
+    without that UAV (its users fall back to their next best UAV). Only when asked for."""
+
+
+def marginal_gains(r: np.ndarray) -> np.ndarray:
+    """Rates (E, N, M) as the twin sees them -> (E, M): what each UAV adds to the sum of the
+    users' best rates. A user adds its best rate less its second best to its best UAV and
+    nothing to the others; with one UAV, the whole of its rate. Sums to at most the sum rate."""
+    m = r.shape[-1]
+    if m == 1:
+        return r.sum(-2)
+    top2 = np.partition(r, m - 2, axis=-1)[..., m - 2:]  # (E, N, 2): second best, best
+    gain = top2[..., 1] - top2[..., 0]
+    best = r.argmax(-1)
+    return np.stack([(gain * (best == j)).sum(-1) for j in range(m)], axis=-1)
 
 
 def slot_rewards(
@@ -32,8 +48,11 @@ def slot_rewards(
     noise_model: str,
     keys: np.ndarray,
     counters: np.ndarray,
+    marginal: bool = False,
 ) -> SlotRewards:
-    """``virtual`` is an (M,) bool mask; noise for env e is drawn from (keys[e], counters[e])."""
+    """``virtual`` is an (M,) bool mask; noise for env e is drawn from (keys[e], counters[e]).
+    ``marginal`` adds each UAV's marginal gain (per-pair noise model only: the reward model's
+    noise is on the sum alone, so it says nothing of who earned it)."""
     ch, h = sc.channel, sc.uavs.height_m
     l2 = channel.distance_sq(xy, users, h)  # (E, N, M)
     best = l2.argmin(axis=-1)
@@ -42,6 +61,10 @@ def slot_rewards(
     m = xy.shape[-2]
     per_uav = np.stack([(served * (best == j)).sum(-1) for j in range(m)], axis=-1)
     n_virtual = int(virtual.sum())
+    if marginal:
+        if noise_model != "per_pair" and n_virtual and delta:
+            raise ValueError("marginal gains need the per-pair noise model")
+        return _with_marginal(l2, served, per_uav, sc, virtual, delta, keys, counters)
     if n_virtual == 0 or delta == 0.0:
         train = total
     elif noise_model == "reward":
@@ -57,3 +80,15 @@ def slot_rewards(
         else:
             train = best_virtual.sum(-1)
     return SlotRewards(train, total, per_uav)
+
+
+def _with_marginal(l2, served, per_uav, sc, virtual, delta, keys, counters) -> SlotRewards:
+    """The per-pair twin view as one (E, N, M) matrix: the same noise draws, so the same
+    ``train`` as the branch above, and the marginal gains from it."""
+    r = channel.rate_from_dist_sq(l2, sc.channel)
+    n_virtual = int(virtual.sum())
+    if n_virtual and delta:
+        e, n = served.shape
+        z = noise.standard_normal(keys, counters, n * n_virtual).reshape(e, n, n_virtual)
+        r[..., virtual] = channel.noisy_per_pair(r[..., virtual], delta, z)
+    return SlotRewards(r.max(-1).sum(-1), served.sum(-1), per_uav, marginal_gains(r))
