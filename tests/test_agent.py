@@ -58,7 +58,7 @@ def test_presets_set_their_fields_and_overrides_win():
     assert (q.grad_steps, q.select_every, q.seed, q.head) == (4, 10_000, 4, "factored")
     assert DQNConfig.preset("quality", grad_steps=2).grad_steps == 2
     f = DQNConfig.preset("fleet", scenario="paper-m8")
-    assert (f.grad_steps, f.select_every, f.credit, f.guide, f.scenario) == (4, 10_000, "marginal", 0.5, "paper-m8")
+    assert (f.grad_steps, f.select_every, f.credit, f.guide, f.eps_fraction, f.scenario) == (4, 10_000, "marginal", 0.5, 0.6, "paper-m8")
     with pytest.raises(ValueError, match="preset"):
         DQNConfig.preset("best")
 

@@ -19,15 +19,15 @@ from sim_vehicles.wire.urls import parse as parse_url
 PRESETS = {
     "tuned": {},
     "quality": {"grad_steps": 4, "select_every": 10_000},
-    "fleet": {"grad_steps": 4, "select_every": 10_000, "credit": "marginal", "guide": 0.5},
+    "fleet": {"grad_steps": 4, "select_every": 10_000, "credit": "marginal", "guide": 0.5, "eps_fraction": 0.6},
     "paper": {"head": "joint", "double": False, "n_step": 1, "gamma": 0.99, "select_every": 0, "eps_per_uav": False,
               "state": "positions"},
 }
 """'tuned': the defaults. 'quality': twice the gradient steps per transition and a snapshot
 rollout every 10k transitions, the best return measured at 1M transitions (README, "The
 learning recipe"), for about twice the compute. 'fleet': 'quality' with each UAV learning
-from its own marginal gain and half its exploration along the heuristic's flight, the best
-measured past M = 4 (README, "Fleets past the paper's four UAVs"). 'paper': the paper's
+from its own marginal gain, half its exploration along the heuristic's flight and epsilon
+decaying over 60 % of the run, the best measured past M = 4 (README, "Fleets past the paper's four UAVs"). 'paper': the paper's
 plain DQN."""
 
 
