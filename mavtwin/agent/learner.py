@@ -27,13 +27,6 @@ def _adam(qnet: QNet, lr: float) -> torch.optim.Adam:
         return torch.optim.Adam(qnet.parameters(), lr=lr)
 
 
-class _Guide:
-    """Where the heuristic flies each UAV: its slot of the static placement, in metres."""
-
-    def __init__(self, sc: Scenario) -> None:
-        self.targets, self.size = FlyToPlacement(sc).targets, np.array([sc.area.width_m, sc.area.height_m])
-
-
 class Agent:
     def __init__(self, cfg: DQNConfig, sc: Scenario) -> None:
         self.cfg = cfg
@@ -48,7 +41,8 @@ class Agent:
         self.replay = Replay(cfg.buffer_size, obs_dim, n_uavs, returns=n_uavs if self.marginal else 0)
         self.nstep = NStep(cfg.n_step, cfg.gamma)
         self.updates = 0
-        self.guide = _Guide(sc) if cfg.guide else None
+        # guided exploration: each UAV's slot of the heuristic's placement, and the area's size
+        self.guide = (FlyToPlacement(sc).targets, np.array([sc.area.width_m, sc.area.height_m])) if cfg.guide else None
 
     def act(self, obs: torch.Tensor, eps: float) -> np.ndarray:
         """Headings (E, M): greedy, each replaced by an exploratory one with probability eps:
@@ -58,8 +52,9 @@ class Agent:
         explore = self.rng.random(heads.shape if self.cfg.eps_per_uav else (len(heads), 1)) < eps
         other = self.rng.integers(0, 4, heads.shape)
         if self.guide is not None:
-            xy = np.asarray(obs).reshape(heads.shape + (2,)) * self.guide.size
-            other = np.where(self.rng.random(heads.shape) < self.cfg.guide, heading_toward(xy, self.guide.targets), other)
+            targets, size = self.guide
+            xy = np.asarray(obs).reshape(heads.shape + (2,)) * size
+            other = np.where(self.rng.random(heads.shape) < self.cfg.guide, heading_toward(xy, targets), other)
         return np.where(explore, other, heads)
 
     def record(self, obs, heads, reward_scaled, final_obs, truncated) -> None:

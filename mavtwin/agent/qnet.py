@@ -88,6 +88,9 @@ def build(cfg, sc) -> QNet:
 
     c = cfg if isinstance(cfg, dict) else asdict(cfg)
     state, m = c.get("state", "positions"), sc.uavs.count  # a run saved before 'state' saw positions
-    extra = {"rates": lambda: RateState(sc, best_placement(sc).sum_rate), "plan": lambda: PlanState(sc, FlyToPlacement(sc).targets),
-             "positions": lambda: None}[state]()
+    extra = None
+    if state == "rates":
+        extra = RateState(sc, best_placement(sc).sum_rate)
+    elif state == "plan":
+        extra = PlanState(sc, FlyToPlacement(sc).targets)
     return QNet(input_dim(state, m), m, c["head"], c["hidden"], extra)

@@ -70,9 +70,7 @@ def slot_rewards(
     elif noise_model == "reward":
         train = channel.noisy_reward(total, n_virtual, delta, noise.standard_normal(keys, counters, 1)[:, 0])
     else:
-        e, n = served.shape
-        z = noise.standard_normal(keys, counters, n * n_virtual).reshape(e, n, n_virtual)
-        r_virtual = channel.noisy_per_pair(channel.rate_from_dist_sq(l2[..., virtual], ch), delta, z)
+        r_virtual = _noisy_virtual(channel.rate_from_dist_sq(l2[..., virtual], ch), delta, keys, counters)
         best_virtual = r_virtual.max(axis=-1)
         if n_virtual < m:
             l2p = l2[..., ~virtual].min(axis=-1)
@@ -82,13 +80,16 @@ def slot_rewards(
     return SlotRewards(train, total, per_uav)
 
 
+def _noisy_virtual(r_virtual: np.ndarray, delta: float, keys: np.ndarray, counters: np.ndarray) -> np.ndarray:
+    """Eq.2 on the virtual UAVs' rates (E, N, V), one draw per pair from each env's stream."""
+    e, n, v = r_virtual.shape
+    return channel.noisy_per_pair(r_virtual, delta, noise.standard_normal(keys, counters, n * v).reshape(e, n, v))
+
+
 def _with_marginal(l2, served, per_uav, sc, virtual, delta, keys, counters) -> SlotRewards:
     """The per-pair twin view as one (E, N, M) matrix: the same noise draws, so the same
     ``train`` as the branch above, and the marginal gains from it."""
     r = channel.rate_from_dist_sq(l2, sc.channel)
-    n_virtual = int(virtual.sum())
-    if n_virtual and delta:
-        e, n = served.shape
-        z = noise.standard_normal(keys, counters, n * n_virtual).reshape(e, n, n_virtual)
-        r[..., virtual] = channel.noisy_per_pair(r[..., virtual], delta, z)
+    if virtual.any() and delta:
+        r[..., virtual] = _noisy_virtual(r[..., virtual], delta, keys, counters)
     return SlotRewards(r.max(-1).sum(-1), served.sum(-1), per_uav, marginal_gains(r))
