@@ -44,6 +44,18 @@ def test_per_uav_rates_partition_the_sum():
     assert np.allclose(channel.per_uav_rates(r).sum(-1), channel.sum_rate(r))
 
 
+@pytest.mark.parametrize("lead", [(), (3,), (2, 5)])
+def test_sum_by_uav_matches_a_mask_per_uav(lead):
+    rng = np.random.default_rng(1)
+    values, uav = rng.random((*lead, 50)), rng.integers(0, 5, (*lead, 50))
+    uav[uav == 3] = 4  # UAV 3 serves nobody: its sum is exactly 0
+    got = channel.sum_by_uav(values, uav, 6)
+    assert got.shape == (*lead, 6)
+    for j in range(6):
+        assert np.allclose(got[..., j], (values * (uav == j)).sum(-1))
+    assert (got[..., 3] == 0).all() and (got[..., 5] == 0).all()
+
+
 def _pair_noise(delta, n_env=4000):
     keys = np.array([noise.stream_key(s) for s in range(n_env)], dtype=np.uint64)
     return delta**0.5 * noise.standard_normal(keys, np.zeros(n_env, dtype=np.uint64), 400)

@@ -41,10 +41,16 @@ def sum_rate_noiseless(uav_xy: np.ndarray, users: np.ndarray, height_m: float, c
 def per_uav_rates(r: np.ndarray) -> np.ndarray:
     """Rate each UAV delivers: the sum over the users it serves (their best UAV), shape (..., M)."""
     best = r.argmax(axis=-1)
-    served = np.take_along_axis(r, best[..., None], axis=-1)[..., 0]
-    m = r.shape[-1]
-    onehot = best[..., None] == np.arange(m)
-    return (onehot * served[..., None]).sum(axis=-2)
+    return sum_by_uav(np.take_along_axis(r, best[..., None], axis=-1)[..., 0], best, r.shape[-1])
+
+
+def sum_by_uav(values: np.ndarray, uav: np.ndarray, m: int) -> np.ndarray:
+    """Per-user values (..., N) summed by the UAV each user is given (``uav``, (..., N) in 0..M-1),
+    shape (..., M). One bincount: a mask per UAV cost 7x more for one env, 2.6x for 128."""
+    lead = values.shape[:-1]
+    rows = np.arange(int(np.prod(lead, dtype=np.int64)))[:, None] * m
+    flat = np.bincount((rows + uav.reshape(rows.shape[0], -1)).ravel(), values.ravel(), minlength=rows.shape[0] * m)
+    return flat.reshape(*lead, m)
 
 
 def noisy_per_pair(r_virtual: np.ndarray, delta: float, std_normal: np.ndarray) -> np.ndarray:

@@ -59,7 +59,7 @@ def slot_rewards(
     served = channel.rate_from_dist_sq(np.take_along_axis(l2, best[..., None], -1)[..., 0], ch)  # (E, N)
     total = served.sum(axis=-1)
     m = xy.shape[-2]
-    per_uav = np.stack([(served * (best == j)).sum(-1) for j in range(m)], axis=-1)
+    per_uav = channel.sum_by_uav(served, best, m)
     n_virtual = int(virtual.sum())
     if marginal:
         if noise_model != "per_pair" and n_virtual and delta:

@@ -80,12 +80,12 @@ class PhysicalUAVs:
     def fly(self, intended: np.ndarray) -> np.ndarray:
         """One slot: send each vehicle toward ``intended`` (W, K, 2) at up to v; where is it now?"""
         tau, v, h = self.sc.episode.tau_s, self.sc.uavs.speed_mps, self.sc.uavs.height_m
-        vel = (np.asarray(intended, dtype=float).reshape(-1, 2) - self.xy().reshape(-1, 2)) / tau
+        ned = np.array([mir.ned for mir in self.fleet.mirrors])
+        vel = (np.asarray(intended, dtype=float).reshape(-1, 2) - ned_to_plane(ned[:, :2], self.hangar)) / tau
         speed = np.linalg.norm(vel, axis=1, keepdims=True)
         vel = np.where(speed > v, vel * v / np.maximum(speed, 1e-9), vel)
-        # down corrects toward the scenario height (P-law, <= 1 m/s)
-        vd = [float(np.clip(-h - mir.ned[2], -1.0, 1.0)) for mir in self.fleet.mirrors]
-        self.fleet.step([(float(n), float(e), d) for (n, e), d in zip(plane_to_ne(vel), vd)])
+        down = np.clip(-h - ned[:, 2], -1.0, 1.0)  # corrects toward the scenario height (P-law, <= 1 m/s)
+        self.fleet.step(np.column_stack([plane_to_ne(vel), down]).tolist())
         return self.xy()
 
     def home(self) -> None:
