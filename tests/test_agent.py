@@ -59,6 +59,8 @@ def test_presets_set_their_fields_and_overrides_win():
     assert DQNConfig.preset("quality", grad_steps=2).grad_steps == 2
     f = DQNConfig.preset("fleet", scenario="paper-m8")
     assert (f.grad_steps, f.select_every, f.credit, f.guide, f.eps_fraction, f.scenario) == (4, 10_000, "marginal", 0.5, 0.6, "paper-m8")
+    # best-m4 is exactly the run measured as `--preset fleet --set eps_fraction=0.3 --set grad_steps=6`
+    assert DQNConfig.preset("best-m4") == DQNConfig.preset("fleet", eps_fraction=0.3, grad_steps=6)
     with pytest.raises(ValueError, match="preset"):
         DQNConfig.preset("best")
 

@@ -20,6 +20,7 @@ PRESETS = {
     "tuned": {},
     "quality": {"grad_steps": 4, "select_every": 10_000},
     "fleet": {"grad_steps": 4, "select_every": 10_000, "credit": "marginal", "guide": 0.5, "eps_fraction": 0.6},
+    "best-m4": {"grad_steps": 6, "select_every": 10_000, "credit": "marginal", "guide": 0.5, "eps_fraction": 0.3},
     "paper": {"head": "joint", "double": False, "n_step": 1, "gamma": 0.99, "select_every": 0, "eps_per_uav": False,
               "state": "positions"},
 }
@@ -27,8 +28,10 @@ PRESETS = {
 rollout every 10k transitions, the best return measured at 1M transitions (README, "The
 learning recipe"), for about twice the compute. 'fleet': 'quality' with each UAV learning
 from its own marginal gain, half its exploration along the heuristic's flight and epsilon
-decaying over 60 % of the run, the best measured past M = 4 (README, "Fleets past the paper's four UAVs"). 'paper': the paper's
-plain DQN."""
+decaying over 60 % of the run, the best measured past M = 4 (README, "Fleets past the paper's four UAVs"). 'best-m4':
+'fleet' with epsilon over 30 % of the run and 6 gradient steps per batched step, the best
+measured at M = 4 (README, "The learning recipe"), for about three times 'tuned''s compute.
+'paper': the paper's plain DQN."""
 
 
 @dataclass(frozen=True)
