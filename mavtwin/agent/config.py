@@ -16,11 +16,13 @@ from mavtwin.errors import ConfigError
 from sim_vehicles.wire.signing import read_key
 from sim_vehicles.wire.urls import parse as parse_url
 
+_QUALITY = {"grad_steps": 4, "select_every": 10_000}
+_FLEET = {**_QUALITY, "credit": "marginal", "guide": 0.5, "eps_fraction": 0.6}
 PRESETS = {
     "tuned": {},
-    "quality": {"grad_steps": 4, "select_every": 10_000},
-    "fleet": {"grad_steps": 4, "select_every": 10_000, "credit": "marginal", "guide": 0.5, "eps_fraction": 0.6},
-    "best-m4": {"grad_steps": 6, "select_every": 10_000, "credit": "marginal", "guide": 0.5, "eps_fraction": 0.3},
+    "quality": _QUALITY,
+    "fleet": _FLEET,
+    "best-m4": {**_FLEET, "eps_fraction": 0.3, "grad_steps": 6},
     "paper": {"head": "joint", "double": False, "n_step": 1, "gamma": 0.99, "select_every": 0, "eps_per_uav": False,
               "state": "positions"},
 }
@@ -156,14 +158,11 @@ class DQNConfig:
 
     @classmethod
     def preset(cls, name: str, **overrides) -> DQNConfig:
-        """'tuned' (the defaults); 'quality' (4 gradient steps per batched step, a snapshot
-        rollout every 10k transitions); or 'paper': the paper's plain DQN (eq.7), a joint 4^M
-        head, one-step targets, no double DQN, gamma 0.99, joint epsilon-greedy, the last
-        snapshot. Overrides win over the preset."""
-        base = PRESETS
-        if name not in base:
-            raise ConfigError(f"bad DQNConfig preset {name!r}: choose from {sorted(base)}")
-        return cls(**{**base[name], **overrides})
+        """A named preset (``PRESETS``, whose docstring says what each one holds); overrides
+        win over it."""
+        if name not in PRESETS:
+            raise ConfigError(f"bad DQNConfig preset {name!r}: choose from {sorted(PRESETS)}")
+        return cls(**{**PRESETS[name], **overrides})
 
 
 

@@ -42,7 +42,7 @@ class Agent:
         self.nstep = NStep(cfg.n_step, cfg.gamma)
         self.updates = 0
         # guided exploration: each UAV's slot of the heuristic's placement, and the area's size
-        self.guide = (FlyToPlacement(sc).targets, np.array([sc.area.width_m, sc.area.height_m])) if cfg.guide else None
+        self.guide = (FlyToPlacement(sc).targets, np.array(sc.size_m)) if cfg.guide else None
 
     def act(self, obs: torch.Tensor, eps: float) -> np.ndarray:
         """Headings (E, M): greedy, each replaced by an exploratory one with probability eps:

@@ -40,7 +40,7 @@ class RateState(nn.Module):
     def __init__(self, sc: Scenario, bound_per_slot: float) -> None:
         super().__init__()
         self.sc, self.users, self.m, self.bound = sc, sc.user_xy(), sc.uavs.count, bound_per_slot
-        self.size = np.array([sc.area.width_m, sc.area.height_m])
+        self.size = np.array(sc.size_m)
 
     def forward(self, obs: torch.Tensor) -> torch.Tensor:
         xy = obs.detach().numpy().reshape(-1, self.m, 2) * self.size
@@ -62,7 +62,7 @@ class PlanState(nn.Module):
 
     def __init__(self, sc: Scenario, targets_xy: np.ndarray) -> None:
         super().__init__()
-        size = np.array([sc.area.width_m, sc.area.height_m])
+        size = np.array(sc.size_m)
         self.targets = torch.as_tensor(np.asarray(targets_xy) / size, dtype=torch.float32).reshape(-1)
 
     def forward(self, obs: torch.Tensor) -> torch.Tensor:

@@ -63,7 +63,7 @@ class BatchedMixedFleet:
         self.marginal = marginal
         self.virtual = np.arange(m) >= physical
         self.users = sc.user_xy()
-        self.size = (sc.area.width_m, sc.area.height_m)
+        self.size = sc.size_m
         self.hangar = np.asarray(sc.uavs.hangar_xy_m, dtype=float)
         self.xy = np.tile(self.hangar, (n_envs, m, 1))
         self.keys = np.zeros(n_envs, dtype=np.uint64)

@@ -68,7 +68,7 @@ def evaluate_run(run: str | Path, vehicles: list[str] | None = None, clock: str 
     finally:
         env.close()
     measured = env.measured()  # the flight's costs, up to the ACK of the closing NAV_LAND
-    size = np.array([sc.area.width_m, sc.area.height_m])
+    size = np.array(sc.size_m)
     track = [(o[0].reshape(-1, 2) * size).tolist() for o in flown.track_obs]
     slots = sc.episode.slots
     trained = rd.read_result()

@@ -45,7 +45,7 @@ def best_placement(sc: Scenario, restarts: int = 16, steps: int = 300, seed: int
     u = torch.tensor(users)
     opt = torch.optim.Adam([p], lr=1.0)
     snr, l0sq, half_theta = ch.snr_at_l0, ch.l0_m**2, ch.theta / 2
-    size = torch.tensor([sc.area.width_m, sc.area.height_m], dtype=torch.float64)
+    size = torch.tensor(sc.size_m, dtype=torch.float64)
     for i in range(steps):
         sharp = 2.0 + 20.0 * i / steps  # anneal the smooth max toward the true max
         l2 = ((u[None, :, None, :] - p[:, None, :, :]) ** 2).sum(-1) + h * h
@@ -102,7 +102,7 @@ def episode_return(sc: Scenario, policy) -> float:
     xy = np.tile(np.asarray(sc.uavs.hangar_xy_m, dtype=float), (sc.uavs.count, 1))
     total = 0.0
     for t in range(sc.episode.slots):
-        xy = motion.move(xy, policy.headings(xy, sc.episode.slots - t), sc.step_m, (sc.area.width_m, sc.area.height_m))
+        xy = motion.move(xy, policy.headings(xy, sc.episode.slots - t), sc.step_m, sc.size_m)
         total += float(channel.sum_rate_noiseless(xy, users, sc.uavs.height_m, sc.channel))
     return total
 
@@ -113,7 +113,7 @@ def random_return(sc: Scenario, episodes: int = 200, seed: int = 0) -> float:
     xy = np.tile(np.asarray(sc.uavs.hangar_xy_m, dtype=float), (episodes, sc.uavs.count, 1))
     total = np.zeros(episodes)
     for _ in range(sc.episode.slots):
-        xy = motion.move(xy, rng.integers(0, 4, (episodes, sc.uavs.count)), sc.step_m, (sc.area.width_m, sc.area.height_m))
+        xy = motion.move(xy, rng.integers(0, 4, (episodes, sc.uavs.count)), sc.step_m, sc.size_m)
         total += channel.sum_rate_noiseless(xy, users, sc.uavs.height_m, sc.channel)
     return float(total.mean())
 

@@ -22,5 +22,5 @@ def plane_to_ne(vec_xy: np.ndarray) -> np.ndarray:
 
 def observe(xy: np.ndarray, sc) -> np.ndarray:
     """Normalised UAV positions in [0, 1], flattened to (..., 2M), float32."""
-    size = np.array([sc.area.width_m, sc.area.height_m])
+    size = np.array(sc.size_m)
     return (xy / size).reshape(*xy.shape[:-2], xy.shape[-2] * xy.shape[-1]).astype(np.float32)

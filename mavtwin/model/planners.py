@@ -33,7 +33,7 @@ class _Model:
 
     def __init__(self, sc: Scenario) -> None:
         self.sc, self.users, self.m = sc, sc.user_xy(), sc.uavs.count
-        self.size = (sc.area.width_m, sc.area.height_m)
+        self.size = sc.size_m
         self.joint = motion.decode(np.arange(motion.HEADINGS**self.m), self.m) if motion.HEADINGS**self.m <= EXHAUSTIVE_MAX else None
 
     def move(self, xy: np.ndarray, heads: np.ndarray) -> np.ndarray:

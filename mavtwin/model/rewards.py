@@ -36,6 +36,8 @@ def marginal_gains(r: np.ndarray) -> np.ndarray:
     top2 = np.partition(r, m - 2, axis=-1)[..., m - 2:]  # (E, N, 2): second best, best
     gain = top2[..., 1] - top2[..., 0]
     best = r.argmax(-1)
+    # a mask per UAV, not channel.sum_by_uav: its summation order is the one the measured
+    # marginal-credit runs were trained with, so they stay reproducible to the bit
     return np.stack([(gain * (best == j)).sum(-1) for j in range(m)], axis=-1)
 
 

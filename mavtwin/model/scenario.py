@@ -103,7 +103,12 @@ class Scenario:
     def user_xy(self) -> np.ndarray:
         """(N, 2) user positions in metres, drawn from ``users.seed``."""
         rng = np.random.default_rng(self.users.seed)
-        return rng.uniform((0.0, 0.0), (self.area.width_m, self.area.height_m), size=(self.users.count, 2))
+        return rng.uniform((0.0, 0.0), self.size_m, size=(self.users.count, 2))
+
+    @property
+    def size_m(self) -> tuple[float, float]:
+        """The area's (width, height): x spans [0, width], y [0, height]."""
+        return (self.area.width_m, self.area.height_m)
 
     @property
     def step_m(self) -> float:

@@ -72,15 +72,18 @@ class PhysicalUAVs:
         return FleetProcess(self.worlds * self.k, *self._launch_args, base_port=base_port)
 
     # -- flying --------------------------------------------------------------------------------
+    def _ned(self) -> np.ndarray:
+        """Mirrored NED positions, (W*K, 3)."""
+        return np.array([mir.ned for mir in self.fleet.mirrors])
+
     def xy(self) -> np.ndarray:
         """Mirrored positions in the scenario's plane, (W, K, 2)."""
-        ne = np.array([mir.ned[:2] for mir in self.fleet.mirrors])
-        return ned_to_plane(ne, self.hangar).reshape(self.worlds, self.k, 2)
+        return ned_to_plane(self._ned()[:, :2], self.hangar).reshape(self.worlds, self.k, 2)
 
     def fly(self, intended: np.ndarray) -> np.ndarray:
         """One slot: send each vehicle toward ``intended`` (W, K, 2) at up to v; where is it now?"""
         tau, v, h = self.sc.episode.tau_s, self.sc.uavs.speed_mps, self.sc.uavs.height_m
-        ned = np.array([mir.ned for mir in self.fleet.mirrors])
+        ned = self._ned()  # read once: the climb uses the same sample as the heading
         vel = (np.asarray(intended, dtype=float).reshape(-1, 2) - ned_to_plane(ned[:, :2], self.hangar)) / tau
         speed = np.linalg.norm(vel, axis=1, keepdims=True)
         vel = np.where(speed > v, vel * v / np.maximum(speed, 1e-9), vel)
