@@ -10,6 +10,10 @@ action. The static bound (the reward scale) is computed before any timer starts.
 
 Paths:
 - ``mavtwin (matched)``: ``train(cfg)`` over ``BatchedMixedFleet``, 128 envs per call.
+- ``mavtwin (matched, bf16)``: the same, with ``precision='bf16'``: the gradient steps'
+  hidden-layer products in bfloat16 by the hand-derived gradient (``agent/td_step.py``).
+  Same hyperparameters, transitions and evaluation; a different arithmetic, so its return
+  is reported beside the fp32 one.
 - ``SB3, 1 env``: SB3's usual set-up, one ``mavtwin/MixedFleet-v0`` (backend ideal),
   train_freq 64, gradient_steps 1. **The named baseline** of the speed ratio.
 - ``SB3, 128 envs``: a DummyVecEnv of 128 such envs, train_freq 1, gradient_steps 2.
@@ -40,6 +44,7 @@ from __future__ import annotations
 import argparse
 import statistics
 import time
+from dataclasses import replace
 
 import gymnasium as gym
 import torch
@@ -151,24 +156,25 @@ def main() -> None:
     if args.hyper == "sb3-defaults":
         rows = {"mavtwin (SB3 defaults)": [], "SB3, 1 env": []}
     else:
-        rows = {"mavtwin (matched)": [], "SB3, 1 env": [], "SB3, 128 envs": [], "mavtwin (tuned)": []}
+        rows = {"mavtwin (matched)": [], "mavtwin (matched, bf16)": [], "SB3, 1 env": [], "SB3, 128 envs": [], "mavtwin (tuned)": []}
     for seed in seeds:
         if args.hyper == "sb3-defaults":
             rows["mavtwin (SB3 defaults)"].append(run_ours(sb3_defaults(args.steps, seed), "mavtwin (SB3 defaults)"))
             rows["SB3, 1 env"].append(run_sb3(args.steps, seed, 1, 1.0 / bound, sc, defaults=True))
         else:
             rows["mavtwin (matched)"].append(run_ours(matched(args.steps, seed), "mavtwin (matched)"))
+            rows["mavtwin (matched, bf16)"].append(run_ours(replace(matched(args.steps, seed), precision="bf16"), "mavtwin (matched, bf16)"))
             rows["SB3, 1 env"].append(run_sb3(args.steps, seed, 1, 1.0 / bound, sc))
             rows["SB3, 128 envs"].append(run_sb3(args.steps, seed, ENVS, 1.0 / bound, sc))
             rows["mavtwin (tuned)"].append(run_ours(DQNConfig(physical=K, delta=DELTA, seed=seed, steps=args.steps, n_envs=ENVS, mavlink_worlds=0),
                                                      "mavtwin (tuned)"))
         print(f"seed {seed}: " + "; ".join(f"{k} {v[-1][0]:.0f}/s {100 * v[-1][1] / (50 * bound):.2f} %" for k, v in rows.items()), flush=True)
     base = statistics.median(s for s, _ in rows["SB3, 1 env"])
-    print(f"{'agent':<20}{'steps/s':>10}{'x SB3 1 env':>13}{'return % of bound':>19}")
+    print(f"{'agent':<25}{'steps/s':>10}{'x SB3 1 env':>13}{'return % of bound':>19}")
     for k, v in rows.items():
         sps = statistics.median(s for s, _ in v)
         share = statistics.median(100 * r / (50 * bound) for _, r in v)
-        print(f"{k:<20}{sps:>10.0f}{sps / base:>13.1f}{share:>19.2f}")
+        print(f"{k:<25}{sps:>10.0f}{sps / base:>13.1f}{share:>19.2f}")
     if GRAD_SHARE.get(1):
         print(f"SB3 1 env spent {100 * statistics.median(GRAD_SHARE[1]):.1f} % of its run in training calls (replay sampling, gradient steps)")
     sb3_s = args.steps / base

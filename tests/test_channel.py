@@ -94,3 +94,17 @@ def test_noise_only_on_virtual_uavs_and_reward_model_variance():
     bias = (pair.train - pair.sum_rate).mean()
     # a user takes the max of noisy rates: the twin sees virtual UAVs better than they are
     assert bias > 5.0
+
+
+@pytest.mark.parametrize("m", [1, 4, 16])
+def test_the_uav_major_distances_and_nearest_uav_are_the_user_major_ones_to_the_bit(m):
+    rng = np.random.default_rng(m)
+    users = rng.uniform(0, 200, (100, 2))
+    xy = np.round(rng.uniform(0, 200, (7, m, 2)) / 50) * 50  # a coarse grid: many ties between UAVs
+    xy[0] = xy[0, :1]  # a world whose UAVs all stand on one point
+    l2 = channel.distance_sq(xy, users, 5.0)
+    by_uav = channel.distance_sq_by_uav(xy, users, 5.0)
+    assert by_uav.shape == (7, m, 100) and np.array_equal(by_uav, l2.swapaxes(-1, -2))
+    best, dmin = channel.nearest_uav(by_uav)
+    assert np.array_equal(best, l2.argmin(-1)) and np.array_equal(dmin, l2.min(-1))  # ties go to the lower index
+    assert (best[0] == 0).all()

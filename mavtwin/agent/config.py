@@ -89,6 +89,11 @@ class DQNConfig:
     """Gradient-norm clip."""
     hidden: int = 256
     """Width of the two hidden layers."""
+    precision: str = "fp32"
+    """'fp32', or 'bf16': the gradient steps' hidden-layer products in bfloat16, by a gradient
+    derived by hand (agent/td_step.py). Faster where the CPU has AMX or AVX512-BF16, slower
+    where it has neither; the parameters, Adam, the loss and acting stay fp32 (README, "Speed
+    against Stable-Baselines3")."""
     state: str = "positions"
     """What the Q-network sees: 'positions' (the observation), 'rates' (the positions, and each
     UAV's share of the sum rate and of the users, and the sum rate over the bound) or 'plan'
@@ -136,6 +141,7 @@ class DQNConfig:
             "guide": 0 <= self.guide <= 1,
             "max_grad_norm": self.max_grad_norm > 0,
             "hidden": self.hidden >= 1,
+            "precision": self.precision in ("fp32", "bf16"),
             "state": self.state in STATES,
             "credit": self.credit in ("shared", "marginal"),
             "eval_episodes": self.eval_episodes >= 1,

@@ -14,6 +14,7 @@ import torch
 from mavtwin.agent.config import DQNConfig
 from mavtwin.agent.qnet import QNet, build
 from mavtwin.agent.replay import NStep, Replay
+from mavtwin.agent.td_step import LowPrecisionTarget, flush_denormals, taken_columns, td_grads
 from mavtwin.model.baselines import FlyToPlacement, heading_toward
 from mavtwin.model.scenario import Scenario
 
@@ -27,6 +28,18 @@ def _adam(qnet: QNet, lr: float) -> torch.optim.Adam:
         return torch.optim.Adam(qnet.parameters(), lr=lr)
 
 
+def _clip_grad_norm(params: list[torch.Tensor], max_norm: float) -> None:
+    """``clip_grad_norm_``'s result, to the bit, without its pass multiplying every gradient
+    by exactly 1.0 when the norm is under the cap (nearly every step here)."""
+    utils = torch.nn.utils
+    if not hasattr(utils, "get_total_norm"):  # torch < 2.6
+        utils.clip_grad_norm_(params, max_norm)
+        return
+    total = utils.get_total_norm([p.grad for p in params])
+    if not bool(max_norm / (total + 1e-6) >= 1.0):  # torch's own coefficient; NaN clips as torch does
+        utils.clip_grads_with_norm_(params, max_norm, total)
+
+
 class Agent:
     def __init__(self, cfg: DQNConfig, sc: Scenario) -> None:
         self.cfg = cfg
@@ -37,6 +50,8 @@ class Agent:
         obs_dim, n_uavs = self.qnet.net[0].in_features, sc.uavs.count  # the replay keeps the network's inputs
         self.target = copy.deepcopy(self.qnet)
         self.opt = _adam(self.qnet, cfg.lr)
+        self.params = list(self.qnet.parameters())
+        self.low = LowPrecisionTarget(self.target, torch.bfloat16) if cfg.precision == "bf16" else None
         self.marginal = cfg.credit == "marginal"
         self.replay = Replay(cfg.buffer_size, obs_dim, n_uavs, returns=n_uavs if self.marginal else 0)
         self.nstep = NStep(cfg.n_step, cfg.gamma)
@@ -74,6 +89,9 @@ class Agent:
         cfg, losses = self.cfg, []
         if self.replay.size < cfg.learning_starts:
             return losses
+        if self.low is not None:
+            with flush_denormals():
+                return [self._low_precision_step(*self.replay.sample(cfg.batch_size, self.gen)) for _ in range(cfg.grad_steps)]
         for _ in range(cfg.grad_steps):
             o, h, ret, o2, disc = self.replay.sample(cfg.batch_size, self.gen)
             online = self.qnet if cfg.double else None
@@ -87,12 +105,32 @@ class Agent:
             losses.append(loss.item())
             self.opt.zero_grad()
             loss.backward()
-            torch.nn.utils.clip_grad_norm_(self.qnet.parameters(), cfg.max_grad_norm)
-            self.opt.step()
-            self.updates += 1
-            if self.updates % cfg.target_every == 0:
-                self.target.load_state_dict(self.qnet.state_dict())
+            self._step_and_sync()
         return losses
+
+    def _low_precision_step(self, o, h, ret, o2, disc) -> float:
+        """The same TD update in bfloat16 products (``td_step``): targets from the target
+        network's bfloat16 copy, the gradient derived by hand."""
+        online = self.qnet if self.cfg.double else None
+        with torch.no_grad(), torch.autocast("cpu", dtype=torch.bfloat16):  # casts the online net where double DQN picks
+            if self.marginal:
+                y = ret + disc[:, None] * self.low.net.branch_max(o2, online).float()
+            else:
+                y = ret + disc * self.low.net.max_value(o2, online).float()
+        loss = td_grads(self.qnet, o, taken_columns(self.qnet, h), y,
+                        mean_branches=self.qnet.head == "factored" and not self.marginal)
+        self._step_and_sync()
+        return loss
+
+    def _step_and_sync(self) -> None:
+        """Clip the gradient, take the Adam step, and copy the target network when due."""
+        _clip_grad_norm(self.params, self.cfg.max_grad_norm)
+        self.opt.step()
+        self.updates += 1
+        if self.updates % self.cfg.target_every == 0:
+            self.target.load_state_dict(self.qnet.state_dict())
+            if self.low is not None:
+                self.low.sync(self.target)
 
     def state(self) -> dict:
         return {"qnet": self.qnet.state_dict(), "target": self.target.state_dict(), "opt": self.opt.state_dict(),
@@ -102,6 +140,8 @@ class Agent:
     def load_state(self, st: dict) -> None:
         self.qnet.load_state_dict(st["qnet"])
         self.target.load_state_dict(st["target"])
+        if self.low is not None:
+            self.low.sync(self.target)
         self.opt.load_state_dict(st["opt"])
         self.replay.load_state_dict(st["replay"])
         self.nstep.window = st["nstep"]

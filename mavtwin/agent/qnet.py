@@ -7,6 +7,7 @@
 
 from __future__ import annotations
 
+import numpy as np
 import torch
 from torch import nn
 
@@ -16,6 +17,15 @@ from mavtwin.model.motion import HEADINGS, joint_weights
 JOINT_MAX_M = 8
 """The joint head's cap: 4^M outputs. At M = 9 that is 262,144 outputs of 256 weights each
 (67M parameters in one layer); the factored head's 4M outputs have no such limit."""
+
+
+def _argmax(q: torch.Tensor) -> torch.Tensor:
+    """``q.argmax(-1)`` by numpy's: the same index (the first maximum; a NaN counts as one),
+    13x faster for (128, 256) on CPU here. torch's ``amax`` is fast too; its ``max(-1)`` and
+    ``argmax`` are not."""
+    if q.device.type != "cpu":
+        return q.argmax(-1)
+    return torch.as_tensor(np.asarray(q.detach().float().numpy().argmax(-1)))
 
 
 class QNet(nn.Module):
@@ -52,9 +62,8 @@ class QNet(nn.Module):
         """Greedy headings (B, M)."""
         q = self(obs)
         if self.head == "factored":
-            return q.argmax(-1)
-        a = q.argmax(-1, keepdim=True)
-        return (a // self._pow) % HEADINGS
+            return _argmax(q)
+        return (_argmax(q).unsqueeze(-1) // self._pow) % HEADINGS
 
     def value(self, obs: torch.Tensor, headings: torch.Tensor) -> torch.Tensor:
         """Q(s, a) for headings (B, M) -> (B,)."""
@@ -67,7 +76,7 @@ class QNet(nn.Module):
         if self.head == "factored":
             return self.branch_max(obs, online).mean(-1)
         if online is None:
-            return self(obs).max(-1).values
+            return self(obs).amax(-1)
         return self.value(obs, online.greedy(obs))
 
     def branch_values(self, obs: torch.Tensor, headings: torch.Tensor) -> torch.Tensor:
@@ -76,7 +85,7 @@ class QNet(nn.Module):
 
     def branch_max(self, obs: torch.Tensor, online: QNet | None = None) -> torch.Tensor:
         """Factored head: each branch's best value (B, M); with ``online``, at online's pick."""
-        return self(obs).max(-1).values if online is None else self.branch_values(obs, online.greedy(obs))
+        return self(obs).amax(-1) if online is None else self.branch_values(obs, online.greedy(obs))
 
 
 def build(cfg, sc) -> QNet:

@@ -18,6 +18,32 @@ def distance_sq(uav_xy: np.ndarray, users: np.ndarray, height_m: float) -> np.nd
     return dx * dx + dy * dy + height_m * height_m
 
 
+def distance_sq_by_uav(uav_xy: np.ndarray, users: np.ndarray, height_m: float) -> np.ndarray:
+    """``distance_sq`` laid out UAV-major, (..., M, N): the same values, bit for bit. Why:
+    a min or argmin over the M UAVs then runs along whole rows of N users, ~20x faster in
+    numpy than over a last axis of 4; and in-place squares halve the temporaries."""
+    dx = uav_xy[..., 0, None] - users[:, 0]
+    dx *= dx
+    dy = uav_xy[..., 1, None] - users[:, 1]
+    dy *= dy
+    dx += dy
+    dx += height_m * height_m
+    return dx
+
+
+def nearest_uav(l2_by_uav: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Each user's nearest UAV and its squared distance, from (..., M, N): the argmin and the
+    min over M in one pass of M - 1 row comparisons (a tie goes to the lower index, as with
+    argmin). numpy's argmin over a non-last axis copies the array first: 4x slower here."""
+    dmin = l2_by_uav[..., 0, :].copy()
+    best = np.zeros(dmin.shape, dtype=np.intp)
+    for j in range(1, l2_by_uav.shape[-2]):
+        row = l2_by_uav[..., j, :]
+        np.copyto(best, j, where=row < dmin)
+        np.minimum(dmin, row, out=dmin)
+    return best, dmin
+
+
 def rate_from_dist_sq(l2: np.ndarray, ch: Channel) -> np.ndarray:
     """r = log2(1 + g0 (L0/L)^theta p / sigma^2), from L^2."""
     return np.log2(1.0 + ch.snr_at_l0 * (ch.l0_m * ch.l0_m / l2) ** (ch.theta / 2.0))

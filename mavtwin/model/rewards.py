@@ -56,9 +56,9 @@ def slot_rewards(
     ``marginal`` adds each UAV's marginal gain (per-pair noise model only: the reward model's
     noise is on the sum alone, so it says nothing of who earned it)."""
     ch, h = sc.channel, sc.uavs.height_m
-    l2 = channel.distance_sq(xy, users, h)  # (E, N, M)
-    best = l2.argmin(axis=-1)
-    served = channel.rate_from_dist_sq(np.take_along_axis(l2, best[..., None], -1)[..., 0], ch)  # (E, N)
+    l2 = channel.distance_sq_by_uav(xy, users, h)  # (E, M, N): reductions over M run along rows
+    best, nearest = channel.nearest_uav(l2)
+    served = channel.rate_from_dist_sq(nearest, ch)  # (E, N)
     total = served.sum(axis=-1)
     m = xy.shape[-2]
     per_uav = channel.sum_by_uav(served, best, m)
@@ -66,16 +66,18 @@ def slot_rewards(
     if marginal:
         if noise_model != "per_pair" and n_virtual and delta:
             raise ValueError("marginal gains need the per-pair noise model")
-        return _with_marginal(l2, served, per_uav, sc, virtual, delta, keys, counters)
+        return _with_marginal(np.ascontiguousarray(l2.swapaxes(-1, -2)), served, per_uav, sc, virtual, delta, keys, counters)
     if n_virtual == 0 or delta == 0.0:
         train = total
     elif noise_model == "reward":
         train = channel.noisy_reward(total, n_virtual, delta, noise.standard_normal(keys, counters, 1)[:, 0])
     else:
-        r_virtual = _noisy_virtual(channel.rate_from_dist_sq(l2[..., virtual], ch), delta, keys, counters)
-        best_virtual = r_virtual.max(axis=-1)
+        # (E, V, N) rates, each pair given the draw it has in the user-major (E, N, V) order
+        e, n = served.shape
+        std = noise.standard_normal(keys, counters, n * n_virtual).reshape(e, n, n_virtual).swapaxes(-1, -2)
+        best_virtual = channel.noisy_per_pair(channel.rate_from_dist_sq(l2[..., virtual, :], ch), delta, std).max(axis=-2)
         if n_virtual < m:
-            l2p = l2[..., ~virtual].min(axis=-1)
+            l2p = l2[..., ~virtual, :].min(axis=-2)
             train = np.maximum(best_virtual, channel.rate_from_dist_sq(l2p, ch)).sum(-1)
         else:
             train = best_virtual.sum(-1)

@@ -1,0 +1,103 @@
+"""The TD loss's gradient for the Q-network's MLP, derived by hand, for ``precision='bf16'``.
+
+Why by hand: at batch 256 on a 256-wide MLP, one thread, autograd's gradient step spends
+more time in its per-op bookkeeping and elementwise kernels than in the matrix products.
+And a Q-learning loss reads only the taken action's output (joint head: 1 of 4^M per
+sample). So the online network's last layer is evaluated on those rows alone, and no full
+output matrix is formed, forwards or backwards. The hidden layers' products run in the
+chosen dtype: bfloat16 on CPUs with AMX / AVX512-BF16 is ~4x fp32's speed there.
+
+Denormal floats are flushed to zero during these steps (``flush_denormals``): Adam's
+moments of rarely taken actions decay into them, and x86 computes on them ~100x slower.
+
+What stays fp32: the parameters, Adam's moments, the last layer, the loss, and the bias
+and weight gradients (products accumulate in fp32 and are stored so). The TD targets come
+from a bfloat16 copy of the target network (``LowPrecisionTarget``).
+
+``td_grads`` in float32 is the same gradient as autograd's up to rounding order; a test
+checks both dtypes against autograd.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import copy
+
+import torch
+
+from mavtwin.agent.qnet import QNet
+
+
+def _mlp_params(qnet: QNet) -> list[torch.Tensor]:
+    """[W1, b1, W2, b2, W3, b3] of ``Linear, ReLU, Linear, ReLU, Linear``."""
+    return [p for i in (0, 2, 4) for p in (qnet.net[i].weight, qnet.net[i].bias)]
+
+
+def taken_columns(qnet: QNet, headings: torch.Tensor) -> torch.Tensor:
+    """The output columns a sample's loss reads, (B, C): the joint action's one column, or
+    each UAV's heading in its own 4-way branch."""
+    if qnet.head == "joint":
+        return (headings * qnet._pow).sum(-1, keepdim=True)
+    return headings + 4 * torch.arange(qnet.m)
+
+
+def td_grads(qnet: QNet, x: torch.Tensor, cols: torch.Tensor, y: torch.Tensor, mean_branches: bool,
+             dtype: torch.dtype = torch.bfloat16) -> float:
+    """Sets each parameter's ``.grad`` to d(Huber(pred, y).mean())/d(param); returns the loss.
+
+    ``x`` (B, D) are the network's inputs, ``cols`` (B, C) from ``taken_columns``. ``pred``
+    is the taken columns' values (B, C), their mean over C when ``mean_branches`` (the
+    factored head's Q of a joint action), reshaped to ``y``'s shape ((B,) or (B, C))."""
+    W1, b1, W2, b2, W3, b3 = params = _mlp_params(qnet)
+    with torch.no_grad():
+        # the first layer has D inputs (2M to 4M + 1): a small product, kept fp32
+        a1 = torch.addmm(b1, x, W1.t())
+        h1 = a1.relu()
+        h1l, w2 = h1.to(dtype), W2.to(dtype)
+        h2 = torch.addmm(b2.to(dtype), h1l, w2.t()).relu().float()
+        w3 = W3[cols]  # (B, C, H): the taken rows only
+        pred = (h2[:, None, :] * w3).sum(-1) + b3[cols]
+        n, c = pred.shape
+        pred = pred.mean(-1) if mean_branches else pred.reshape(y.shape)
+        d = pred - y
+        ad = d.abs()
+        loss = torch.where(ad < 1, 0.5 * d * d, ad - 0.5).mean()  # smooth_l1_loss, beta 1
+        g = d.clamp(-1, 1) / d.numel()
+        gc = (g[:, None] / c).expand(n, c) if mean_branches else g.reshape(n, c)
+        flat = cols.reshape(-1)
+        W3.grad = torch.zeros_like(W3).index_add_(0, flat, (gc[..., None] * h2[:, None, :]).reshape(n * c, -1))
+        b3.grad = torch.zeros_like(b3).index_add_(0, flat, gc.reshape(-1))
+        # ReLU's gradient masks by the layer's output: h > 0 exactly where its input was
+        dh2 = torch.ops.aten.threshold_backward((gc[..., None] * w3).sum(1), h2, 0)
+        b2.grad = dh2.sum(0)
+        dh2l = dh2.to(dtype)
+        W2.grad = (dh2l.t() @ h1l).float()
+        dh1 = torch.ops.aten.threshold_backward((dh2l @ w2).float(), h1, 0)
+        b1.grad = dh1.sum(0)
+        W1.grad = dh1.t() @ x
+    assert all(p.grad is not None for p in params)
+    return float(loss)
+
+
+class LowPrecisionTarget:
+    """A copy of the target network in ``dtype`` for the TD targets, refreshed whenever the
+    target network is (``sync``): casting it once per copy, not once per gradient step."""
+
+    def __init__(self, target: QNet, dtype: torch.dtype) -> None:
+        self.dtype, self.net = dtype, copy.deepcopy(target).to(dtype)
+
+    def sync(self, target: QNet) -> None:
+        with torch.no_grad():
+            for lo, hi in zip(self.net.parameters(), target.parameters()):
+                lo.copy_(hi)
+
+
+@contextlib.contextmanager
+def flush_denormals():
+    """Denormals flushed to zero for the block (this thread), then not: torch has no getter
+    for the flag, and it is off by default."""
+    torch.set_flush_denormal(True)
+    try:
+        yield
+    finally:
+        torch.set_flush_denormal(False)
