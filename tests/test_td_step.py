@@ -69,8 +69,14 @@ def test_a_loaded_agent_rebuilds_its_bf16_target_copy():
             p.add_(torch.randn_like(p))  # a target unlike a fresh agent's
     b = Agent(cfg, sc)
     b.load_state(a.state())
-    for lo, hi in zip(b.low.net.parameters(), a.target.parameters()):
-        assert lo.dtype == torch.bfloat16 and torch.equal(lo, hi.to(torch.bfloat16))
+    low = list(b.low.net.net.buffers())
+    assert [t.dtype for t in low] == [torch.float32, torch.float32, torch.bfloat16, torch.bfloat16, torch.bfloat16, torch.float32]
+    for lo, hi in zip(low, _mlp_params(a.target)):
+        assert torch.equal(lo, hi.detach().to(lo.dtype))
+    obs = torch.rand(16, 2 * M)
+    with torch.no_grad():  # and the copy answers for the target, bfloat16's few digits apart
+        low_q, q = b.low.net(obs), a.target(obs)
+    assert low_q.dtype == torch.float32 and float((low_q - q).norm() / q.norm()) < 0.02
 
 
 def test_a_bf16_run_beats_random_by_the_fp32_margin():

@@ -6,6 +6,7 @@ a slot of the batched worlds into replay transitions, ``learn`` takes the gradie
 
 from __future__ import annotations
 
+import contextlib
 import copy
 
 import numpy as np
@@ -112,7 +113,9 @@ class Agent:
         """The same TD update in bfloat16 products (``td_step``): targets from the target
         network's bfloat16 copy, the gradient derived by hand."""
         online = self.qnet if self.cfg.double else None
-        with torch.no_grad(), torch.autocast("cpu", dtype=torch.bfloat16):  # casts the online net where double DQN picks
+        # double DQN: the online net picks the next action, its products autocast to bfloat16 too
+        pick = torch.autocast("cpu", dtype=torch.bfloat16) if online is not None else contextlib.nullcontext()
+        with torch.no_grad(), pick:
             if self.marginal:
                 y = ret + disc[:, None] * self.low.net.branch_max(o2, online).float()
             else:

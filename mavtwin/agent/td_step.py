@@ -4,15 +4,16 @@ Why by hand: at batch 256 on a 256-wide MLP, one thread, autograd's gradient ste
 more time in its per-op bookkeeping and elementwise kernels than in the matrix products.
 And a Q-learning loss reads only the taken action's output (joint head: 1 of 4^M per
 sample). So the online network's last layer is evaluated on those rows alone, and no full
-output matrix is formed, forwards or backwards. The hidden layers' products run in the
-chosen dtype: bfloat16 on CPUs with AMX / AVX512-BF16 is ~4x fp32's speed there.
+output matrix is formed, forwards or backwards. The 256-wide product (hidden layer to
+hidden layer) runs in the chosen dtype: bfloat16 on CPUs with AMX is ~4x fp32's speed.
 
 Denormal floats are flushed to zero during these steps (``flush_denormals``): Adam's
 moments of rarely taken actions decay into them, and x86 computes on them ~100x slower.
 
-What stays fp32: the parameters, Adam's moments, the last layer, the loss, and the bias
-and weight gradients (products accumulate in fp32 and are stored so). The TD targets come
-from a bfloat16 copy of the target network (``LowPrecisionTarget``).
+What stays fp32: the parameters, Adam's moments, the first and last layers, the loss, and
+the bias and weight gradients (products accumulate in fp32 and are stored so). The TD
+targets come from a copy of the target network with the same two products in bfloat16
+(``LowPrecisionTarget``).
 
 ``td_grads`` in float32 is the same gradient as autograd's up to rounding order; a test
 checks both dtypes against autograd.
@@ -24,6 +25,7 @@ import contextlib
 import copy
 
 import torch
+from torch import nn
 
 from mavtwin.agent.qnet import QNet
 
@@ -54,7 +56,7 @@ def td_grads(qnet: QNet, x: torch.Tensor, cols: torch.Tensor, y: torch.Tensor, m
         a1 = torch.addmm(b1, x, W1.t())
         h1 = a1.relu()
         h1l, w2 = h1.to(dtype), W2.to(dtype)
-        h2 = torch.addmm(b2.to(dtype), h1l, w2.t()).relu().float()
+        h2 = (h1l @ w2.t()).add_(b2.to(dtype)).relu_().float()
         w3 = W3[cols]  # (B, C, H): the taken rows only
         pred = (h2[:, None, :] * w3).sum(-1) + b3[cols]
         n, c = pred.shape
@@ -79,17 +81,40 @@ def td_grads(qnet: QNet, x: torch.Tensor, cols: torch.Tensor, y: torch.Tensor, m
     return float(loss)
 
 
+class _LowMLP(nn.Module):
+    """The target's ``Linear, ReLU, Linear, ReLU, Linear`` with the two 256-wide products in
+    ``dtype``: the first layer (a few inputs) and the output stay fp32, so the max over
+    actions reduces fp32 values (torch's bfloat16 ``amax`` is ~2x slower here). A product
+    then its bias in place: bfloat16 ``addmm`` is ~1.4x slower than the two here."""
+
+    def __init__(self, dtype: torch.dtype, *params: torch.Tensor) -> None:
+        super().__init__()
+        self.dtype = dtype
+        for name, p, dt in zip(("w1", "b1", "w2", "b2", "w3", "b3"), params, (None, None, dtype, dtype, dtype, None)):
+            self.register_buffer(name, p.detach().to(dt or p.dtype, copy=True))
+
+    def load(self, *params: torch.Tensor) -> None:
+        for mine, p in zip(self.buffers(), params):
+            mine.copy_(p)
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        h = torch.addmm(self.b1, x, self.w1.t()).relu_().to(self.dtype)
+        h = (h @ self.w2.t()).add_(self.b2).relu_()
+        return (h @ self.w3.t()).float().add_(self.b3)
+
+
 class LowPrecisionTarget:
-    """A copy of the target network in ``dtype`` for the TD targets, refreshed whenever the
-    target network is (``sync``): casting it once per copy, not once per gradient step."""
+    """The target network for the TD targets with its 256-wide products in ``dtype``, a copy
+    refreshed whenever the target network is (``sync``): cast once per copy, not once per
+    gradient step. ``net`` is a QNet, so the heads' max and double-DQN logic are its own."""
 
     def __init__(self, target: QNet, dtype: torch.dtype) -> None:
-        self.dtype, self.net = dtype, copy.deepcopy(target).to(dtype)
+        self.dtype, self.net = dtype, copy.deepcopy(target)
+        self.net.net = _LowMLP(dtype, *_mlp_params(target))
 
     def sync(self, target: QNet) -> None:
         with torch.no_grad():
-            for lo, hi in zip(self.net.parameters(), target.parameters()):
-                lo.copy_(hi)
+            self.net.net.load(*_mlp_params(target))
 
 
 @contextlib.contextmanager
