@@ -19,7 +19,7 @@ def _autograd(q: QNet, x, h, y, credit):
     """What Agent.learn's fp32 path differentiates: Huber of Q(s, a), or of each branch."""
     pred = q.branch_values(x, h) if credit == "marginal" else q.value(x, h)
     loss = torch.nn.functional.smooth_l1_loss(pred, y)
-    return float(loss), torch.autograd.grad(loss, _mlp_params(q))
+    return float(loss.detach()), torch.autograd.grad(loss, _mlp_params(q))
 
 
 def _case(head, credit, seed=0):
