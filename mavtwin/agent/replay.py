@@ -21,7 +21,8 @@ class Replay:
 
     def add(self, obs, heads, ret, next_obs, disc) -> None:
         n = len(obs)
-        idx = (torch.arange(n) + self.pos) % self.capacity
+        # a slice where the batch does not wrap (nearly always): the same rows as the index
+        idx = slice(self.pos, self.pos + n) if self.pos + n <= self.capacity else (torch.arange(n) + self.pos) % self.capacity
         self.obs[idx], self.heads[idx], self.ret[idx] = obs, heads, ret
         self.next_obs[idx], self.disc[idx] = next_obs, disc
         self.pos = (self.pos + n) % self.capacity
@@ -79,4 +80,6 @@ class NStep:
             ret = ret + (self.gamma**k) * r
         obs, heads, _ = seg[0]
         disc = torch.full(ret.shape[:1], self.gamma ** len(seg))
+        if bool(mask.all()):  # every world (all but an episode's tail): nothing to select
+            return obs, heads, ret, final_obs, disc
         return obs[mask], heads[mask], ret[mask], final_obs[mask], disc[mask]
