@@ -5,7 +5,9 @@ set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 "$root/scripts/setup_env.sh"
 cd "$root"
-# the tests train one run at a time, so torch may take both cores (the default of 1 is for
-# runs side by side: README, "Threads"); a value already set wins
-export MAVTWIN_THREADS="${MAVTWIN_THREADS:-2}"
-exec "$root/.venv/bin/python" -m pytest "$@"
+# two pytest workers, one per core (pytest-xdist): the suite is mostly integration tests
+# that wait on sockets and simulated time, so two at once took 6 min 45 s to 3 min 45 s.
+# Each worker's torch then gets one thread (README, "Threads"). A later -n wins (-n 0:
+# one process); a MAVTWIN_THREADS already set wins too.
+export MAVTWIN_THREADS="${MAVTWIN_THREADS:-1}"
+exec "$root/.venv/bin/python" -m pytest -n 2 "$@"
