@@ -111,15 +111,15 @@ class Agent:
 
     def _low_precision_step(self, o, h, ret, o2, disc) -> float:
         """The same TD update in bfloat16 products (``td_step``): targets from the target
-        network's bfloat16 copy, the gradient derived by hand."""
+        network's low-precision copy (fp32 out), the gradient derived by hand."""
         online = self.qnet if self.cfg.double else None
         # double DQN: the online net picks the next action, its products autocast to bfloat16 too
         pick = torch.autocast("cpu", dtype=torch.bfloat16) if online is not None else contextlib.nullcontext()
         with torch.no_grad(), pick:
             if self.marginal:
-                y = ret + disc[:, None] * self.low.net.branch_max(o2, online).float()
+                y = ret + disc[:, None] * self.low.net.branch_max(o2, online)
             else:
-                y = ret + disc * self.low.net.max_value(o2, online).float()
+                y = ret + disc * self.low.net.max_value(o2, online)
         loss = td_grads(self.qnet, o, taken_columns(self.qnet, h), y,
                         mean_branches=self.qnet.head == "factored" and not self.marginal)
         self._step_and_sync()

@@ -50,7 +50,7 @@ def td_grads(qnet: QNet, x: torch.Tensor, cols: torch.Tensor, y: torch.Tensor, m
     ``x`` (B, D) are the network's inputs, ``cols`` (B, C) from ``taken_columns``. ``pred``
     is the taken columns' values (B, C), their mean over C when ``mean_branches`` (the
     factored head's Q of a joint action), reshaped to ``y``'s shape ((B,) or (B, C))."""
-    W1, b1, W2, b2, W3, b3 = params = _mlp_params(qnet)
+    W1, b1, W2, b2, W3, b3 = _mlp_params(qnet)
     with torch.no_grad():
         # the first layer has D inputs (2M to 4M + 1): a small product, kept fp32
         a1 = torch.addmm(b1, x, W1.t())
@@ -77,7 +77,6 @@ def td_grads(qnet: QNet, x: torch.Tensor, cols: torch.Tensor, y: torch.Tensor, m
         dh1 = torch.ops.aten.threshold_backward((dh2l @ w2).float(), h1, 0)
         b1.grad = dh1.sum(0)
         W1.grad = dh1.t() @ x
-    assert all(p.grad is not None for p in params)
     return float(loss)
 
 
@@ -109,7 +108,7 @@ class LowPrecisionTarget:
     gradient step. ``net`` is a QNet, so the heads' max and double-DQN logic are its own."""
 
     def __init__(self, target: QNet, dtype: torch.dtype) -> None:
-        self.dtype, self.net = dtype, copy.deepcopy(target)
+        self.net = copy.deepcopy(target)
         self.net.net = _LowMLP(dtype, *_mlp_params(target))
 
     def sync(self, target: QNet) -> None:

@@ -73,8 +73,7 @@ def slot_rewards(
         train = channel.noisy_reward(total, n_virtual, delta, noise.standard_normal(keys, counters, 1)[:, 0])
     else:
         # (E, V, N) rates, each pair given the draw it has in the user-major (E, N, V) order
-        e, n = served.shape
-        std = noise.standard_normal(keys, counters, n * n_virtual).reshape(e, n, n_virtual).swapaxes(-1, -2)
+        std = _pair_draws(keys, counters, served.shape[-1], n_virtual).swapaxes(-1, -2)
         best_virtual = channel.noisy_per_pair(channel.rate_from_dist_sq(l2[..., virtual, :], ch), delta, std).max(axis=-2)
         if n_virtual < m:
             l2p = l2[..., ~virtual, :].min(axis=-2)
@@ -84,10 +83,10 @@ def slot_rewards(
     return SlotRewards(train, total, per_uav)
 
 
-def _noisy_virtual(r_virtual: np.ndarray, delta: float, keys: np.ndarray, counters: np.ndarray) -> np.ndarray:
-    """Eq.2 on the virtual UAVs' rates (E, N, V), one draw per pair from each env's stream."""
-    e, n, v = r_virtual.shape
-    return channel.noisy_per_pair(r_virtual, delta, noise.standard_normal(keys, counters, n * v).reshape(e, n, v))
+def _pair_draws(keys: np.ndarray, counters: np.ndarray, n: int, v: int) -> np.ndarray:
+    """Eq.2's draws, (E, N, V): one per (user, virtual UAV) pair from each env's stream, in
+    that order whatever layout the rates are in."""
+    return noise.standard_normal(keys, counters, n * v).reshape(len(keys), n, v)
 
 
 def _with_marginal(l2, served, per_uav, sc, virtual, delta, keys, counters) -> SlotRewards:
@@ -95,5 +94,5 @@ def _with_marginal(l2, served, per_uav, sc, virtual, delta, keys, counters) -> S
     ``train`` as the branch above, and the marginal gains from it."""
     r = channel.rate_from_dist_sq(l2, sc.channel)
     if virtual.any() and delta:
-        r[..., virtual] = _noisy_virtual(r[..., virtual], delta, keys, counters)
+        r[..., virtual] = channel.noisy_per_pair(r[..., virtual], delta, _pair_draws(keys, counters, r.shape[-2], int(virtual.sum())))
     return SlotRewards(r.max(-1).sum(-1), served.sum(-1), per_uav, marginal_gains(r))
