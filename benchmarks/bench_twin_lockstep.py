@@ -11,6 +11,9 @@ pymavlink (mavutil) client doing the (a) slot exchange (benchmarks/bench_lockste
 ratio = twin / baseline.
 
     .venv/bin/python benchmarks/bench_twin_lockstep.py [--slots 2000] [--repeats 3] [--all-steps 128000]
+
+Both sides poll before they sleep in lockstep (``--spin-us``); ``MAVTWIN_SPIN_US=0`` measures
+without it.
 """
 
 from __future__ import annotations

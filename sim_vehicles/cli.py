@@ -17,6 +17,7 @@ from .server import FLEET_SIZE, Fleet, FleetConfig
 from .wire.cli_args import OneLineParser, list_of, positive
 from .wire.errors import UserError
 from .wire.signing import read_key
+from .wire.spin_wait import new_loop
 from .wire.urls import parse as parse_url
 
 
@@ -78,6 +79,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="only these ground-station system ids may fly the vehicles (comma-separated or repeated); default: whoever armed it")
     p.add_argument("--signing-key", default=None, metavar="FILE",
                    help="MAVLink 2 signing: obey only frames signed with this key (a 0600 file; 'mavtwin keygen FILE')")
+    p.add_argument("--spin-us", type=int, default=None, metavar="US",
+                   help="lockstep: poll the sockets this long before sleeping, 0 to sleep at once "
+                   "(default: $MAVTWIN_SPIN_US, else 1000); it keeps the core awake for the next advance")
     p.add_argument("--stop-on-stdin-eof", action="store_true",
                    help="stop when standard input closes: a parent that dies (even by SIGKILL) takes the fleet with it")
     return p
@@ -118,9 +122,11 @@ def main(argv: list[str] | None = None) -> int:
             count=args.count, host=args.host, base_port=args.base_port, outs=tuple(args.out),
             speedup=args.speedup, lockstep=args.lockstep, clock_port=args.clock_port, seed=args.seed,
             flavour=args.flavour, home=args.home, params=tuple(args.param), log_dir=args.log, signing_key=key, impair=args.impair,
-            allow_sysids=tuple(args.allow_sysid) if args.allow_sysid else None,
+            allow_sysids=tuple(args.allow_sysid) if args.allow_sysid else None, spin_us=args.spin_us,
         )
-        summary = asyncio.run(_serve(cfg, args.stop_on_stdin_eof))
+        spin = cfg.resolved_spin_us
+        with asyncio.Runner(loop_factory=lambda: new_loop(spin)) as runner:
+            summary = runner.run(_serve(cfg, args.stop_on_stdin_eof))
     except (UserError, OSError) as exc:  # OSError: a port that cannot be bound
         print(f"sim-vehicles: error: {exc}", file=sys.stderr)
         return 2

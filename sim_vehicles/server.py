@@ -30,6 +30,7 @@ from .wire.dialect import CMD_LOCKSTEP_ADVANCE, SIM_COMPID, SIM_SYSID
 from .wire.dialect import mavlink as m
 from .wire.errors import BadValue
 from .wire.signing import Signing
+from .wire.spin_wait import check_spin_us, default_spin_us
 from .wire.tlog_write import TlogWriter
 
 FLEET_SIZE = 250
@@ -70,6 +71,9 @@ class FleetConfig:
     """Only these ground-station system ids may fly the vehicles; None: whoever armed each."""
     signing_key: bytes | None = field(default=None, repr=False)
     """MAVLink 2 signing: accept only frames signed with this key, and sign every frame."""
+    spin_us: int | None = None
+    """Lockstep: poll the sockets this long before sleeping (``wire.spin_wait``); None:
+    ``MAVTWIN_SPIN_US``, else 1000; 0: sleep at once. Free-running fleets always sleep."""
 
     @property
     def flavours(self) -> list[str]:
@@ -98,8 +102,17 @@ class FleetConfig:
             raise BadValue(f"clock port {self.resolved_clock_port} is not a valid port")
         if not self.speedup > 0:
             raise BadValue(f"speedup must be positive, got {self.speedup}")
+        if self.spin_us is not None:
+            check_spin_us(self.spin_us)
         if self.allow_sysids is not None and not all(1 <= k <= 255 for k in self.allow_sysids):
             raise BadValue(f"allowed system ids must be in [1, 255], got {list(self.allow_sysids)}")
+
+    @property
+    def resolved_spin_us(self) -> int:
+        """The poll the fleet's loop makes before it sleeps: none unless in lockstep."""
+        if not self.lockstep:
+            return 0
+        return self.spin_us if self.spin_us is not None else default_spin_us()
 
     @property
     def resolved_clock_port(self) -> int:

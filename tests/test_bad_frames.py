@@ -107,3 +107,45 @@ def test_encode_frames_every_message_as_pymavlink_does():
         seen.add(msg.get_msgId())
     # 252 of the 301 types at this seed: the rest hold a value pymavlink itself will not pack
     assert len(seen) > 0.8 * len(MSG_CLASSES) and m.MAVLINK_MSG_ID_STATUSTEXT in seen
+
+
+def _as_decoded(msg) -> dict:
+    """Everything a decoded message holds, NaN made comparable."""
+    out = {}
+    for k, v in vars(msg).items():
+        if k == "_header":
+            v = vars(v)
+        elif isinstance(v, float) and math.isnan(v):
+            v = "nan"
+        elif isinstance(v, list):
+            v = ["nan" if isinstance(x, float) and math.isnan(x) else x for x in v]
+        out[k] = v
+    return out
+
+
+def test_decode_builds_the_object_pymavlink_builds():
+    """The codec's fast frame decoder gives pymavlink's own message, attribute for attribute
+    (fields, arrays, trimmed strings, header, buffer, payload, CRC), on random messages of
+    every dialect type; a frame it cannot vouch for goes to pymavlink's parser."""
+    from sim_vehicles.fuzz import MSG_CLASSES, random_message
+    from sim_vehicles.wire.dialect import mavlink as m
+    from sim_vehicles.wire.frame_decode import decode_frame
+
+    rng = random.Random(11)
+    codec, ref = FrameCodec(42, 1), m.MAVLink(None, srcSystem=7, srcComponent=1)
+    seen, strings = set(), 0
+    for _ in range(6000):
+        msg = random_message(rng)
+        try:
+            frame = codec.encode(msg)
+        except Exception:
+            continue
+        fast = decode_frame(frame)
+        assert fast is not None, msg.get_type()
+        assert type(fast) is type(ref.decode(bytearray(frame)))
+        assert _as_decoded(fast) == _as_decoded(ref.decode(bytearray(frame))), msg.get_type()
+        seen.add(msg.get_msgId())
+        strings += any(isinstance(v, bytes) for v in vars(fast).values())
+    assert len(seen) > 0.8 * len(MSG_CLASSES) and strings > 100
+    frames = _frames()
+    assert decode_frame(frames["bad_crc"]) is None and decode_frame(frames["unknown_msgid"]) is None

@@ -110,7 +110,8 @@ def _scripted_flight(fleet, slots: int = 20) -> list[bytes]:
 
 def test_same_seed_gives_byte_identical_telemetry(fleet_factory):
     a = _scripted_flight(fleet_factory(1, "--lockstep", "--seed", "7"))
-    b = _scripted_flight(fleet_factory(1, "--lockstep", "--seed", "7"))
+    # how the fleet waits (polling first, or asleep at once) changes no byte
+    b = _scripted_flight(fleet_factory(1, "--lockstep", "--seed", "7", "--spin-us", "0"))
     c = _scripted_flight(fleet_factory(1, "--lockstep", "--seed", "8"))
     codec = FrameCodec(255, 190)
     frames = [x for d in a for x in codec.decode(d)]

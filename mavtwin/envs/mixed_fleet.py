@@ -109,7 +109,7 @@ class MixedFleetEnv(gym.Env[np.ndarray, np.int64]):
 
     def _headings(self, action) -> np.ndarray:
         if self.actions == "joint":
-            if not self.action_space.contains(action):
+            if not (isinstance(action, (int, np.integer)) and 0 <= action < self.action_space.n) and not self.action_space.contains(action):
                 raise ConfigError(f"action must be an integer in [0, {self.action_space.n}), got {action!r}")
             return motion.decode(np.array([action]), self.sc.uavs.count)
         a = np.asarray(action)
@@ -147,14 +147,14 @@ class MixedFleetEnv(gym.Env[np.ndarray, np.int64]):
         return out.final_obs[0], float(out.reward[0]), False, truncated, self._info(out)
 
     def _info(self, out) -> dict[str, Any]:
-        measured = self.worlds.measured()
+        traffic, energy = self.worlds.totals()
         info: dict[str, Any] = {
             "sum_rate": float(out.sum_rate[0]) if out is not None else float("nan"),
             "uav_rates": out.per_uav[0].copy() if out is not None else np.zeros(self.sc.uavs.count),
             "slot": int(self.worlds.core.slot[0]) if out is None or not out.truncated[0] else self.sc.episode.slots,
             "physical": self.physical,
-            "traffic_bytes": measured["traffic_bytes"],
-            "energy_j": measured["energy_j"],
+            "traffic_bytes": traffic,
+            "energy_j": energy,
         }
         if self._lost is not None:
             info["lost"] = self._lost

@@ -57,6 +57,10 @@ class MixedWorlds:
         if self.uavs is not None:
             self.uavs.home()
 
+    def totals(self) -> tuple[int, float]:
+        """(traffic bytes, energy J) measured so far on the MAVLink vehicles."""
+        return self.uavs.totals() if self.uavs is not None else (0, 0.0)
+
     def measured(self) -> dict:
         return self.uavs.measured() if self.uavs is not None else {"traffic_bytes": 0, "energy_j": 0.0, "phases": None, "staleness": None,
                                                                  "energy_unreported": []}

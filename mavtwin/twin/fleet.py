@@ -31,6 +31,7 @@ from mavtwin.twin.slot_sync import SlotSync
 from sim_vehicles.wire.datagram import CallbackDatagrams
 from sim_vehicles.wire.dialect import mavlink as m
 from sim_vehicles.wire.signing import Signing
+from sim_vehicles.wire.spin_wait import default_spin_us
 from sim_vehicles.wire.tlog_write import TlogWriter
 from sim_vehicles.wire.urls import parse
 
@@ -46,11 +47,14 @@ class PhysicalFleet(LostVehicles):
         log_dir: str | Path | None = None,
         log_prefix: str = "vehicle",
         signing_key: bytes | None = None,
+        spin_us: int | None = None,
     ) -> None:
         """``log_dir``: record each vehicle link, both ways, as ``log_dir/<log_prefix>-NN.tlog``
         (NN = 1-based position in ``urls``). Timestamps are the wall clock at start plus the
         session clock, so a lockstep log carries vehicle time. ``signing_key``: sign every
-        frame (vehicles and lockstep clock) and accept only frames signed with it."""
+        frame (vehicles and lockstep clock) and accept only frames signed with it.
+        ``spin_us``: in lockstep, how long the loop polls before it sleeps (None:
+        ``MAVTWIN_SPIN_US``, else 1000; 0: off)."""
         if not urls:
             raise ConfigError("a physical fleet needs at least one vehicle URL")
         for u in urls:
@@ -86,7 +90,7 @@ class PhysicalFleet(LostVehicles):
                 w = TlogWriter(Path(log_dir) / f"{log_prefix}-{k:02d}.tlog")
                 s.on_frame = lambda out, now, buf, w=w: w.write(epoch_us + int(self.now() * 1e6), buf)
                 self.logs.append(w)
-        self._host = LoopHost(threaded=not self.lockstep)
+        self._host = LoopHost(threaded=not self.lockstep, spin_us=default_spin_us() if spin_us is None else spin_us)
         self._loop, self._call, self._poke, self._until = self._host.loop, self._host.call, self._host.poke, self._host.until
         self._links: list[Link] = []
         self._clock_send = None

@@ -11,6 +11,8 @@ from __future__ import annotations
 import asyncio
 import threading
 
+from sim_vehicles.wire.spin_wait import new_loop
+
 
 def _loop_running_here() -> bool:
     try:
@@ -21,10 +23,11 @@ def _loop_running_here() -> bool:
 
 
 class LoopHost:
-    def __init__(self, threaded: bool) -> None:
-        self.loop = asyncio.new_event_loop()
+    def __init__(self, threaded: bool, spin_us: int = 0) -> None:
+        threaded = threaded or _loop_running_here()
+        self.loop = asyncio.new_event_loop() if threaded else new_loop(spin_us)
         self._thread: threading.Thread | None = None
-        if threaded or _loop_running_here():
+        if threaded:
             self._thread = threading.Thread(target=self.loop.run_forever, name="mavtwin-link", daemon=True)
             self._thread.start()
         self._waiters: list[tuple] = []

@@ -105,13 +105,19 @@ class PhysicalUAVs:
         self.fleet.rejoin(timeout_s)
 
     # -- what they cost --------------------------------------------------------------------------
+    def totals(self) -> tuple[int, float]:
+        """Sync traffic (bytes, both ways) and battery energy (J) so far: ``measured()``'s two
+        sums, without its per-phase split (the env reports these every step)."""
+        readings = self.fleet.readings()
+        return sum(b for b, _ in readings), sum(e for _, e in readings)
+
     def measured(self) -> dict:
         """Sync traffic (bytes, both ways), battery energy (J, since first contact), both split by
         phase, the vehicles whose energy is unknown (they report neither counter nor current),
         and mirror staleness so far."""
         sessions = self.fleet.sessions
-        readings = self.fleet.readings()
-        return {"traffic_bytes": sum(b for b, _ in readings), "energy_j": sum(e for _, e in readings),
+        traffic, energy = self.totals()
+        return {"traffic_bytes": traffic, "energy_j": energy,
                 "phases": self.fleet.cost_split(),
                 "energy_unreported": [s.name for s in sessions if s.mirror.energy0_j is None],
                 "staleness": self.fleet.sync.staleness([s.traffic.lost for s in sessions])}

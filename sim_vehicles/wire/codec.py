@@ -15,6 +15,8 @@ from collections import Counter
 from dataclasses import dataclass, field
 
 from .dialect import mavlink
+from .frame_decode import crc16 as _crc16
+from .frame_decode import decode_frame
 from .signing import Signing
 
 _V1 = mavlink.PROTOCOL_MARKER_V1
@@ -118,11 +120,8 @@ class FrameCodec:
                 return None
             frames.append(datagram[i:end])
             i = end
-        try:
-            msgs = [self._mav.decode(bytearray(f)) for f in frames]
-        except Exception:
-            return None
-        return None if any(isinstance(msg, mavlink.MAVLink_unknown) for msg in msgs) else msgs
+        msgs = [decode_frame(f) for f in frames]
+        return None if any(msg is None for msg in msgs) else msgs
 
     def encode(self, msg: mavlink.MAVLink_message) -> bytes:
         tx = self._tx
@@ -154,8 +153,6 @@ def _frame(msg_id: int, mav: mavlink.MAVLink, crc_extra: int, payload: bytes, fo
 
 _HEADER = struct.Struct("<BBBBBBBHB")
 _CRC = struct.Struct("<H")
-# CRC-16/MCRF4XX: fastcrc's where pymavlink found it, else pymavlink's own
-_crc16 = (lambda b: mavlink.mcrf4xx(b, 0xFFFF)) if getattr(mavlink, "mcrf4xx", None) else (lambda b: mavlink.x25crc(b).crc)
 
 MAX_DATAGRAM = 1200  # below common path MTUs, as ArduPilot's UDP packets are
 
