@@ -1,7 +1,8 @@
 """Learning quality: the DQN's greedy physical-space return as a share of the static bound,
 per seed and per scenario, beside the model-based baselines (the fly-to-placement heuristic,
 the one-step greedy planner and the receding-horizon beam planner, all on the noiseless
-model) and a random policy.
+model) and a random policy, and below the episode upper bound (``model/episode_bound.py``:
+the most any policy can earn, so the lead over the heuristic that any policy could reach).
 
 Default: the paper scenario and its two other user layouts (paper-users1, paper-users2),
 all-physical (K = M, no twin noise), 1M transitions, 128 batched envs, the 'tuned' preset,
@@ -21,6 +22,7 @@ from concurrent.futures import ProcessPoolExecutor, as_completed
 
 from mavtwin.agent.dqn import DQNConfig, RunConfig, train
 from mavtwin.model.baselines import best_placement, named_baselines, random_return
+from mavtwin.model.episode_bound import episode_bound
 from mavtwin.model.scenario import load
 
 
@@ -62,13 +64,15 @@ def main() -> None:
     over = dict(_override(s) for s in args.set)
     scenarios, seeds = args.scenarios.split(","), _seeds(args.seeds)
     print(f"K = M, delta = 0, preset {args.preset}, overrides {over or 'none'}, {args.steps} transitions, 128 envs, seeds {seeds}")
-    base = {}
+    base, ceiling = {}, {}
     for name in scenarios:
         sc = load(name)
         bound = best_placement(sc).sum_rate * sc.episode.slots
         base[name] = {k: 100 * v / bound for k, v in named_baselines(sc, args.horizon, args.beam).items()}
         base[name]["random"] = 100 * random_return(sc) / bound
-        print(f"{name}: M={sc.uavs.count}, users.seed={sc.users.seed}; " + ";  ".join(f"{k} {v:.2f} %" for k, v in base[name].items()))
+        ceiling[name] = 100 * episode_bound(sc).upper / bound
+        print(f"{name}: M={sc.uavs.count}, users.seed={sc.users.seed}; " + ";  ".join(f"{k} {v:.2f} %" for k, v in base[name].items())
+              + f";  episode upper bound {ceiling[name]:.2f} % (no policy leads the heuristic by more than {ceiling[name] - base[name]['heuristic']:+.2f})")
     jobs = [(name, seed, args.preset, args.steps, over) for name in scenarios for seed in seeds]
     done = {}
     with ProcessPoolExecutor(args.jobs) as pool:
@@ -81,17 +85,21 @@ def main() -> None:
         planners = {k: v for k, v in b.items() if k not in ("heuristic", "random")}
         best_name = max(planners, key=planners.get)
         print(f"\n{name} (share of the static bound, %)")
-        print(f"| seed | DQN | DQN - heuristic ({b['heuristic']:.2f}) | DQN - best planner ({best_name}, {planners[best_name]:.2f}) | s |")
-        print("| --- | --- | --- | --- | --- |")
+        room = ceiling[name] - b["heuristic"]
+        print(f"| seed | DQN | DQN - heuristic ({b['heuristic']:.2f}) | DQN - best planner ({best_name}, {planners[best_name]:.2f}) "
+              f"| share of the possible lead ({room:+.2f}) | s |")
+        print("| --- | --- | --- | --- | --- | --- |")
         shares = []
         for seed in seeds:
             share, sec = done[(name, seed)]
             shares.append(share)
-            print(f"| {seed} | {share:.2f} | {share - b['heuristic']:+.2f} | {share - planners[best_name]:+.2f} | {sec:.0f} |")
+            print(f"| {seed} | {share:.2f} | {share - b['heuristic']:+.2f} | {share - planners[best_name]:+.2f} "
+                  f"| {100 * (share - b['heuristic']) / room:.0f} % | {sec:.0f} |")
         lead = [s - b["heuristic"] for s in shares]
         print(f"mean {statistics.mean(shares):.2f}, median {statistics.median(shares):.2f}, min {min(shares):.2f}; "
               f"over the heuristic: mean {statistics.mean(lead):+.2f}, worst {min(lead):+.2f}; "
-              f"seeds at or above it: {sum(x >= 0 for x in lead)} of {len(lead)}")
+              f"seeds at or above it: {sum(x >= 0 for x in lead)} of {len(lead)}; "
+              f"the upper bound {ceiling[name]:.2f} allows at most {room:+.2f}")
 
 
 if __name__ == "__main__":

@@ -44,6 +44,7 @@ def _scenario(args) -> int:
 
     from mavtwin.model import channel
     from mavtwin.model.baselines import best_placement, named_baselines
+    from mavtwin.model.episode_bound import episode_bound
     from mavtwin.model.scenario import SECTIONS, load
 
     sc = load(args.scenario)
@@ -60,6 +61,8 @@ def _scenario(args) -> int:
         "heuristic_return": baselines["heuristic"],
         "heuristic_share_of_bound": baselines["heuristic"] / bound,
         "baselines": {name: {"return": v, "share_of_bound": v / bound} for name, v in baselines.items()},
+        "episode_upper_bound": (ceiling := episode_bound(sc).upper),
+        "episode_upper_bound_share": ceiling / bound,
     }
     if args.json:
         print(json.dumps({"scenario": sc.name, **{k: asdict(getattr(sc, k)) for k in SECTIONS}, **figures}))
@@ -72,6 +75,8 @@ def _scenario(args) -> int:
     labels = {"heuristic": "fly-to-placement heuristic", "greedy": "one-step greedy planner"}
     for name, v in baselines.items():
         print(f"{labels.get(name, name + ' planner') + ':':38}{v:9.0f} per episode = {100 * v / bound:.2f} % of {sc.episode.slots} x bound")
+    print(f"{'episode upper bound (any policy):':38}{ceiling:9.0f} per episode = {100 * ceiling / bound:.2f} % "
+          f"(every UAV starts at the hangar, one step a slot)")
     return 0
 
 

@@ -39,6 +39,9 @@ def test_scenario_command_prints_reference_figures(tmp_path):
     shares = {k: v["share_of_bound"] for k, v in out["baselines"].items()}
     assert list(shares) == ["heuristic", "greedy", "beam (horizon 3, beam 16)"]
     assert shares["greedy"] < shares["beam (horizon 3, beam 16)"] < shares["heuristic"] < 1  # as measured here
+    # the most any policy earns: above every baseline, below the static bound (94.59 % measured)
+    assert shares["heuristic"] < out["episode_upper_bound_share"] < 1
+    assert abs(out["episode_upper_bound_share"] - 0.9459) < 0.0005
     bad = tmp_path / "bad.toml"
     bad.write_text("[channel]\ntheta = -2.0\n")
     r = subprocess.run([sys.executable, "-m", "mavtwin", "scenario", "--scenario", str(bad)], capture_output=True, text=True, timeout=60)
