@@ -31,6 +31,7 @@ from bench_lockstep import run_once as mavutil_baseline  # noqa: E402
 
 from mavtwin.agent.dqn import DQNConfig, train  # noqa: E402
 from mavtwin.envs.mixed_fleet import MixedFleetEnv  # noqa: E402
+from sim_vehicles.wire.spin_wait import default_spin_us  # noqa: E402
 
 
 def twin_run(slots: int) -> dict:
@@ -88,7 +89,8 @@ def main() -> None:
     twin = [twin_run(args.slots) for _ in range(args.repeats)]
     base = [mavutil_baseline(4, args.slots) for _ in range(args.repeats)]
     f, e, b = median([r["fleet_sps"] for r in twin]), median([r["env_sps"] for r in twin]), median([r["slots_per_s"] for r in base])
-    print(f"scenario: paper.toml, K=4 physical, lockstep over UDP, tau=1 s, {args.slots} slots, median of {args.repeats}")
+    print(f"scenario: paper.toml, K=4 physical, lockstep over UDP, tau=1 s, {args.slots} slots, median of {args.repeats}; "
+          f"both sides poll {default_spin_us()} us before they sleep (MAVTWIN_SPIN_US)")
     print(f"twin PhysicalFleet.step: {f:7.0f} slots/s   ratio to mavutil baseline {f / b:.2f}")
     print(f"twin env.step (K=4):     {e:7.0f} slots/s   ratio to mavutil baseline {e / b:.2f}")
     print(f"mavutil baseline:        {b:7.0f} slots/s")
