@@ -28,24 +28,27 @@ def pair():
 
 def test_the_selector_returns_what_is_ready_and_keeps_its_timeout(pair):
     a, b = pair
-    sel = SpinSelector(20_000)
-    sel.register(a, 1)  # EVENT_READ
+    long_poll, short_poll = SpinSelector(100_000), SpinSelector(20_000)
+    for sel in (long_poll, short_poll):
+        sel.register(a, 1)  # EVENT_READ
     try:
+        # a timeout shorter than the poll ends the poll (half the 100 ms poll: room for a busy host)
         t0 = time.perf_counter()
-        assert sel.select(0.001) == []  # a timeout shorter than the poll ends the poll
-        assert time.perf_counter() - t0 < 0.015
+        assert long_poll.select(0.001) == []
+        assert time.perf_counter() - t0 < 0.05
         t0 = time.perf_counter()
-        assert sel.select(0.06) == []  # past the poll it sleeps out the rest
+        assert short_poll.select(0.06) == []  # past the poll it sleeps out the rest
         assert 0.055 < time.perf_counter() - t0 < 1.0
         b.sendto(b"x", a.getsockname())
         time.sleep(0.01)
         t0 = time.perf_counter()
-        ready = sel.select(5.0)
-        assert [key.fileobj for key, _ in ready] == [a] and time.perf_counter() - t0 < 0.5
+        ready = long_poll.select(5.0)  # ready now: no poll, no sleep
+        assert [key.fileobj for key, _ in ready] == [a] and time.perf_counter() - t0 < 0.05
         a.recv(16)
-        assert sel.select(0) == []
+        assert long_poll.select(0) == []
     finally:
-        sel.close()
+        long_poll.close()
+        short_poll.close()
 
 
 def test_a_datagram_sent_during_the_sleep_still_wakes_it(pair):
