@@ -14,7 +14,7 @@ merely found by a search. The slot's sum rate is a facility-location objective,
 The right side is at most ``sum_n u_n`` plus the M largest scores over distinct positions.
 Any ``u`` gives a bound, and subgradient steps on ``u`` tighten it. A local search over
 placements gives the lower side: where the two meet, the per-slot maximum is exact. On the
-shipped layouts they meet to 1e-9 at every slot.
+shipped layouts they meet to within 1e-4 of the bound.
 
 What it leaves out: the path. Slot t and slot t + 1 may use placements that no one move
 joins. The measured cost of that relaxation is small (README, "Learning quality").
@@ -72,9 +72,10 @@ def _local_search(r: np.ndarray, m: int, starts: int = 4) -> tuple[float, np.nda
     best_val, best_sel = -np.inf, None
     rng = np.random.default_rng(0)
     for start in range(starts):
-        sel = list(rng.choice(r.shape[1], m, replace=r.shape[1] < m)) if start else []
-        if not sel:  # greedy first
-            cover = np.zeros(r.shape[0])
+        if start:
+            sel = list(rng.choice(r.shape[1], m, replace=r.shape[1] < m))
+        else:  # greedy first
+            sel, cover = [], np.zeros(r.shape[0])
             for _ in range(m):
                 j = int(np.maximum(cover[:, None], r).sum(0).argmax())
                 sel.append(j)
@@ -123,8 +124,7 @@ def episode_bound(sc: Scenario) -> EpisodeBound:
     for pts in reach(sc, sc.episode.slots):
         key = pts.tobytes()
         if key not in seen:  # past the far corner the set repeats every other slot
-            l2 = ((users[:, None, :] - pts[None]) ** 2).sum(-1) + h * h
-            seen[key] = slot_bound(channel.rate_from_dist_sq(l2, ch), m)
+            seen[key] = slot_bound(channel.rates(pts, users, h, ch), m)  # (N, P): each position as a UAV
         upper.append(seen[key][0])
         found.append(seen[key][1])
     return EpisodeBound(float(sum(upper)), tuple(upper), tuple(found))
