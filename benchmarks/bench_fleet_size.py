@@ -11,7 +11,8 @@ Per M it prints:
 - the time of one gradient step (batch 256), measured on its own with a full buffer;
 - the wall time until a greedy rollout first reached the heuristic's return (the snapshot
   selector's rollouts, every ``select_every`` transitions), or "not reached";
-- the final share of the static bound, beside the heuristic's and the greedy planner's.
+- the final share of the static bound, beside the heuristic's, the greedy planner's and the
+  trajectory planner's.
 The baseline is M = 4, the paper's fleet: each per-transition time is also given as a ratio to
 it, beside M / 4 (what near-linear growth would give).
 
@@ -34,6 +35,7 @@ from mavtwin.agent.dqn import DQNConfig, RunConfig, train
 from mavtwin.agent.learner import Agent
 from mavtwin.model.baselines import best_placement, named_baselines
 from mavtwin.model.scenario import load
+from mavtwin.model.trajectory_plan import Trajectory
 
 SCENARIOS = {2: "paper", 4: "paper", 8: "paper-m8", 16: "paper-m16", 32: "paper-m32"}
 
@@ -91,17 +93,18 @@ def main() -> None:
         gs = grad_step_ms(cfg, sc)
         r = train(cfg, RunConfig(threads=1))
         reach = next((s["seconds"] for s in r.selections if s["score"] >= base["heuristic"]), None)
-        rows.append((m, r, gs, reach, 100 * base["heuristic"] / bound, 100 * base["greedy"] / bound))
+        rows.append((m, r, gs, reach, 100 * base["heuristic"] / bound, 100 * base["greedy"] / bound, 100 * base[Trajectory.name] / bound))
         print(f"M={m}: {r.steps} transitions in {r.seconds:.0f} s, {100 * r.share_of_bound:.2f} % of the bound", flush=True)
     ref = next((row for row in rows if row[0] == 4), rows[0])
     us_ref = 1e6 * ref[1].seconds / ref[1].steps
     print("\n| M | budget (transitions) | transitions/s | us per transition (ratio to M=4; M/4) | us per UAV-slot | gradient step, ms "
-          "| wall to the heuristic | final share | heuristic | greedy planner |")
-    print("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |")
-    for m, r, gs, reach, heur, greedy in rows:
+          "| wall to the heuristic | final share | heuristic | greedy planner | trajectory planner |")
+    print("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |")
+    for m, r, gs, reach, heur, greedy, traj in rows:
         us = 1e6 * r.seconds / r.steps
         print(f"| {m} | {r.steps} | {r.steps / r.seconds:.0f} | {us:.1f} ({us / us_ref:.2f}; {m / ref[0]:.2f}) | {us / m:.2f} | {gs:.2f} "
-              f"| {'not reached' if reach is None else f'{reach:.0f} s'} | {100 * r.share_of_bound:.2f} % | {heur:.2f} % | {greedy:.2f} % |")
+              f"| {'not reached' if reach is None else f'{reach:.0f} s'} | {100 * r.share_of_bound:.2f} % | {heur:.2f} % | {greedy:.2f} % "
+              f"| {traj:.2f} % |")
 
 
 if __name__ == "__main__":

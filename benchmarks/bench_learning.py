@@ -1,7 +1,7 @@
 """Learning quality: the DQN's greedy physical-space return as a share of the static bound,
 per seed and per scenario, beside the model-based baselines (the fly-to-placement heuristic,
-the one-step greedy planner and the receding-horizon beam planner, all on the noiseless
-model) and a random policy, and below the episode upper bound (``model/episode_bound.py``:
+the one-step greedy planner, the receding-horizon beam planner and the whole-episode
+trajectory planner, all on the noiseless model) and a random policy, and below the episode upper bound (``model/episode_bound.py``:
 the most any policy can earn, so the lead over the heuristic that any policy could reach).
 
 Default: the paper scenario and its two other user layouts (paper-users1, paper-users2),
@@ -24,6 +24,7 @@ from mavtwin.agent.dqn import DQNConfig, RunConfig, train
 from mavtwin.model.baselines import best_placement, named_baselines, random_return
 from mavtwin.model.episode_bound import episode_bound
 from mavtwin.model.scenario import load
+from mavtwin.model.trajectory_plan import Trajectory
 
 
 def _seeds(text: str) -> list[int]:
@@ -82,18 +83,19 @@ def main() -> None:
             print(f"  {n} seed {s}: {share:.2f} % ({sec:.0f} s)", flush=True)
     for name in scenarios:
         b = base[name]
-        planners = {k: v for k, v in b.items() if k not in ("heuristic", "random")}
-        best_name = max(planners, key=planners.get)
+        # the short-horizon planners (greedy, beam) apart from the whole-episode one
+        short = {k: v for k, v in b.items() if k not in ("heuristic", "random", Trajectory.name)}
+        best_name, traj = max(short, key=short.get), b[Trajectory.name]
         print(f"\n{name} (share of the static bound, %)")
         room = ceiling[name] - b["heuristic"]
-        print(f"| seed | DQN | DQN - heuristic ({b['heuristic']:.2f}) | DQN - best planner ({best_name}, {planners[best_name]:.2f}) "
-              f"| share of the possible lead ({room:+.2f}) | s |")
-        print("| --- | --- | --- | --- | --- | --- |")
+        print(f"| seed | DQN | DQN - heuristic ({b['heuristic']:.2f}) | DQN - best short-horizon planner ({best_name}, {short[best_name]:.2f}) "
+              f"| DQN - trajectory planner ({traj:.2f}) | share of the possible lead ({room:+.2f}) | s |")
+        print("| --- | --- | --- | --- | --- | --- | --- |")
         shares = []
         for seed in seeds:
             share, sec = done[(name, seed)]
             shares.append(share)
-            print(f"| {seed} | {share:.2f} | {share - b['heuristic']:+.2f} | {share - planners[best_name]:+.2f} "
+            print(f"| {seed} | {share:.2f} | {share - b['heuristic']:+.2f} | {share - short[best_name]:+.2f} | {share - traj:+.2f} "
                   f"| {100 * (share - b['heuristic']) / room:.0f} % | {sec:.0f} |")
         lead = [s - b["heuristic"] for s in shares]
         print(f"mean {statistics.mean(shares):.2f}, median {statistics.median(shares):.2f}, min {min(shares):.2f}; "

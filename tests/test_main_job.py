@@ -37,10 +37,12 @@ def test_scenario_command_prints_reference_figures(tmp_path):
     assert abs(out["start_sum_rate"] - 1669.54) < 0.01
     assert 2100 < out["static_bound_per_slot"] < 2130 and 0.92 < out["heuristic_share_of_bound"] < 0.97
     shares = {k: v["share_of_bound"] for k, v in out["baselines"].items()}
-    assert list(shares) == ["heuristic", "greedy", "beam (horizon 3, beam 16)"]
-    assert shares["greedy"] < shares["beam (horizon 3, beam 16)"] < shares["heuristic"] < 1  # as measured here
+    assert list(shares) == ["heuristic", "greedy", "beam (horizon 3, beam 16)", "trajectory (best response)"]
+    # as measured here: 92.87, 93.42, 93.87 and 94.51 %
+    assert shares["greedy"] < shares["beam (horizon 3, beam 16)"] < shares["heuristic"] < shares["trajectory (best response)"] < 1
+    assert abs(shares["trajectory (best response)"] - 0.9451) < 0.0005
     # the most any policy earns: above every baseline, below the static bound (94.59 % measured)
-    assert shares["heuristic"] < out["episode_upper_bound_share"] < 1
+    assert shares["trajectory (best response)"] < out["episode_upper_bound_share"] < 1
     assert abs(out["episode_upper_bound_share"] - 0.9459) < 0.0005
     bad = tmp_path / "bad.toml"
     bad.write_text("[channel]\ntheta = -2.0\n")
@@ -64,6 +66,7 @@ def test_main_job_trains_evaluates_over_mavlink_and_reports(tmp_path):
     report = (out / "report.md").read_text()
     assert "over MAVLink" in report and "utility U" in report and "fly-to-placement heuristic" in report
     assert "one-step greedy planner" in report and "beam (horizon 3, beam 16) planner" in report
+    assert "trajectory (best response) planner" in report
     assert (out / "convergence.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     ea = pytest.importorskip("tensorboard.backend.event_processing.event_accumulator").EventAccumulator(str(out))
     ea.Reload()

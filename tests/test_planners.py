@@ -53,7 +53,7 @@ def test_beam_arguments_are_checked():
 
 def test_named_baselines_lists_the_planners_beside_the_heuristic():
     b = named_baselines(SMALL, 2, 4)
-    assert list(b) == ["heuristic", "greedy", "beam (horizon 2, beam 4)"]
+    assert list(b) == ["heuristic", "greedy", "beam (horizon 2, beam 4)", "trajectory (best response)"]
     assert all(0 < v for v in b.values())
 
 

@@ -126,12 +126,15 @@ def heuristic_return(sc: Scenario, placement: Placement | None = None) -> float:
 @functools.lru_cache(maxsize=64)
 def named_baselines(sc: Scenario, horizon: int = 3, beam: int = 16) -> dict[str, float]:
     """Every model-based baseline's noiseless episode return, by name: the heuristic, the
-    one-step greedy planner and the receding-horizon beam planner. The one table the bench,
-    the report and ``mavtwin scenario`` print (cached: the beam costs seconds)."""
+    one-step greedy planner, the receding-horizon beam planner and the whole-episode
+    trajectory planner. The one table the bench, the report and ``mavtwin scenario`` print
+    (cached: the beam costs seconds)."""
     from mavtwin.model.planners import Beam, Greedy
+    from mavtwin.model.trajectory_plan import Trajectory
 
     beam_pol = Beam(sc, horizon, beam)
-    return {"heuristic": heuristic_return(sc), "greedy": episode_return(sc, Greedy(sc)), beam_pol.name: episode_return(sc, beam_pol)}
+    return {"heuristic": heuristic_return(sc), "greedy": episode_return(sc, Greedy(sc)), beam_pol.name: episode_return(sc, beam_pol),
+            Trajectory.name: episode_return(sc, Trajectory(sc))}
 
 
 class FlyToPlacement:
