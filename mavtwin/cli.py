@@ -319,7 +319,7 @@ def build_parser() -> argparse.ArgumentParser:
     sc.add_argument("--beam", type=positive(int), default=16, help="the beam planner's width (default 16)")
     sc.set_defaults(func=_scenario)
     t = sub.add_parser("train", help="train the DQN over the mixed fleet (physical UAVs over MAVLink)")
-    t.add_argument("--preset", choices=sorted(PRESETS), default=None, help="'quality': more gradient steps per transition; 'fleet': quality with per-UAV credit and guided exploration (M >= 8); 'best-m4': fleet with shorter exploration and 6 gradient steps (M <= 4); 'paper': the paper's plain DQN; flags given override it (default tuned)")
+    t.add_argument("--preset", choices=sorted(PRESETS), default=None, help="'quality': more gradient steps per transition; 'fleet': quality with per-UAV credit and guided exploration (M >= 8); 'best-m4': fleet with shorter exploration and 6 gradient steps (M <= 4); 'fleet-imitate': fleet with a weak pull toward the heuristic's headings (M = 16); 'paper': the paper's plain DQN; flags given override it (default tuned)")
     add_fields(t, DQNConfig, skip=("mavlink_worlds",))
     _worlds_flag(t)
     add_fields(t, RunConfig)

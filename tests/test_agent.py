@@ -61,6 +61,8 @@ def test_presets_set_their_fields_and_overrides_win():
     assert (f.grad_steps, f.select_every, f.credit, f.guide, f.eps_fraction, f.scenario) == (4, 10_000, "marginal", 0.5, 0.6, "paper-m8")
     # best-m4 is exactly the run measured as `--preset fleet --set eps_fraction=0.3 --set grad_steps=6`
     assert DQNConfig.preset("best-m4") == DQNConfig.preset("fleet", eps_fraction=0.3, grad_steps=6)
+    # and fleet-imitate the runs measured as `--preset fleet --set imitate=0.0003 --set imitate_margin=0.001` at M = 16
+    assert DQNConfig.preset("fleet-imitate") == DQNConfig.preset("fleet", imitate=0.0003, imitate_margin=0.001)
     with pytest.raises(ValueError, match="preset"):
         DQNConfig.preset("best")
 

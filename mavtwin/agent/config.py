@@ -23,6 +23,7 @@ PRESETS = {
     "quality": _QUALITY,
     "fleet": _FLEET,
     "best-m4": {**_FLEET, "eps_fraction": 0.3, "grad_steps": 6},
+    "fleet-imitate": {**_FLEET, "imitate": 3e-4},
     "paper": {"head": "joint", "double": False, "n_step": 1, "gamma": 0.99, "select_every": 0, "eps_per_uav": False,
               "state": "positions"},
 }
@@ -33,6 +34,8 @@ from its own marginal gain, half its exploration along the heuristic's flight an
 decaying over 60 % of the run, the best measured past M = 4 (README, "Fleets past the paper's four UAVs"). 'best-m4':
 'fleet' with epsilon over 30 % of the run and 6 gradient steps per batched step, the best
 measured at M = 4 (README, "The learning recipe"), for about three times 'tuned''s compute.
+'fleet-imitate': 'fleet' with a weak pull toward the heuristic's headings (``imitate``), the
+only recipe measured above the heuristic at M = 16 (README, "Fleets past the paper's four UAVs").
 'paper': the paper's plain DQN."""
 
 
@@ -85,6 +88,20 @@ class DQNConfig:
     guide: float = 0.0
     """Share of the exploratory headings taken from the fly-to-placement heuristic instead of
     at random (each UAV toward its slot of the static placement): 0 explores at random only."""
+    imitate: float = 0.0
+    """Weight of a large-margin loss (DQfD's, Hester et al. 2018) beside the TD loss: on every
+    sampled state, each UAV's heuristic heading (toward its slot of the static placement)
+    should be worth ``imitate_margin`` more than any other heading. The weight sets who wins
+    where the TD targets disagree: at 1e-3 and above the greedy policy became the heuristic
+    itself; at 3e-4 the TD targets moved it off in places (README, "Fleets past the paper's
+    four UAVs"). 0: off."""
+    imitate_margin: float = 0.001
+    """The margin of ``imitate``, in the scaled reward's units (a slot at the static bound
+    earns 1; with credit 'marginal' each UAV earns its share of that, about 0.005 a slot at
+    M = 16)."""
+    imitate_decay: float = 0.0
+    """Share of steps over which the ``imitate`` weight falls linearly to 0, handing the
+    policy over to the TD targets alone; 0 keeps it constant."""
     max_grad_norm: float = 10.0
     """Gradient-norm clip."""
     hidden: int = 256
@@ -139,6 +156,9 @@ class DQNConfig:
             "eps_end": 0 <= self.eps_end <= 1,
             "eps_fraction": 0 < self.eps_fraction <= 1,
             "guide": 0 <= self.guide <= 1,
+            "imitate": self.imitate >= 0 and math.isfinite(self.imitate),
+            "imitate_margin": self.imitate_margin >= 0 and math.isfinite(self.imitate_margin),
+            "imitate_decay": 0 <= self.imitate_decay <= 1,
             "max_grad_norm": self.max_grad_norm > 0,
             "hidden": self.hidden >= 1,
             "precision": self.precision in ("fp32", "bf16"),
@@ -158,9 +178,19 @@ class DQNConfig:
                               f"noise_model 'per_pair' (the 'reward' model's noise is on the sum alone); got head {self.head!r}, "
                               f"noise_model {self.noise_model!r}")
 
+        if self.imitate and self.precision != "fp32":
+            raise ConfigError("bad DQNConfig value: imitate needs precision 'fp32' (the bf16 step's gradient is derived by "
+                              "hand for the TD loss alone)")
+
     def epsilon(self, steps: int) -> float:
         """Exploration at ``steps`` transitions: linear from eps_start to eps_end."""
         return self.eps_end + (self.eps_start - self.eps_end) * max(0.0, 1 - steps / (self.eps_fraction * self.steps))
+
+    def imitation(self, steps: int) -> float:
+        """The ``imitate`` weight at ``steps`` transitions."""
+        if not self.imitate_decay:
+            return self.imitate
+        return self.imitate * max(0.0, 1 - steps / (self.imitate_decay * self.steps))
 
     @classmethod
     def preset(cls, name: str, **overrides) -> DQNConfig:

@@ -210,7 +210,7 @@ def _train(cfg: DQNConfig, run: RunConfig, run_dir: Path | str | None, resume: b
                     env.home()  # the worlds auto-reset: fly the vehicles back to the hangar
                 except LinkError as exc:
                     lost(exc)
-            losses += agent.learn()
+            losses += agent.learn(cfg.imitation(loop.steps))
             if out.truncated.any():
                 select.offer(agent.qnet, loop.steps)
                 if ckpt is not None and ckpt.due(loop.steps):

@@ -57,8 +57,16 @@ class Agent:
         self.replay = Replay(cfg.buffer_size, obs_dim, n_uavs, returns=n_uavs if self.marginal else 0)
         self.nstep = NStep(cfg.n_step, cfg.gamma)
         self.updates = 0
-        # guided exploration: each UAV's slot of the heuristic's placement, and the area's size
-        self.guide = (FlyToPlacement(sc).targets, np.array(sc.size_m)) if cfg.guide else None
+        # the heuristic, for guided exploration and the imitation loss: each UAV's slot of its
+        # placement, and the area's size (observations are positions over it)
+        self.expert = (FlyToPlacement(sc).targets, np.array(sc.size_m)) if cfg.guide or cfg.imitate else None
+
+    def expert_headings(self, inputs: torch.Tensor) -> np.ndarray:
+        """The heuristic's headings (B, M) at network inputs or observations: both begin with
+        the M normalised positions."""
+        targets, size = self.expert
+        m = len(targets)
+        return heading_toward(np.asarray(inputs[:, :2 * m]).reshape(-1, m, 2) * size, targets)
 
     def act(self, obs: torch.Tensor, eps: float) -> np.ndarray:
         """Headings (E, M): greedy, each replaced by an exploratory one with probability eps:
@@ -67,10 +75,8 @@ class Agent:
             heads = self.qnet.greedy(obs).numpy()
         explore = self.rng.random(heads.shape if self.cfg.eps_per_uav else (len(heads), 1)) < eps
         other = self.rng.integers(0, 4, heads.shape)
-        if self.guide is not None:
-            targets, size = self.guide
-            xy = np.asarray(obs).reshape(heads.shape + (2,)) * size
-            other = np.where(self.rng.random(heads.shape) < self.cfg.guide, heading_toward(xy, targets), other)
+        if self.cfg.guide:
+            other = np.where(self.rng.random(heads.shape) < self.cfg.guide, self.expert_headings(obs), other)
         return np.where(explore, other, heads)
 
     def record(self, obs, heads, reward_scaled, final_obs, truncated) -> None:
@@ -85,8 +91,11 @@ class Agent:
         """The worlds' episodes were cut short: their unfinished n-step returns are dropped."""
         self.nstep.window = []
 
-    def learn(self) -> list[float]:
-        """grad_steps TD updates once the buffer holds learning_starts; their losses."""
+    def learn(self, imitate: float | None = None) -> list[float]:
+        """grad_steps TD updates once the buffer holds learning_starts; their TD losses.
+        ``imitate``: the imitation loss's weight now (``DQNConfig.imitation``; default the
+        config's ``imitate``)."""
+        imitate = self.cfg.imitate if imitate is None else imitate
         cfg, losses = self.cfg, []
         if self.replay.size < cfg.learning_starts:
             return losses
@@ -101,9 +110,11 @@ class Agent:
                     y = ret + disc[:, None] * self.target.branch_max(o2, online)
                 else:
                     y = ret + disc * self.target.max_value(o2, online)
-            q = self.qnet.branch_values(o, h) if self.marginal else self.qnet.value(o, h)
-            loss = torch.nn.functional.smooth_l1_loss(q, y)
+            out = self.qnet(o)
+            loss = torch.nn.functional.smooth_l1_loss(self.qnet.values_at(out, h, per_branch=self.marginal), y)
             losses.append(loss.item())
+            if imitate:  # after the TD loss is logged: the curves stay comparable across runs
+                loss = loss + imitate * self.qnet.margin_loss(out, torch.as_tensor(self.expert_headings(o)), cfg.imitate_margin)
             self.opt.zero_grad()
             loss.backward()
             self._step_and_sync()

@@ -67,9 +67,26 @@ class QNet(nn.Module):
 
     def value(self, obs: torch.Tensor, headings: torch.Tensor) -> torch.Tensor:
         """Q(s, a) for headings (B, M) -> (B,)."""
-        if self.head == "factored":
-            return self.branch_values(obs, headings).mean(-1)
-        return self(obs).gather(-1, (headings * self._pow).sum(-1, keepdim=True)).squeeze(-1)
+        return self.values_at(self(obs), headings)
+
+    def _taken(self, headings: torch.Tensor) -> torch.Tensor:
+        """The output index of headings (B, M): per branch (B, M, 1), or the joint one (B, 1)."""
+        return headings.unsqueeze(-1) if self.head == "factored" else (headings * self._pow).sum(-1, keepdim=True)
+
+    def values_at(self, q: torch.Tensor, headings: torch.Tensor, per_branch: bool = False) -> torch.Tensor:
+        """From the network's output ``q``: Q(s, a) (B,), or with ``per_branch`` (factored
+        head) each UAV's branch value of its heading (B, M)."""
+        v = q.gather(-1, self._taken(headings)).squeeze(-1)
+        return v if per_branch or self.head == "joint" else v.mean(-1)
+
+    def margin_loss(self, q: torch.Tensor, expert: torch.Tensor, margin: float) -> torch.Tensor:
+        """DQfD's large-margin loss, from the network's output ``q``, for expert headings
+        (B, M): max_a [Q(s, a) + margin * (a != expert)] - Q(s, expert), per branch (factored)
+        or on the joint action, then the mean. Zero where the expert's heading already leads
+        every other by ``margin``."""
+        taken = self._taken(expert)
+        expert_q = q.gather(-1, taken)
+        return ((q + margin).scatter(-1, taken, expert_q).amax(-1) - expert_q.squeeze(-1)).mean()
 
     def max_value(self, obs: torch.Tensor, online: QNet | None = None) -> torch.Tensor:
         """max_a Q(s, a) (B,); with ``online``, double DQN: online picks, self evaluates."""
@@ -81,7 +98,7 @@ class QNet(nn.Module):
 
     def branch_values(self, obs: torch.Tensor, headings: torch.Tensor) -> torch.Tensor:
         """Factored head: each UAV's branch value of its heading, (B, M)."""
-        return self(obs).gather(-1, headings.unsqueeze(-1)).squeeze(-1)
+        return self.values_at(self(obs), headings, per_branch=True)
 
     def branch_max(self, obs: torch.Tensor, online: QNet | None = None) -> torch.Tensor:
         """Factored head: each branch's best value (B, M); with ``online``, at online's pick."""
