@@ -5,6 +5,7 @@ damaged."""
 import collections
 import json
 import os
+import socket
 import subprocess
 import sys
 import threading
@@ -101,6 +102,10 @@ def test_the_real_arducopter_log_replays_its_square():
 def test_a_served_log_is_seen_live_by_pymavlink():
     port = free_port()
     gcs = mavutil.mavlink_connection(f"udpin:{HOST}:{port}", dialect="ardupilotmega")
+    # the log opens with 1,383 PARAM_VALUE frames in a burst: on a loaded host Python's parser
+    # falls behind it, and the default 208 KB socket buffer (~300 datagrams) overflows; loopback
+    # itself loses nothing, which is what this test checks
+    gcs.port.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 4 << 20)
     log = read(FIXTURE)
     flight = rebuild(log)
     sent = []
