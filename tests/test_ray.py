@@ -30,6 +30,7 @@ def test_reproduce_on_a_ray_cluster_gives_the_process_pools_numbers(tmp_path):
     script.write_text(f"""set -euo pipefail
 ip link set lo up
 export HOME={tmp_path / 'home'} RAY_USAGE_STATS_ENABLED=0
+{BIN / 'ray'} get-auth-token --generate > /dev/null  # Ray 2.61 starts no head without a token; it stays in that HOME
 port=$({sys.executable} -c 'import socket; s = socket.socket(); s.bind(("127.0.0.1", 0)); print(s.getsockname()[1])')
 {BIN / 'ray'} start --head --num-cpus=2 --include-dashboard=false --node-ip-address=127.0.0.1 --port=$port > {tmp_path / 'ray_start.log'} 2>&1
 trap '{BIN / 'ray'} stop --force > /dev/null 2>&1' EXIT
