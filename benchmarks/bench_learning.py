@@ -1,8 +1,9 @@
 """Learning quality: the DQN's greedy physical-space return as a share of the static bound,
 per seed and per scenario, beside the model-based baselines (the fly-to-placement heuristic,
 the one-step greedy planner, the receding-horizon beam planner and the whole-episode
-trajectory planner, all on the noiseless model) and a random policy, and below the episode upper bound (``model/episode_bound.py``:
-the most any policy can earn, so the lead over the heuristic that any policy could reach).
+trajectory planner, all on the noiseless model) and a random policy, and below the episode
+upper bound (``model/episode_bound.py``: the most any policy can earn, so the lead over the
+heuristic that any policy could reach).
 
 Default: the paper scenario and its two other user layouts (paper-users1, paper-users2),
 all-physical (K = M, no twin noise), 1M transitions, 128 batched envs, the 'tuned' preset,

@@ -177,7 +177,6 @@ class DQNConfig:
             raise ConfigError(f"bad DQNConfig value: credit='marginal' needs head 'factored' (one branch per UAV to credit) and "
                               f"noise_model 'per_pair' (the 'reward' model's noise is on the sum alone); got head {self.head!r}, "
                               f"noise_model {self.noise_model!r}")
-
         if self.imitate and self.precision != "fp32":
             raise ConfigError("bad DQNConfig value: imitate needs precision 'fp32' (the bf16 step's gradient is derived by "
                               "hand for the TD loss alone)")

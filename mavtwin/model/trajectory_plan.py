@@ -47,10 +47,10 @@ def best_path(gain: np.ndarray, nxt: np.ndarray, start: int) -> tuple[np.ndarray
     (T, P), and that sum: backward induction, V_t(p) = gain_t(p) + max over moves V_{t+1}."""
     t_max, p = gain.shape
     value, pick = np.zeros(p), np.zeros((t_max, p), dtype=np.int64)  # pick[t, c]: the cell after c, at slot t + 1
-    for t in range(t_max - 1, -1, -1):
+    for t in range(t_max - 1, -1, -1):  # value starts as V_T = 0
         ahead = value[nxt]  # (P, 4)
         pick[t] = nxt[np.arange(p), ahead.argmax(1)]
-        value = gain[t] + ahead.max(1) if t + 1 < t_max else gain[t].copy()
+        value = gain[t] + ahead.max(1)
     path = [nxt[start, value[nxt[start]].argmax()]]
     for t in range(1, t_max):
         path.append(pick[t - 1, path[-1]])
@@ -72,24 +72,22 @@ def plan(sc: Scenario) -> np.ndarray:
         xy = motion.move(xy, heuristic.headings(xy), sc.step_m, sc.size_m)
         paths[t] = [index[tuple(p)] for p in xy]
 
-    def total(ps: np.ndarray) -> float:
-        return float(r[ps].max(1).sum())
-
+    score = float(r[paths].max(1).sum())
     for _ in range(ROUNDS):
         changed = False
         for j in range(m):
             others = np.delete(r[paths], j, axis=1).max(1) if m > 1 else np.zeros((t_max, r.shape[1]))  # (T, N)
             gain = np.maximum(others[:, None, :], r[None]).sum(-1)  # (T, P)
-            path, _ = best_path(gain, nxt, start)
-            cand = paths.copy()
-            cand[:, j] = path
-            if total(cand) > total(paths) * (1 + 1e-12):  # strictly more: the rounds end
-                paths, changed = cand, True
+            path, value = best_path(gain, nxt, start)  # value: the fleet's return with UAV j on path
+            if value > score * (1 + 1e-12):  # strictly more: the rounds end
+                paths[:, j], score, changed = path, value, True
         if not changed:
             break
     prev = np.vstack([np.full((1, m), start), paths[:-1]])
     # the heading that moves each cell to the next (the first, where a wall makes two equal)
-    return (nxt[prev] == paths[..., None]).argmax(-1)
+    heads = (nxt[prev] == paths[..., None]).argmax(-1)
+    heads.setflags(write=False)  # cached: shared by every caller
+    return heads
 
 
 class Trajectory:
