@@ -10,6 +10,12 @@ genuine command: tests/test_fuzz.py drives those through the vehicle core in-pro
 Pass: no process dies, no handler error, every clean command is answered, the clean
 streams hold their rate, and the twin's mirror keeps moving.
 
+The clean clients keep MAVLink's command protocol: one command in flight each, resent
+(confirmation + 1) when no COMMAND_ACK comes within ``ACK_TIMEOUT_S``, at most ``TRIES``
+times. Under a flood on a loaded host the kernel can drop a datagram at a full socket, as on
+any UDP link, and a ground station resends; ``command_retries`` and ``kernel_drops`` (Linux,
+from /proc/net/udp) say how often that happened.
+
     .venv/bin/python scripts/fuzz.py [--frames 100000] [--seed 0] [--json]
 """
 
@@ -37,6 +43,56 @@ from sim_vehicles.wire.dialect import mavlink as m  # noqa: E402
 
 SPEEDUP = 2.0
 STREAM_HZ = 10.0
+ACK_TIMEOUT_S = 0.5
+TRIES = 3
+COMMAND_EVERY_S = 0.25
+
+
+def _kernel_drops(ports: list[int]) -> dict[int, int] | None:
+    """Datagrams the kernel dropped at these local UDP ports (a full receive buffer)."""
+    try:
+        rows = Path("/proc/net/udp").read_text().splitlines()[1:]
+    except OSError:
+        return None
+    drops = {p: 0 for p in ports}
+    for row in rows:
+        f = row.split()
+        port = int(f[1].rsplit(":", 1)[1], 16)
+        if port in drops:
+            drops[port] += int(f[-1])
+    return drops
+
+
+class _Commander:
+    """One ground station's command protocol: one command in flight, resent on timeout."""
+
+    def __init__(self, conn) -> None:
+        self.conn, self.asked, self.answered, self.lost, self.retries = conn, 0, 0, 0, 0
+        self.sent_at: float | None = None
+        self.tries = 0
+
+    def _send(self, now: float) -> None:
+        self.conn.mav.command_long_send(self.conn.target_system, 1, m.MAV_CMD_REQUEST_MESSAGE, self.tries,
+                                        m.MAVLINK_MSG_ID_AUTOPILOT_VERSION, 0, 0, 0, 0, 0, 0)
+        self.sent_at, self.tries = now, self.tries + 1
+
+    def ask(self, now: float) -> None:
+        if self.sent_at is None:
+            self.asked, self.tries = self.asked + 1, 0
+            self._send(now)
+
+    def on_ack(self) -> None:
+        if self.sent_at is not None:
+            self.answered, self.sent_at = self.answered + 1, None
+
+    def poll(self, now: float) -> None:
+        if self.sent_at is None or now - self.sent_at < ACK_TIMEOUT_S:
+            return
+        if self.tries < TRIES:
+            self.retries += 1
+            self._send(now)
+        else:
+            self.lost, self.sent_at = self.lost + 1, None
 
 
 def _gcs(url: str):
@@ -67,7 +123,7 @@ def run(frames: int, seed: int = 0, min_seconds: float = 5.0) -> dict:
     targets = [(HOST, fleet.base_port), (HOST, fleet.base_port + 1), (HOST, twin_port)]
     sent = [0, 0, 0]
     got = [0, 0]
-    asked = answered = 0
+    cmds = [_Commander(c) for c in clients]
     raw = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
     time.sleep(1.0)
     mirror0 = twin.sessions[0].mirror.position_ms
@@ -76,6 +132,14 @@ def run(frames: int, seed: int = 0, min_seconds: float = 5.0) -> dict:
             pass
     t0 = time.monotonic()
     next_cmd = t0
+
+    def drain(j: int, c) -> None:
+        while (msg := c.recv_match(blocking=False)) is not None:
+            if msg.get_type() == "LOCAL_POSITION_NED":
+                got[j] += 1
+            elif msg.get_type() == "COMMAND_ACK" and msg.command == m.MAV_CMD_REQUEST_MESSAGE and msg.target_system == 255:
+                cmds[j].on_ack()
+
     try:
         while sum(sent) < frames:
             for _ in range(64):
@@ -85,26 +149,25 @@ def run(frames: int, seed: int = 0, min_seconds: float = 5.0) -> dict:
                 raw.sendto(data, targets[i])
                 sent[i] += 1
             for j, c in enumerate(clients):
-                while (msg := c.recv_match(blocking=False)) is not None:
-                    if msg.get_type() == "LOCAL_POSITION_NED":
-                        got[j] += 1
-                    elif msg.get_type() == "COMMAND_ACK" and msg.command == m.MAV_CMD_REQUEST_MESSAGE and msg.target_system == 255:
-                        answered += 1
-            if time.monotonic() >= next_cmd:
-                next_cmd += 0.25
-                for c in clients:
-                    c.mav.command_long_send(c.target_system, 1, m.MAV_CMD_REQUEST_MESSAGE, 0, m.MAVLINK_MSG_ID_AUTOPILOT_VERSION, 0, 0, 0, 0, 0, 0)
-                    asked += 1
+                drain(j, c)
+            now = time.monotonic()
+            for cmd in cmds:
+                cmd.poll(now)
+            if now >= next_cmd:
+                next_cmd += COMMAND_EVERY_S
+                for cmd in cmds:
+                    cmd.ask(now)
             ahead = sum(sent) * min_seconds / frames - (time.monotonic() - t0)
             time.sleep(max(0.002, ahead))
         wall = time.monotonic() - t0
-        deadline = time.monotonic() + 1.0
-        while time.monotonic() < deadline and answered < asked:
-            for c in clients:
-                while (msg := c.recv_match(blocking=False)) is not None:
-                    if msg.get_type() == "COMMAND_ACK" and msg.command == m.MAV_CMD_REQUEST_MESSAGE and msg.target_system == 255:
-                        answered += 1
+        while any(cmd.sent_at is not None for cmd in cmds):  # the last commands' tries run out
+            for j, c in enumerate(clients):
+                drain(j, c)
+            now = time.monotonic()
+            for cmd in cmds:
+                cmd.poll(now)
             time.sleep(0.01)
+        drops = _kernel_drops([p for _, p in targets])
         mirror_moved_ms = twin.sessions[0].mirror.position_ms - mirror0
         twin_rejects = dict(twin.sessions[0].codec.rejects.by_reason)
         twin_unknown = twin.sessions[0].traffic.unknown_system
@@ -122,10 +185,11 @@ def run(frames: int, seed: int = 0, min_seconds: float = 5.0) -> dict:
         "rejected": {f"vehicle {v['sysid']}": {**v["rejected"], **{k: n for k, n in v["ignored"].items() if k == "foreign_target"}} for v in vehicles},
         "twin_rejected": {**twin_rejects, "unknown_system": twin_unknown},
         "clean_stream_hz": [g / (wall * SPEEDUP) for g in got], "stream_hz_asked": STREAM_HZ,
-        "commands_asked": asked, "commands_answered": answered,
+        "commands_asked": sum(c.asked for c in cmds), "commands_answered": sum(c.answered for c in cmds),
+        "command_retries": sum(c.retries for c in cmds), "kernel_drops": drops,
         "twin_mirror_advanced_s": mirror_moved_ms / 1000, "vehicle_seconds": wall * SPEEDUP,
     }
-    out["ok"] = (out["crashes"] == 0 and answered >= asked and all(0.9 * STREAM_HZ <= hz <= 1.1 * STREAM_HZ for hz in out["clean_stream_hz"])
+    out["ok"] = (out["crashes"] == 0 and out["commands_answered"] == out["commands_asked"] and all(0.9 * STREAM_HZ <= hz <= 1.1 * STREAM_HZ for hz in out["clean_stream_hz"])
                  and out["twin_mirror_advanced_s"] > 0.8 * out["vehicle_seconds"])
     return out
 
@@ -143,7 +207,8 @@ def main() -> int:
     else:
         print(f"fuzzed {out['frames']} frames in {out['seconds']:.1f} s: {out['frames_per_target']}")
         print(f"crashes {out['crashes']}; clean streams {', '.join(f'{h:.2f}' for h in out['clean_stream_hz'])} Hz (asked {STREAM_HZ:g}); "
-              f"commands answered {out['commands_answered']}/{out['commands_asked']}; twin mirror advanced "
+              f"commands answered {out['commands_answered']}/{out['commands_asked']} ({out['command_retries']} resent; "
+              f"kernel drops {out['kernel_drops']}); twin mirror advanced "
               f"{out['twin_mirror_advanced_s']:.1f} of {out['vehicle_seconds']:.1f} s")
         print(f"vehicles rejected: {out['rejected']}")
         print(f"twin rejected: {out['twin_rejected']}")

@@ -119,8 +119,16 @@ class FleetConfig:
         return self.clock_port if self.clock_port is not None else self.base_port - 1
 
 
+RCVBUF_BYTES = 1 << 20
+"""Each vehicle socket's receive buffer. Linux's default (208 KB) holds about 200 datagrams:
+a ground station's flood, or a burst while the loaded host stalls this process for 0.1 s,
+overflowed it and the kernel dropped clean commands with it (scripts/fuzz.py under load).
+The kernel caps the request at net.core.rmem_max and spends the memory only on a backlog."""
+
+
 def _bound_socket(host: str, port: int) -> socket.socket:
     sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, RCVBUF_BYTES)
     try:
         sock.bind((host, port))
     except OSError as exc:

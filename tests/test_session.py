@@ -98,3 +98,22 @@ def test_ready_means_at_altitude_and_no_longer_climbing():
     # the vehicle's own state at that moment, not just the mirror's
     assert abs(-v.state.z - 5.0) <= 0.2 and abs(v.state.vz) < 0.2, v.state
     assert abs(-s.mirror.ned[2] - 5.0) <= 0.2 and abs(s.mirror.vel[2]) < 0.2
+
+
+def test_a_stalled_ground_station_tries_to_arm_before_it_gives_up():
+    """Free-running at 20x, a host that stalls the ground station for 4.5 s of wall time
+    hands it 90 s of vehicle time at once: that is not 90 s of refusals."""
+    cfg = SessionConfig(arm_timeout_s=10.0)
+    s, v = VehicleSession(cfg), Vehicle(1, params={"SIM_PREARM_S": 1000})
+    t = run(s, v, 3)
+    assert s.phase is Phase.ARM
+    tries = s.arm_attempts
+    jump = t + 30.0  # the stall: three arm timeouts pass between two looks
+    v.tick(int(jump * 1e6))
+    sent = [msg for buf in s.datagrams_to_send(jump) for msg in FrameCodec(1, 1).decode(buf)]
+    assert s.phase is Phase.ARM and s.error == ""
+    assert any(msg.get_type() == "COMMAND_LONG" and msg.command == m.MAV_CMD_COMPONENT_ARM_DISARM for msg in sent)
+    assert s.arm_attempts == tries + 1
+    # a vehicle that goes on refusing still fails it, with the reason and the tries
+    run(s, v, 20)
+    assert s.phase is Phase.FAILED and "Need Position Estimate" in s.error and "tries" in s.error

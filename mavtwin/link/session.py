@@ -63,6 +63,9 @@ class SessionConfig:
     heartbeat_period_s: float = 1.0
     lost_after_periods: float = 3.0
     arm_timeout_s: float = 90.0
+    arm_tries_to_fail: int = 3
+    """Fail only after this many arm commands too: free-running at 20x, a ground station the
+    host stalled for 4.5 s woke to 90 s of vehicle time gone and gave up without one try."""
     retry_s: float = 1.0
     backoff_max_s: float = 4.0
     settle_alt_m: float = 0.2
@@ -94,6 +97,7 @@ class VehicleSession:
         self._phase_since = 0.0
         self._requested: dict[int, float] = {}
         self.arm_attempts = 0
+        self._arm_tries = 0  # since this entry into ARM
         self.control: Control = ARDUPILOT
         """How this vehicle is flown, from its first heartbeat."""
         self._sp = None
@@ -266,6 +270,7 @@ class VehicleSession:
         self.phase = phase
         self._phase_since = now
         self._next_try = -math.inf
+        self._arm_tries = 0
 
     def _advance(self, now: float) -> None:
         mir = self.mirror
@@ -300,9 +305,10 @@ class VehicleSession:
             self.send(m.MAVLink_heartbeat_message(m.MAV_TYPE_GCS, m.MAV_AUTOPILOT_INVALID, 0, 0, 0, 3))
         if self.phase in (Phase.READY, Phase.FAILED, Phase.HEARTBEAT, Phase.CLIMB) or now < self._next_try:
             return
-        if self.phase is Phase.ARM and now - self._phase_since > self.cfg.arm_timeout_s:
+        if self.phase is Phase.ARM and now - self._phase_since > self.cfg.arm_timeout_s and self._arm_tries >= self.cfg.arm_tries_to_fail:
             self.phase = Phase.FAILED
-            self.error = f"{self.name}: refused to arm for {self.cfg.arm_timeout_s:.0f} s (last: {self.mirror.last_text!r})"
+            self.error = (f"{self.name}: refused to arm for {self.cfg.arm_timeout_s:.0f} s over {self._arm_tries} tries "
+                          f"(last: {self.mirror.last_text!r})")
             return
         self._next_try = now + self.cfg.retry_s
         if self.phase is Phase.STREAMS:
@@ -322,6 +328,7 @@ class VehicleSession:
             if self.control.takeoff_amsl and not math.isfinite(self.mirror.home_alt_m):
                 return  # PX4's takeoff altitude is AMSL: wait for a global position with home
             self.arm_attempts += 1
+            self._arm_tries += 1
             self.command(m.MAV_CMD_COMPONENT_ARM_DISARM, 1)
             self._next_try = now + max(self._backoff, self.cfg.retry_s)
         elif self.phase is Phase.TAKEOFF:
