@@ -3,6 +3,11 @@
 # (e.g. `scripts/test.sh -m slow` for the long sweeps).
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+# the slow tests include the Ray cluster test: only then is Ray installed
+case " $* " in
+  *slow*) MAVTWIN_EXTRAS="${MAVTWIN_EXTRAS:-test,ray}" ;;
+esac
+export MAVTWIN_EXTRAS="${MAVTWIN_EXTRAS:-test}"
 "$root/scripts/setup_env.sh"
 cd "$root"
 # two pytest workers, one per core (pytest-xdist): the suite is mostly integration tests

@@ -83,6 +83,9 @@ def test_each_branch_learns_toward_its_own_gain():
     assert torch.allclose(got, want, atol=0.02), got
 
 
+# slow (about 15 s): a whole 100k-transition run; the default run keeps the per-branch
+# learning check above
+@pytest.mark.slow
 def test_marginal_credit_trains_and_beats_random():
     res = train(DQNConfig(credit="marginal", steps=100_000, n_envs=128, seed=0, physical=2, delta=0.8, mavlink_worlds=0))
     rand = random_return(SC)

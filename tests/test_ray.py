@@ -9,7 +9,7 @@ from pathlib import Path
 
 import pytest
 
-pytest.importorskip("ray", reason="Ray is not installed: scripts/setup_env.sh installs mavtwin[ray]")
+pytest.importorskip("ray", reason="Ray is not installed: scripts/test.sh -m slow installs mavtwin[ray] (MAVTWIN_EXTRAS=test,ray scripts/setup_env.sh)")
 
 BIN = Path(sys.executable).parent
 SMALL = ["--quick", "--steps", "6400"]

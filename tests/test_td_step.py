@@ -79,6 +79,9 @@ def test_a_loaded_agent_rebuilds_its_bf16_target_copy():
     assert low_q.dtype == torch.float32 and float((low_q - q).norm() / q.norm()) < 0.02
 
 
+# slow (about 100 s): a whole 100k-transition run; the default run keeps the bf16 gradient
+# checks above, which are where the kernel can be wrong
+@pytest.mark.slow
 def test_a_bf16_run_beats_random_by_the_fp32_margin():
     sc = load("paper")
     rand = random_return(sc)
