@@ -198,7 +198,7 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--frames", type=int, default=100_000)
     ap.add_argument("--seed", type=int, default=0)
-    ap.add_argument("--min-seconds", type=float, default=5.0, help="spread the frames over at least this long")
+    ap.add_argument("--min-seconds", type=float, default=10.0, help="spread the frames over at least this long (the 100k default: 10,000 frames/s, within what one simulator process decodes)")
     ap.add_argument("--json", action="store_true")
     args = ap.parse_args()
     out = run(args.frames, args.seed, args.min_seconds)
