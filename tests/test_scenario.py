@@ -61,7 +61,8 @@ def test_unknown_name_and_broken_file(tmp_path):
 @pytest.mark.parametrize("name, changed", [("paper-m8", {"uavs": {"count": 8}}), ("paper-m16", {"uavs": {"count": 16}}),
                                            ("paper-m32", {"uavs": {"count": 32}}), ("paper-users1", {"users": {"seed": 1}}),
                                            ("paper-users2", {"users": {"seed": 2}}), ("paper-users7", {"users": {"seed": 7}}),
-                                           ("paper-users9", {"users": {"seed": 9}})])
+                                           ("paper-users9", {"users": {"seed": 9}}), ("paper-users19", {"users": {"seed": 19}}),
+                                           ("paper-users112", {"users": {"seed": 112}})])
 def test_packaged_variants_are_the_paper_but_for_what_they_name(name, changed):
     from dataclasses import asdict
 
