@@ -16,7 +16,8 @@ if [ ! -x "$venv/bin/python" ]; then
   "$py" -m venv "$venv"
 fi
 if [ ! -f "$stamp" ] || [ "$root/pyproject.toml" -nt "$stamp" ] || [ "$0" -nt "$stamp" ]; then
-  "$venv/bin/python" -m pip install -q --upgrade pip
+  # (no pip upgrade: the pip that Python >= 3.11 brings does editable installs, and the
+  # upgrade was 4-5 s of every fresh setup)
   # One resolve for all of it. torch is pinned to the CPU wheel of this exact version; the
   # package's own looser range would pull a multi-GB CUDA build. scikit-build-core and
   # pybind11 are fasttlogparser's build tools (below).
