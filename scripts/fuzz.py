@@ -67,7 +67,7 @@ class _Commander:
     """One ground station's command protocol: one command in flight, resent on timeout."""
 
     def __init__(self, conn) -> None:
-        self.conn, self.asked, self.answered, self.lost, self.retries = conn, 0, 0, 0, 0
+        self.conn, self.asked, self.answered, self.retries = conn, 0, 0, 0
         self.sent_at: float | None = None
         self.tries = 0
 
@@ -91,8 +91,8 @@ class _Commander:
         if self.tries < TRIES:
             self.retries += 1
             self._send(now)
-        else:
-            self.lost, self.sent_at = self.lost + 1, None
+        else:  # given up: it stays unanswered, and the run fails
+            self.sent_at = None
 
 
 def _gcs(url: str):
@@ -133,12 +133,18 @@ def run(frames: int, seed: int = 0, min_seconds: float = 5.0) -> dict:
     t0 = time.monotonic()
     next_cmd = t0
 
-    def drain(j: int, c) -> None:
-        while (msg := c.recv_match(blocking=False)) is not None:
-            if msg.get_type() == "LOCAL_POSITION_NED":
-                got[j] += 1
-            elif msg.get_type() == "COMMAND_ACK" and msg.command == m.MAV_CMD_REQUEST_MESSAGE and msg.target_system == 255:
-                cmds[j].on_ack()
+    def service() -> float:
+        """Read every clean client's input and resend what timed out; the time now."""
+        for j, c in enumerate(clients):
+            while (msg := c.recv_match(blocking=False)) is not None:
+                if msg.get_type() == "LOCAL_POSITION_NED":
+                    got[j] += 1
+                elif msg.get_type() == "COMMAND_ACK" and msg.command == m.MAV_CMD_REQUEST_MESSAGE and msg.target_system == 255:
+                    cmds[j].on_ack()
+        now = time.monotonic()
+        for cmd in cmds:
+            cmd.poll(now)
+        return now
 
     try:
         while sum(sent) < frames:
@@ -148,11 +154,7 @@ def run(frames: int, seed: int = 0, min_seconds: float = 5.0) -> dict:
                 i = rng.randrange(3)
                 raw.sendto(data, targets[i])
                 sent[i] += 1
-            for j, c in enumerate(clients):
-                drain(j, c)
-            now = time.monotonic()
-            for cmd in cmds:
-                cmd.poll(now)
+            now = service()
             if now >= next_cmd:
                 next_cmd += COMMAND_EVERY_S
                 for cmd in cmds:
@@ -161,11 +163,7 @@ def run(frames: int, seed: int = 0, min_seconds: float = 5.0) -> dict:
             time.sleep(max(0.002, ahead))
         wall = time.monotonic() - t0
         while any(cmd.sent_at is not None for cmd in cmds):  # the last commands' tries run out
-            for j, c in enumerate(clients):
-                drain(j, c)
-            now = time.monotonic()
-            for cmd in cmds:
-                cmd.poll(now)
+            service()
             time.sleep(0.01)
         drops = _kernel_drops([p for _, p in targets])
         mirror_moved_ms = twin.sessions[0].mirror.position_ms - mirror0

@@ -3,8 +3,10 @@
 # (e.g. `scripts/test.sh -m slow` for the long sweeps).
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
-# the slow tests include the Ray cluster test: only then is Ray installed
+# the slow tests include the Ray cluster test: only then is Ray installed ("not slow" is
+# the default run's own selection)
 case " $* " in
+  *"not slow"*) ;;
   *slow*) MAVTWIN_EXTRAS="${MAVTWIN_EXTRAS:-test,ray}" ;;
 esac
 export MAVTWIN_EXTRAS="${MAVTWIN_EXTRAS:-test}"

@@ -65,7 +65,7 @@ def plan(sc: Scenario) -> np.ndarray:
 
     cells, nxt, index = lattice(sc)
     start = index[tuple(np.asarray(sc.uavs.hangar_xy_m, dtype=float))]
-    r = channel.rate_from_dist_sq(channel.distance_sq(cells, sc.user_xy(), sc.uavs.height_m), sc.channel).T  # (P, N)
+    r = channel.rates(cells, sc.user_xy(), sc.uavs.height_m, sc.channel).T  # (P, N): each cell as a UAV
     t_max, m = sc.episode.slots, sc.uavs.count
     heuristic, xy, paths = FlyToPlacement(sc), np.repeat(cells[start][None], m, axis=0), np.zeros((t_max, m), dtype=np.int64)
     for t in range(t_max):
