@@ -21,13 +21,18 @@ if [ ! -f "$stamp" ] || [ "$root/pyproject.toml" -nt "$stamp" ] || [ "$0" -nt "$
   # One resolve for all of it. torch is pinned to the CPU wheel of this exact version; the
   # package's own looser range would pull a multi-GB CUDA build. scikit-build-core and
   # pybind11 are fasttlogparser's build tools (below).
-  "$venv/bin/python" -m pip install -q "torch==2.13.0" -e "$root[$extras]" "scikit-build-core==1.2.0" "pybind11==3.1.0"
+  "$venv/bin/python" -m pip install -q --no-compile "torch==2.13.0" -e "$root[$extras]" "scikit-build-core==1.2.0" "pybind11==3.1.0"
   # MAVProxy is an independent ground station for the integration tests. Its declared
   # dependencies include GUI stacks a headless run never loads, so it goes in without them.
-  "$venv/bin/python" -m pip install -q --no-deps "MAVProxy==1.8.75"
+  "$venv/bin/python" -m pip install -q --no-compile --no-deps "MAVProxy==1.8.75"
   # fasttlogparser, an independent C++ .tlog parser the log tests cross-check against, is
   # built from source (~30 s); without a compiler its check is skipped, nothing else is.
-  "$venv/bin/python" -m pip install -q --no-build-isolation "fasttlogparser==1.1.1" ||
+  "$venv/bin/python" -m pip install -q --no-compile --no-build-isolation "fasttlogparser==1.1.1" ||
     echo "setup_env: fasttlogparser did not build; tests/test_tlog.py skips its cross-check" >&2
+  # Byte-compile once, on every core: pip compiles one file after another (about a minute of
+  # a fresh setup, torch most of it), and where PYTHONDONTWRITEBYTECODE is set nothing else
+  # ever writes the .pyc files. As in pip's own step, a file that does not compile (a
+  # template, a fixture for another Python) stays source only.
+  "$venv/bin/python" -m compileall -qq -j 0 "$("$venv/bin/python" -c 'import sysconfig; print(sysconfig.get_paths()["purelib"])')" || true
   touch "$stamp"
 fi
