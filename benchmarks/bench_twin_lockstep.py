@@ -6,7 +6,10 @@ LOCAL_POSITION_NED at 1 Hz, GLOBAL_POSITION_INT and BATTERY_STATUS at 0.2 Hz. Me
 random actions, homing between episodes included; (c) training with every world on MAVLink
 (``--mavlink-worlds all``): 128 worlds x K = 2 = 256 vehicles in 2 simulator fleets on one
 clock, the DQN learning as usual; transitions/s from the first episode's end to the last (the
-bring-up apart), and the frames lost and samples stale over the run. Baseline, same run: a
+bring-up apart), and the frames lost and samples stale over the run, on paper.toml and again
+on paper-shadowed.toml, whose physical UAVs report their users' rates every slot; (d) the bytes
+per UAV-slot with and without those rate reports, in lockstep and free-running (5x), from two
+training episodes at K = 2 on one MAVLink world. Baseline, same run: a
 pymavlink (mavutil) client doing the (a) slot exchange (benchmarks/bench_lockstep.py);
 ratio = twin / baseline.
 
@@ -62,22 +65,47 @@ def twin_run(slots: int) -> dict:
         fleet.stop()
 
 
-def all_worlds_run(steps: int) -> dict:
+def all_worlds_run(steps: int, scenario: str = "paper") -> dict:
     """Train with every world's K = 2 physical UAVs on MAVLink (256 vehicles)."""
     import json
     import tempfile
 
     stamps = []
     with tempfile.TemporaryDirectory() as d:
-        cfg = DQNConfig(physical=2, delta=0.8, n_envs=128, mavlink_worlds=128, steps=steps, select_every=0, checkpoint_every=10**9)
+        cfg = DQNConfig(scenario=scenario, physical=2, delta=0.8, n_envs=128, mavlink_worlds=128, steps=steps, select_every=0,
+                        checkpoint_every=10**9)
         r = train(cfg, run_dir=f"{d}/run", on_episode=lambda row: stamps.append((row["step"], time.perf_counter())))
         res = json.loads(open(f"{d}/run/result.json").read())
     (s0, t0), (s1, t1) = stamps[0], stamps[-1]
     st = res["training_staleness"]
     return {"tps": (s1 - s0) / (t1 - t0), "tps_total": r.steps / r.seconds, "lost": sum(st["lost_frames"]),
-            "stale": sum(st["stale_slots"]), "vehicle_slots": st["slots"] * 256, "seconds": r.seconds,
+            "stale": sum(st["stale_slots"]) + sum(st.get("stale_reports", [])), "vehicle_slots": st["slots"] * 256, "seconds": r.seconds,
             "kb": res["training_traffic_bytes"] / 1000, "kj": res["training_energy_j"] / 1000,
             "priced_equal": res["priced_traffic_bytes"] == res["training_traffic_bytes"]}
+
+
+def report_bytes(scenario: str, free: bool) -> dict:
+    """Bytes per UAV-slot of two training episodes at K = 2 on one MAVLink world: in the slots
+    phase alone, and over the whole run (bring-up, homing and landing included)."""
+    import json
+    import tempfile
+
+    from mavtwin.agent.config import RunConfig
+    from mavtwin.model.scenario import load
+    from mavtwin.twin.physical import world_args
+
+    fleet = launch_fleet(2, "--speedup", "5", *world_args(load(scenario))) if free else None
+    try:
+        with tempfile.TemporaryDirectory() as d:
+            cfg = DQNConfig(scenario=scenario, physical=2, n_envs=16, mavlink_worlds=1, steps=1600, select_every=0,
+                            learning_starts=256, batch_size=64)
+            train(cfg, RunConfig(vehicles=tuple(fleet.urls)) if fleet else RunConfig(), run_dir=f"{d}/run")
+            res = json.loads(open(f"{d}/run/result.json").read())
+    finally:
+        if fleet:
+            fleet.stop()
+    slots = res["training_measured_uav_slots"]
+    return {"slot_b": res["training_cost_phases"]["slots"]["traffic_bytes"] / slots, "all_b": res["training_traffic_bytes"] / slots}
 
 
 def main() -> None:
@@ -95,12 +123,20 @@ def main() -> None:
     print(f"twin env.step (K=4):     {e:7.0f} slots/s   ratio to mavutil baseline {e / b:.2f}")
     print(f"mavutil baseline:        {b:7.0f} slots/s")
     print(f"twin messages per slot (both directions, 4 vehicles): {median([r['msgs_per_slot'] for r in twin]):.2f}")
-    if args.all_steps:
-        a = all_worlds_run(args.all_steps)
-        print(f"--mavlink-worlds all (128 worlds x K=2 = 256 vehicles, 2 fleets, {args.all_steps} transitions, {a['seconds']:.0f} s):")
+    for scenario in ("paper", "paper-shadowed") if args.all_steps else ():
+        a = all_worlds_run(args.all_steps, scenario)
+        reports = " with rate reports" if scenario != "paper" else ""
+        print(f"--mavlink-worlds all, {scenario}{reports} (128 worlds x K=2 = 256 vehicles, 2 fleets, {args.all_steps} transitions, "
+              f"{a['seconds']:.0f} s):")
         print(f"  {a['tps']:7.0f} transitions/s after bring-up ({a['tps_total']:.0f} over the whole run)")
-        print(f"  lost frames {a['lost']}, stale samples {a['stale']} of {a['vehicle_slots']} vehicle-slots")
+        print(f"  lost frames {a['lost']}, stale samples or reports {a['stale']} of {a['vehicle_slots']} vehicle-slots")
         print(f"  measured on every physical UAV: {a['kb']:.1f} kB, {a['kj']:.1f} kJ (priced = measured: {a['priced_equal']})")
+    print("bytes per UAV-slot, K=2 on one MAVLink world, 2 episodes (slots phase / whole run):")
+    for free in (False, True):
+        plain, shadowed = report_bytes("paper", free), report_bytes("paper-shadowed", free)
+        print(f"  {'free-running 5x' if free else 'lockstep       '}: without rate reports {plain['slot_b']:6.1f} / {plain['all_b']:6.1f}   "
+              f"with {shadowed['slot_b']:6.1f} / {shadowed['all_b']:6.1f}   ratio {shadowed['slot_b'] / plain['slot_b']:.2f} / "
+              f"{shadowed['all_b'] / plain['all_b']:.2f}")
 
 
 if __name__ == "__main__":

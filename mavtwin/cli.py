@@ -64,6 +64,12 @@ def _scenario(args) -> int:
         "episode_upper_bound": (ceiling := episode_bound(sc).upper),
         "episode_upper_bound_share": ceiling / bound,
     }
+    world = None
+    if sc.twin.physical_rates == "reported":  # an oracle's figures: the true world behind the wire
+        from mavtwin.envs.truth import world_baselines
+
+        world = world_baselines(sc, args.horizon, args.beam)
+        figures["true_world"] = {k: world[k] for k in ("measured", "trajectory_on_truth", "bound_return", "value_of_truth")}
     if args.json:
         print(json.dumps({"scenario": sc.name, **{k: asdict(getattr(sc, k)) for k in SECTIONS}, **figures}))
         return 0
@@ -77,6 +83,15 @@ def _scenario(args) -> int:
         print(f"{labels.get(name, name + ' planner') + ':':38}{v:9.0f} per episode = {100 * v / bound:.2f} % of {sc.episode.slots} x bound")
     print(f"{'episode upper bound (any policy):':38}{ceiling:9.0f} per episode = {100 * ceiling / bound:.2f} % "
           f"(every UAV starts at the hangar, one step a slot)")
+    if world is not None:
+        wb = world["bound_return"]
+        print(f"in the true world (the physical UAVs report it; the figures above are the twin's model's): static bound "
+              f"{wb / sc.episode.slots:.1f} per slot")
+        for name, v in world["measured"].items():
+            print(f"  {labels.get(name, name + ' planner') + ', planned on the model:':58}{v:9.0f} = {100 * v / wb:.2f} % of the world's bound")
+        print(f"  {'trajectory planner on the true world (an oracle):':58}{world['trajectory_on_truth']:9.0f} = "
+              f"{100 * world['trajectory_on_truth'] / wb:.2f} %")
+        print(f"  value of knowing the truth (that planner, truth over model): {100 * world['value_of_truth']:+.2f} %")
     return 0
 
 
@@ -212,9 +227,14 @@ def _reproduce(args) -> int:
 
     if args.seeds == 1:
         raise ConfigError("--seeds: at least 2 seeds are needed for an interval")
-    plan = Overrides(args.seeds, args.steps).apply(QUICK if args.quick else FULL)
-    path = reproduce(args.out, workers=args.workers, ray_address=args.ray, scenario=args.scenario, plan=plan,
-                     log=lambda s: print(s, file=sys.stderr, flush=True))
+    plan = Overrides(args.seeds, args.steps, args.preset).apply(QUICK if args.quick else FULL)
+    log = lambda s: print(s, file=sys.stderr, flush=True)  # noqa: E731
+    if args.only == "world":
+        from mavtwin.experiments.world_value import world_experiment
+
+        path = world_experiment(args.out, args.scenario, plan, workers=args.workers, ray_address=args.ray, log=log)
+    else:
+        path = reproduce(args.out, workers=args.workers, ray_address=args.ray, scenario=args.scenario, plan=plan, log=log)
     print(f"summary: {path}")
     return 0
 
@@ -357,6 +377,11 @@ def build_parser() -> argparse.ArgumentParser:
     rr.add_argument("--scenario", default="paper", help="packaged name or path to a .toml file (default paper)")
     rr.add_argument("--workers", type=positive(int), default=None, help="local process pool size (default: the cores)")
     rr.add_argument("--ray", default=None, metavar="ADDRESS", help="run the sweep on this Ray cluster instead")
+    rr.add_argument("--preset", default=None, metavar="NAME", help="every run starts from this DQN preset (default: the tuned "
+                    "defaults)")
+    rr.add_argument("--only", choices=("world",), default=None, help="world: only the world experiment (K = 0..M in the "
+                    "true world, calibration on and off; world.md), for a scenario whose UAVs report rates (default: the "
+                    "paper's experiments, then the world experiment where there is a world)")
     rr.set_defaults(func=_reproduce)
     pl = sub.add_parser("plan", help="G's choice of (K, delta) for cost weights, beside the oracle's grid search")
     pl.add_argument("--fit", default="runs/reproduce", help="a reproduce output folder (surrogate.json, g.pt; default runs/reproduce)")

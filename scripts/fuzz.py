@@ -2,13 +2,17 @@
 clients check that streams and commands keep working.
 
 Targets: a 2-vehicle fleet (vehicle ports P, P+1) watched by pymavlink ground stations, and
-a twin (``PhysicalFleet`` on ``udpin``) mirroring a third vehicle that streams to it. The
+a twin (``PhysicalFleet`` on ``udpin``) mirroring a third vehicle that streams to it and
+measures a world (``--world paper-shadowed``), whose rate reports the twin asks for. The
+twin's port also gets forged rate reports from that vehicle's payload component with hostile
+contents (NaN, negative rates, wrong user counts, out-of-range indices, far-future stamps). The
 frames: bit-flipped, truncated, spliced, oversized (up to 2000 bytes) and length-lying
 mutations of valid frames; random bytes; and well-formed frames of every dialect type from
 random systems aimed at a foreign system id (a well-formed frame aimed at the vehicle is a
 genuine command: tests/test_fuzz.py drives those through the vehicle core in-process).
 Pass: no process dies, no handler error, every clean command is answered, the clean
-streams hold their rate, and the twin's mirror keeps moving.
+streams hold their rate, the twin's mirror keeps moving, its rate reports keep coming whole,
+and no rate it holds is ever non-finite or negative.
 
 The clean clients keep MAVLink's command protocol: one command in flight each, resent
 (confirmation + 1) when no COMMAND_ACK comes within ``ACK_TIMEOUT_S``, at most ``TRIES``
@@ -33,12 +37,13 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 os.environ.setdefault("MAVLINK20", "1")
 
+import numpy as np  # noqa: E402
 from pymavlink import mavutil  # noqa: E402
 
 from mavtwin.link.session import SessionConfig  # noqa: E402
 from mavtwin.twin.fleet import PhysicalFleet  # noqa: E402
 from mavtwin.twin.launch import HOST, FleetProcess, free_udp_range  # noqa: E402
-from sim_vehicles.fuzz import mutate, random_frames  # noqa: E402
+from sim_vehicles.fuzz import mutate, random_frames, rate_report_frames  # noqa: E402
 from sim_vehicles.wire.dialect import mavlink as m  # noqa: E402
 
 SPEEDUP = 2.0
@@ -112,11 +117,14 @@ def run(frames: int, seed: int = 0, min_seconds: float = 5.0) -> dict:
     rng = random.Random(seed)
     seeds = random_frames(rng, 400, target_system=77)
     foreign = random_frames(rng, 400, target_system=78)
+    forged = rate_report_frames(rng, 400, sysid=1, n_users=100)
     quick = ("--param", "SIM_EKF_ORIGIN_S=0")  # position from boot: the mirror must move while fuzzed
     fleet = FleetProcess(2, "--speedup", str(SPEEDUP), *quick)
     twin_port = free_udp_range(1)
-    lone = FleetProcess(1, "--speedup", str(SPEEDUP), *quick, "--out", f"udpout:{HOST}:{twin_port}")
-    twin = PhysicalFleet([f"udpin:{HOST}:{twin_port}"], None, SessionConfig(streams_hz=((m.MAVLINK_MSG_ID_LOCAL_POSITION_NED, STREAM_HZ),)))
+    lone = FleetProcess(1, "--speedup", str(SPEEDUP), *quick, "--out", f"udpout:{HOST}:{twin_port}", "--world", "paper-shadowed")
+    twin = PhysicalFleet([f"udpin:{HOST}:{twin_port}"], None, SessionConfig(streams_hz=((m.MAVLINK_MSG_ID_LOCAL_POSITION_NED, STREAM_HZ),),
+                                                                            report_users=100))
+    sane = [True]
     clients = [_gcs(fleet.url(k)) for k in (1, 2)]
     for k, c in enumerate(clients, 1):
         c.target_system = k
@@ -127,6 +135,7 @@ def run(frames: int, seed: int = 0, min_seconds: float = 5.0) -> dict:
     raw = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
     time.sleep(1.0)
     mirror0 = twin.sessions[0].mirror.position_ms
+    report0 = twin.sessions[0].mirror.report_ms
     for c in clients:
         while c.recv_match(blocking=False) is not None:
             pass
@@ -150,11 +159,16 @@ def run(frames: int, seed: int = 0, min_seconds: float = 5.0) -> dict:
         while sum(sent) < frames:
             for _ in range(64):
                 r = rng.random()
-                data = mutate(rng, rng.choice(seeds)) if r < 0.75 else rng.choice(foreign) if r < 0.95 else rng.randbytes(rng.randrange(1, 2000))
                 i = rng.randrange(3)
+                if i == 2 and r < 0.2:  # the twin's port: forged rate reports too
+                    data = rng.choice(forged)
+                else:
+                    data = mutate(rng, rng.choice(seeds)) if r < 0.75 else rng.choice(foreign) if r < 0.95 else rng.randbytes(rng.randrange(1, 2000))
                 raw.sendto(data, targets[i])
                 sent[i] += 1
             now = service()
+            held = twin.sessions[0].mirror.reports.rates
+            sane[0] = sane[0] and (held is None or bool(np.all(np.isfinite(held)) and np.all(held >= 0)))
             if now >= next_cmd:
                 next_cmd += COMMAND_EVERY_S
                 for cmd in cmds:
@@ -167,6 +181,8 @@ def run(frames: int, seed: int = 0, min_seconds: float = 5.0) -> dict:
             time.sleep(0.01)
         drops = _kernel_drops([p for _, p in targets])
         mirror_moved_ms = twin.sessions[0].mirror.position_ms - mirror0
+        reports_moved_ms = twin.sessions[0].mirror.report_ms - report0
+        report_drops = dict(twin.sessions[0].mirror.reports.bad)
         twin_rejects = dict(twin.sessions[0].codec.rejects.by_reason)
         twin_unknown = twin.sessions[0].traffic.unknown_system
     finally:
@@ -186,9 +202,11 @@ def run(frames: int, seed: int = 0, min_seconds: float = 5.0) -> dict:
         "commands_asked": sum(c.asked for c in cmds), "commands_answered": sum(c.answered for c in cmds),
         "command_retries": sum(c.retries for c in cmds), "kernel_drops": drops,
         "twin_mirror_advanced_s": mirror_moved_ms / 1000, "vehicle_seconds": wall * SPEEDUP,
+        "twin_reports_advanced_s": reports_moved_ms / 1000, "twin_report_drops": report_drops, "twin_rates_sane": sane[0],
     }
     out["ok"] = (out["crashes"] == 0 and out["commands_answered"] == out["commands_asked"] and all(0.9 * STREAM_HZ <= hz <= 1.1 * STREAM_HZ for hz in out["clean_stream_hz"])
-                 and out["twin_mirror_advanced_s"] > 0.8 * out["vehicle_seconds"])
+                 and out["twin_mirror_advanced_s"] > 0.8 * out["vehicle_seconds"]
+                 and out["twin_reports_advanced_s"] > 0.8 * out["vehicle_seconds"] and out["twin_rates_sane"])
     return out
 
 
@@ -210,6 +228,8 @@ def main() -> int:
               f"{out['twin_mirror_advanced_s']:.1f} of {out['vehicle_seconds']:.1f} s")
         print(f"vehicles rejected: {out['rejected']}")
         print(f"twin rejected: {out['twin_rejected']}")
+        print(f"twin rate reports advanced {out['twin_reports_advanced_s']:.1f} s; forged chunks dropped: {out['twin_report_drops']}; "
+              f"every rate held finite and >= 0: {out['twin_rates_sane']}")
         print("PASS" if out["ok"] else "FAIL")
     return 0 if out["ok"] else 1
 

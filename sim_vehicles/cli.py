@@ -79,6 +79,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="only these ground-station system ids may fly the vehicles (comma-separated or repeated); default: whoever armed it")
     p.add_argument("--signing-key", default=None, metavar="FILE",
                    help="MAVLink 2 signing: obey only frames signed with this key (a 0600 file; 'mavtwin keygen FILE')")
+    p.add_argument("--world", default=None, metavar="SCENARIO",
+                   help="host the radio world of this scenario (a packaged name or a .toml path): each vehicle's payload "
+                        "component (191) reports its users' true rates as DEBUG_FLOAT_ARRAY when asked (default: none)")
     p.add_argument("--spin-us", type=int, default=None, metavar="US",
                    help="lockstep: poll the sockets this long before sleeping, 0 to sleep at once "
                    "(default: $MAVTWIN_SPIN_US, else 1000); it keeps the core awake for the next advance")
@@ -109,7 +112,8 @@ async def _serve(cfg: FleetConfig, stop_on_eof: bool = False) -> dict:
         clock = f"; lockstep clock on {cfg.host}:{cfg.resolved_clock_port}" if cfg.lockstep else ""
         fleets = cfg.placed(cfg.count)[0] + 1
         shape = f" in {fleets} fleets of up to {FLEET_SIZE} system ids" if fleets > 1 else ""
-        print(f"sim-vehicles: {cfg.count} {cfg.flavour} vehicles{shape} on {cfg.host}:{cfg.base_port}-{last}{clock}", flush=True)
+        world = f"; measuring the world of {cfg.world}" if cfg.world else ""
+        print(f"sim-vehicles: {cfg.count} {cfg.flavour} vehicles{shape} on {cfg.host}:{cfg.base_port}-{last}{clock}{world}", flush=True)
         await fleet.run()
         return fleet.summary()
 
@@ -122,7 +126,7 @@ def main(argv: list[str] | None = None) -> int:
             count=args.count, host=args.host, base_port=args.base_port, outs=tuple(args.out),
             speedup=args.speedup, lockstep=args.lockstep, clock_port=args.clock_port, seed=args.seed,
             flavour=args.flavour, home=args.home, params=tuple(args.param), log_dir=args.log, signing_key=key, impair=args.impair,
-            allow_sysids=tuple(args.allow_sysid) if args.allow_sysid else None, spin_us=args.spin_us,
+            allow_sysids=tuple(args.allow_sysid) if args.allow_sysid else None, spin_us=args.spin_us, world=args.world,
         )
         spin = cfg.resolved_spin_us
         with asyncio.Runner(loop_factory=lambda: new_loop(spin)) as runner:

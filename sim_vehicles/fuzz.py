@@ -76,3 +76,20 @@ def mutate(rng: random.Random, frame: bytes) -> bytes:
         return rng.randbytes(rng.randrange(1, 2000))
     b[1] = rng.randrange(256)  # lie about the payload length
     return bytes(b)
+
+
+def rate_report_frames(rng: random.Random, n: int, sysid: int, n_users: int) -> list[bytes]:
+    """``n`` rate-report chunks from ``sysid``'s payload component that parse as reports
+    (name, format) but carry hostile contents: NaN, infinities, negative rates, a wrong user
+    count, indices off the chunk grid or out of range, stamps from any time."""
+    from sim_vehicles.wire import rate_report as rr
+
+    codec = FrameCodec(sysid, rr.RATE_COMPID)
+    out = []
+    for _ in range(n):
+        data = [_value(rng, "float") for _ in range(rr.SLOTS)]
+        if rng.random() < 0.5:  # a plausible header, so the checks of the rates themselves are reached
+            data[0], data[1] = float(n_users), float(rr.PER_CHUNK * rng.randrange(-1, n_users // rr.PER_CHUNK + 2))
+        t = rng.choice((0, 2**63, rng.randrange(0, 2**40)))
+        out.append(codec.encode(m.MAVLink_debug_float_array_message(t, rr.NAME, rr.FORMAT, data)))
+    return out

@@ -29,9 +29,12 @@ from .wire.datagram import CallbackDatagrams
 from .wire.dialect import CMD_LOCKSTEP_ADVANCE, SIM_COMPID, SIM_SYSID
 from .wire.dialect import mavlink as m
 from .wire.errors import BadValue
+from .wire.rate_report import RATE_COMPID
 from .wire.signing import Signing
 from .wire.spin_wait import check_spin_us, default_spin_us
 from .wire.tlog_write import TlogWriter
+from .world import load_world
+from .world.packaged import packaged_scenarios
 
 FLEET_SIZE = 250
 """Vehicles per system-id space (1..250; 255 is the ground station's)."""
@@ -71,6 +74,9 @@ class FleetConfig:
     """Only these ground-station system ids may fly the vehicles; None: whoever armed each."""
     signing_key: bytes | None = field(default=None, repr=False)
     """MAVLink 2 signing: accept only frames signed with this key, and sign every frame."""
+    world: str | None = None
+    """A scenario file (or packaged scenario name) whose radio world the vehicles measure and
+    report (``sim_vehicles.world``); None: no payload, no rate reports."""
     spin_us: int | None = None
     """Lockstep: poll the sockets this long before sleeping (``wire.spin_wait``); None:
     ``MAVTWIN_SPIN_US``, else 1000; 0: sleep at once. Free-running fleets always sleep."""
@@ -144,6 +150,8 @@ class Slot:
     def __init__(self, vehicle: Vehicle, signing: Signing | None = None) -> None:
         self.vehicle = vehicle
         self.codec = FrameCodec(vehicle.sysid, COMPID, signing)
+        self.payload_codec = FrameCodec(vehicle.sysid, RATE_COMPID, signing) if vehicle.world is not None else None
+        """The payload component's own sequence numbers (its rate reports and their ACKs)."""
         self.endpoint: CallbackDatagrams | None = None
         self.sock: socket.socket | None = None
         self.peers: OrderedDict[tuple, float] = OrderedDict()
@@ -169,10 +177,11 @@ class Fleet:
         # epoch: a ground station would take months-old timestamps for a replay)
         sign_epoch = int(time.time() * 1e6)
         signing = (lambda: Signing(cfg.signing_key, lambda: sign_epoch + self.clock.now_us())) if cfg.signing_key else (lambda: None)
+        world = load_world(cfg.world, packaged_scenarios()) if cfg.world else None
         # a later fleet's vehicle draws its own sensor noise: its seed names the fleet
         self.slots = [
             Slot(Vehicle(sysid, flavour=FLAVOURS[cfg.flavour_of(sysid)], home=cfg.home, seed=cfg.seed if not f else f"{cfg.seed}/{f}",
-                         params=dict(cfg.params), epoch_unix_us=epoch, allow=frozenset(cfg.allow_sysids) if cfg.allow_sysids else None),
+                         params=dict(cfg.params), epoch_unix_us=epoch, allow=frozenset(cfg.allow_sysids) if cfg.allow_sysids else None, world=world),
                  signing())
             for f, sysid in map(cfg.placed, range(1, cfg.count + 1))
         ]
@@ -235,7 +244,8 @@ class Fleet:
             slot.peers.popitem(last=False)
         dests = list(dict.fromkeys([*self.cfg.outs, *slot.peers]))
         tx = slot.endpoint.transport
-        frames = [slot.codec.encode(msg) for msg in msgs]
+        frames = [(slot.payload_codec if getattr(msg, "sender_compid", COMPID) == RATE_COMPID else slot.codec).encode(msg)
+                  for msg in msgs]
         if slot.log is not None:
             for fr in frames:
                 slot.log.write(self.epoch_us + now_us, fr)

@@ -23,9 +23,11 @@ from .params import ParamTable
 from .services import DISPATCH
 from .streams import HEARTBEAT, StreamSchedule
 from .telemetry_px4 import ONBOARD_HZ
+from .wire import rate_report
 from .wire.dialect import mavlink as m
 
 COMPID = m.MAV_COMP_ID_AUTOPILOT1
+RATES = m.MAVLINK_MSG_ID_DEBUG_FLOAT_ARRAY
 HEARTBEAT_US = 1_000_000
 
 
@@ -40,6 +42,7 @@ class Vehicle:
         params: dict[str, float] | None = None,
         epoch_unix_us: int = 0,
         allow: frozenset[int] | None = None,
+        world=None,
     ) -> None:
         if not 1 <= sysid <= 255:
             raise ValueError(f"system id must be in [1, 255], got {sysid}")
@@ -49,6 +52,9 @@ class Vehicle:
         self.allow = allow
         """System ids that may fly it; None: the one that armed it."""
         self.owner: int | None = None
+        self.world = world
+        """The radio world this vehicle measures (``sim_vehicles.world.World``), or None: then
+        it has no payload component and reports no rates."""
         self.params = ParamTable({"SYSID_THISMAV": sysid, **(params or {})}, flavour.name)
         self._physics_cache: tuple = (-1, None)
         self.autopilot = Autopilot(flavour, self.params)
@@ -78,6 +84,9 @@ class Vehicle:
             return
         tgt = getattr(msg, "target_system", 0)
         comp = getattr(msg, "target_component", 0)
+        if comp == rate_report.RATE_COMPID and tgt == self.sysid and self.world is not None:
+            self._payload_command(msg)
+            return
         if tgt not in (0, self.sysid) or comp not in (0, COMPID):
             self.ignored["foreign_target"] += 1
             return
@@ -150,7 +159,43 @@ class Vehicle:
         return self._physics()[2]
 
     # -- output ----------------------------------------------------------------------------
+    def _payload_command(self, msg) -> None:
+        """The payload component (the rate-measuring radio) takes SET_MESSAGE_INTERVAL and
+        REQUEST_MESSAGE for its one message, and answers from its own component id."""
+        if msg.get_msgId() != m.MAVLINK_MSG_ID_COMMAND_LONG:
+            self.ignored[f"payload:{msg.get_type()}"] += 1
+            return
+        ours = msg.param1 == RATES
+        if msg.command == m.MAV_CMD_SET_MESSAGE_INTERVAL and ours and msg.param2 in (-1, 0):
+            self.streams.set(RATES, None, self.now_us)
+            result = ACCEPTED
+        elif msg.command == m.MAV_CMD_SET_MESSAGE_INTERVAL and ours and 0 < msg.param2 <= 60e6:
+            self.streams.set(RATES, int(msg.param2), self.now_us)
+            result = ACCEPTED
+        elif msg.command == m.MAV_CMD_REQUEST_MESSAGE and ours:
+            result = ACCEPTED if self._queue(RATES) else commands.FAILED
+        else:
+            result = commands.UNSUPPORTED
+        ack = m.MAVLink_command_ack_message(msg.command, result, 0, 0, msg.get_srcSystem(), msg.get_srcComponent())
+        ack.sender_compid = rate_report.RATE_COMPID
+        self._out.append(ack)
+
+    def _rate_report(self) -> list[m.MAVLink_message]:
+        """What the payload measures now, from the vehicle's true position (none before the
+        position estimate, as LOCAL_POSITION_NED)."""
+        if not self.autopilot.position_ready(self.now_us):
+            return []
+        s = self.state
+        out = rate_report.encode(self.now_us, self.world.rates_at_ned(s.x, s.y, s.z))
+        for msg in out:
+            msg.sender_compid = rate_report.RATE_COMPID
+        return out
+
     def _queue(self, msg_id: int) -> bool:
+        if msg_id == RATES:
+            out = self._rate_report()
+            self._out.extend(out)
+            return bool(out)
         msg = telemetry.BUILDERS[msg_id](self)
         if msg is not None:
             self._out.append(msg)

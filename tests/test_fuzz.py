@@ -84,3 +84,4 @@ def test_fuzz_harness_short_run():
     assert all(sum(v.values()) > 0.5 * out["frames_per_target"][k] for k, v in out["rejected"].items())
     assert sum(out["twin_rejected"].values()) > 0.5 * out["frames_per_target"]["twin"]
     assert out["commands_answered"] == out["commands_asked"] > 0
+    assert out["twin_rates_sane"] and sum(out["twin_report_drops"].values()) > 100  # forged reports, dropped and counted

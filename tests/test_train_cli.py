@@ -121,7 +121,7 @@ def test_run_directory_edges(tmp_path):
                         "--learning-starts", "256", "--out", str(run)], capture_output=True, text=True, timeout=120)
     assert r.returncode == 0, r.stderr
     assert "150 rounded up to 192" in r.stderr
-    assert (run / "episodes.csv").read_text().strip() == "step,train_return,sum_rate_return,epsilon,traffic_bytes,energy_j"
+    assert (run / "episodes.csv").read_text().strip() == "step,train_return,sum_rate_return,epsilon,traffic_bytes,energy_j,twin_residual_var,twin_residual_mean,twin_theta,twin_g0_db"
     assert json.loads((run / "result.json").read_text())["steps"] == 192
     rep = subprocess.run([sys.executable, "-m", "mavtwin", "report", str(run)], capture_output=True, text=True, timeout=120)
     assert rep.returncode == 0, rep.stderr

@@ -133,6 +133,13 @@ class DQNConfig:
     """Worlds (of n_envs) whose K physical UAVs fly as MAVLink vehicles: W*K vehicles. 0: every
     world's physical UAVs move in-process by the ideal rule (no MAVLink, no measured cost).
     With K = 0 there is nothing to fly, and it is 0."""
+    calibrate: bool = True
+    """Where the scenario's physical UAVs report their rates (twin.physical_rates = 'reported'):
+    refit the twin's channel (exponent, g0, per-user residual map) to what they measured, so
+    the virtual UAVs use the calibrated model. False: the twin keeps its scenario channel (its
+    error is still measured and logged)."""
+    calibrate_every: int = 1
+    """Episodes between refits of the twin's channel."""
 
     def __post_init__(self) -> None:
         if self.physical == 0:
@@ -169,6 +176,7 @@ class DQNConfig:
             "select_every": self.select_every >= 0,
             "select_episodes": self.select_episodes >= 1,
             "mavlink_worlds": 0 <= self.mavlink_worlds <= self.n_envs,
+            "calibrate_every": self.calibrate_every >= 1,
         }
         bad = [k for k, ok in checks.items() if not ok]
         if bad:

@@ -28,6 +28,7 @@ from mavtwin.agent.selection import SnapshotSelector
 from mavtwin.agent.supervisor import FleetSupervisor, TrainingStopped
 from mavtwin.agent.threads import torch_threads
 from mavtwin.agent.warm_start import load_warm_start
+from mavtwin.envs.truth import bound_return
 from mavtwin.envs.worlds import MixedWorlds
 from mavtwin.errors import ConfigError
 from mavtwin.link.session import LinkError
@@ -45,7 +46,8 @@ class TrainResult:
     physical_return: float
     """Greedy policy's noiseless return over one episode (sum of per-slot sum rates)."""
     bound_return: float
-    """episode.slots x the static-placement bound."""
+    """episode.slots x the static-placement bound of the space it is judged in (the true
+    world's where physical UAVs report rates)."""
     history: list[dict]
     seconds: float
     slots: int
@@ -128,7 +130,7 @@ def _train(cfg: DQNConfig, run: RunConfig, run_dir: Path | str | None, resume: b
     scale = 1.0 / best_placement(sc).sum_rate
     agent = Agent(cfg, sc)
     env = MixedWorlds(sc, cfg.n_envs, physical=cfg.physical, delta=cfg.delta, noise_model=cfg.noise_model,
-                      marginal=cfg.credit == "marginal")
+                      marginal=cfg.credit == "marginal", calibrate=cfg.calibrate, calibrate_every=cfg.calibrate_every)
     loop = Loop.start(env.reset(cfg.seed * 100_003 + np.arange(cfg.n_envs)))
     measured0 = {"traffic_bytes": 0, "energy_j": 0.0, "phases": None}  # by earlier sessions of this run
     warm = load_warm_start(agent.replay, run.warm_start, sc, scale, cfg.gamma, agent.qnet.inputs) if run.warm_start and not resume else 0
@@ -202,7 +204,8 @@ def _train(cfg: DQNConfig, run: RunConfig, run_dir: Path | str | None, resume: b
             loop.obs = torch.as_tensor(out.obs)
             if out.truncated.any():
                 loop.history.append({"step": loop.steps, "train_return": float(loop.ep_train.mean()),
-                                     "sum_rate_return": float(loop.ep_phys.mean()), "epsilon": eps, **measured()})
+                                     "sum_rate_return": float(loop.ep_phys.mean()), "epsilon": eps, **measured(),
+                                     **env.episode_end()})
                 log.episode(loop.history[-1], losses)
                 losses = []
                 loop.episode_done()
@@ -222,7 +225,7 @@ def _train(cfg: DQNConfig, run: RunConfig, run_dir: Path | str | None, resume: b
     final = {**measured(), "phases": phases(), "staleness": last["staleness"], "unreported": last.get("energy_unreported", [])}  # after the closing NAV_LAND and its ACK
     selected = select.finish(agent.qnet, loop.steps)
     phys = physical_return(agent.qnet, sc, cfg.eval_episodes)
-    result = TrainResult(agent.qnet, phys, sc.episode.slots / scale, loop.history, time.perf_counter() - t0, sc.episode.slots, loop.steps,
+    result = TrainResult(agent.qnet, phys, bound_return(sc), loop.history, time.perf_counter() - t0, sc.episode.slots, loop.steps,
                          [{"step": s["step"], "score": s["score"], "seconds": s["clock"] - t0} for s in select.scores])
     if rd is not None:
         torch.save({"qnet": agent.qnet.state_dict(), "obs_dim": 2 * m, "config": asdict(cfg)}, rd.path / "policy.pt")
@@ -233,8 +236,20 @@ def _train(cfg: DQNConfig, run: RunConfig, run_dir: Path | str | None, resume: b
                          **training_pricing(cfg, loop.steps, final),
                          "training_cost_phases": final["phases"],
                          "training_staleness": final["staleness"], "training_energy_unreported": final["unreported"],
-                         "rejoins": supervisor.rejoins})
+                         "rejoins": supervisor.rejoins, **twin_error(env, cfg)})
     return result
+
+
+def twin_error(env: MixedWorlds, cfg: DQNConfig) -> dict:
+    """Where physical UAVs reported rates: the twin's channel at the end, and its error over the
+    last episode against the delta the run was given (both variances of a rate, (bit/s/Hz)^2)."""
+    cal = env.calibrator
+    if cal is None:
+        return {}
+    ch = env.core.model.ch
+    return {"twin_calibration": {"calibrated": cfg.calibrate, "theta": ch.theta, "g0_db": ch.g0_db,
+                                 "residual_var": cal.last.get("twin_residual_var"), "residual_mean": cal.last.get("twin_residual_mean"),
+                                 "delta_given": cfg.delta}}
 
 
 def training_pricing(cfg: DQNConfig, steps: int, measured: dict) -> dict:

@@ -1,7 +1,8 @@
 """The training log: episodes.csv, TensorBoard scalars and the progress display, in one place.
 
 Tags: ``charts/train_return``, ``charts/sum_rate_return``, ``charts/epsilon``,
-``costs/traffic_kB``, ``costs/energy_kJ``, ``losses/td_loss``. The progress display is a
+``costs/traffic_kB``, ``costs/energy_kJ``, ``losses/td_loss``, and where physical UAVs
+report rates ``twin/residual_var`` and ``twin/theta``. The progress display is a
 tqdm bar on a terminal; elsewhere (CI logs, files) it degrades to a plain line at every
 tenth of the run, so no carriage returns pile up into one huge line.
 """
@@ -81,6 +82,7 @@ class RunLog:
                 "costs/traffic_kB": row["traffic_bytes"] / 1000,
                 "costs/energy_kJ": row["energy_j"] / 1000,
                 **({"losses/td_loss": float(np.mean(losses))} if losses else {}),
+                **({"twin/residual_var": row["twin_residual_var"], "twin/theta": row["twin_theta"]} if "twin_residual_var" in row else {}),
             })
         if self.progress is not None:
             self.progress.episode(row)

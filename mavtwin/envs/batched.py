@@ -4,8 +4,11 @@ A slot has two phases, and the core makes no call out between them:
 1. ``intend(headings)``: where the ideal heading rule takes every UAV, (E, M, 2);
 2. ``commit(xy)``: the positions the UAVs really reached (the intended ones, or the
    mirrored positions of MAVLink vehicles for the physical UAVs), and the slot's rewards.
-``step(headings)`` is both at once, for all-in-process worlds. UAVs K..M-1 carry the twin's
-noise (the first K are noiseless, as physical ones are). Env e with seed s gives exactly the numbers a
+``step(headings)`` is both at once, for all-in-process worlds. UAVs K..M-1 are virtual: the
+twin's model, with its noise. The first K are physical and noiseless: under the paper's
+assumption (``twin.physical_rates = "model"``) their rates are the model's at their
+positions; where they report (``"reported"``), the rates they measured of the true world
+(MAVLink vehicles' reports, or for in-process worlds that world computed here). Env e with seed s gives exactly the numbers a
 ``MixedFleetEnv`` with ``reset(seed=s)`` gives for the same actions: both use the same
 functions, and noise is a counter-based stream keyed by the seed.
 
@@ -20,10 +23,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from mavtwin.envs.truth import truth_of
 from mavtwin.errors import ConfigError
 from mavtwin.model import motion, noise
+from mavtwin.model.calibration import TwinChannel
 from mavtwin.model.plane import observe
-from mavtwin.model.rewards import slot_rewards
+from mavtwin.model.rewards import measured_rewards, slot_rewards
 from mavtwin.model.scenario import Scenario
 
 EPISODE_STRIDE = np.uint64(1 << 24)  # counters: episode * stride + slot, slot < 2^24
@@ -61,6 +66,11 @@ class BatchedMixedFleet:
         if marginal and self.noise_model != "per_pair":
             raise ConfigError(f"marginal gains need noise_model 'per_pair' (the {self.noise_model!r} model's noise is on the sum alone)")
         self.marginal = marginal
+        self.reported = sc.twin.physical_rates == "reported"
+        self.model = TwinChannel(sc.channel)
+        """The twin's rate model for its virtual UAVs (calibration replaces its channel and map)."""
+        self.measured: tuple[np.ndarray, np.ndarray] | None = None
+        """The last slot's physical UAV positions (E, K, 2) and their measured rates (E, N, K)."""
         self.virtual = np.arange(m) >= physical
         self.users = sc.user_xy()
         self.size = sc.size_m
@@ -101,14 +111,22 @@ class BatchedMixedFleet:
         self._intended = motion.move(self.xy, h, self.sc.step_m, self.size)
         return self._intended
 
-    def commit(self, xy: np.ndarray | None = None) -> BatchedStep:
-        """Phase 2: the UAVs are at ``xy`` (default: where ``intend`` said); rewards, slot end."""
+    def commit(self, xy: np.ndarray | None = None, measured: np.ndarray | None = None) -> BatchedStep:
+        """Phase 2: the UAVs are at ``xy`` (default: where ``intend`` said); rewards, slot end.
+        ``measured`` (W, K, N): the first W worlds' physical UAVs' reported rates (NaN where a
+        vehicle has reported none yet: the twin's model stands in); the other worlds' physical
+        UAVs measure the true world in-process."""
         if self._intended is None:
             raise RuntimeError("commit() needs intend() first")
         self.xy = self._intended if xy is None else np.asarray(xy, dtype=float)
         self._intended = None
         counters = self.episode * EPISODE_STRIDE + self.slot.astype(np.uint64)
-        r = slot_rewards(self.xy, self.users, self.sc, self.virtual, self.delta, self.noise_model, self.keys, counters, self.marginal)
+        if self.reported:
+            phys = self._physical_rates(measured)
+            r = measured_rewards(self.xy, self.users, self.sc.uavs.height_m, self.model, phys, self.delta, self.noise_model,
+                                 self.keys, counters, self.marginal)
+        else:
+            r = slot_rewards(self.xy, self.users, self.sc, self.virtual, self.delta, self.noise_model, self.keys, counters, self.marginal)
         self.slot += 1
         truncated = self.slot >= self.sc.episode.slots
         final_obs = observe(self.xy, self.sc)
@@ -117,6 +135,22 @@ class BatchedMixedFleet:
             self.next_episode(truncated)
             obs = observe(self.xy, self.sc)
         return BatchedStep(obs, r.train, r.sum_rate, r.per_uav, np.zeros(self.n_envs, dtype=bool), truncated, final_obs, r.marginal)
+
+    def _physical_rates(self, measured: np.ndarray | None) -> np.ndarray:
+        """(E, N, K): reported for the first W worlds, the truth's for the rest."""
+        k = self.physical
+        phys = np.empty((self.n_envs, len(self.users), k))
+        w = 0 if measured is None else len(measured)
+        if w:
+            phys[:w] = np.swapaxes(measured, -1, -2)
+            gap = np.isnan(phys[:w]).any(-2)  # (W, K): a vehicle with no report yet
+            if gap.any():
+                model = self.model.rates(self.xy[:w, :k], self.users, self.sc.uavs.height_m)
+                phys[:w] = np.where(gap[:, None, :], model, phys[:w])
+        if k and w < self.n_envs:  # loaded here, not before: a MAVLink-only run never loads the truth
+            phys[w:] = truth_of(self.sc).rates(self.xy[w:, :k])
+        self.measured = (self.xy[:, :k].copy(), phys)  # a copy: an auto-reset moves self.xy back to the hangar
+        return phys
 
     def step(self, headings) -> BatchedStep:
         """One slot of all-in-process worlds: intend, then commit where intended."""

@@ -24,7 +24,11 @@ lockstep fleet of K vehicles. Each slot such a UAV gets the velocity set-point t
 carry it to its ideal next position. Its position for the reward is whatever telemetry then
 says. The physical-space evaluation mode (``physical_space=True``) makes all M UAVs MAVLink
 vehicles with no noise. ``backend="ideal"`` instead moves the physical UAVs in-process by
-the ideal rule, noiselessly, with no MAVLink. ``log_dir`` records each vehicle link, both
+the ideal rule, noiselessly, with no MAVLink. Where the scenario's ``twin.physical_rates``
+is "reported", a physical UAV's rates are the ones it measured of the true world and
+reported over MAVLink (on the ideal backend: that world's rates, computed in-process), and
+at an episode's end ``info`` carries the twin's error over it (``twin_residual_var``, in
+delta's units) and the channel its model refitted to. ``log_dir`` records each vehicle link, both
 ways, as ``log_dir/vehicle-NN.tlog``. ``signing_key_file`` signs the link with MAVLink 2
 signing (and a launched fleet with it).
 
@@ -144,7 +148,10 @@ class MixedFleetEnv(gym.Env[np.ndarray, np.int64]):
             return self.worlds.observe()[0], 0.0, False, True, self._info(None)
         truncated = bool(out.truncated[0])
         self._restarted = truncated  # the core auto-resets; reset() must not do it twice
-        return out.final_obs[0], float(out.reward[0]), False, truncated, self._info(out)
+        info = self._info(out)
+        if truncated:  # where physical UAVs report rates: the twin's error over the episode, and its refit
+            info.update(self.worlds.episode_end())
+        return out.final_obs[0], float(out.reward[0]), False, truncated, info
 
     def _info(self, out) -> dict[str, Any]:
         traffic, energy = self.worlds.totals()

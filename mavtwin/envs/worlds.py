@@ -15,15 +15,19 @@ import numpy as np
 from mavtwin.envs.batched import BatchedMixedFleet, BatchedStep
 from mavtwin.model.plane import observe
 from mavtwin.model.scenario import Scenario
+from mavtwin.twin.calibrator import Calibrator
 from mavtwin.twin.physical import PhysicalUAVs
 
 
 class MixedWorlds:
     def __init__(self, sc: Scenario, n_envs: int, physical: int = 0, delta: float | None = None,
-                 noise_model: str | None = None, uavs: PhysicalUAVs | None = None, marginal: bool = False) -> None:
+                 noise_model: str | None = None, uavs: PhysicalUAVs | None = None, marginal: bool = False,
+                 calibrate: bool = True, calibrate_every: int = 1) -> None:
         self.core = BatchedMixedFleet(sc, n_envs, physical=physical, delta=delta, noise_model=noise_model, marginal=marginal)
         self.sc, self.n_envs, self.physical = sc, n_envs, physical
         self.uavs = uavs
+        self.calibrator = Calibrator(sc, calibrate, calibrate_every) if self.core.reported and physical else None
+        """Where physical UAVs report rates: the twin scores (and with ``calibrate`` refits) its model."""
 
     @property
     def delta(self) -> float:
@@ -47,10 +51,22 @@ class MixedWorlds:
     def step(self, headings: np.ndarray) -> BatchedStep:
         """One slot, headings (E, M). ``LinkError`` if a vehicle is lost: nothing changed then."""
         nxt = self.core.intend(headings)
+        measured = None
         if self.uavs is not None and self.physical:
             w, k = self.uavs.worlds, self.uavs.k
             nxt[:w, :k] = self.uavs.fly(nxt[:w, :k])
-        return self.core.commit(nxt)
+            measured = self.uavs.rates() if self.core.reported else None
+        out = self.core.commit(nxt, measured)
+        if self.calibrator is not None:
+            self.calibrator.observe(self.core.model, *self.core.measured)
+        return out
+
+    def episode_end(self) -> dict:
+        """At the worlds' episode end: the twin's error over the episode (and its refit model)."""
+        if self.calibrator is None:
+            return {}
+        self.core.model, row = self.calibrator.episode_end(self.core.model)
+        return row
 
     def home(self) -> None:
         """Fly the MAVLink vehicles back over the hangar (the worlds' new episodes start there)."""
@@ -66,10 +82,13 @@ class MixedWorlds:
                                                                  "energy_unreported": []}
 
     def state(self) -> dict:
-        return self.core.state()
+        return {**self.core.state(), **({"calibration": self.calibrator.state()} if self.calibrator is not None else {})}
 
     def load_state(self, st: dict) -> None:
         self.core.load_state(st)
+        if self.calibrator is not None and "calibration" in st:
+            self.calibrator.load_state(st["calibration"])
+            self.core.model = self.calibrator.model()
 
     def close(self, land: bool = True) -> None:
         """Land and close the vehicles; their measured costs stay readable (the priced period

@@ -11,6 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
+from mavtwin.envs.truth import world_baselines, world_placement
 from mavtwin.model.baselines import best_placement, named_baselines
 from mavtwin.model.scenario import load
 from mavtwin.plots import figure, save, user_map
@@ -33,6 +34,22 @@ def _physical_line(cfg: dict, result: dict) -> str:
                if result.get("priced_traffic_bytes") is not None else ""))
 
 
+def _world_lines(result: dict, wb: dict) -> str:
+    """What the true world means for this run's figures, and how wrong the twin was."""
+    text = ("The physical UAVs measured a world that the twin's channel model gets wrong, and reported their users' rates "
+            "over MAVLink. Every figure above is judged in that true world: the bound is the world's (an oracle's: "
+            "only it knows the truth), and each model-based planner flew the headings it planned on the twin's model. "
+            f"Knowing the truth is worth {100 * wb['value_of_truth']:.2f} % to the trajectory planner here.")
+    cal = result.get("twin_calibration")
+    if cal:
+        how = "calibrated from the physical UAVs' reports" if cal["calibrated"] else "kept at the scenario's (calibration off)"
+        text += (f" The twin's channel was {how}: exponent {cal['theta']:.3f}, g0 {cal['g0_db']:.2f} dB. Its error over the "
+                 f"last training episode, measured - predicted rates, had variance {cal['residual_var']:.3f} (bit/s/Hz)^2 "
+                 f"and mean {cal['residual_mean']:+.3f}: the twin's real delta, against the delta = {cal['delta_given']:g} "
+                 "the run added to its virtual UAVs.")
+    return text
+
+
 def write_report(run: str | Path) -> Path:
     run = Path(run)
     cfg = json.loads((run / "config.json").read_text())
@@ -42,9 +59,11 @@ def write_report(run: str | Path) -> Path:
     with (run / "episodes.csv").open() as f:
         rows = list(csv.DictReader(f))
     sc = load(cfg["scenario"])
-    placement = best_placement(sc)
+    world = sc.twin.physical_rates == "reported"
+    placement = world_placement(sc) if world else best_placement(sc)
     bound = placement.sum_rate * sc.episode.slots
-    baselines = named_baselines(sc)
+    wb = world_baselines(sc) if world else None
+    baselines = wb["measured"] if world else named_baselines(sc)
     heur = baselines["heuristic"]
 
     steps = np.array([float(r["step"]) for r in rows])
@@ -85,7 +104,15 @@ def write_report(run: str | Path) -> Path:
     if ev is not None:
         lines.append(f"| trained, greedy, physical space over MAVLink | {ev['return']:.0f} | {100 * ev['return'] / bound:.1f} % |")
     labels = {"heuristic": "fly-to-placement heuristic", "greedy": "one-step greedy planner (noiseless model)"}
-    lines += [f"| {labels.get(name, name + ' planner (noiseless model)')} | {v:.0f} | {100 * v / bound:.1f} % |" for name, v in baselines.items()]
+    def planned(name: str) -> str:
+        return f" (planned on the twin's model, which gives it {wb['planned'][name]:.0f})" if world else ""
+
+    lines += [f"| {labels.get(name, name + ' planner (noiseless model)')}{planned(name)} | {v:.0f} | {100 * v / bound:.1f} % |"
+              for name, v in baselines.items()]
+    if world:
+        lines.append(f"| trajectory planner on the true world (an oracle) | {wb['trajectory_on_truth']:.0f} | "
+                     f"{100 * wb['trajectory_on_truth'] / bound:.1f} % |")
+        lines += ["", _world_lines(result, wb)]
     lines += ["", "![convergence](convergence.png)", ""]
     if ev is not None:
         lines += ["## Cost report", "", "R is measured in the physical-space evaluation; traffic and energy are those of "

@@ -39,6 +39,8 @@ class Plan:
     snap_per_decade: int = 4
     resolve: bool = True
     """False for a smoke test: every verdict is "not resolved"."""
+    preset: str = ""
+    """The DQNConfig preset every run starts from ('': the config's defaults)."""
 
     def __post_init__(self) -> None:
         if self.paper_delta not in self.per_pair_deltas:

@@ -15,6 +15,12 @@ from mavtwin.experiments.design import Plan, Point
 from mavtwin.experiments.sweep import RunSpec, run_all
 
 
+def spec_of(r: dict) -> RunSpec:
+    """The spec of a kept run; fields newer than the line have their defaults (KeyError: not a run)."""
+    defaults = asdict(RunSpec(0, 0.0, 0, 1))
+    return RunSpec(**{f: r[f] if f in ("physical", "delta", "seed", "steps") else r.get(f, defaults[f]) for f in defaults})
+
+
 def _key(spec: RunSpec) -> str:
     return json.dumps(asdict(spec), sort_keys=True)
 
@@ -31,7 +37,7 @@ class Measurements:
             for line in self.file.read_text().splitlines():
                 try:
                     r = json.loads(line)
-                    self.done[_key(RunSpec(**{f: r[f] for f in RunSpec.__dataclass_fields__}))] = r
+                    self.done[_key(spec_of(r))] = r
                 except (json.JSONDecodeError, TypeError, KeyError):
                     torn += 1  # torn by a crash mid-write, or not a run: retrained
             if torn:  # rewrite without it, so that what is appended next starts on a line of its own
@@ -43,8 +49,9 @@ class Measurements:
                 log(f"  {len(self.done)} runs already in {self.file}: kept" + (f"; {torn} unreadable line(s) dropped" if torn else ""))
 
     def spec(self, p: Point, seed: int) -> RunSpec:
-        k, d, model = p
-        return RunSpec(k, d, seed, self.plan.steps, self.plan.n_envs, self.scenario, model)
+        """A point is (K, δ, noise model), or with a fourth element whether the twin calibrates."""
+        k, d, model, *cal = p
+        return RunSpec(k, d, seed, self.plan.steps, self.plan.n_envs, self.scenario, model, *cal, preset=self.plan.preset)
 
     def _append(self, r: dict) -> None:
         with self.file.open("a") as f:

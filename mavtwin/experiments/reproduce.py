@@ -20,13 +20,14 @@ from pathlib import Path
 import numpy as np
 import torch
 
+from mavtwin.envs.truth import bound_return, world_baselines
 from mavtwin.experiments import design, figures
 from mavtwin.experiments.claims import Results
 from mavtwin.experiments.design import FULL, PER_PAIR, QUICK, REWARD, Plan
 from mavtwin.experiments.measurements import Measurements
 from mavtwin.experiments.summary import write_summary
 from mavtwin.experiments.tolerance import tolerance
-from mavtwin.model.baselines import best_placement, heuristic_return
+from mavtwin.model.baselines import heuristic_return
 from mavtwin.model.costs import MeasuredCosts, Weights
 from mavtwin.model.scenario import load
 from mavtwin.planner.g_net import train_g
@@ -58,8 +59,14 @@ class Overrides:
 
     seeds: int | None = None
     steps: int | None = None
+    preset: str | None = None
 
     def apply(self, plan: Plan) -> Plan:
+        if self.preset is not None:
+            from mavtwin.agent.config import DQNConfig
+
+            DQNConfig.preset(self.preset)  # an unknown name fails here, before any run
+            plan = replace(plan, preset=self.preset)
         if self.seeds is not None:
             plan = replace(plan, seeds=tuple(range(self.seeds)))
         if self.steps is not None:
@@ -105,9 +112,11 @@ def reproduce(out: str | Path, quick: bool = False, workers: int | None = None, 
     pts3 = list(dict.fromkeys(c["point"] for c in choices.values()))
     by.update(runs.measure(pts3, "stage 3 (figs 5-6 measured at G's choices)"))
 
+    # in a true world the bound and the heuristic are the world's (the heuristic plans on the model, flies in the world)
+    world = world_baselines(sc) if sc.twin.physical_rates == "reported" else None
     res = Results(sc=sc, plan=plan, mc=mc, calibration=calib, by=by, sur=sur, ref=ref, tol=tol, d2=d2, choices=choices,
-                  fixed=(0, plan.paper_delta, PER_PAIR), bound=best_placement(sc).sum_rate,
-                  heuristic=heuristic_return(sc) / sc.episode.slots)
+                  fixed=(0, plan.paper_delta, PER_PAIR), bound=bound_return(sc) / sc.episode.slots,
+                  heuristic=(world["measured"]["heuristic"] if world else heuristic_return(sc)) / sc.episode.slots)
     files = figures.draw_all(out, res)
     (out / "measurements.json").write_text(json.dumps({
         "scenario": scenario, "plan": asdict(plan), "measured_costs": asdict(mc), "calibration": calib,
@@ -117,4 +126,11 @@ def reproduce(out: str | Path, quick: bool = False, workers: int | None = None, 
     seconds = time.perf_counter() - t0
     summary = write_summary(out, res, seconds, ray_address, kept=runs.kept)
     log(f"reproduce: {len(files)} figure files and {summary.name} in {out} ({seconds:.0f} s)")
+    if world:
+        from mavtwin.experiments.world_value import world_experiment
+
+        w = world_experiment(out, scenario, plan, workers, ray_address, log)
+        with summary.open("a") as f:
+            f.write(f"\n## In the true world\n\nThis scenario's physical UAVs measure a world the twin's model gets wrong: "
+                    f"[{w.name}]({w.name}) asks whether they are worth flying, K = 0..M with calibration on and off.\n")
     return summary

@@ -25,19 +25,27 @@ class RunSpec:
     n_envs: int = 64
     scenario: str = "paper"
     noise_model: str = "per_pair"
+    calibrate: bool = True
+    """Where physical UAVs report rates: the twin refits its channel to them (DQNConfig.calibrate)."""
+    preset: str = ""
+    """A DQNConfig preset the run starts from ('': the config's defaults)."""
 
 
 def run_one(spec: RunSpec) -> dict:
     """Train one configuration; the physical-space figures it reached and its curve."""
     from mavtwin.agent.dqn import DQNConfig, RunConfig, train
 
-    cfg = DQNConfig(scenario=spec.scenario, physical=spec.physical, delta=spec.delta, noise_model=spec.noise_model, seed=spec.seed,
-                    steps=spec.steps, n_envs=spec.n_envs, select_every=max(spec.steps // 4, spec.n_envs * 50), mavlink_worlds=0)
+    kw = dict(scenario=spec.scenario, physical=spec.physical, delta=spec.delta, noise_model=spec.noise_model, seed=spec.seed,
+              steps=spec.steps, n_envs=spec.n_envs, select_every=max(spec.steps // 4, spec.n_envs * 50), mavlink_worlds=0,
+              calibrate=spec.calibrate)
+    cfg = DQNConfig.preset(spec.preset, **kw) if spec.preset else DQNConfig(**kw)
     r = train(cfg, RunConfig(threads=1))  # one process per core: a run's own pool would oversubscribe them
     bias = [(h["train_return"] - h["sum_rate_return"]) / r.slots for h in r.history]
+    twin = {k: r.history[-1][k] for k in ("twin_residual_var", "twin_residual_mean", "twin_theta", "twin_g0_db")
+            if r.history and k in r.history[-1]}
     return {**asdict(spec), "physical_return": r.physical_return, "sum_rate": r.physical_return / r.slots,
             "share_of_bound": r.share_of_bound, "seconds": r.seconds,
-            "twin_bias_per_slot": sum(bias) / len(bias) if bias else 0.0,
+            "twin_bias_per_slot": sum(bias) / len(bias) if bias else 0.0, **twin,
             "curve": [h["sum_rate_return"] / r.slots for h in r.history], "curve_steps": [h["step"] for h in r.history]}
 
 

@@ -10,6 +10,7 @@ import math
 from dataclasses import dataclass, field
 
 from sim_vehicles.wire.dialect import mavlink as m
+from sim_vehicles.wire.rate_report import ReportAssembler, is_report
 
 
 @dataclass
@@ -41,6 +42,15 @@ class Mirror:
     last_heard: float = -math.inf
     last_text: str = ""
     seen: set = field(default_factory=set)
+    reports: ReportAssembler | None = None
+    """The payload's rate reports (only where the twin asked for them): the newest whole one."""
+    report_dropped: str = ""
+    """Why the newest rate-report chunk that made no sense was dropped ('' while none was)."""
+
+    @property
+    def report_ms(self) -> int:
+        """The vehicle time of the newest whole rate report (-1: none yet)."""
+        return self.reports.time_ms if self.reports is not None else -1
 
 
 def battery(mir: Mirror, msg) -> None:
@@ -82,3 +92,5 @@ def update_mirror(mir: Mirror, msg, now: float) -> None:
         mir.mode, mir.armed = msg.custom_mode, bool(msg.base_mode & m.MAV_MODE_FLAG_SAFETY_ARMED)
     elif kind == "STATUSTEXT":
         mir.last_text = msg.text
+    elif kind == "DEBUG_FLOAT_ARRAY" and mir.reports is not None and is_report(msg):
+        mir.report_dropped = mir.reports.add(msg, mir.time_boot_ms) or ""

@@ -25,11 +25,15 @@ from sim_vehicles.wire.codec import FrameCodec
 from sim_vehicles.wire.dialect import TYPEMASK_POSITION, TYPEMASK_VELOCITY, command_long
 from sim_vehicles.wire.dialect import mavlink as m
 from sim_vehicles.wire.errors import UserError
+from sim_vehicles.wire.rate_report import RATE_COMPID, ReportAssembler
 from sim_vehicles.wire.signing import Signing
 
 #: Never switched off: the protocol's own messages, not telemetry streams.
 NEVER_QUIET = frozenset({"HEARTBEAT", "COMMAND_ACK", "STATUSTEXT", "PARAM_VALUE", "AUTOPILOT_VERSION", "MISSION_COUNT",
                          "FILE_TRANSFER_PROTOCOL", "PROTOCOL_VERSION", "MISSION_ACK"})
+
+
+RATES = m.MAVLINK_MSG_ID_DEBUG_FLOAT_ARRAY
 
 
 class Phase(Enum):
@@ -74,6 +78,9 @@ class SessionConfig:
     """...and climbing or sinking slower than this (bring-up and homing alike)."""
     setpoint_period_s: float = 0.25
     """Where set-points must stream (PX4): at least this often (a quarter of COM_OF_LOSS_T if shorter)."""
+    report_users: int = 0
+    """Users in each rate report (``wire.rate_report``) that the payload component streams at the
+    position's rate; 0: no rate reports are asked for."""
 
 
 def settled(mir: Mirror, alt_m: float, cfg: SessionConfig) -> bool:
@@ -103,7 +110,9 @@ class VehicleSession:
         self._sp = None
         self._loss_s = math.nan
         self._quieted: set[str] = set()
-        self._wanted = {m.mavlink_map[i].msgname for i, _ in cfg.streams_hz}
+        self._wanted = {m.mavlink_map[i].msgname for i, _ in self._streams}
+        if cfg.report_users:
+            self.mirror.reports = ReportAssembler(cfg.report_users)
         self.acks: Counter = Counter()
         """COMMAND_ACKs addressed to us, by command: what a driver waits on."""
         self.sent: Counter = Counter()
@@ -112,6 +121,8 @@ class VehicleSession:
         self._fallback = False
         self.on_frame: Callable[[bool, float, bytes], None] | None = None
         """Called with (outbound, now, raw frame) for every frame either way: the tlog hook."""
+        self.on_note: Callable[[str], None] | None = None
+        """Called with one line the first time each kind of nonsense rate report is dropped."""
 
     # -- sans-IO surface -----------------------------------------------------------------
     def receive_datagram(self, data: bytes, now: float, stream: bool = False) -> int:
@@ -135,6 +146,14 @@ class VehicleSession:
     def lost(self, now: float) -> bool:
         period = self.cfg.heartbeat_period_s * self.cfg.lost_after_periods
         return self.mirror.sysid is not None and now - self.mirror.last_heard > period
+
+    @property
+    def _streams(self) -> tuple[tuple[int, float], ...]:
+        """The streams to ask for: the config's, and with rate reports, theirs at the position's rate."""
+        if not self.cfg.report_users:
+            return self.cfg.streams_hz
+        hz = dict(self.cfg.streams_hz).get(m.MAVLINK_MSG_ID_LOCAL_POSITION_NED, 1.0)
+        return (*self.cfg.streams_hz, (RATES, hz))
 
     @property
     def ready(self) -> bool:
@@ -185,14 +204,21 @@ class VehicleSession:
 
     @property
     def status(self) -> str:
-        """The phase in words, with this vehicle's guided mode named."""
+        """The phase in words, with this vehicle's guided mode named, and the streams still missing."""
         if self.phase is Phase.MODE:
             return f"switching to {self.control.guided_name}"
+        if self.phase is Phase.STREAMS:
+            missing = [m.mavlink_map[i].msgname for i, _ in self._streams if m.mavlink_map[i].msgname not in self.mirror.seen]
+            if RATES in dict(self._streams) and "DEBUG_FLOAT_ARRAY" in missing:
+                missing[missing.index("DEBUG_FLOAT_ARRAY")] = (
+                    f"rate reports (DEBUG_FLOAT_ARRAY from component {RATE_COMPID}: does the vehicle measure a world? "
+                    "sim-vehicles --world SCENARIO, or the radio-world process beside SITL)")
+            return f"{self.phase.value}, none yet of {', '.join(missing)}" if missing else self.phase.value
         return self.phase.value
 
-    def command(self, cmd: int, *p: float) -> None:
+    def command(self, cmd: int, *p: float, component: int = 1) -> None:
         self.sent[cmd] += 1
-        self.send(command_long(self._sysid, cmd, *p))
+        self.send(command_long(self._sysid, cmd, *p, target_component=component))
 
     @property
     def unanswered(self) -> bool:
@@ -230,7 +256,11 @@ class VehicleSession:
 
     def _handle(self, msg, now: float) -> None:
         self.traffic.message_in(msg)
+        reports = self.mirror.reports
+        kinds = len(reports.bad) if reports is not None else 0
         update_mirror(self.mirror, msg, now)
+        if reports is not None and len(reports.bad) > kinds and self.on_note is not None:
+            self.on_note(f"{self.name}: rate report dropped: {self.mirror.report_dropped} (such chunks are counted, the rest kept)")
         kind = msg.get_type()
         if kind == "COMMAND_ACK":
             self._on_ack(msg, now)
@@ -282,7 +312,7 @@ class VehicleSession:
             if ctl.loss_param:  # how often set-points must come
                 self.send(m.MAVLink_param_request_read_message(self._sysid, 1, ctl.loss_param.encode(), -1))
         if self.phase is Phase.STREAMS and all(m.mavlink_map[i].msgname in mir.seen and i in self._requested
-                                               for i, _ in self.cfg.streams_hz):
+                                               for i, _ in self._streams):
             self._enter(Phase.MODE if ctl.mode_before_arm else Phase.ARM, now)
         if self.phase is Phase.MODE and mir.mode == ctl.guided_mode:
             self._enter(Phase.ARM if ctl.mode_before_arm else Phase.READY, now)
@@ -312,13 +342,16 @@ class VehicleSession:
             return
         self._next_try = now + self.cfg.retry_s
         if self.phase is Phase.STREAMS:
-            for msg_id, hz in self.cfg.streams_hz:
+            for msg_id, hz in self._streams:
                 if m.mavlink_map[msg_id].msgname in self.mirror.seen and msg_id in self._requested:
                     continue  # asked for once even when it comes unasked (PX4): at the twin's rate
                 # A new request restarts the stream's phase: re-ask only after 3 silent intervals.
                 if now - self._requested.get(msg_id, -math.inf) < max(self.cfg.retry_s, 3.0 / hz):
                     continue
                 self._requested[msg_id] = now
+                if msg_id == RATES:  # the payload component's, not the autopilot's
+                    self.command(m.MAV_CMD_SET_MESSAGE_INTERVAL, msg_id, 1e6 / hz, component=RATE_COMPID)
+                    continue
                 self.command(m.MAV_CMD_SET_MESSAGE_INTERVAL, msg_id, 1e6 / hz)
                 if self._fallback:
                     self.send(m.MAVLink_request_data_stream_message(self._sysid, 1, _GROUP.get(msg_id, 0), max(1, round(hz)), 1))

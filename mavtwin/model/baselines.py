@@ -64,6 +64,32 @@ def best_placement(sc: Scenario, restarts: int = 16, steps: int = 300, seed: int
     return Placement(xy, float(scores[best]))
 
 
+def table_placement(table: np.ndarray, cand_xy: np.ndarray, m: int, starts: np.ndarray) -> Placement:
+    """The best placement of M UAVs among candidate positions (C, 2) whose rates to the N
+    users are ``table`` (C, N): coordinate ascent (each UAV in turn to its best candidate
+    given the others') from each start (S, M) of candidate indices, until no UAV moves. For a
+    rate model known only as numbers (an oracle's true world), where ``best_placement``'s
+    gradient has nothing to follow."""
+    best_val, best_pick = -np.inf, None
+    for pick in np.asarray(starts):
+        pick = pick.copy()
+        while True:
+            moved = False
+            for j in range(m):
+                others = np.delete(table[pick], j, axis=0).max(0) if m > 1 else np.zeros(table.shape[1])
+                c = int(np.maximum(table, others).sum(1).argmax())
+                if c != pick[j] and np.maximum(table[c], others).sum() > np.maximum(table[pick[j]], others).sum() + 1e-9:
+                    pick[j], moved = c, True
+            if not moved:
+                break
+        val = float(table[pick].max(0).sum())
+        if val > best_val:
+            best_val, best_pick = val, pick
+    xy = cand_xy[best_pick].copy()
+    xy.setflags(write=False)
+    return Placement(xy, best_val)
+
+
 def assign_targets(start: np.ndarray, targets: np.ndarray) -> np.ndarray:
     """Target index for each UAV: the assignment minimising total distance. Exhaustive up to
     M = 8; past that, greedy by nearest pair, which is still exact when every UAV starts at
@@ -96,14 +122,19 @@ def heading_toward(xy: np.ndarray, target: np.ndarray) -> np.ndarray:
     return np.where(along_x, hx, hy)
 
 
-def episode_return(sc: Scenario, policy) -> float:
-    """Noiseless return of ``policy.headings(xy, slots_left)`` over one episode from the hangar."""
+def episode_return(sc: Scenario, policy, judge=None) -> float:
+    """Noiseless return of ``policy.headings(xy, slots_left)`` over one episode from the hangar,
+    judged by ``judge(xy)`` -> rates (N, M) (default: the twin's model; an oracle passes the
+    true world's, so a policy planned on the model is scored where it really flies)."""
     users = sc.user_xy()
     xy = np.tile(np.asarray(sc.uavs.hangar_xy_m, dtype=float), (sc.uavs.count, 1))
     total = 0.0
     for t in range(sc.episode.slots):
         xy = motion.move(xy, policy.headings(xy, sc.episode.slots - t), sc.step_m, sc.size_m)
-        total += float(channel.sum_rate_noiseless(xy, users, sc.uavs.height_m, sc.channel))
+        if judge is None:
+            total += float(channel.sum_rate_noiseless(xy, users, sc.uavs.height_m, sc.channel))
+        else:
+            total += float(channel.sum_rate(judge(xy)))
     return total
 
 

@@ -96,3 +96,41 @@ def _with_marginal(l2, served, per_uav, sc, virtual, delta, keys, counters) -> S
     if virtual.any() and delta:
         r[..., virtual] = channel.noisy_per_pair(r[..., virtual], delta, _pair_draws(keys, counters, r.shape[-2], int(virtual.sum())))
     return SlotRewards(r.max(-1).sum(-1), served.sum(-1), per_uav, marginal_gains(r))
+
+
+def measured_rewards(
+    xy: np.ndarray,
+    users: np.ndarray,
+    height_m: float,
+    model,
+    phys_rates: np.ndarray,
+    delta: float,
+    noise_model: str,
+    keys: np.ndarray,
+    counters: np.ndarray,
+    marginal: bool = False,
+) -> SlotRewards:
+    """Rewards where the physical UAVs' rates were measured (``physical_rates = "reported"``):
+    ``phys_rates`` (E, N, K) are the first K UAVs' columns as reported; the virtual UAVs' come
+    from the twin's ``model`` (``calibration.TwinChannel``) with its noise, drawn exactly as
+    ``slot_rewards`` draws it. ``sum_rate`` is the twin's noiseless view: measured where it
+    measured, its model elsewhere."""
+    k, m = phys_rates.shape[-1], xy.shape[-2]
+    r = np.empty((*xy.shape[:-2], len(users), m))
+    r[..., :k] = phys_rates
+    if k < m:
+        r[..., k:] = model.rates(xy[..., k:, :], users, height_m)
+    best = r.argmax(-1)
+    served = np.take_along_axis(r, best[..., None], -1)[..., 0]
+    total = served.sum(-1)
+    per_uav = channel.sum_by_uav(served, best, m)
+    v = m - k
+    if v == 0 or delta == 0.0:
+        return SlotRewards(total, total, per_uav, marginal_gains(r) if marginal else None)
+    if noise_model == "reward":
+        if marginal:
+            raise ValueError("marginal gains need the per-pair noise model")
+        return SlotRewards(channel.noisy_reward(total, v, delta, noise.standard_normal(keys, counters, 1)[:, 0]), total, per_uav)
+    noisy = r.copy()
+    noisy[..., k:] = channel.noisy_per_pair(r[..., k:], delta, _pair_draws(keys, counters, r.shape[-2], v))
+    return SlotRewards(noisy.max(-1).sum(-1), total, per_uav, marginal_gains(noisy) if marginal else None)

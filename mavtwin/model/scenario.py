@@ -11,16 +11,20 @@ cannot drift from the paper's constants.
 from __future__ import annotations
 
 import math
-import tomllib
-from dataclasses import dataclass, fields
+from dataclasses import dataclass, field, fields
 from importlib import resources
 from pathlib import Path
 
 import numpy as np
 
 from mavtwin.errors import ConfigError
+from sim_vehicles.wire.scenario_file import ScenarioFileError, read_tables, resolve, uniform_users
 
 NOISE_MODELS = ("per_pair", "reward")
+PHYSICAL_RATES = ("model", "reported")
+BEHIND_THE_WIRE = "world"
+"""The section the twin never reads: the true radio world, for the simulator (and the
+in-process stand-in for the vehicles) alone. The twin notes only that it is there."""
 
 
 class ScenarioError(ConfigError):
@@ -74,6 +78,10 @@ class Episode:
 class Twin:
     noise_model: str = "per_pair"
     delta: float = 0.8
+    physical_rates: str = "model"
+    """Where a physical UAV's rates come from: "model", the paper's assumption (the twin's
+    channel at the UAV's mirrored position: the model is the truth), or "reported", what the
+    UAV measured and reported over MAVLink (the world behind the wire)."""
 
 
 @dataclass(frozen=True)
@@ -99,11 +107,14 @@ class Scenario:
     episode: Episode
     twin: Twin
     costs: Costs
+    source: Path | None = field(default=None, compare=False)
+    """The file it was read from (None: built in code); the simulator reads its ``[world]``."""
+    has_world: bool = field(default=False, compare=False)
+    """The file has a ``[world]`` section (which the twin never reads)."""
 
     def user_xy(self) -> np.ndarray:
         """(N, 2) user positions in metres, drawn from ``users.seed``."""
-        rng = np.random.default_rng(self.users.seed)
-        return rng.uniform((0.0, 0.0), self.size_m, size=(self.users.count, 2))
+        return uniform_users(self.users.count, self.users.seed, self.size_m)
 
     @property
     def size_m(self) -> tuple[float, float]:
@@ -124,7 +135,7 @@ class Scenario:
             if sec not in SECTIONS:
                 raise ScenarioError(f"unknown section {sec!r}")
             parts[sec] = dc_replace(parts[sec], **{fld: value}) if fld else value
-        s = Scenario(self.name, **parts)
+        s = Scenario(self.name, **parts, source=self.source, has_world=self.has_world)
         validate(s)
         return s
 
@@ -173,12 +184,19 @@ def validate(s: Scenario) -> None:
     _check(0 < s.episode.tau_s <= 60, "episode.tau_s", "must be in (0, 60] s")
     _check(s.twin.noise_model in NOISE_MODELS, "twin.noise_model", f"must be one of {NOISE_MODELS}")
     _check(s.twin.delta >= 0, "twin.delta", "is a variance: must be >= 0")
+    _check(s.twin.physical_rates in PHYSICAL_RATES, "twin.physical_rates", f"must be one of {PHYSICAL_RATES}")
+    _check(not s.has_world or s.twin.physical_rates == "reported", "twin.physical_rates",
+           "the scenario has a [world] section, which a twin that takes its rates from its model never sees: "
+           "set physical_rates = \"reported\"")
     _check(s.costs.beta < 0, "costs.beta", "must be < 0 (a noisier twin is cheaper)")
     for k in ("eta", "alpha", "zeta", "per_kbyte", "per_kjoule"):
         _check(getattr(s.costs, k) >= 0, f"costs.{k}", "must be >= 0")
 
 
-def from_dict(name: str, data: dict) -> Scenario:
+def from_dict(name: str, data: dict, source: Path | None = None) -> Scenario:
+    """Every section but ``[world]``, validated; of ``[world]`` only its presence is kept."""
+    has_world = BEHIND_THE_WIRE in data
+    data = {k: v for k, v in data.items() if k != BEHIND_THE_WIRE}
     unknown = set(data) - set(SECTIONS)
     if unknown:
         raise ScenarioError(f"unknown section(s): {', '.join(sorted(unknown))}")
@@ -193,54 +211,27 @@ def from_dict(name: str, data: dict) -> Scenario:
             raise ScenarioError(f"{sec}.{sorted(extra)[0]}: unknown key")
         defaults = cls()
         parts[sec] = cls(**{k: _coerce(sec, k, v, getattr(defaults, k)) for k, v in raw.items()})
-    s = Scenario(name, **parts)
+    s = Scenario(name, **parts, source=source, has_world=has_world)
     validate(s)
     return s
 
 
-def _merged(data: dict, name: str, here: Path | None, depth: int) -> dict:
-    """``data`` over its ``base`` scenario's tables (recursively, at most 8 deep)."""
-    base = data.pop("base", None)
-    if base is None:
-        return data
-    if not isinstance(base, str):
-        raise ScenarioError(f"scenario {name}: base must be a scenario name or path, got {base!r}")
-    if depth >= 8:
-        raise ScenarioError(f"scenario {name}: base chain deeper than 8 (a cycle?)")
-    if here is not None and base.endswith(".toml"):
-        base = str(here / base)
-    under = _read(base, depth + 1)[1]
-    for sec, table in data.items():
-        if isinstance(table, dict) and isinstance(under.get(sec), dict):
-            under[sec] = {**under[sec], **table}
-        else:
-            under[sec] = table
-    return under
+def packaged_dir() -> Path:
+    """The folder of the packaged scenarios (``mavtwin/scenarios``)."""
+    return Path(str(resources.files("mavtwin.scenarios")))
 
 
-def _read(name_or_path: str | Path, depth: int = 0) -> tuple[str, dict]:
-    """(name, tables with any base merged in) of a packaged scenario or a TOML file."""
-    text_path, here = Path(name_or_path), None
-    if text_path.suffix == ".toml" or text_path.exists():
-        here = text_path.parent
-        try:
-            text = text_path.read_text()
-        except OSError as exc:
-            raise ScenarioError(f"cannot read scenario {text_path}: {exc.strerror}") from None
-        name = text_path.stem
-    else:
-        res = resources.files("mavtwin.scenarios") / f"{name_or_path}.toml"
-        if not res.is_file():
-            names = sorted(p.name[:-5] for p in resources.files("mavtwin.scenarios").iterdir() if p.name.endswith(".toml"))
-            raise ScenarioError(f"no scenario named {name_or_path!r} (packaged: {', '.join(names)}; or give a .toml path)")
-        text, name = res.read_text(), str(name_or_path)
+def _read(name_or_path: str | Path) -> tuple[str, dict, Path]:
+    """(name, tables with any base merged in, the file) of a packaged scenario or a TOML file."""
     try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise ScenarioError(f"scenario {name}: not valid TOML: {exc}") from None
-    return name, _merged(data, name, here, depth)
+        path = resolve(name_or_path, packaged_dir())
+        name, tables = read_tables(path, packaged_dir())
+    except ScenarioFileError as exc:
+        raise ScenarioError(str(exc)) from None
+    return name, tables, path
 
 
 def load(name_or_path: str | Path = "paper") -> Scenario:
     """A packaged scenario by name, or a TOML file by path (its ``base`` merged in)."""
-    return from_dict(*_read(name_or_path))
+    name, tables, path = _read(name_or_path)
+    return from_dict(name, tables, source=path.resolve())

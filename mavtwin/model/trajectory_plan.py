@@ -60,12 +60,19 @@ def best_path(gain: np.ndarray, nxt: np.ndarray, start: int) -> tuple[np.ndarray
 
 @functools.lru_cache(maxsize=16)
 def plan(sc: Scenario) -> np.ndarray:
-    """The planned headings (T, M): iterated best response from the heuristic's paths."""
+    """The planned headings (T, M) on the twin's model: iterated best response from the
+    heuristic's paths."""
+    cells = lattice(sc)[0]
+    return plan_on(sc, channel.rates(cells, sc.user_xy(), sc.uavs.height_m, sc.channel).T)
+
+
+def plan_on(sc: Scenario, r: np.ndarray) -> np.ndarray:
+    """``plan`` over any rate table ``r`` (P, N): each lattice cell's rate to each user, as a
+    UAV there would have it (the twin's model, or an oracle's truth)."""
     from mavtwin.model.baselines import FlyToPlacement
 
     cells, nxt, index = lattice(sc)
     start = index[tuple(np.asarray(sc.uavs.hangar_xy_m, dtype=float))]
-    r = channel.rates(cells, sc.user_xy(), sc.uavs.height_m, sc.channel).T  # (P, N): each cell as a UAV
     t_max, m = sc.episode.slots, sc.uavs.count
     heuristic, xy, paths = FlyToPlacement(sc), np.repeat(cells[start][None], m, axis=0), np.zeros((t_max, m), dtype=np.int64)
     for t in range(t_max):
@@ -95,8 +102,8 @@ class Trajectory:
 
     name = "trajectory (best response)"
 
-    def __init__(self, sc: Scenario) -> None:
-        self.headings_by_slot = plan(sc)
+    def __init__(self, sc: Scenario, headings: np.ndarray | None = None) -> None:
+        self.headings_by_slot = plan(sc) if headings is None else headings
 
     def headings(self, xy: np.ndarray, slots_left: int) -> np.ndarray:
         return self.headings_by_slot[len(self.headings_by_slot) - slots_left]

@@ -15,9 +15,14 @@ from pathlib import Path
 
 from mavtwin.errors import UserError
 
-COLUMNS = ["step", "train_return", "sum_rate_return", "epsilon", "traffic_bytes", "energy_j"]
+COLUMNS = ["step", "train_return", "sum_rate_return", "epsilon", "traffic_bytes", "energy_j",
+           "twin_residual_var", "twin_residual_mean", "twin_theta", "twin_g0_db"]
 """Per episode: transitions so far, mean twin and noiseless returns of the batch's episodes,
-epsilon, and the MAVLink vehicles' traffic and energy so far (0 with no MAVLink worlds)."""
+epsilon, the MAVLink vehicles' traffic and energy so far (0 with no MAVLink worlds), and,
+where physical UAVs report rates, the twin's error over the episode (measured - predicted
+rates: variance, in delta's units, and mean) and the channel it predicted with (empty
+where nothing was measured)."""
+BLANK = {"twin_residual_var", "twin_residual_mean", "twin_theta", "twin_g0_db"}
 
 
 class RunDir:
@@ -63,7 +68,7 @@ class RunDir:
         with tmp.open("w", newline="") as f:
             w = csv.DictWriter(f, COLUMNS)
             w.writeheader()
-            w.writerows({k: r.get(k, 0) for k in COLUMNS} for r in rows)
+            w.writerows({k: r.get(k, "" if k in BLANK else 0) for k in COLUMNS} for r in rows)
         os.replace(tmp, self.path / "episodes.csv")
 
     def append_episode(self, row: dict) -> None:
@@ -73,7 +78,7 @@ class RunDir:
             w = csv.DictWriter(fh, COLUMNS)
             if new:
                 w.writeheader()
-            w.writerow({k: row.get(k, 0) for k in COLUMNS})
+            w.writerow({k: row.get(k, "" if k in BLANK else 0) for k in COLUMNS})
             fh.flush()
 
     def read_result(self) -> dict:

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import asyncio
 import math
+import sys
 import time
 from pathlib import Path
 
@@ -30,6 +31,7 @@ from mavtwin.twin.setpoint_stream import SetpointStream
 from mavtwin.twin.slot_sync import SlotSync
 from sim_vehicles.wire.datagram import CallbackDatagrams
 from sim_vehicles.wire.dialect import mavlink as m
+from sim_vehicles.wire.rate_report import RATE_COMPID
 from sim_vehicles.wire.signing import Signing
 from sim_vehicles.wire.spin_wait import default_spin_us
 from sim_vehicles.wire.tlog_write import TlogWriter
@@ -67,7 +69,7 @@ class PhysicalFleet(LostVehicles):
         self.sample_grace_s = 0.05
         """How long past a slot's end (wall time) to wait for its position sample."""
         pos_hz = dict(cfg.streams_hz).get(m.MAVLINK_MSG_ID_LOCAL_POSITION_NED, 1.0 / tau_s)
-        self.sync = SlotSync(len(urls), round(tau_s * 1000), sample_ms=round(1000 / pos_hz))
+        self.sync = SlotSync(len(urls), round(tau_s * 1000), sample_ms=round(1000 / pos_hz), reports=bool(cfg.report_users))
         self.lockstep = clock_url is not None
         self.clock: LockstepClock | None = None  # set below, once signing() can read it
         epoch_us = int(time.time() * 1e6)  # the session clock starts at 0 in lockstep
@@ -79,6 +81,8 @@ class PhysicalFleet(LostVehicles):
 
         self.clock = LockstepClock(signing=signing()) if self.lockstep else None
         self.sessions = [VehicleSession(cfg, name=f"vehicle at {u}", signing=signing()) for u in urls]
+        for s in self.sessions:
+            s.on_note = lambda text: print(f"mavtwin: {text}", file=sys.stderr, flush=True)
         self.clocks = [None if self.lockstep else VehicleClock(time.monotonic()) for _ in urls]
         self.ledger = CostLedger(len(urls))
         self.stream = SetpointStream(len(urls))
@@ -294,12 +298,16 @@ class PhysicalFleet(LostVehicles):
         hz = dict(self.sessions[0].cfg.streams_hz).get(m.MAVLINK_MSG_ID_LOCAL_POSITION_NED, 1.0 / self.tau_s)
         cmd = m.MAV_CMD_SET_MESSAGE_INTERVAL
 
+        reports = bool(self.sessions[0].cfg.report_users)
+
         async def go():
             before = [s.acks[cmd] for s in self.sessions]
             for s, link in zip(self.sessions, self._links):
                 s.command(cmd, m.MAVLINK_MSG_ID_LOCAL_POSITION_NED, 1e6 / hz)
+                if reports:  # the rate reports ride with the position samples: restarted with them
+                    s.command(cmd, m.MAVLINK_MSG_ID_DEBUG_FLOAT_ARRAY, 1e6 / hz, component=RATE_COMPID)
                 link.flush()
-            await self._until(lambda: all(s.acks[cmd] > b for s, b in zip(self.sessions, before)), timeout_s)
+            await self._until(lambda: all(s.acks[cmd] >= b + 1 + reports for s, b in zip(self.sessions, before)), timeout_s)
 
         self._call(go())
 

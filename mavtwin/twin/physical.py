@@ -28,12 +28,24 @@ def session_config(sc: Scenario) -> SessionConfig:
     tau = sc.episode.tau_s
     return SessionConfig(
         takeoff_alt_m=sc.uavs.height_m,
+        report_users=sc.users.count if sc.twin.physical_rates == "reported" else 0,
         streams_hz=(
             (m.MAVLINK_MSG_ID_LOCAL_POSITION_NED, 1.0 / tau),
             (m.MAVLINK_MSG_ID_GLOBAL_POSITION_INT, 0.2 / tau),
             (m.MAVLINK_MSG_ID_BATTERY_STATUS, 0.2 / tau),
         ),
     )
+
+
+def world_args(sc: Scenario) -> list[str]:
+    """The simulator's flags that make its vehicles measure the scenario's world (a path the
+    simulator reads itself: the twin never opens the ``[world]`` section)."""
+    if sc.twin.physical_rates != "reported":
+        return []
+    if sc.source is None:
+        raise ConfigError(f"scenario {sc.name}: physical_rates = 'reported' launches vehicles that measure the world of the "
+                          "scenario's file, and this one was built in code: load it from a file")
+    return ["--world", str(sc.source)]
 
 
 class PhysicalUAVs:
@@ -46,7 +58,7 @@ class PhysicalUAVs:
         self.sc, self.worlds, self.k = sc, worlds, k
         self.hangar = np.asarray(sc.uavs.hangar_xy_m, dtype=float)
         self.process = None
-        self._launch_args = ["--lockstep", *(["--signing-key", signing_key_file] if signing_key_file else [])]
+        self._launch_args = ["--lockstep", *(["--signing-key", signing_key_file] if signing_key_file else []), *world_args(sc)]
         if vehicles is None:
             self.process = self._launch()
             vehicles, clock = self.process.urls, self.process.clock_url
@@ -91,6 +103,14 @@ class PhysicalUAVs:
         self.fleet.step(np.column_stack([plane_to_ne(vel), down]).tolist())
         return self.xy()
 
+    def rates(self) -> np.ndarray:
+        """The newest rate report of each vehicle, (W, K, N) in bit/s/Hz; a vehicle with none
+        yet has NaN (the twin's model stands in)."""
+        n = self.sc.users.count
+        rows = [mir.reports.rates if mir.reports is not None and mir.reports.rates is not None else np.full(n, np.nan)
+                for mir in self.fleet.mirrors]
+        return np.array(rows, dtype=float).reshape(self.worlds, self.k, n)
+
     def home(self) -> None:
         """Back over the hangar at the scenario's height, streams re-aligned to slot ends."""
         self.fleet.align_streams()  # before homing, which then advances whole slots
@@ -117,10 +137,13 @@ class PhysicalUAVs:
         and mirror staleness so far."""
         sessions = self.fleet.sessions
         traffic, energy = self.totals()
+        staleness = self.fleet.sync.staleness([s.traffic.lost for s in sessions])
+        if self.fleet.sync.reports:  # rate-report chunks that made no sense, dropped
+            staleness["bad_reports"] = [s.mirror.reports.dropped for s in sessions]
         return {"traffic_bytes": traffic, "energy_j": energy,
                 "phases": self.fleet.cost_split(),
                 "energy_unreported": [s.name for s in sessions if s.mirror.energy0_j is None],
-                "staleness": self.fleet.sync.staleness([s.traffic.lost for s in sessions])}
+                "staleness": staleness}
 
     def traffic(self) -> list[dict]:
         """Per vehicle: bytes and messages each way, by type, and sequence-gap loss."""

@@ -33,11 +33,16 @@ class SlotSync:
     sample_ms: int = 0
     """The position stream's period (0: one sample per slot, tau)."""
     tol_ms: int = 0
+    reports: bool = False
+    """The vehicles' rate reports close a slot too (they ride with the position sample)."""
+    stale_reports: list[int] = field(default_factory=list)
+    """Slots a vehicle went into without that slot's rate report (its last one stood in)."""
 
     def __post_init__(self) -> None:
         self.stale_slots = self.stale_slots or [0] * self.n
         self.max_stale_ms = self.max_stale_ms or [0] * self.n
         self.late_slots = self.late_slots or [0] * self.n
+        self.stale_reports = self.stale_reports or [0] * self.n
 
     def realign(self) -> None:
         """The next free-running slot anchors on each vehicle's newest sample (after bring-up
@@ -65,7 +70,8 @@ class SlotSync:
 
     def done(self, mirrors, lost: list[bool]) -> bool:
         """Every vehicle has its end-of-slot sample, or is lost (which the caller raises)."""
-        return all(m.position_ms >= e - self.tol_ms or gone for m, e, gone in zip(mirrors, self.ends, lost))
+        return all((m.position_ms >= e - self.tol_ms and (not self.reports or m.report_ms >= e - self.tol_ms)) or gone
+                   for m, e, gone in zip(mirrors, self.ends, lost))
 
     def finish(self, mirrors) -> None:
         """Count the slot, and each mirror that goes on with an older sample."""
@@ -74,9 +80,12 @@ class SlotSync:
             if m.position_ms < e - self.tol_ms:
                 self.stale_slots[i] += 1
                 self.max_stale_ms[i] = max(self.max_stale_ms[i], e - max(m.position_ms, 0))
+            if self.reports and m.report_ms < e - self.tol_ms:
+                self.stale_reports[i] += 1
 
     def staleness(self, lost_frames: list[int]) -> dict:
         """How often a mirror went into a slot without that slot's sample, and by how much; and
         the frames the vehicles' sequence numbers say were lost on the way."""
         return {"slots": self.slots, "stale_slots": list(self.stale_slots), "max_stale_ms": list(self.max_stale_ms),
-                "late_slots": list(self.late_slots), "lost_frames": list(lost_frames)}
+                "late_slots": list(self.late_slots), "lost_frames": list(lost_frames),
+                **({"stale_reports": list(self.stale_reports)} if self.reports else {})}

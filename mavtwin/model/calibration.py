@@ -1,0 +1,161 @@
+"""The twin calibrates its channel from what its physical UAVs measured (pure).
+
+Eq.1 is linear in decibels: 10 log10(2^r - 1) = snr0_dB - theta * 10 log10(L / L0), so a
+line through the measured (distance, rate) pairs gives the exponent and g0 (``ChannelFit``,
+robust least squares on a bounded sample). Log-normal shadowing is zero-mean in dB, so the
+line is unbiased under it. What is left is where the
+world departs by place (shadowing, blockers, a user's own gain): ``ResidualMap`` keeps, per
+user, the mean dB residual in cells over the area where the physical UAVs have flown, shrunk
+toward 0 where it saw little, and the calibrated model adds it (``TwinChannel``).
+
+The twin's error in delta's units is the variance of measured - predicted rates
+(bit/s/Hz)^2 (``residual_stats``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from mavtwin.model import channel
+from mavtwin.model.scenario import Channel
+
+MIN_SNR = 1e-9  # a rate of 0 has no dB: floor its SNR
+
+
+def snr_db(rates: np.ndarray) -> np.ndarray:
+    """The SNR (dB) a rate in bit/s/Hz means under eq.1: 10 log10(2^r - 1)."""
+    return 10.0 * np.log10(np.maximum(np.expm1(np.asarray(rates) * np.log(2.0)), MIN_SNR))
+
+
+def distance_db(l2: np.ndarray, l0_m: float) -> np.ndarray:
+    """10 log10(L / L0), from L^2."""
+    return 5.0 * np.log10(l2 / (l0_m * l0_m))
+
+
+@dataclass
+class ChannelFit:
+    """The line y = a - theta * x (x: distance dB, y: SNR dB) through what was measured,
+    fitted robustly (Huber's loss, by iteratively reweighted least squares) on a uniform
+    sample of at most ``capacity`` pairs (reservoir sampling: bounded memory over any run).
+    Why robust: a blocked link is a 20 dB outlier, mostly on long links, and plain least
+    squares reads it as a steeper exponent (measured: 5.6 for the true 2.0 in paper-urban);
+    shadowing alone is symmetric in dB, where Huber's line is least squares' line."""
+
+    capacity: int = 200_000
+    seed: int = 0
+    seen: int = 0
+
+    def __post_init__(self) -> None:
+        self.x = np.empty(0)
+        self.y = np.empty(0)
+        self._rng = np.random.default_rng(self.seed)
+
+    def add(self, x: np.ndarray, y: np.ndarray) -> None:
+        x, y = np.ravel(x).astype(float), np.ravel(y).astype(float)
+        room = self.capacity - len(self.x)
+        if room > 0:
+            self.x, self.y = np.concatenate([self.x, x[:room]]), np.concatenate([self.y, y[:room]])
+            self.seen += min(room, len(x))
+            x, y = x[room:], y[room:]
+        if len(x):  # each new pair takes a random place with probability capacity / seen
+            idx = self.seen + np.arange(1, len(x) + 1)
+            j = (self._rng.random(len(x)) * idx).astype(np.int64)
+            keep = j < self.capacity
+            self.x[j[keep]], self.y[j[keep]] = x[keep], y[keep]
+            self.seen += len(x)
+
+    def line(self, iters: int = 20) -> tuple[float, float] | None:
+        """(a, theta) of the Huber line; None: too few pairs or too little spread in distance."""
+        x, y = self.x, self.y
+        if len(x) < 3 or x.std() < 1e-3:
+            return None
+        w = np.ones_like(x)
+        for _ in range(iters):
+            xm, ym = np.average(x, weights=w), np.average(y, weights=w)
+            slope = np.average((x - xm) * (y - ym), weights=w) / np.average((x - xm) ** 2, weights=w)
+            a = ym - slope * xm
+            r = y - a - slope * x
+            scale = 1.4826 * np.median(np.abs(r - np.median(r))) + 1e-9
+            k = 1.345 * scale
+            w = np.minimum(1.0, k / np.maximum(np.abs(r), 1e-12))
+        return float(a), float(-slope)
+
+    def solve(self, ch: Channel) -> Channel | None:
+        """The channel with the fitted exponent and g0 (None: no line, or a non-positive exponent)."""
+        fit = self.line()
+        if fit is None or not fit[1] > 0:
+            return None
+        a, theta = fit
+        offset = 10.0 * np.log10(ch.snr_at_l0) - ch.g0_db  # p / sigma^2 in dB: g0 is what the fit moves
+        return replace(ch, theta=theta, g0_db=float(a - offset))
+
+    def state(self) -> dict:
+        return {"x": self.x.copy(), "y": self.y.copy(), "seen": self.seen, "rng": self._rng.bit_generator.state}
+
+    def load_state(self, st: dict) -> None:
+        self.x, self.y, self.seen = np.array(st["x"]), np.array(st["y"]), int(st["seen"])
+        self._rng.bit_generator.state = st["rng"]
+
+
+@dataclass
+class ResidualMap:
+    """Per user and cell of ``cell_m`` over the area: the sums of the measured SNR and distance
+    (dB) and their count. The mean residual of a cell against any line a - theta x is then
+    (sum y - n a + theta sum x) / n, so a refit of the line never stales the map; it is
+    shrunk by ``prior`` samples of 0, so a cell seen once moves the model little."""
+
+    n_users: int
+    size_m: tuple[float, float]
+    cell_m: float = 10.0
+    prior: float = 4.0
+
+    def __post_init__(self) -> None:
+        self.shape = tuple(int(np.ceil(s / self.cell_m)) + 1 for s in self.size_m)  # (cx, cy)
+        cells = self.shape[0] * self.shape[1]
+        self.sy, self.sx, self.counts = (np.zeros((self.n_users, cells)) for _ in range(3))
+
+    def cells(self, xy: np.ndarray) -> np.ndarray:
+        """Flat cell index of each UAV position (..., 2)."""
+        c = np.clip(np.rint(np.asarray(xy) / self.cell_m).astype(np.intp), 0, np.array(self.shape) - 1)
+        return c[..., 0] * self.shape[1] + c[..., 1]
+
+    def add(self, xy: np.ndarray, x_db: np.ndarray, y_db: np.ndarray) -> None:
+        """UAV positions (S, 2) and each user's distance and SNR there, (S, N) dB."""
+        c = self.cells(xy)
+        size = self.counts.shape[1]
+        n = np.bincount(c, minlength=size)
+        for i in range(self.n_users):  # N bincounts: cheap, and clear
+            self.sy[i] += np.bincount(c, y_db[:, i], minlength=size)
+            self.sx[i] += np.bincount(c, x_db[:, i], minlength=size)
+            self.counts[i] += n
+
+    def correction_db(self, xy: np.ndarray, ch: Channel) -> np.ndarray:
+        """(..., N, M) the mean residual against ``ch``'s line at UAV positions (..., M, 2)."""
+        c = self.cells(xy)
+        a = 10.0 * np.log10(ch.snr_at_l0)
+        corr = (self.sy[:, c] - self.counts[:, c] * a + ch.theta * self.sx[:, c]) / (self.counts[:, c] + self.prior)
+        return np.moveaxis(corr, 0, -2)
+
+
+@dataclass
+class TwinChannel:
+    """The twin's rate model: eq.1 with its (calibrated) channel, plus its residual map."""
+
+    ch: Channel
+    map: ResidualMap | None = None
+
+    def rates(self, xy: np.ndarray, users: np.ndarray, height_m: float) -> np.ndarray:
+        """(..., N, M) for UAVs at (..., M, 2)."""
+        if self.map is None:
+            return channel.rates(xy, users, height_m, self.ch)
+        l2 = channel.distance_sq(xy, users, height_m)
+        gain = self.ch.snr_at_l0 * (self.ch.l0_m**2 / l2) ** (self.ch.theta / 2.0) * 10.0 ** (self.map.correction_db(xy, self.ch) / 10.0)
+        return np.log2(1.0 + gain)
+
+
+def residual_stats(measured: np.ndarray, predicted: np.ndarray) -> dict:
+    """Measured - predicted rates: their mean (bias) and variance, in delta's units."""
+    d = np.ravel(measured - predicted)
+    return {"mean": float(d.mean()), "var": float(d.var()), "n": int(d.size)} if d.size else {"mean": float("nan"), "var": float("nan"), "n": 0}
