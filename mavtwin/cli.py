@@ -69,7 +69,8 @@ def _scenario(args) -> int:
         from mavtwin.envs.truth import world_baselines
 
         world = world_baselines(sc, args.horizon, args.beam)
-        figures["true_world"] = {k: world[k] for k in ("measured", "trajectory_on_truth", "bound_return", "value_of_truth")}
+        figures["true_world"] = {k: world[k] for k in ("measured", "trajectory_on_truth", "bound_return", "episode_upper_bound",
+                                                       "value_of_truth")}
     if args.json:
         print(json.dumps({"scenario": sc.name, **{k: asdict(getattr(sc, k)) for k in SECTIONS}, **figures}))
         return 0
@@ -91,6 +92,8 @@ def _scenario(args) -> int:
             print(f"  {labels.get(name, name + ' planner') + ', planned on the model:':58}{v:9.0f} = {100 * v / wb:.2f} % of the world's bound")
         print(f"  {'trajectory planner on the true world (an oracle):':58}{world['trajectory_on_truth']:9.0f} = "
               f"{100 * world['trajectory_on_truth'] / wb:.2f} %")
+        print(f"  {'episode upper bound in the world (any policy):':58}{world['episode_upper_bound']:9.0f} = "
+              f"{100 * world['episode_upper_bound'] / wb:.2f} %")
         print(f"  value of knowing the truth (that planner, truth over model): {100 * world['value_of_truth']:+.2f} %")
     return 0
 

@@ -318,3 +318,37 @@ def test_the_radio_world_relay_gives_any_vehicle_a_payload_the_twin_trains_on():
         relay.terminate()
         relay.wait(10)
         sim.close()
+
+
+def test_the_oracle_judges_every_planner_in_the_world_and_bounds_them(tmp_path):
+    f = tmp_path / "small.toml"
+    f.write_text('base = "paper"\n[area]\nwidth_m = 40.0\nheight_m = 32.0\n[uavs]\ncount = 2\n[users]\ncount = 9\nseed = 5\n'
+                 '[episode]\nslots = 12\n[twin]\nphysical_rates = "reported"\n[world]\nshadowing_db = 8.0\ncorrelation_m = 10.0\n'
+                 'theta = 2.4\n[[world.blockers]]\nxy_m = [10.0, 10.0, 20.0, 20.0]\nloss_db = 20.0\n')
+    sc = load(f)
+    from mavtwin.envs.truth import world_baselines, world_placement
+    from mavtwin.model.baselines import FlyToPlacement, episode_return, named_baselines
+
+    wb = world_baselines(sc)
+    assert wb["planned"] == named_baselines(sc)
+    w = truth_of(sc)
+    assert wb["measured"]["heuristic"] == episode_return(sc, FlyToPlacement(sc), w.rates)
+    assert wb["measured"]["heuristic"] != wb["planned"]["heuristic"]  # the world is not the model
+    returns = [*wb["measured"].values(), wb["trajectory_on_truth"]]
+    # the episode bound is proven for any rates: no policy beats it, nor the static bound x slots
+    assert max(returns) <= wb["episode_upper_bound"] * (1 + 1e-9) <= wb["bound_return"] * (1 + 1e-9)
+    assert wb["bound_return"] == world_placement(sc).sum_rate * sc.episode.slots
+    assert wb["value_of_truth"] == wb["trajectory_on_truth"] / wb["measured"]["trajectory (best response)"] - 1
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name, least", [("paper-shadowed", 0.02), ("paper-urban", 0.02)])
+def test_each_shipped_world_is_worth_knowing(name, least):
+    """The sizing rule: knowing the truth is worth at least 2 % to the trajectory planner."""
+    out = subprocess.run([sys.executable, "-m", "mavtwin", "scenario", "--scenario", name, "--json"], capture_output=True,
+                         text=True, timeout=600, cwd=ROOT)
+    import json
+
+    assert out.returncode == 0, out.stderr
+    world = json.loads(out.stdout)["true_world"]
+    assert world["value_of_truth"] >= least

@@ -215,6 +215,7 @@ def _train(cfg: DQNConfig, run: RunConfig, run_dir: Path | str | None, resume: b
                     lost(exc)
             losses += agent.learn(cfg.imitation(loop.steps))
             if out.truncated.any():
+                select.twin.model = env.core.model  # its virtual UAVs as the twin now models them (calibrated)
                 select.offer(agent.qnet, loop.steps)
                 if ckpt is not None and ckpt.due(loop.steps):
                     save()

@@ -11,6 +11,7 @@ import numpy as np
 
 from mavtwin.errors import ConfigError
 from mavtwin.model.baselines import Placement, best_placement, named_baselines, table_placement
+from mavtwin.model.episode_bound import episode_bound_on
 from mavtwin.model.scenario import Scenario, packaged_dir
 
 
@@ -50,7 +51,8 @@ def world_placement(sc: Scenario) -> Placement:
 def world_baselines(sc: Scenario, horizon: int = 3, beam: int = 16) -> dict:
     """Every model-based baseline twice: as planned (its return on the twin's model, where it
     planned) and as measured (the same headings judged in the true world); the trajectory
-    planner once more on the truth itself (an oracle), and the world's static bound. The
+    planner once more on the truth itself (an oracle), and the world's static bound and
+    episode upper bound. The
     value of knowing the truth is the oracle's trajectory over the model's, both measured."""
     from mavtwin.model.baselines import FlyToPlacement, episode_return
     from mavtwin.model.planners import Beam, Greedy
@@ -66,6 +68,7 @@ def world_baselines(sc: Scenario, horizon: int = 3, beam: int = 16) -> dict:
     model_traj = measured[Trajectory.name]
     return {"planned": planned, "measured": measured, "trajectory_on_truth": on_truth,
             "bound_return": world_placement(sc).sum_rate * sc.episode.slots,
+            "episode_upper_bound": episode_bound_on(sc, world.rates).upper,
             "value_of_truth": on_truth / model_traj - 1.0}
 
 

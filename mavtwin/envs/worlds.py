@@ -6,6 +6,10 @@ positions as MAVLink vehicles, and the core takes the positions their telemetry 
 The other E - W worlds move their physical UAVs in-process by the ideal rule: noiseless,
 like physical UAVs, but free of the vehicles' limits on acceleration, with no traffic or
 energy to measure. With no ``PhysicalUAVs`` every world is in-process.
+
+Where the scenario's physical UAVs report their rates, the MAVLink worlds' come from the
+vehicles' reports and the in-process worlds' from the true world (``envs.truth``), and a
+``Calibrator`` scores the twin's model against them every slot and refits it at episode ends.
 """
 
 from __future__ import annotations

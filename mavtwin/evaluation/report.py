@@ -104,14 +104,17 @@ def write_report(run: str | Path) -> Path:
     if ev is not None:
         lines.append(f"| trained, greedy, physical space over MAVLink | {ev['return']:.0f} | {100 * ev['return'] / bound:.1f} % |")
     labels = {"heuristic": "fly-to-placement heuristic", "greedy": "one-step greedy planner (noiseless model)"}
-    def planned(name: str) -> str:
-        return f" (planned on the twin's model, which gives it {wb['planned'][name]:.0f})" if world else ""
+    def named(name: str) -> str:
+        if world:  # every planner planned on the twin's model, and flew in the world
+            return f"{labels.get(name, name + ' planner').split(' (noiseless')[0]}, planned on the twin's model ({wb['planned'][name]:.0f} there)"
+        return labels.get(name, name + " planner (noiseless model)")
 
-    lines += [f"| {labels.get(name, name + ' planner (noiseless model)')}{planned(name)} | {v:.0f} | {100 * v / bound:.1f} % |"
-              for name, v in baselines.items()]
+    lines += [f"| {named(name)} | {v:.0f} | {100 * v / bound:.1f} % |" for name, v in baselines.items()]
     if world:
         lines.append(f"| trajectory planner on the true world (an oracle) | {wb['trajectory_on_truth']:.0f} | "
                      f"{100 * wb['trajectory_on_truth'] / bound:.1f} % |")
+        lines.append(f"| episode upper bound in the true world (any policy) | {wb['episode_upper_bound']:.0f} | "
+                     f"{100 * wb['episode_upper_bound'] / bound:.1f} % |")
         lines += ["", _world_lines(result, wb)]
     lines += ["", "![convergence](convergence.png)", ""]
     if ev is not None:

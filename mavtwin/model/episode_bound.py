@@ -118,13 +118,21 @@ def slot_bound(r: np.ndarray, m: int, iters: int = 3000) -> tuple[float, float]:
 
 @functools.lru_cache(maxsize=64)
 def episode_bound(sc: Scenario) -> EpisodeBound:
-    """The episode upper bound for ``sc`` (cached: a frozen scenario, a few seconds each)."""
-    users, h, ch, m = sc.user_xy(), sc.uavs.height_m, sc.channel, sc.uavs.count
+    """The episode upper bound for ``sc`` on the twin's model (cached: a frozen scenario, a few
+    seconds each)."""
+    users, h, ch = sc.user_xy(), sc.uavs.height_m, sc.channel
+    return episode_bound_on(sc, lambda pts: channel.rates(pts, users, h, ch))
+
+
+def episode_bound_on(sc: Scenario, rates) -> EpisodeBound:
+    """The same bound for any rate model: ``rates(pts)`` gives (N, P) for positions (P, 2) (an
+    oracle passes the true world's; the duality holds for any rates)."""
+    m = sc.uavs.count
     upper, found, seen = [], [], {}
     for pts in reach(sc, sc.episode.slots):
         key = pts.tobytes()
         if key not in seen:  # past the far corner the set repeats every other slot
-            seen[key] = slot_bound(channel.rates(pts, users, h, ch), m)  # (N, P): each position as a UAV
+            seen[key] = slot_bound(rates(pts), m)  # (N, P): each position as a UAV
         upper.append(seen[key][0])
         found.append(seen[key][1])
     return EpisodeBound(float(sum(upper)), tuple(upper), tuple(found))

@@ -126,7 +126,8 @@ class Scenario:
         return self.uavs.speed_mps * self.episode.tau_s
 
     def replace(self, **sections) -> Scenario:
-        """A copy with whole sections or ``section__field`` values replaced (validated)."""
+        """A copy with whole sections or ``section__field`` values replaced (validated). It has
+        no ``source``: its world, if any, cannot be read from a file it no longer matches."""
         from dataclasses import replace as dc_replace
 
         parts = {k: getattr(self, k) for k in SECTIONS}
@@ -135,7 +136,8 @@ class Scenario:
             if sec not in SECTIONS:
                 raise ScenarioError(f"unknown section {sec!r}")
             parts[sec] = dc_replace(parts[sec], **{fld: value}) if fld else value
-        s = Scenario(self.name, **parts, source=self.source, has_world=self.has_world)
+        # no longer the file's content: a world behind the wire, read from the file, would not match it
+        s = Scenario(self.name, **parts, source=None, has_world=self.has_world)
         validate(s)
         return s
 
