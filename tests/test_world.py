@@ -352,3 +352,15 @@ def test_each_shipped_world_is_worth_knowing(name, least):
     assert out.returncode == 0, out.stderr
     world = json.loads(out.stdout)["true_world"]
     assert world["value_of_truth"] >= least
+
+
+def test_the_worlds_defaults_for_shared_sections_are_the_twins():
+    """The world cannot import the twin's dataclasses (it lives behind the wire), so it keeps
+    its own defaults for what a file leaves out: they must be the twin's."""
+    from mavtwin.model.scenario import Area, Channel, Uavs, Users
+
+    d, ch = Shared(), Channel()
+    assert (d.users, d.users_seed) == (Users().count, Users().seed)
+    assert d.size_m == (Area().width_m, Area().height_m)
+    assert (d.hangar_xy_m, d.height_m) == (Uavs().hangar_xy_m, Uavs().height_m)
+    assert all(getattr(d, k) == getattr(ch, k) for k in ("bandwidth_hz", "g0_db", "l0_m", "theta", "power_w", "noise_dbm_per_hz"))

@@ -56,7 +56,8 @@ class WorldSpec:
 
 @dataclass(frozen=True)
 class Shared:
-    """What the world reads of the twin's sections (their defaults are the paper's)."""
+    """What the world reads of the twin's sections. Its defaults are the twin's own, kept here because
+    the world cannot import the twin (tests/test_world.py checks that they agree)."""
 
     users: int = 100
     users_seed: int = 0
