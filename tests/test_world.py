@@ -156,14 +156,15 @@ def rate_report_cfg():
 
 
 # -- the twin on what was measured ------------------------------------------------------------
-def test_reported_rates_over_mavlink_are_the_worlds_at_the_vehicles_true_positions():
+def test_reported_rates_over_mavlink_are_the_worlds_at_the_vehicles_true_positions(tmp_path):
     sc = load("paper-shadowed")
     w = truth_of(sc)
     base = free_udp_range(2)
     sim = ThreadFleet(FleetConfig(count=2, base_port=base, lockstep=True, params=tuple(QUICK_BOOT_PARAMS.items()), world=str(sc.source)))
     uavs = None
     try:
-        uavs = PhysicalUAVs(sc, 1, 2, [f"udpout:127.0.0.1:{base + k}" for k in range(2)], f"udpout:127.0.0.1:{base - 1}")
+        uavs = PhysicalUAVs(sc, 1, 2, [f"udpout:127.0.0.1:{base + k}" for k in range(2)], f"udpout:127.0.0.1:{base - 1}",
+                            log_dir=tmp_path)
         env = MixedWorlds(sc, 4, physical=2, uavs=uavs)
         env.reset([0, 1, 2, 3])
         env.home()
@@ -183,6 +184,21 @@ def test_reported_rates_over_mavlink_are_the_worlds_at_the_vehicles_true_positio
         if uavs is not None:
             uavs.close(land=False)
         sim.close()
+    # the .tlog holds the reports: a replay judges the flight on them, not on the twin's model
+    from mavtwin.tlog.replay import load_logs, summarise
+
+    s, fl, g = summarise(load_logs([tmp_path / "vehicle-01.tlog", tmp_path / "vehicle-02.tlog"]), sc)
+    assert s["types"]["DEBUG_FLOAT_ARRAY"] >= 2 * 2 * 6 and g.reported == 2 * len(g.sum_rate) > 0
+    for v in fl.vehicles.values():  # each logged report is the world at the position logged at its time
+        pos = {ms: (n, e, d) for _, ms, n, e, d in v.pos}
+        times, rep = v.whole_reports()
+        assert len(times) >= 6 and all(t in pos for t in times)
+        for t, r in zip(times, rep):
+            np.testing.assert_allclose(r, w.rates_at_ned(*pos[t]), rtol=1e-6)
+    truth = channel.sum_rate(w.rates(g.xy[1:]))  # the world at the slot grid's positions (a few ms off the reports')
+    model = channel.sum_rate_noiseless(g.xy[1:], sc.user_xy(), sc.uavs.height_m, sc.channel)
+    np.testing.assert_allclose(g.sum_rate, truth, rtol=0.02)
+    assert np.all(np.abs(g.sum_rate - model) > np.abs(g.sum_rate - truth))
 
 
 def test_without_a_world_the_vehicles_bring_up_says_what_is_missing():

@@ -17,10 +17,11 @@ import numpy as np
 
 from sim_vehicles.wire.dialect import IGNORE_ACCEL, IGNORE_POSITION
 from sim_vehicles.wire.dialect import mavlink as m
+from sim_vehicles.wire.rate_report import BadReport, chunk, is_report
 from sim_vehicles.wire.tlog_read import Tlog
 
 DECODE = {"HEARTBEAT", "LOCAL_POSITION_NED", "GLOBAL_POSITION_INT", "BATTERY_STATUS", "SYS_STATUS",
-          "SET_POSITION_TARGET_LOCAL_NED"}
+          "SET_POSITION_TARGET_LOCAL_NED", "DEBUG_FLOAT_ARRAY"}
 VELOCITY_ONLY_IGNORES = IGNORE_POSITION | IGNORE_ACCEL  # a velocity set-point, whatever it says of yaw
 
 
@@ -52,6 +53,10 @@ class VehicleTrack:
     sys_status: list = field(default_factory=list)
     """(time_boot_ms of the last position, volts, amps) where the current is known."""
     boot_ms: int = 0
+    reports: dict = field(default_factory=dict)
+    """time_boot_ms -> (N,) the rates its payload reported then (whole reports only; see ``whole_reports``)."""
+    bad_reports: int = 0
+    """Rate-report chunks that made no sense (``wire.rate_report.chunk``)."""
     from_vehicle: Direction = field(default_factory=Direction)
     to_vehicle: Direction = field(default_factory=Direction)
 
@@ -64,6 +69,22 @@ class VehicleTrack:
             return 0.0
         p = s[:, 1] * s[:, 2]
         return float(np.sum(0.5 * (p[1:] + p[:-1]) * np.diff(s[:, 0]) / 1000.0))
+
+    def whole_reports(self) -> tuple[np.ndarray, np.ndarray]:
+        """(times ms (R,), rates (R, N)) of the reports that came whole, in time order."""
+        whole = sorted((t, r) for t, r in self.reports.items() if not np.isnan(r).any())
+        if not whole:
+            return np.zeros(0), np.zeros((0, 0))
+        return np.array([t for t, _ in whole]), np.stack([r for _, r in whole])
+
+    def add_report_chunk(self, msg) -> None:
+        try:
+            t_us, first, vals = chunk(msg, int(msg.data[0]) if math.isfinite(msg.data[0]) and msg.data[0] > 0 else 0)
+        except (BadReport, ValueError, OverflowError):
+            self.bad_reports += 1
+            return
+        buf = self.reports.setdefault(t_us // 1000, np.full(int(msg.data[0]), np.nan))
+        buf[first:first + len(vals)] = vals
 
     def path_m(self) -> float:
         p = np.array([r[2:4] for r in self.pos]).reshape(-1, 2)
@@ -114,6 +135,8 @@ def rebuild(log: Tlog) -> Flight:
                 v.energy_hj = msg.energy_consumed
             elif kind == "SYS_STATUS" and msg.current_battery >= 0:
                 v.sys_status.append((v.boot_ms, msg.voltage_battery / 1000, msg.current_battery / 100))
+            elif kind == "DEBUG_FLOAT_ARRAY" and is_report(msg):
+                v.add_report_chunk(msg)
             continue
         if msg is None and "target_system" in m.mavlink_map[f.msgid].fieldnames:
             msg = mav.decode(bytearray(f.raw))  # a ground frame belongs to the vehicle it targets

@@ -47,6 +47,8 @@ def summarise(log: Tlog, sc: Scenario) -> tuple[dict, Flight, SlotGrid | None]:
         "skipped": [{"offset": s.offset, "length": s.length, "reason": s.reason} for s in log.skipped],
         "types": dict(fl.types), "vehicles": vehicles, "broadcast": fl.broadcast.as_dict(),
         "slots": 0 if g is None else len(g.sum_rate), "sum_rate_mean": r,
+        "reported_vehicle_slots": 0 if g is None else g.reported,
+        "bad_rate_reports": sum(v.bad_reports for v in fl.vehicles.values()),
         "costs": rep.as_dict(), "report": rep.format(),
     }
     return out, fl, g
@@ -70,6 +72,10 @@ def format_summary(s: dict) -> str:
     top = sorted(s["types"].items(), key=lambda kv: -kv[1])[:10]
     lines.append("top types: " + ", ".join(f"{k} {n}" for k, n in top))
     lines.append(f"{s['slots']} slots on the scenario's grid, mean sum rate {s['sum_rate_mean']:.1f} bit/s/Hz")
+    if s.get("reported_vehicle_slots"):
+        bad = f"; {s['bad_rate_reports']} report chunks made no sense" if s.get("bad_rate_reports") else ""
+        lines.append(f"  from the vehicles' own rate reports at {s['reported_vehicle_slots']} vehicle-slots (the twin's model "
+                     f"elsewhere){bad}")
     return "\n".join(lines + [s["report"]])
 
 

@@ -33,6 +33,8 @@ class SlotGrid:
     """(S+1, V) heights above home."""
     sum_rate: np.ndarray
     """(S,) noiseless sum rate at each slot's end, bit/s/Hz."""
+    reported: int = 0
+    """Vehicle-slots whose rates are the vehicle's own report (the rest: the twin's model)."""
 
 
 def _clock_fit(pos: list) -> tuple[float, float]:
@@ -42,6 +44,14 @@ def _clock_fit(pos: list) -> tuple[float, float]:
         return (p[0, 1] - p[0, 0], 1.0) if len(p) else (0.0, 1.0)
     b, a = np.polyfit(p[:, 0], p[:, 1], 1)
     return float(a), float(b)
+
+
+def _nearest(times: np.ndarray, q: np.ndarray) -> np.ndarray:
+    """Index of the nearest of the sorted ``times`` to each of ``q``."""
+    if len(times) == 1:
+        return np.zeros(len(q), dtype=np.intp)
+    i = np.searchsorted(times, q).clip(1, len(times) - 1)
+    return i - (q - times[i - 1] < times[i] - q)
 
 
 def grid(fl: Flight, sc: Scenario) -> SlotGrid | None:
@@ -61,15 +71,30 @@ def grid(fl: Flight, sc: Scenario) -> SlotGrid | None:
     hangar = np.asarray(sc.uavs.hangar_xy_m, dtype=float)
     xy = np.zeros((len(t), len(vs), 2))
     alt = np.zeros((len(t), len(vs)))
+    boots = []
     for j, (v, (a, b)) in enumerate(zip(vs, fits)):
         boot = ((a1 + b1 * t) - a) / b * 1000.0  # each boundary on vehicle j's own clock, ms
+        boots.append(boot)
         p = np.array([r[1:] for r in v.pos], dtype=float)
         n_, e_, d_ = (np.interp(boot, p[:, 0], p[:, k]) for k in (1, 2, 3))
         xy[:, j] = ned_to_plane(np.stack([n_, e_], axis=-1), hangar)
         alt[:, j] = -d_
     users = sc.user_xy()
-    rates = channel.sum_rate_noiseless(xy[1:], users, sc.uavs.height_m, sc.channel).reshape(-1)
-    return SlotGrid(t, xy, alt, rates)
+    if sc.twin.physical_rates != "reported":
+        rates = channel.sum_rate_noiseless(xy[1:], users, sc.uavs.height_m, sc.channel).reshape(-1)
+        return SlotGrid(t, xy, alt, rates)
+    # the vehicles measured the world: each slot's end takes each vehicle's report nearest it (within tau / 2)
+    r = channel.rates(xy[1:], users, sc.uavs.height_m, sc.channel)  # (S, N, V): the model where no report
+    reported = 0
+    for j, (v, boot) in enumerate(zip(vs, boots)):
+        times, rep = v.whole_reports()
+        if not len(times) or rep.shape[1] != len(users):
+            continue
+        i = _nearest(times, boot[1:])
+        near = np.abs(times[i] - boot[1:]) <= 500.0 * tau
+        r[near, :, j] = rep[i[near]]
+        reported += int(near.sum())
+    return SlotGrid(t, xy, alt, channel.sum_rate(r).reshape(-1), reported)
 
 
 def transitions(g: SlotGrid, sc: Scenario, still_m: float = 0.5, wall_m: float = 2.0) -> dict[str, np.ndarray]:
