@@ -3,6 +3,9 @@
 Scenario: mavtwin/scenarios/paper.toml (N=100, M=4), K=2 noiseless + 2 virtual UAVs at
 delta=0.8, per-pair noise, random actions. Baseline: MixedFleetEnv(backend="ideal") stepped
 in a Python loop (the same functions with one env). Figure: transitions/s and the ratio.
+Then the same batched core on mavtwin/scenarios/paper-shadowed.toml, whose physical UAVs
+report their rates (in-process: the true world's loss maps, bilinear) and whose virtual UAVs
+use the twin's model: its transitions/s and the ratio to paper's, measured in the same run.
 
     .venv/bin/python benchmarks/bench_batched_env.py [--envs 256] [--repeats 5]
 """
@@ -58,6 +61,9 @@ def main() -> None:
     print(f"single env loop:      {median(s):>10.0f} transitions/s")
     print(f"batched, {args.envs:>4} envs:   {median(b):>10.0f} transitions/s")
     print(f"ratio batched/single: {median(b) / median(s):>10.1f}x")
+    w = [batched(load("paper-shadowed"), args.envs, 200) for _ in range(args.repeats)]
+    print(f"batched on paper-shadowed (physical rates measured in the true world): {median(w):>10.0f} transitions/s, "
+          f"{median(w) / median(b):.2f}x paper's")
 
 
 if __name__ == "__main__":

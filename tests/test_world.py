@@ -176,8 +176,8 @@ def test_reported_rates_over_mavlink_are_the_worlds_at_the_vehicles_true_positio
                 np.testing.assert_allclose(uavs.rates()[0, k - 1], truth, rtol=1e-6)
             xy_phys, phys = env.core.measured
             # MAVLink world 0 trains on its reports; in-process worlds measure the same world at theirs
-            np.testing.assert_allclose(phys[0], uavs.rates()[0].T)
-            np.testing.assert_array_equal(phys[1:], w.rates(xy_phys[1:]))
+            np.testing.assert_allclose(phys[0], uavs.rates()[0])
+            np.testing.assert_array_equal(phys[1:], w.rates_by_uav(xy_phys[1:]))
         st = uavs.measured()["staleness"]
         assert st["stale_reports"] == [0, 0] and st["bad_reports"] == [0, 0]
     finally:
@@ -380,3 +380,29 @@ def test_the_worlds_defaults_for_shared_sections_are_the_twins():
     assert d.size_m == (Area().width_m, Area().height_m)
     assert (d.hangar_xy_m, d.height_m) == (Uavs().hangar_xy_m, Uavs().height_m)
     assert all(getattr(d, k) == getattr(ch, k) for k in ("bandwidth_hz", "g0_db", "l0_m", "theta", "power_w", "noise_dbm_per_hz"))
+
+
+@pytest.mark.parametrize("noise_model, marginal", [("per_pair", False), ("per_pair", True), ("reward", False)])
+def test_measured_rewards_are_the_paper_rewards_when_the_measurements_are_the_model(noise_model, marginal):
+    """The reported path's association, noise draws and marginal gains are the paper path's:
+    fed the model's own rates for the physical UAVs, it gives the same rewards."""
+    from mavtwin.model import noise
+    from mavtwin.model.calibration import TwinChannel
+    from mavtwin.model.rewards import measured_rewards, slot_rewards
+
+    sc = load("paper")
+    users, h = sc.user_xy(), sc.uavs.height_m
+    xy = np.random.default_rng(2).uniform(0, 200, (16, 4, 2))
+    keys = np.array([noise.stream_key(s) for s in range(16)], dtype=np.uint64)
+    counters = np.arange(16, dtype=np.uint64) * 7
+    for k in (0, 1, 3, 4):
+        if marginal and noise_model != "per_pair":
+            continue
+        old = slot_rewards(xy, users, sc, np.arange(4) >= k, 0.8, noise_model, keys, counters, marginal)
+        phys = TwinChannel(sc.channel).rates_by_uav(xy[:, :k], users, h)
+        new = measured_rewards(xy, users, h, TwinChannel(sc.channel), phys, 0.8, noise_model, keys, counters, marginal)
+        for a, b in ((old.train, new.train), (old.sum_rate, new.sum_rate), (old.per_uav, new.per_uav), (old.marginal, new.marginal)):
+            if a is None:
+                assert b is None
+            else:
+                np.testing.assert_allclose(b, a, rtol=1e-12)

@@ -70,7 +70,7 @@ class BatchedMixedFleet:
         self.model = TwinChannel(sc.channel)
         """The twin's rate model for its virtual UAVs (calibration replaces its channel and map)."""
         self.measured: tuple[np.ndarray, np.ndarray] | None = None
-        """The last slot's physical UAV positions (E, K, 2) and their measured rates (E, N, K)."""
+        """The last slot's physical UAV positions (E, K, 2) and their measured rates (E, K, N)."""
         self.virtual = np.arange(m) >= physical
         self.users = sc.user_xy()
         self.size = sc.size_m
@@ -137,18 +137,18 @@ class BatchedMixedFleet:
         return BatchedStep(obs, r.train, r.sum_rate, r.per_uav, np.zeros(self.n_envs, dtype=bool), truncated, final_obs, r.marginal)
 
     def _physical_rates(self, measured: np.ndarray | None) -> np.ndarray:
-        """(E, N, K): reported for the first W worlds, the truth's for the rest."""
+        """(E, K, N): reported for the first W worlds, the truth's for the rest."""
         k = self.physical
-        phys = np.empty((self.n_envs, len(self.users), k))
+        phys = np.empty((self.n_envs, k, len(self.users)))
         w = 0 if measured is None else len(measured)
         if w:
-            phys[:w] = np.swapaxes(measured, -1, -2)
-            gap = np.isnan(phys[:w]).any(-2)  # (W, K): a vehicle with no report yet
+            phys[:w] = measured
+            gap = np.isnan(phys[:w]).any(-1)  # (W, K): a vehicle with no report yet
             if gap.any():
-                model = self.model.rates(self.xy[:w, :k], self.users, self.sc.uavs.height_m)
-                phys[:w] = np.where(gap[:, None, :], model, phys[:w])
+                model = self.model.rates_by_uav(self.xy[:w, :k], self.users, self.sc.uavs.height_m)
+                phys[:w] = np.where(gap[..., None], model, phys[:w])
         if k and w < self.n_envs:  # loaded here, not before: a MAVLink-only run never loads the truth
-            phys[w:] = truth_of(self.sc).rates(self.xy[w:, :k])
+            phys[w:] = truth_of(self.sc).rates_by_uav(self.xy[w:, :k])
         self.measured = (self.xy[:, :k].copy(), phys)  # a copy: an auto-reset moves self.xy back to the hangar
         return phys
 

@@ -132,11 +132,11 @@ class ResidualMap:
             self.counts[i] += n
 
     def correction_db(self, xy: np.ndarray, ch: Channel) -> np.ndarray:
-        """(..., N, M) the mean residual against ``ch``'s line at UAV positions (..., M, 2)."""
+        """(..., M, N) the mean residual against ``ch``'s line at UAV positions (..., M, 2)."""
         c = self.cells(xy)
         a = 10.0 * np.log10(ch.snr_at_l0)
         corr = (self.sy[:, c] - self.counts[:, c] * a + ch.theta * self.sx[:, c]) / (self.counts[:, c] + self.prior)
-        return np.moveaxis(corr, 0, -2)
+        return np.moveaxis(corr, 0, -1)
 
 
 @dataclass
@@ -148,11 +148,16 @@ class TwinChannel:
 
     def rates(self, xy: np.ndarray, users: np.ndarray, height_m: float) -> np.ndarray:
         """(..., N, M) for UAVs at (..., M, 2)."""
+        return np.swapaxes(self.rates_by_uav(xy, users, height_m), -1, -2)
+
+    def rates_by_uav(self, xy: np.ndarray, users: np.ndarray, height_m: float) -> np.ndarray:
+        """``rates`` laid out UAV-major, (..., M, N)."""
+        l2 = channel.distance_sq_by_uav(xy, users, height_m)
         if self.map is None:
-            return channel.rates(xy, users, height_m, self.ch)
-        l2 = channel.distance_sq(xy, users, height_m)
-        gain = self.ch.snr_at_l0 * (self.ch.l0_m**2 / l2) ** (self.ch.theta / 2.0) * 10.0 ** (self.map.correction_db(xy, self.ch) / 10.0)
-        return np.log2(1.0 + gain)
+            return channel.rate_from_dist_sq(l2, self.ch)
+        log_gain = np.log(self.ch.snr_at_l0) - (self.ch.theta / 2.0) * np.log(l2 / self.ch.l0_m**2)
+        log_gain += (np.log(10.0) / 10.0) * self.map.correction_db(xy, self.ch)
+        return np.log2(1.0 + np.exp(log_gain))
 
 
 def residual_stats(measured: np.ndarray, predicted: np.ndarray) -> dict:

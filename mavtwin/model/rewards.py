@@ -111,26 +111,32 @@ def measured_rewards(
     marginal: bool = False,
 ) -> SlotRewards:
     """Rewards where the physical UAVs' rates were measured (``physical_rates = "reported"``):
-    ``phys_rates`` (E, N, K) are the first K UAVs' columns as reported; the virtual UAVs' come
-    from the twin's ``model`` (``calibration.TwinChannel``) with its noise, drawn exactly as
-    ``slot_rewards`` draws it. ``sum_rate`` is the twin's noiseless view: measured where it
-    measured, its model elsewhere."""
-    k, m = phys_rates.shape[-1], xy.shape[-2]
-    r = np.empty((*xy.shape[:-2], len(users), m))
-    r[..., :k] = phys_rates
+    ``phys_rates`` (E, K, N) are the first K UAVs' rates as reported, UAV-major; the virtual
+    UAVs' come from the twin's ``model`` (``calibration.TwinChannel``) with its noise, drawn
+    exactly as ``slot_rewards`` draws it. ``sum_rate`` is the twin's noiseless view: measured
+    where it measured, its model elsewhere. Reductions over the UAVs run along rows of N users
+    (as in ``slot_rewards``)."""
+    k, m = phys_rates.shape[-2], xy.shape[-2]
+    r = np.empty((*xy.shape[:-2], m, len(users)))
+    r[..., :k, :] = phys_rates
     if k < m:
-        r[..., k:] = model.rates(xy[..., k:, :], users, height_m)
-    best = r.argmax(-1)
-    served = np.take_along_axis(r, best[..., None], -1)[..., 0]
+        r[..., k:, :] = model.rates_by_uav(xy[..., k:, :], users, height_m)
+    best, low = channel.nearest_uav(-r)  # the best rate is the nearest in -r
+    served = -low
     total = served.sum(-1)
     per_uav = channel.sum_by_uav(served, best, m)
     v = m - k
     if v == 0 or delta == 0.0:
-        return SlotRewards(total, total, per_uav, marginal_gains(r) if marginal else None)
+        return SlotRewards(total, total, per_uav, marginal_gains(np.swapaxes(r, -1, -2)) if marginal else None)
     if noise_model == "reward":
         if marginal:
             raise ValueError("marginal gains need the per-pair noise model")
         return SlotRewards(channel.noisy_reward(total, v, delta, noise.standard_normal(keys, counters, 1)[:, 0]), total, per_uav)
-    noisy = r.copy()
-    noisy[..., k:] = channel.noisy_per_pair(r[..., k:], delta, _pair_draws(keys, counters, r.shape[-2], v))
-    return SlotRewards(noisy.max(-1).sum(-1), total, per_uav, marginal_gains(noisy) if marginal else None)
+    # (E, V, N) rates, each pair given the draw it has in the user-major (E, N, V) order
+    noisy = channel.noisy_per_pair(r[..., k:, :], delta, _pair_draws(keys, counters, r.shape[-1], v).swapaxes(-1, -2))
+    if marginal:
+        full = np.swapaxes(np.concatenate([r[..., :k, :], noisy], -2), -1, -2)  # (E, N, M), as marginal_gains takes it
+        return SlotRewards(full.max(-1).sum(-1), total, per_uav, marginal_gains(full))
+    best_virtual = noisy.max(axis=-2)
+    train = np.maximum(best_virtual, r[..., :k, :].max(axis=-2)) if k else best_virtual
+    return SlotRewards(train.sum(-1), total, per_uav)

@@ -33,19 +33,19 @@ class Calibrator:
         self.last: dict = {}
 
     def observe(self, model: TwinChannel, xy: np.ndarray, measured: np.ndarray) -> None:
-        """Physical UAVs at ``xy`` (E, K, 2) measured ``measured`` (E, N, K)."""
+        """Physical UAVs at ``xy`` (E, K, 2) measured ``measured`` (E, K, N)."""
         if xy.shape[-2] == 0:
             return
         xy, r = xy[:self.worlds], measured[:self.worlds]
-        d = r - model.rates(xy, self.users, self.h)
+        d = r - model.rates_by_uav(xy, self.users, self.h)
         self._d[0] += float(d.sum())
         self._d[1] += float((d * d).sum())
         self._d[2] += d.size
-        x = distance_db(channel.distance_sq(xy, self.users, self.h), self.base.l0_m)  # (S, N, K)
+        x = distance_db(channel.distance_sq_by_uav(xy, self.users, self.h), self.base.l0_m)  # (S, K, N)
         y = snr_db(r)
         self.fit.add(x, y)
-        self.map.add(xy.reshape(-1, 2), np.swapaxes(x, -1, -2).reshape(-1, x.shape[-2]),
-                     np.swapaxes(y, -1, -2).reshape(-1, y.shape[-2]))
+        n = x.shape[-1]
+        self.map.add(xy.reshape(-1, 2), x.reshape(-1, n), y.reshape(-1, n))
 
     def episode_end(self, model: TwinChannel) -> tuple[TwinChannel, dict]:
         """The model for the next episode (refitted when due), and this episode's score."""

@@ -86,7 +86,7 @@ def loss_maps(spec: WorldSpec, users: np.ndarray, grid: Grid) -> np.ndarray | No
 
 
 def bilinear(maps: np.ndarray, grid: Grid, xy: np.ndarray) -> np.ndarray:
-    """The maps (N, ny, nx) at UAV positions (..., M, 2) -> (..., N, M), clipped to the area."""
+    """The maps (N, ny, nx) at UAV positions (..., M, 2) -> (..., M, N), clipped to the area."""
     def axis(v, g):
         f = np.clip((v - g[0]) / (g[1] - g[0]), 0.0, len(g) - 1.0)
         i = np.minimum(f.astype(np.intp), len(g) - 2)
@@ -97,4 +97,4 @@ def bilinear(maps: np.ndarray, grid: Grid, xy: np.ndarray) -> np.ndarray:
     v00, v01 = maps[:, iy, ix], maps[:, iy, ix + 1]  # (N, ..., M)
     v10, v11 = maps[:, iy + 1, ix], maps[:, iy + 1, ix + 1]
     out = (v00 * (1 - wx) + v01 * wx) * (1 - wy) + (v10 * (1 - wx) + v11 * wx) * wy
-    return np.moveaxis(out, 0, -2)
+    return np.moveaxis(out, 0, -1)

@@ -54,22 +54,28 @@ class World:
         return len(self.users)
 
     def rates(self, xy: np.ndarray, alt_m: np.ndarray | float | None = None) -> np.ndarray:
-        """True rates (..., N, M) of UAVs at plane positions (..., M, 2), at ``alt_m`` above
-        the users (default: the scenario's height)."""
+        """True rates (..., N, M) of UAVs at plane positions (..., M, 2), at ``alt_m`` (..., M)
+        above the users (default: the scenario's height)."""
+        return np.swapaxes(self.rates_by_uav(xy, alt_m), -1, -2)
+
+    def rates_by_uav(self, xy: np.ndarray, alt_m: np.ndarray | float | None = None) -> np.ndarray:
+        """``rates`` laid out UAV-major, (..., M, N): the layout the trainer's core reduces in."""
         xy = np.asarray(xy, dtype=float)
-        h = self.height_m if alt_m is None else np.asarray(alt_m, dtype=float)[..., None, :]
-        dx = self.users[:, 0, None] - xy[..., None, :, 0]
-        dy = self.users[:, 1, None] - xy[..., None, :, 1]
+        h = self.height_m if alt_m is None else np.asarray(alt_m, dtype=float)[..., None]
+        dx = xy[..., 0, None] - self.users[:, 0]
+        dy = xy[..., 1, None] - self.users[:, 1]
         l2 = dx * dx + dy * dy + h * h
-        gain = self.snr_at_l0 * (self.l0_m * self.l0_m / l2) ** (self.theta / 2.0)
-        if self.loss_db is not None:
-            gain = gain * 10.0 ** (-bilinear(self.loss_db, self.grid, xy) / 10.0)
-        return np.log2(1.0 + gain)
+        if self.loss_db is None:  # the twin's own steps, so the paper's world is its model to the bit
+            return np.log2(1.0 + self.snr_at_l0 * (self.l0_m * self.l0_m / l2) ** (self.theta / 2.0))
+        # one log and one exp instead of two non-integer powers: 4x faster, the same gain to rounding
+        log_gain = np.log(self.snr_at_l0) - (self.theta / 2.0) * np.log(l2 / (self.l0_m * self.l0_m))
+        log_gain -= (np.log(10.0) / 10.0) * bilinear(self.loss_db, self.grid, xy)
+        return np.log2(1.0 + np.exp(log_gain))
 
     def rates_at_ned(self, north_m: float, east_m: float, down_m: float) -> np.ndarray:
         """(N,) what one vehicle at (north, east, down) from its home (the hangar) measures."""
         xy = np.array([[self.hangar_xy_m[0] + east_m, self.hangar_xy_m[1] + north_m]])
-        return self.rates(xy, np.array([max(-down_m, 0.1)]))[:, 0]
+        return self.rates_by_uav(xy, np.array([max(-down_m, 0.1)]))[0]
 
 
 def load_world(name_or_path: str | Path, packaged: Path | None = None) -> World:
