@@ -107,3 +107,12 @@ def drain(conn) -> int:
     while conn.recv_match(blocking=False) is not None:
         n += 1
     return n
+
+
+def write_world(tmp_path, body: str, twin: str = 'physical_rates = "reported"'):
+    """A scenario file: the paper with this [twin] line and this [world] section."""
+    import textwrap
+
+    f = tmp_path / "w.toml"
+    f.write_text(f'base = "paper"\n[twin]\n{twin}\n[world]\n{textwrap.dedent(body)}')
+    return f

@@ -1,0 +1,166 @@
+"""The rate report on the wire: chunks and their checks, the simulator's payload over
+MAVLink and radio-world beside any other vehicle, and replaying what was logged."""
+
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+from conftest import QUICK_BOOT_PARAMS
+from sim_in_thread import ThreadFleet
+
+from mavtwin.envs.truth import truth_of
+from mavtwin.envs.worlds import MixedWorlds
+from mavtwin.link.session import VehicleSession
+from mavtwin.model import channel
+from mavtwin.model.scenario import load
+from mavtwin.twin.launch import free_udp_range
+from mavtwin.twin.physical import PhysicalUAVs
+from sim_vehicles.server import FleetConfig
+from sim_vehicles.wire import rate_report
+from sim_vehicles.wire.codec import FrameCodec
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def test_a_report_travels_in_chunks_and_is_assembled_whole():
+    rates = np.linspace(0.5, 30.0, 130)
+    chunks = rate_report.encode(12_000_000, rates)
+    assert len(chunks) == 3  # 56 + 56 + 18
+    tx, rx = FrameCodec(7, rate_report.RATE_COMPID), FrameCodec(255, 190)
+    got = rx.decode(b"".join(tx.encode(c) for c in chunks))
+    asm = rate_report.ReportAssembler(130)
+    for msg in got[:2]:
+        assert rate_report.is_report(msg) and asm.add(msg) is None
+    assert asm.rates is None  # not whole yet
+    asm.add(got[2])
+    assert asm.time_ms == 12_000
+    np.testing.assert_allclose(asm.rates, rates.astype(np.float32))
+    asm.add(got[0])  # a late copy of a report already whole
+    assert asm.dropped == 0 and asm.time_ms == 12_000
+
+
+@pytest.mark.parametrize("edit, why", [
+    (lambda d: d.__setitem__(5, float("nan")), "rate not finite (users 0..55)"),
+    (lambda d: d.__setitem__(5, -1.0), "negative rate (-1, users 0..55)"),
+    (lambda d: d.__setitem__(0, 99.0), "wrong user count (reports 99 users, the scenario has 100)"),
+    (lambda d: d.__setitem__(1, 112.0), "user index out of range (first user 112"),
+])
+def test_a_report_that_makes_no_sense_is_dropped_counted_and_said_once(edit, why):
+    sess = VehicleSession(rate_report_cfg(), name="v1")
+    notes = []
+    sess.on_note = notes.append
+    vehicle = FrameCodec(1, 1)
+    payload = FrameCodec(1, rate_report.RATE_COMPID)
+    from sim_vehicles.wire.dialect import mavlink as m
+    sess.receive_datagram(vehicle.encode(m.MAVLink_heartbeat_message(2, 3, 81, 4, 3, 3)), 0.0)
+    good = rate_report.encode(1_000_000, np.full(100, 7.0))
+    sess.receive_datagram(b"".join(payload.encode(c) for c in good), 0.1)
+    assert sess.mirror.report_ms == 1000
+    for t in (2_000_000, 3_000_000):
+        bad = rate_report.encode(t, np.full(100, 9.0))
+        edit(bad[0].data)
+        sess.receive_datagram(b"".join(payload.encode(c) for c in bad), 0.2)
+    assert sess.mirror.report_ms == 1000 and np.all(sess.mirror.reports.rates == 7.0)  # the good report stands
+    assert sess.mirror.reports.dropped == 2 and len(notes) == 1 and why in notes[0]
+
+
+def rate_report_cfg():
+    from mavtwin.link.session import SessionConfig
+
+    return SessionConfig(report_users=100)
+
+
+def test_reported_rates_over_mavlink_are_the_worlds_at_the_vehicles_true_positions(tmp_path):
+    sc = load("paper-shadowed")
+    w = truth_of(sc)
+    base = free_udp_range(2)
+    sim = ThreadFleet(FleetConfig(count=2, base_port=base, lockstep=True, params=tuple(QUICK_BOOT_PARAMS.items()), world=str(sc.source)))
+    uavs = None
+    try:
+        uavs = PhysicalUAVs(sc, 1, 2, [f"udpout:127.0.0.1:{base + k}" for k in range(2)], f"udpout:127.0.0.1:{base - 1}",
+                            log_dir=tmp_path)
+        env = MixedWorlds(sc, 4, physical=2, uavs=uavs)
+        env.reset([0, 1, 2, 3])
+        env.home()
+        for t in range(6):
+            env.step(np.array([[1, 0, 1, 0]] * 4) if t < 3 else np.array([[0, 1, 0, 1]] * 4))
+            for k in (1, 2):
+                v = sim.vehicle(k)
+                truth = w.rates_at_ned(v.state.x, v.state.y, v.state.z)  # the simulator's own state
+                np.testing.assert_allclose(uavs.rates()[0, k - 1], truth, rtol=1e-6)
+            xy_phys, phys = env.core.measured
+            # MAVLink world 0 trains on its reports; in-process worlds measure the same world at theirs
+            np.testing.assert_allclose(phys[0], uavs.rates()[0])
+            np.testing.assert_array_equal(phys[1:], w.rates_by_uav(xy_phys[1:]))
+        st = uavs.measured()["staleness"]
+        assert st["stale_reports"] == [0, 0] and st["bad_reports"] == [0, 0]
+    finally:
+        if uavs is not None:
+            uavs.close(land=False)
+        sim.close()
+    # the .tlog holds the reports: a replay judges the flight on them, not on the twin's model
+    from mavtwin.tlog.replay import load_logs, summarise
+
+    s, fl, g = summarise(load_logs([tmp_path / "vehicle-01.tlog", tmp_path / "vehicle-02.tlog"]), sc)
+    assert s["types"]["DEBUG_FLOAT_ARRAY"] >= 2 * 2 * 6 and g.reported == 2 * len(g.sum_rate) > 0
+    for v in fl.vehicles.values():  # each logged report is the world at the position logged at its time
+        pos = {ms: (n, e, d) for _, ms, n, e, d in v.pos}
+        times, rep = v.whole_reports()
+        assert len(times) >= 6 and all(t in pos for t in times)
+        for t, r in zip(times, rep):
+            np.testing.assert_allclose(r, w.rates_at_ned(*pos[t]), rtol=1e-6)
+    truth = channel.sum_rate(w.rates(g.xy[1:]))  # the world at the slot grid's positions (a few ms off the reports')
+    model = channel.sum_rate_noiseless(g.xy[1:], sc.user_xy(), sc.uavs.height_m, sc.channel)
+    np.testing.assert_allclose(g.sum_rate, truth, rtol=0.02)
+    assert np.all(np.abs(g.sum_rate - model) > np.abs(g.sum_rate - truth))
+
+
+def test_without_a_world_the_vehicles_bring_up_says_what_is_missing():
+    sc = load("paper-shadowed")
+    base = free_udp_range(1)
+    sim = ThreadFleet(FleetConfig(count=1, base_port=base, lockstep=True, params=tuple(QUICK_BOOT_PARAMS.items())))
+    try:
+        with pytest.raises(Exception, match="rate reports .*sim-vehicles --world"):
+            from mavtwin.twin.fleet import PhysicalFleet
+            from mavtwin.twin.physical import session_config
+            fleet = PhysicalFleet([f"udpout:127.0.0.1:{base}"], f"udpout:127.0.0.1:{base - 1}", session_config(sc))
+            try:
+                fleet.bring_up(timeout_s=1.5)
+            finally:
+                fleet.close(land=False)
+    finally:
+        sim.close()
+
+
+def test_the_radio_world_relay_gives_any_vehicle_a_payload_the_twin_trains_on():
+    """A vehicle with no world of its own (the simulator without --world stands in for SITL),
+    behind the radio-world relay: the twin's code is the same, and its reports are the world's."""
+    sc = load("paper-shadowed")
+    w = truth_of(sc)
+    base, relay_base = free_udp_range(2), free_udp_range(2)
+    sim = ThreadFleet(FleetConfig(count=2, base_port=base, lockstep=True, params=tuple(QUICK_BOOT_PARAMS.items())))
+    relay = subprocess.Popen([sys.executable, "-m", "sim_vehicles.world", "--world", "paper-shadowed", "--vehicles",
+                              f"udpout:127.0.0.1:{base},udpout:127.0.0.1:{base + 1}", "--base-port", str(relay_base)],
+                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=ROOT)
+    uavs = None
+    try:
+        assert relay.stdout.readline().startswith("radio-world: paper-shadowed's world for 2 vehicle(s)")
+        uavs = PhysicalUAVs(sc, 1, 2, [f"udpout:127.0.0.1:{relay_base + k}" for k in range(2)], f"udpout:127.0.0.1:{base - 1}")
+        env = MixedWorlds(sc, 1, physical=2, uavs=uavs)
+        env.reset([0])
+        env.home()
+        for _ in range(4):
+            env.step(np.array([[1, 0, 2, 3]]))
+            for k in (1, 2):
+                v = sim.vehicle(k)
+                np.testing.assert_allclose(uavs.rates()[0, k - 1], w.rates_at_ned(v.state.x, v.state.y, v.state.z), rtol=1e-6)
+        assert uavs.measured()["staleness"]["stale_reports"] == [0, 0]
+        assert all(s.traffic.by_type_in["DEBUG_FLOAT_ARRAY"] >= 8 for s in uavs.fleet.sessions)
+    finally:
+        if uavs is not None:
+            uavs.close(land=False)
+        relay.terminate()
+        relay.wait(10)
+        sim.close()
