@@ -164,3 +164,51 @@ def test_the_radio_world_relay_gives_any_vehicle_a_payload_the_twin_trains_on():
         relay.terminate()
         relay.wait(10)
         sim.close()
+
+
+def test_a_report_that_never_comes_is_a_stale_slot_and_the_last_one_stands_in():
+    """Sans-IO: a world-measuring vehicle and a session wired in memory; one slot's report is
+    lost on the way, and only the rate reports of that slot are stale."""
+    from conftest import quick_vehicle
+
+    from mavtwin.link.session import SessionConfig, VehicleSession
+    from mavtwin.model.scenario import packaged_dir
+    from mavtwin.twin.slot_sync import SlotSync
+    from sim_vehicles.wire.dialect import mavlink as m
+    from sim_vehicles.world import load_world
+
+    pos = m.MAVLINK_MSG_ID_LOCAL_POSITION_NED
+    s = VehicleSession(SessionConfig(streams_hz=((pos, 1.0), (m.MAVLINK_MSG_ID_BATTERY_STATUS, 1.0)), report_users=100))
+    v = quick_vehicle(1, world=load_world("paper-shadowed", packaged_dir()))
+    up, autopilot, payload = FrameCodec(255, 190), FrameCodec(1, 1), FrameCodec(1, rate_report.RATE_COMPID)
+    sync = SlotSync(1, 1000, sample_ms=1000, reports=True)
+    t = 0
+
+    def to(t_us: int, drop=lambda msg: False) -> None:
+        nonlocal t
+        while t < t_us:
+            t = min(t + 50_000, t_us)
+            for buf in s.datagrams_to_send(t / 1e6):
+                for msg in up.decode(buf):
+                    v.receive(msg, t)
+            for msg in v.tick(t):
+                if not drop(msg):
+                    codec = payload if getattr(msg, "sender_compid", 1) == rate_report.RATE_COMPID else autopilot
+                    s.receive_datagram(codec.encode(msg), t / 1e6)
+
+    to(15_000_000)
+    assert s.ready and s.mirror.report_ms > 0
+    # restart both streams now, as the twin aligns them before an episode: samples then land on slot ends
+    s.command(m.MAV_CMD_SET_MESSAGE_INTERVAL, pos, 1e6)
+    s.command(m.MAV_CMD_SET_MESSAGE_INTERVAL, m.MAVLINK_MSG_ID_DEBUG_FLOAT_ARRAY, 1e6, component=rate_report.RATE_COMPID)
+    to(t + 1)
+    start_us = t
+    for k, lose in enumerate((False, True, False), 1):
+        to(start_us + 1_000_000 * k, drop=lambda msg: lose and msg.get_type() == "DEBUG_FLOAT_ARRAY")
+        sync.begin_lockstep(t // 1000)
+        assert sync.done([s.mirror], [False]) is (not lose)  # the slot waits for its report too
+        held = s.mirror.reports.rates.copy()
+        sync.finish([s.mirror])
+        np.testing.assert_array_equal(s.mirror.reports.rates, held)
+    st = sync.staleness([0])
+    assert st["stale_reports"] == [1] and st["stale_slots"] == [0]  # the position came: only the report is stale
