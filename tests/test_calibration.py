@@ -81,3 +81,26 @@ def test_measured_rewards_are_the_paper_rewards_when_the_measurements_are_the_mo
                 assert b is None
             else:
                 np.testing.assert_allclose(b, a, rtol=1e-12)
+
+
+def test_a_crashed_run_resumes_to_the_same_calibration_and_the_same_episodes(tmp_path):
+    """The twin's fit (its sample, its residual map, its RNG) is in the checkpoint: a run cut
+    off after an episode's checkpoint goes on exactly as one that was never stopped."""
+    from mavtwin.agent.dqn import DQNConfig, train
+
+    cfg = DQNConfig(scenario="paper-shadowed", physical=2, n_envs=16, mavlink_worlds=0, steps=3200, checkpoint_every=800,
+                    select_every=0, learning_starts=256, batch_size=64)
+    whole = train(cfg, run_dir=tmp_path / "whole")
+    seen = []
+
+    def crash(row):
+        seen.append(row)
+        if len(seen) == 3:  # after episode 2's checkpoint, before episode 3's
+            raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        train(cfg, run_dir=tmp_path / "cut", on_episode=crash)
+    resumed = train(cfg, run_dir=tmp_path / "cut", resume=True)
+    assert resumed.physical_return == whole.physical_return
+    assert (tmp_path / "cut" / "episodes.csv").read_text() == (tmp_path / "whole" / "episodes.csv").read_text()
+    assert "twin_theta" in (tmp_path / "whole" / "episodes.csv").read_text().splitlines()[0]
