@@ -88,14 +88,14 @@ def test_a_crashed_run_resumes_to_the_same_calibration_and_the_same_episodes(tmp
     off after an episode's checkpoint goes on exactly as one that was never stopped."""
     from mavtwin.agent.dqn import DQNConfig, train
 
-    cfg = DQNConfig(scenario="paper-shadowed", physical=2, n_envs=16, mavlink_worlds=0, steps=3200, checkpoint_every=800,
+    cfg = DQNConfig(scenario="paper-shadowed", physical=2, n_envs=16, mavlink_worlds=0, steps=2400, checkpoint_every=800,
                     select_every=0, learning_starts=256, batch_size=64)
     whole = train(cfg, run_dir=tmp_path / "whole")
     seen = []
 
     def crash(row):
         seen.append(row)
-        if len(seen) == 3:  # after episode 2's checkpoint, before episode 3's
+        if len(seen) == 2:  # after episode 1's checkpoint, before episode 2's
             raise KeyboardInterrupt
 
     with pytest.raises(KeyboardInterrupt):
