@@ -38,12 +38,13 @@ def distance_db(l2: np.ndarray, l0_m: float) -> np.ndarray:
 class ChannelFit:
     """The line y = a - theta * x (x: distance dB, y: SNR dB) through what was measured,
     fitted robustly (Huber's loss, by iteratively reweighted least squares) on a uniform
-    sample of at most ``capacity`` pairs (reservoir sampling: bounded memory over any run).
+    sample of at most ``capacity`` pairs (reservoir sampling: bounded memory and time over any
+    run; 50,000 pairs pin the exponent to about 0.01 under 10 dB of independent shadowing).
     Why robust: a blocked link is a 20 dB outlier, mostly on long links, and plain least
     squares reads it as a steeper exponent (measured: 5.6 for the true 2.0 in paper-urban);
     shadowing alone is symmetric in dB, where Huber's line is least squares' line."""
 
-    capacity: int = 200_000
+    capacity: int = 50_000
     seed: int = 0
     seen: int = 0
 
@@ -66,20 +67,24 @@ class ChannelFit:
             self.x[j[keep]], self.y[j[keep]] = x[keep], y[keep]
             self.seen += len(x)
 
-    def line(self, iters: int = 20) -> tuple[float, float] | None:
+    def line(self, iters: int = 20, tol: float = 1e-7) -> tuple[float, float] | None:
         """(a, theta) of the Huber line; None: too few pairs or too little spread in distance."""
         x, y = self.x, self.y
         if len(x) < 3 or x.std() < 1e-3:
             return None
         w = np.ones_like(x)
+        slope = np.inf
         for _ in range(iters):
             xm, ym = np.average(x, weights=w), np.average(y, weights=w)
-            slope = np.average((x - xm) * (y - ym), weights=w) / np.average((x - xm) ** 2, weights=w)
-            a = ym - slope * xm
+            new = np.average((x - xm) * (y - ym), weights=w) / np.average((x - xm) ** 2, weights=w)
+            a = ym - new * xm
+            if abs(new - slope) < tol:  # the weights have settled
+                slope = new
+                break
+            slope = new
             r = y - a - slope * x
             scale = 1.4826 * np.median(np.abs(r - np.median(r))) + 1e-9
-            k = 1.345 * scale
-            w = np.minimum(1.0, k / np.maximum(np.abs(r), 1e-12))
+            w = np.minimum(1.0, 1.345 * scale / np.maximum(np.abs(r), 1e-12))
         return float(a), float(-slope)
 
     def solve(self, ch: Channel) -> Channel | None:
