@@ -87,18 +87,20 @@ def world_experiment(out: str | Path, scenario: str, plan: Plan, workers: int | 
         f"{planner:.1f} as measured, on the truth (an oracle) {wb['trajectory_on_truth'] / slots:.1f}: knowing the truth is "
         f"worth {100 * wb['value_of_truth']:.2f} % to it.", "",
         "## Is a physical UAV worth flying?", "",
-        f"| K | R at {plan.steps} | R at {early.steps} | vs K = 0 at {plan.steps} | per physical UAV | vs the planner on the model "
-        f"({planner:.1f}) | the twin's δ (residual variance) |",
-        "| --- | --- | --- | --- | --- | --- | --- |",
+        f"| K | R at {plan.steps} | vs K = 0 at {plan.steps} | per physical UAV | R at {early.steps} | vs K = 0 at {early.steps} | "
+        f"vs the planner on the model ({planner:.1f}) | the twin's δ (residual variance) |",
+        "| --- | --- | --- | --- | --- | --- | --- | --- |",
     ]
+    E = {p: np.array([r["sum_rate"] for r in rs]) for p, rs in by_early.items()}
     for p in pts[:m + 1]:
         k = p[0]
         vs0 = _pair(R[p], R0, plan.resolve) if k else "—"
+        vs0_early = _pair(E[p], E[pts[0]], plan.resolve) if k else "—"
         per = f"{(R[p] - R0).mean() / k:+.1f}" if k else "—"
         res = [r.get("twin_residual_var") for r in by[p]]
         res = f"{np.mean(res):.2f}" if res and all(v is not None for v in res) else "—"
         mu, h = mean_ci(R[p] - planner)
-        lines.append(f"| {k} | {_ci(R[p])} | {_ci([r['sum_rate'] for r in by_early[p]])} | {vs0} | {per} | {mu:+.1f} ± {h:.1f} | {res} |")
+        lines.append(f"| {k} | {_ci(R[p])} | {vs0} | {per} | {_ci(E[p])} | {vs0_early} | {mu:+.1f} ± {h:.1f} | {res} |")
     lines += ["", "## Does calibration help?", "",
               "| K | R calibrating | R not | calibrating - not | twin's δ calibrating | twin's δ not |", "| --- | --- | --- | --- | --- | --- |"]
     for k in range(1, m):
