@@ -193,3 +193,11 @@ def test_the_world_experiment_end_to_end_and_resumed(tmp_path):
     assert len((out / "runs.jsonl").read_text().splitlines()) == 2 * 8 * 2  # two budgets x 8 points x 2 seeds
     again = subprocess.run(cmd, capture_output=True, text=True, timeout=300, cwd=ROOT)
     assert again.returncode == 0 and "0 runs to train" in again.stderr
+
+
+def test_the_gymnasium_env_on_a_world_loads_no_torch():
+    """The in-process truth needs numpy alone: an env user on a world scenario pays no torch import."""
+    probe = ("import sys, gymnasium as gym, mavtwin; e = gym.make('mavtwin/MixedFleet-v0', scenario='paper-shadowed', physical=2, "
+             "backend='ideal'); e.reset(seed=0); e.step(0); print('torch' in sys.modules)")
+    out = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, timeout=120, cwd=ROOT)
+    assert out.returncode == 0 and out.stdout.strip() == "False", out.stderr[-2000:]

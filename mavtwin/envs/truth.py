@@ -10,9 +10,10 @@ from pathlib import Path
 import numpy as np
 
 from mavtwin.errors import ConfigError
-from mavtwin.model.baselines import Placement, best_placement, named_baselines, table_placement
-from mavtwin.model.episode_bound import episode_bound_on
 from mavtwin.model.scenario import Scenario, packaged_dir
+
+# The oracle's functions below import the baselines (and so torch) where they are called: the
+# batched core needs only ``truth_of``, and the Gymnasium env loads no torch.
 
 
 @functools.lru_cache(maxsize=16)
@@ -32,11 +33,13 @@ def truth_of(sc: Scenario):
 
 
 @functools.lru_cache(maxsize=16)
-def world_placement(sc: Scenario) -> Placement:
+def world_placement(sc: Scenario):
     """The static bound in the true world: the best placement among the world's grid points
     (its loss maps' own grid), by coordinate ascent from the model's best placement and from
-    k-means-like spreads of it. The world's, so that shares of the bound compare across
-    scenarios; an oracle's, since only an oracle knows the truth."""
+    random starts. The world's, so that shares of the bound compare across scenarios; an
+    oracle's, since only an oracle knows the truth. A ``baselines.Placement``."""
+    from mavtwin.model.baselines import best_placement, table_placement
+
     world = truth_of(sc)
     cand = world.grid.points().reshape(-1, 2)
     table = world.rates(cand).T  # (C, N): each candidate as one UAV
@@ -54,7 +57,8 @@ def world_baselines(sc: Scenario, horizon: int = 3, beam: int = 16) -> dict:
     planner once more on the truth itself (an oracle), and the world's static bound and
     episode upper bound. The
     value of knowing the truth is the oracle's trajectory over the model's, both measured."""
-    from mavtwin.model.baselines import FlyToPlacement, episode_return
+    from mavtwin.model.baselines import FlyToPlacement, episode_return, named_baselines
+    from mavtwin.model.episode_bound import episode_bound_on
     from mavtwin.model.planners import Beam, Greedy
     from mavtwin.model.trajectory_plan import Trajectory, lattice, plan_on
 
@@ -75,6 +79,8 @@ def world_baselines(sc: Scenario, horizon: int = 3, beam: int = 16) -> dict:
 def bound_return(sc: Scenario) -> float:
     """episode.slots x the static bound of the space the policy is judged in: the true world
     where physical UAVs report rates, else the twin's model (which is then the truth)."""
+    from mavtwin.model.baselines import best_placement
+
     if sc.twin.physical_rates == "reported":
         return world_placement(sc).sum_rate * sc.episode.slots
     return best_placement(sc).sum_rate * sc.episode.slots
