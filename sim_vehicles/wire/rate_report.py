@@ -62,10 +62,11 @@ def is_report(msg) -> bool:
     return name.rstrip(b"\0") == NAME and msg.array_id == FORMAT
 
 
-def chunk(msg, n_users: int) -> tuple[int, int, np.ndarray]:
+def chunk(msg, n_users: int) -> tuple[int, int, list[float]]:
     """(time_us, first user, rates) of one chunk, checked against the twin's N users;
     ``BadReport`` for NaN or infinite values, a negative rate, the wrong user count or an
-    index out of range."""
+    index out of range. Plain Python on the chunk's list: a twin takes one a UAV-slot per 56
+    users, and numpy's per-call cost on 56 numbers was most of the check."""
     d = msg.data
     n, first = d[0], d[1]
     if not (math.isfinite(n) and math.isfinite(first)):
@@ -75,11 +76,11 @@ def chunk(msg, n_users: int) -> tuple[int, int, np.ndarray]:
     if first != int(first) or not 0 <= first < n_users or int(first) % PER_CHUNK:
         raise BadReport("user index out of range", f"first user {first:g}: not in [0, {n_users}) on the {PER_CHUNK}-rate chunk grid")
     first = int(first)
-    vals = np.asarray(d[2:2 + min(PER_CHUNK, n_users - first)], dtype=float)
-    if not np.all(np.isfinite(vals)):
+    vals = list(d[2:2 + min(PER_CHUNK, n_users - first)])
+    if not math.isfinite(math.fsum(vals)):  # NaN and infinities carry into the sum; finite rates cannot overflow it
         raise BadReport("rate not finite", f"users {first}..{first + len(vals) - 1}")
-    if np.any(vals < 0):
-        raise BadReport("negative rate", f"{vals.min():g}, users {first}..{first + len(vals) - 1}")
+    if min(vals) < 0:
+        raise BadReport("negative rate", f"{min(vals):g}, users {first}..{first + len(vals) - 1}")
     return int(msg.time_usec), first, vals
 
 
@@ -110,9 +111,12 @@ class ReportAssembler:
         t_ms = t_us // 1000
         if t_ms <= self.time_ms:
             return None
-        buf = self._pending.setdefault(t_ms, np.full(self.n_users, np.nan))
+        if t_ms not in self._pending:
+            self._pending[t_ms] = (np.empty(self.n_users), set())
+        buf, firsts = self._pending[t_ms]
         buf[first:first + len(vals)] = vals
-        if not np.isnan(buf).any():
+        firsts.add(first)
+        if len(firsts) == -(-self.n_users // PER_CHUNK):  # every chunk of it came
             self.time_ms, self.rates = t_ms, buf
             self._pending = {t: b for t, b in self._pending.items() if t > t_ms}
         elif len(self._pending) > 8:  # chunks of reports that never completed (a lost chunk)

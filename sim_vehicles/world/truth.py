@@ -73,9 +73,29 @@ class World:
         return np.log2(1.0 + np.exp(log_gain))
 
     def rates_at_ned(self, north_m: float, east_m: float, down_m: float) -> np.ndarray:
-        """(N,) what one vehicle at (north, east, down) from its home (the hangar) measures."""
-        xy = np.array([[self.hangar_xy_m[0] + east_m, self.hangar_xy_m[1] + north_m]])
-        return self.rates_by_uav(xy, np.array([max(-down_m, 0.1)]))[0]
+        """(N,) what one vehicle at (north, east, down) from its home (the hangar) measures:
+        ``rates_by_uav`` for one UAV in the same floating-point steps, with the cell found in
+        plain Python (every simulated vehicle asks this once a slot: 150 -> 25 µs)."""
+        x, y = self.hangar_xy_m[0] + east_m, self.hangar_xy_m[1] + north_m
+        h = max(-down_m, 0.1)
+        dx = x - self.users[:, 0]
+        dy = y - self.users[:, 1]
+        l2 = dx * dx + dy * dy + h * h
+        if self.loss_db is None:
+            return np.log2(1.0 + self.snr_at_l0 * (self.l0_m * self.l0_m / l2) ** (self.theta / 2.0))
+        (ix, wx), (iy, wy) = _cell(x, self.grid.xs), _cell(y, self.grid.ys)
+        c = self.loss_db[:, iy:iy + 2, ix:ix + 2]
+        loss = (c[:, 0, 0] * (1 - wx) + c[:, 0, 1] * wx) * (1 - wy) + (c[:, 1, 0] * (1 - wx) + c[:, 1, 1] * wx) * wy
+        log_gain = np.log(self.snr_at_l0) - (self.theta / 2.0) * np.log(l2 / (self.l0_m * self.l0_m))
+        log_gain -= (np.log(10.0) / 10.0) * loss
+        return np.log2(1.0 + np.exp(log_gain))
+
+
+def _cell(v: float, g: np.ndarray) -> tuple[int, float]:
+    """``maps.bilinear``'s cell and weight along one axis, for one position."""
+    f = min(max((v - g[0]) / (g[1] - g[0]), 0.0), len(g) - 1.0)
+    i = min(int(f), len(g) - 2)
+    return i, f - i
 
 
 def load_world(name_or_path: str | Path, packaged: Path | None = None) -> World:
