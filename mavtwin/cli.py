@@ -40,37 +40,14 @@ def _scenario(args) -> int:
     import json
     from dataclasses import asdict
 
-    import numpy as np
-
-    from mavtwin.model import channel
-    from mavtwin.model.baselines import best_placement, named_baselines
-    from mavtwin.model.episode_bound import episode_bound
+    from mavtwin.evaluation.reference import reference_figures
     from mavtwin.model.scenario import SECTIONS, load
 
     sc = load(args.scenario)
-    users = sc.user_xy()
-    start = np.tile(np.asarray(sc.uavs.hangar_xy_m, dtype=float), (sc.uavs.count, 1))
-    placement = best_placement(sc)
-    baselines = named_baselines(sc, args.horizon, args.beam)
-    bound = placement.sum_rate * sc.episode.slots
-    figures = {
-        "start_sum_rate": float(channel.sum_rate_noiseless(start, users, sc.uavs.height_m, sc.channel)),
-        "static_bound_per_slot": placement.sum_rate,
-        "static_bound_per_user": placement.sum_rate / sc.users.count,
-        "static_placement_xy_m": placement.xy.round(2).tolist(),
-        "heuristic_return": baselines["heuristic"],
-        "heuristic_share_of_bound": baselines["heuristic"] / bound,
-        "baselines": {name: {"return": v, "share_of_bound": v / bound} for name, v in baselines.items()},
-        "episode_upper_bound": (ceiling := episode_bound(sc).upper),
-        "episode_upper_bound_share": ceiling / bound,
-    }
-    world = None
-    if sc.twin.physical_rates == "reported":  # an oracle's figures: the true world behind the wire
-        from mavtwin.envs.truth import world_baselines
-
-        world = world_baselines(sc, args.horizon, args.beam)
-        figures["true_world"] = {k: world[k] for k in ("measured", "trajectory_on_truth", "bound_return", "episode_upper_bound",
-                                                       "value_of_truth")}
+    figures = reference_figures(sc, args.horizon, args.beam)
+    placement_sum, baselines, ceiling = figures["static_bound_per_slot"], figures["baselines"], figures["episode_upper_bound"]
+    bound = placement_sum * sc.episode.slots
+    world = figures.get("true_world")
     if args.json:
         print(json.dumps({"scenario": sc.name, **{k: asdict(getattr(sc, k)) for k in SECTIONS}, **figures}))
         return 0
@@ -78,10 +55,11 @@ def _scenario(args) -> int:
           f"h={sc.uavs.height_m:g} m, v={sc.uavs.speed_mps:g} m/s, {sc.episode.slots} slots of {sc.episode.tau_s:g} s")
     print(f"twin: noise model {sc.twin.noise_model}, delta={sc.twin.delta:g};  costs: {asdict(sc.costs)}")
     print(f"start sum rate (all at the hangar):   {figures['start_sum_rate']:9.1f} bit/s/Hz per slot")
-    print(f"static-placement upper bound:         {placement.sum_rate:9.1f} per slot ({figures['static_bound_per_user']:.2f} per user)")
+    print(f"static-placement upper bound:         {placement_sum:9.1f} per slot ({figures['static_bound_per_user']:.2f} per user)")
     labels = {"heuristic": "fly-to-placement heuristic", "greedy": "one-step greedy planner"}
-    for name, v in baselines.items():
-        print(f"{labels.get(name, name + ' planner') + ':':38}{v:9.0f} per episode = {100 * v / bound:.2f} % of {sc.episode.slots} x bound")
+    for name, b in baselines.items():
+        print(f"{labels.get(name, name + ' planner') + ':':38}{b['return']:9.0f} per episode = {100 * b['share_of_bound']:.2f} % of "
+              f"{sc.episode.slots} x bound")
     print(f"{'episode upper bound (any policy):':38}{ceiling:9.0f} per episode = {100 * ceiling / bound:.2f} % "
           f"(every UAV starts at the hangar, one step a slot)")
     if world is not None:
