@@ -67,7 +67,8 @@ def _scenario(args) -> int:
         print(f"in the true world (the physical UAVs report it; the figures above are the twin's model's): static bound "
               f"{wb / sc.episode.slots:.1f} per slot")
         for name, v in world["measured"].items():
-            print(f"  {labels.get(name, name + ' planner') + ', planned on the model:':58}{v:9.0f} = {100 * v / wb:.2f} % of the world's bound")
+            label = labels.get(name, name + " planner") + ", planned on the model:"
+            print(f"  {label:58}{v:9.0f} = {100 * v / wb:.2f} % of the world's bound")
         print(f"  {'trajectory planner on the true world (an oracle):':58}{world['trajectory_on_truth']:9.0f} = "
               f"{100 * world['trajectory_on_truth'] / wb:.2f} %")
         print(f"  {'episode upper bound in the world (any policy):':58}{world['episode_upper_bound']:9.0f} = "
