@@ -34,8 +34,9 @@ CONVERGENCE = 5
 
 
 def points(m: int, delta: float) -> list[tuple]:
-    """(K, δ, noise model, calibrate): K = 0 … M calibrating, K = 1 … M-1 not."""
-    on = [(k, 0.0 if k == m else delta, PER_PAIR, True) for k in range(m + 1)]
+    """(K, δ, noise model, calibrate): K = 0 … M calibrating, K = 1 … M-1 not. All-virtual and
+    all-physical come first, so a sweep stopped early has the main comparison whole."""
+    on = [(k, 0.0 if k == m else delta, PER_PAIR, True) for k in (0, m, *range(1, m))]
     return on + [(k, delta, PER_PAIR, False) for k in range(1, m)]
 
 
@@ -92,7 +93,7 @@ def world_experiment(out: str | Path, scenario: str, plan: Plan, workers: int | 
         "| --- | --- | --- | --- | --- | --- | --- | --- |",
     ]
     E = {p: np.array([r["sum_rate"] for r in rs]) for p, rs in by_early.items()}
-    for p in pts[:m + 1]:
+    for p in sorted(pts[:m + 1]):
         k = p[0]
         vs0 = _pair(R[p], R0, plan.resolve) if k else "—"
         vs0_early = _pair(E[p], E[pts[0]], plan.resolve) if k else "—"
@@ -108,7 +109,7 @@ def world_experiment(out: str | Path, scenario: str, plan: Plan, workers: int | 
         v_on = np.mean([r.get("twin_residual_var", np.nan) for r in by[on]])
         v_off = np.mean([r.get("twin_residual_var", np.nan) for r in by[off]])
         lines.append(f"| {k} | {_ci(R[on])} | {_ci(R[off])} | {_pair(R[on], R[off], plan.resolve)} | {v_on:.2f} | {v_off:.2f} |")
-    beats = [p[0] for p in pts[:m + 1] if paired(R[p], np.full_like(R[p], planner), +1, plan.resolve).verdict == "agrees"]
+    beats = [p[0] for p in sorted(pts[:m + 1]) if paired(R[p], np.full_like(R[p], planner), +1, plan.resolve).verdict == "agrees"]
     lines += ["", "## Learning from measurements against planning on a wrong model", "",
               (f"The DQN beats the trajectory planner that plans on the twin's model (both judged in the truth) from K = {min(beats)} "
                f"on (K = {', '.join(map(str, beats))})." if beats else
