@@ -211,10 +211,11 @@ def _reproduce(args) -> int:
         raise ConfigError("--seeds: at least 2 seeds are needed for an interval")
     plan = Overrides(args.seeds, args.steps, args.preset).apply(QUICK if args.quick else FULL)
     log = lambda s: print(s, file=sys.stderr, flush=True)  # noqa: E731
-    if args.only == "world":
+    if args.only in ("world", "world-main"):
         from mavtwin.experiments.world_value import world_experiment
 
-        path = world_experiment(args.out, args.scenario, plan, workers=args.workers, ray_address=args.ray, log=log)
+        path = world_experiment(args.out, args.scenario, plan, workers=args.workers, ray_address=args.ray, log=log,
+                                main_only=args.only == "world-main")
     else:
         path = reproduce(args.out, workers=args.workers, ray_address=args.ray, scenario=args.scenario, plan=plan, log=log)
     print(f"summary: {path}")
@@ -361,9 +362,10 @@ def build_parser() -> argparse.ArgumentParser:
     rr.add_argument("--ray", default=None, metavar="ADDRESS", help="run the sweep on this Ray cluster instead")
     rr.add_argument("--preset", default=None, metavar="NAME", help="every run starts from this DQN preset (default: the tuned "
                     "defaults)")
-    rr.add_argument("--only", choices=("world",), default=None, help="world: only the world experiment (K = 0..M in the "
-                    "true world, calibration on and off; world.md), for a scenario whose UAVs report rates (default: the "
-                    "paper's experiments, then the world experiment where there is a world)")
+    rr.add_argument("--only", choices=("world", "world-main"), default=None, help="world: only the world experiment (K = 0..M "
+                    "in the true world, calibration on and off; world.md), for a scenario whose UAVs report rates; "
+                    "world-main: only its all-virtual and all-physical runs (default: the paper's experiments, then the "
+                    "world experiment where there is a world)")
     rr.set_defaults(func=_reproduce)
     pl = sub.add_parser("plan", help="G's choice of (K, delta) for cost weights, beside the oracle's grid search")
     pl.add_argument("--fit", default="runs/reproduce", help="a reproduce output folder (surrogate.json, g.pt; default runs/reproduce)")
