@@ -209,7 +209,7 @@ def _reproduce(args) -> int:
 
     if args.seeds == 1:
         raise ConfigError("--seeds: at least 2 seeds are needed for an interval")
-    plan = Overrides(args.seeds, args.steps, args.preset).apply(QUICK if args.quick else FULL)
+    plan = Overrides(args.seeds, args.steps, args.preset, args.sparse_deltas).apply(QUICK if args.quick else FULL)
     log = lambda s: print(s, file=sys.stderr, flush=True)  # noqa: E731
     if args.only in ("world", "world-main"):
         from mavtwin.experiments.world_value import world_experiment
@@ -362,6 +362,9 @@ def build_parser() -> argparse.ArgumentParser:
     rr.add_argument("--ray", default=None, metavar="ADDRESS", help="run the sweep on this Ray cluster instead")
     rr.add_argument("--preset", default=None, metavar="NAME", help="every run starts from this DQN preset (default: the tuned "
                     "defaults)")
+    rr.add_argument("--sparse-deltas", action="store_true", help="every other delta of the noise sweeps (6 per-pair, 5 "
+                    "reward; the exact twin's and the paper's kept): about two thirds of the runs, fewer points rather than "
+                    "fewer seeds")
     rr.add_argument("--only", choices=("world", "world-main"), default=None, help="world: only the world experiment (K = 0..M "
                     "in the true world, calibration on and off; world.md), for a scenario whose UAVs report rates; "
                     "world-main: only its all-virtual and all-physical runs (default: the paper's experiments, then the "

@@ -87,3 +87,14 @@ def test_configurations_under_one_seed_share_their_random_numbers():
     assert np.array_equal(wa.core.keys, wb.core.keys)  # the same noise key
     fresh = Agent(DQNConfig(seed=3, n_envs=8), sc).act(obs, 1.0)
     assert not np.array_equal(Agent(DQNConfig(seed=4, n_envs=8), sc).act(obs, 1.0), fresh)  # another seed, another stream
+
+
+def test_a_sparse_grid_keeps_the_ends_and_the_papers_delta_and_every_seed():
+    from mavtwin.experiments.reproduce import Overrides
+
+    full, sparse = design.FULL, Overrides(sparse=True).apply(design.FULL)
+    assert sparse.seeds == full.seeds and sparse.steps == full.steps
+    assert sparse.per_pair_deltas == (0.1, 0.8, 80.0, 8e3, 8e5, 8e7)
+    assert sparse.reward_deltas == (0.1, 800.0, 8e4, 8e6, 8e8)
+    assert set(sparse.per_pair_deltas) <= set(full.per_pair_deltas) and set(sparse.reward_deltas) <= set(full.reward_deltas)
+    assert len(design.first_stage(4, sparse)) == 15 < len(design.first_stage(4, full)) == 24

@@ -55,11 +55,14 @@ def calibrate(scenario: str, plan: Plan) -> tuple[MeasuredCosts, dict]:
 
 @dataclass(frozen=True)
 class Overrides:
-    """Command-line changes to a plan: fewer or more seeds, another budget."""
+    """Command-line changes to a plan: fewer or more seeds, another budget, a sparser δ grid."""
 
     seeds: int | None = None
     steps: int | None = None
     preset: str | None = None
+    sparse: bool = False
+    """Every other δ of fig 3's grids (the exact twin's 0.1 and the paper's δ kept): fewer
+    points rather than fewer seeds, where a budget would not fit otherwise."""
 
     def apply(self, plan: Plan) -> Plan:
         if self.preset is not None:
@@ -71,6 +74,10 @@ class Overrides:
             plan = replace(plan, seeds=tuple(range(self.seeds)))
         if self.steps is not None:
             plan = replace(plan, steps=self.steps)
+        if self.sparse:
+            pp = plan.per_pair_deltas
+            keep = set(pp[plan.per_pair_deltas.index(plan.paper_delta)::2]) | {pp[0]}
+            plan = replace(plan, per_pair_deltas=tuple(d for d in pp if d in keep), reward_deltas=plan.reward_deltas[::2])
         return plan
 
 
