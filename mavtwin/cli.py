@@ -363,8 +363,7 @@ def build_parser() -> argparse.ArgumentParser:
     rr.add_argument("--preset", default=None, metavar="NAME", help="every run starts from this DQN preset (default: the tuned "
                     "defaults)")
     rr.add_argument("--sparse-deltas", action="store_true", help="every other delta of the noise sweeps (6 per-pair, 5 "
-                    "reward; the exact twin's and the paper's kept): about two thirds of the runs, fewer points rather than "
-                    "fewer seeds")
+                    "reward; the exact twin's and the paper's kept): about two thirds of the runs, every seed")
     rr.add_argument("--only", choices=("world", "world-main"), default=None, help="world: only the world experiment (K = 0..M "
                     "in the true world, calibration on and off; world.md), for a scenario whose UAVs report rates; "
                     "world-main: only its all-virtual and all-physical runs (default: the paper's experiments, then the "

@@ -76,7 +76,7 @@ class Overrides:
             plan = replace(plan, steps=self.steps)
         if self.sparse:
             pp = plan.per_pair_deltas
-            keep = set(pp[plan.per_pair_deltas.index(plan.paper_delta)::2]) | {pp[0]}
+            keep = set(pp[pp.index(plan.paper_delta)::2]) | {pp[0]}
             plan = replace(plan, per_pair_deltas=tuple(d for d in pp if d in keep), reward_deltas=plan.reward_deltas[::2])
         return plan
 

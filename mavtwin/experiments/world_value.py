@@ -100,7 +100,7 @@ def world_experiment(out: str | Path, scenario: str, plan: Plan, workers: int | 
         "| --- | --- | --- | --- | --- | --- | --- | --- | --- |",
     ]
     E = {p: np.array([r["sum_rate"] for r in rs]) for p, rs in by_early.items()}
-    for p in sorted(pts[:len(pts) if main_only else m + 1]):
+    for p in sorted(pts[:m + 1]):
         k = p[0]
         vs0 = _pair(R[p], R0, plan.resolve) if k else "—"
         vs0_early = _pair(E[p], E[pts[0]], plan.resolve) if k else "—"
@@ -119,7 +119,7 @@ def world_experiment(out: str | Path, scenario: str, plan: Plan, workers: int | 
         v_on = np.mean([r.get("twin_residual_var", np.nan) for r in by[on]])
         v_off = np.mean([r.get("twin_residual_var", np.nan) for r in by[off]])
         lines.append(f"| {k} | {_ci(R[on])} | {_ci(R[off])} | {_pair(R[on], R[off], plan.resolve)} | {v_on:.2f} | {v_off:.2f} |")
-    beats = [p[0] for p in sorted(pts[:len(pts) if main_only else m + 1]) if paired(R[p], np.full_like(R[p], planner), +1, plan.resolve).verdict == "agrees"]
+    beats = [p[0] for p in sorted(pts[:m + 1]) if paired(R[p], np.full_like(R[p], planner), +1, plan.resolve).verdict == "agrees"]
     lines += ["", "## Learning from measurements against planning on a wrong model", "",
               (f"The DQN beats the trajectory planner that plans on the twin's model (both judged in the truth) from K = {min(beats)} "
                f"on (K = {', '.join(map(str, beats))})." if beats else
