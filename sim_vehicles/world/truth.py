@@ -75,7 +75,7 @@ class World:
     def rates_at_ned(self, north_m: float, east_m: float, down_m: float) -> np.ndarray:
         """(N,) what one vehicle at (north, east, down) from its home (the hangar) measures:
         ``rates_by_uav`` for one UAV in the same floating-point steps, with the cell found in
-        plain Python (every simulated vehicle asks this once a slot: 150 -> 25 µs)."""
+        plain Python (every simulated vehicle asks this once a slot: 150 -> 55 µs, as measured in commit 2bfa815)."""
         x, y = self.hangar_xy_m[0] + east_m, self.hangar_xy_m[1] + north_m
         h = max(-down_m, 0.1)
         dx = x - self.users[:, 0]
