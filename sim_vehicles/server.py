@@ -361,6 +361,7 @@ class Fleet:
                     "sysid": s.vehicle.sysid,
                     "fleet": self.cfg.placed(i + 1)[0] + 1,
                     "frames_in": s.codec.frames_in,
+                    "frames_in_v1": s.codec.frames_in_v1,
                     "frames_out": s.codec.frames_out,
                     "bytes_in": s.codec.bytes_in,
                     "bytes_out": s.codec.bytes_out,

@@ -1,5 +1,6 @@
-"""Malformed, truncated, bad-CRC, MAVLink 1, unknown and foreign frames: counted, dropped,
-and the streams go on."""
+"""Malformed, truncated, bad-CRC, unknown and foreign frames: counted, dropped, and the
+streams go on. MAVLink 1 is no bad frame: it is taken, as ArduPilot takes it (and refused only
+under signing, tests/test_signing.py)."""
 
 import math
 import random
@@ -17,7 +18,6 @@ def _frames():
     enc = FrameCodec(255, 190)
     good = enc.encode(m.MAVLink_command_long_message(1, 1, m.MAV_CMD_DO_SET_MODE, 0, 1, 4, 0, 0, 0, 0, 0))
     bad_crc = good[:-1] + bytes([good[-1] ^ 0xFF])
-    v1 = m.MAVLink_heartbeat_message(6, 8, 0, 0, 0, 3).pack(m.MAVLink(None, 255, 190), force_mavlink1=True)
     # a well-formed MAVLink 2 header with a message id no dialect defines
     unknown = bytes([0xFD, 2, 0, 0, 0, 255, 190, 0xDE, 0xBC, 0x0A, 1, 2, 0, 0])
     foreign = enc.encode(m.MAVLink_command_long_message(99, 1, m.MAV_CMD_COMPONENT_ARM_DISARM, 0, 1, 0, 0, 0, 0, 0, 0))
@@ -25,7 +25,6 @@ def _frames():
         "garbage": b"\x01\x02hello world\x00" * 3,
         "truncated": good[: len(good) // 2],
         "bad_crc": bad_crc,
-        "mavlink1": v1,
         "unknown_msgid": unknown,
         "foreign_target": foreign,
     }
@@ -34,9 +33,16 @@ def _frames():
 def test_codec_reasons_and_recovery():
     codec = FrameCodec(1, 1)
     frames = _frames()
-    for reason in ("garbage", "truncated", "bad_crc", "mavlink1", "unknown_msgid"):
+    for reason in ("garbage", "truncated", "bad_crc", "unknown_msgid"):
         assert codec.decode(frames[reason]) == []
         assert codec.rejects.by_reason[reason] == 1, reason
+    v1 = m.MAVLink_heartbeat_message(6, 8, 0, 0, 0, 3).pack(m.MAVLink(None, 255, 190), force_mavlink1=True)
+    (hb,) = codec.decode(v1)
+    assert hb.get_type() == "HEARTBEAT" and hb.type == 6 and codec.frames_in_v1 == 1 and "mavlink1" not in codec.rejects.by_reason
+    # the twin's side keeps a frame of an id its dialect lacks, to count it as received
+    keep = FrameCodec(1, 1, keep_unknown=True)
+    (unk,) = keep.decode(frames["unknown_msgid"])
+    assert unk.get_type() == f"UNKNOWN_{0x0ABCDE}" and keep.rejects.total == 0
     # a good frame behind garbage in the same datagram still decodes
     enc = FrameCodec(255, 190)
     good = enc.encode(m.MAVLink_heartbeat_message(6, 8, 0, 0, 0, 3))
@@ -78,7 +84,7 @@ def test_bad_frames_counted_and_streams_unharmed(fleet_factory):
     assert fleet.alive()
     summary = fleet.stop()
     v = summary["vehicles"][0]
-    for reason in ("truncated", "bad_crc", "mavlink1", "unknown_msgid"):
+    for reason in ("truncated", "bad_crc", "unknown_msgid"):
         assert v["rejected"].get(reason) == reps, (reason, v["rejected"])
     assert v["rejected"]["garbage"] >= reps
     assert v["ignored"]["foreign_target"] == reps

@@ -41,6 +41,8 @@ def test_codec_accepts_signed_and_names_each_rejection():
     assert rx.decode(wrong.encode(hb)) == [] and rx.rejects.by_reason["bad_signature"] == 1
     plain, _ = _pair(None, None)
     assert rx.decode(plain.encode(hb)) == [] and rx.rejects.by_reason["unsigned"] == 1
+    v1 = hb.pack(m.MAVLink(None, 255, 190), force_mavlink1=True)  # a frame that cannot carry a signature
+    assert rx.decode(v1) == [] and rx.rejects.by_reason["mavlink1"] == 1
     old_tx = FrameCodec(255, 191, Signing(KEY, lambda: 1_800_000_000_000_000 - 120_000_000))  # a new stream 2 min old
     assert rx.decode(old_tx.encode(hb)) == [] and rx.rejects.by_reason["replayed"] == 2
 

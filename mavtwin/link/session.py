@@ -92,7 +92,7 @@ class VehicleSession:
     def __init__(self, cfg: SessionConfig = SessionConfig(), name: str = "vehicle", signing: Signing | None = None) -> None:
         self.cfg = cfg
         self.name = name
-        self.codec = FrameCodec(cfg.gcs_sysid, cfg.gcs_compid, signing)
+        self.codec = FrameCodec(cfg.gcs_sysid, cfg.gcs_compid, signing, keep_unknown=True)
         self.traffic = Traffic()
         self.mirror = Mirror()
         self.phase = Phase.HEARTBEAT
@@ -266,7 +266,8 @@ class VehicleSession:
             self._on_ack(msg, now)
         elif kind == "PARAM_VALUE" and msg.param_id == self.control.loss_param:
             self._loss_s = msg.param_value
-        if self.control.quiet_unasked and kind not in self._wanted and kind not in NEVER_QUIET and kind not in self._quieted:
+        if (self.control.quiet_unasked and kind not in self._wanted and kind not in NEVER_QUIET and kind not in self._quieted
+                and not kind.startswith("UNKNOWN_")):  # ids the dialect lacks: counted, never argued with
             if self.phase is not Phase.HEARTBEAT:  # (PX4 takes SET_MESSAGE_INTERVAL: no fallback to spoil)
                 self._quieted.add(kind)
                 self.command(m.MAV_CMD_SET_MESSAGE_INTERVAL, msg.get_msgId(), -1)

@@ -5,6 +5,8 @@ from __future__ import annotations
 from collections import Counter
 from dataclasses import dataclass, field
 
+from sim_vehicles.wire.upstream_ids import name_of
+
 
 @dataclass
 class Traffic:
@@ -21,6 +23,9 @@ class Traffic:
     """Frames missing from the vehicle's sequence numbers (gaps; reorders are not loss)."""
     unknown_system: int = 0
     """Well-formed frames from a system id other than the vehicle's: counted, ignored."""
+    unknown_ids: Counter = field(default_factory=Counter)
+    """Frames received of ids the twin's dialect lacks, by name (upstream's where it has one,
+    ``wire.upstream_ids``): PX4's EVENT and the like. Counted as received, read no further."""
     _last_seq: dict = field(default_factory=dict, repr=False)
 
     def datagram_in(self, nbytes: int) -> None:
@@ -28,6 +33,9 @@ class Traffic:
 
     def message_in(self, msg) -> None:
         t = msg.get_type()
+        if t.startswith("UNKNOWN_"):
+            t = name_of(msg.msg_id)
+            self.unknown_ids[t] += 1
         self.msgs_in += 1
         self.by_type_in[t] += 1
         self.bytes_by_type_in[t] += len(msg.get_msgbuf())
@@ -61,6 +69,7 @@ class Traffic:
             "msgs_out": self.msgs_out,
             "lost": self.lost,
             "unknown_system": self.unknown_system,
+            "unknown_ids": dict(self.unknown_ids),
             "by_type_in": dict(self.by_type_in),
             "by_type_out": dict(self.by_type_out),
         }

@@ -18,6 +18,7 @@ from .dialect import mavlink
 from .frame_decode import crc16 as _crc16
 from .frame_decode import decode_frame
 from .signing import Signing
+from .upstream_ids import UPSTREAM
 
 _V1 = mavlink.PROTOCOL_MARKER_V1
 
@@ -50,13 +51,17 @@ def _reason(bad: mavlink.MAVLink_bad_data) -> str:
 
 
 class FrameCodec:
-    """Decodes datagrams into accepted MAVLink 2 messages and packs outgoing messages.
+    """Decodes datagrams into accepted messages and packs outgoing MAVLink 2 messages.
+
+    MAVLink 1 frames are taken as ArduPilot takes them (its channels parse both and answer
+    in MAVLink 2, so pymavlink's default v1 client, which switches on the first v2 frame it
+    hears, gets answers), unless signing is on: a v1 frame cannot be signed, so it is refused.
 
     ``encode`` stamps this endpoint's system/component id and sequence number, so the
     same sequence of calls always yields the same bytes.
     """
 
-    def __init__(self, sysid: int, compid: int, signing: Signing | None = None) -> None:
+    def __init__(self, sysid: int, compid: int, signing: Signing | None = None, keep_unknown: bool = False) -> None:
         # one pymavlink object per direction: the parser never checks signatures itself
         # (``Signing.check`` does, with reasons), while the packer signs when asked
         self._mav = mavlink.MAVLink(None, srcSystem=sysid, srcComponent=compid)
@@ -68,7 +73,12 @@ class FrameCodec:
             self._tx.signing.link_id = signing.link_id
             self._tx.signing.sign_outgoing = True
         self.rejects = RejectCounts()
+        self.keep_unknown = keep_unknown
+        """Pass frames of ids the dialect lacks on (as ``MAVLink_unknown``) instead of dropping
+        them: the twin counts them as received, so their sequence numbers are no "loss"."""
         self.frames_in = 0
+        self.frames_in_v1 = 0
+        self.unknown_in = 0
         self.frames_out = 0
         self.bytes_in = 0
         self.bytes_out = 0
@@ -96,14 +106,18 @@ class FrameCodec:
         for msg in parsed:
             if isinstance(msg, mavlink.MAVLink_bad_data):
                 self.rejects.add(_reason(msg))
-            elif isinstance(msg, mavlink.MAVLink_unknown):
+            elif isinstance(msg, mavlink.MAVLink_unknown) and not self.keep_unknown:
                 self.rejects.add("unknown_msgid")
-            elif msg.get_msgbuf()[0] == _V1:
-                self.rejects.add("mavlink1")
+            elif isinstance(msg, mavlink.MAVLink_unknown) and not _unknown_checked(msg):
+                self.rejects.add("bad_crc")
+            elif msg.get_msgbuf()[0] == _V1 and self.signing is not None:
+                self.rejects.add("mavlink1")  # as ArduPilot: with signing on, what cannot be signed is refused
             elif self.signing is not None and (why := self.signing.check(msg.get_msgbuf(), (msg.get_srcSystem(), msg.get_srcComponent()))):
                 self.rejects.add(why)
             else:
                 self.frames_in += 1
+                self.frames_in_v1 += msg.get_msgbuf()[0] == _V1  # taken, as ArduPilot does; answered in v2
+                self.unknown_in += msg.get_type().startswith("UNKNOWN_")
                 out.append(msg)
         return out
 
@@ -141,6 +155,26 @@ class FrameCodec:
         self.frames_out += 1
         self.bytes_out += len(buf)
         return buf
+
+
+def _unknown_checked(msg) -> bool:
+    """Give a frame of an id the dialect lacks the header pymavlink leaves off (sequence and
+    source, which loss counting needs), and check its CRC where upstream MAVLink names the id
+    (``upstream_ids``); an id nobody defines cannot be checked, and is taken on its header."""
+    buf = bytes(msg.get_msgbuf())
+    v2 = buf[0] == mavlink.PROTOCOL_MARKER_V2
+    if v2:
+        msg_id, (incompat, compat, seq, sysid, compid) = buf[7] | buf[8] << 8 | buf[9] << 16, buf[2:7]
+    else:
+        msg_id, incompat, compat, (seq, sysid, compid) = buf[5], 0, 0, buf[2:5]
+    msg._header = mavlink.MAVLink_header(msg_id, incompat, compat, buf[1], seq, sysid, compid)
+    msg._signed = bool(incompat & 1)
+    msg.msg_id = msg_id
+    known = UPSTREAM.get(msg_id)
+    if known is None:
+        return True
+    end = len(buf) - (13 if msg._signed else 0)
+    return _crc16(buf[1:end - 2] + bytes((known[1],))) == (buf[end - 2] | buf[end - 1] << 8)
 
 
 def _frame(msg_id: int, mav: mavlink.MAVLink, crc_extra: int, payload: bytes, force_mavlink1: bool = False) -> bytes:

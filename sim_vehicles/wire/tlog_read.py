@@ -4,8 +4,9 @@ A record is an 8-byte big-endian timestamp (µs since the Unix epoch) and one MA
 frame. The reader trusts nothing: a frame counts only if its length fits the file and its
 checksum (with the message's CRC_EXTRA) is right. After a bad record it resynchronises on
 the next position that holds a plausible timestamp and a valid frame, and reports the
-skipped bytes by offset. Frames of message ids the dialect does not know cannot be checked,
-so they are skipped and reported too.
+skipped bytes by offset. Frames of ids the dialect lacks are checked with upstream MAVLink's
+CRC_EXTRA where ``upstream_ids`` names them (PX4's EVENT and the like); ids nobody defines
+cannot be checked, so they are skipped and reported too.
 """
 
 from __future__ import annotations
@@ -18,6 +19,7 @@ from pymavlink.generator.mavcrc import x25crc
 from .dialect import mavlink as m
 from .errors import BadValue
 from .tlog_write import STAMP
+from .upstream_ids import UPSTREAM
 
 V1, V2 = 0xFE, 0xFD
 SIGNED = 0x01
@@ -81,12 +83,13 @@ def _check(data: bytes, i: int, n: int) -> str | None:
     v1 = fr[0] == V1
     msgid = fr[5] if v1 else fr[7] | fr[8] << 8 | fr[9] << 16
     cls = m.mavlink_map.get(msgid)
-    if cls is None:
+    crc_extra = cls.crc_extra if cls is not None else UPSTREAM.get(msgid, (None, None))[1]
+    if crc_extra is None:
         return f"unknown message id {msgid}"
     hdr = 6 if v1 else 10
     plen = fr[1]
     crc = x25crc(fr[1 : hdr + plen])
-    crc.accumulate(bytes([cls.crc_extra]))
+    crc.accumulate(bytes([crc_extra]))
     if crc.crc != fr[hdr + plen] | fr[hdr + plen + 1] << 8:
         return "bad checksum"
     return None
