@@ -136,7 +136,7 @@ def _run_evaluate(run: str, vehicles, clock, signing_key, as_json: bool) -> dict
         print(json.dumps({k: v for k, v in res.items() if k != "report"}))
         return res
     print(f"physical-space evaluation of {res['run']}: {res['slots']} slots, return {res['return']:.0f}, "
-          f"average sum rate R = {res['sum_rate']:.1f} bit/s/Hz per slot")
+          f"average sum rate R = {res['sum_rate']:.1f} bit/s/Hz per slot; its logs: {res['tlog_dir']}")
     print(res["report"])
     from mavtwin.twin.cost_phases import split_table
 

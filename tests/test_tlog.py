@@ -177,11 +177,16 @@ def test_a_logged_flight_warm_starts_training(tmp_path):
     run = tmp_path / "r"
     short = ["--steps", "6400", "--n-envs", "64", "--physical", "2", "--mavlink-worlds", "0", "--select-every", "0"]
     assert (r := mavtwin("train", *short, "--out", str(run))).returncode == 0, r.stderr
-    assert (r := mavtwin("evaluate", str(run))).returncode == 0, r.stderr  # records RUN/tlog/evaluate
-    logs = sorted((run / "tlog" / "evaluate").glob("*.tlog"))
+    assert (r := mavtwin("evaluate", str(run))).returncode == 0, r.stderr  # records RUN/tlog/evaluate-001
+    assert f"its logs: {run / 'tlog' / 'evaluate-001'}" in r.stdout
+    logs = sorted((run / "tlog" / "evaluate-001").glob("*.tlog"))
     assert len(logs) == 4
+    sizes = [p.stat().st_size for p in logs]
+    assert (r := mavtwin("evaluate", str(run))).returncode == 0, r.stderr  # a re-evaluation: its own logs, the first untouched
+    assert [p.stat().st_size for p in logs] == sizes and len(list((run / "tlog" / "evaluate-002").glob("*.tlog"))) == 4
+    assert json.loads((run / "evaluation.json").read_text())["tlog_dir"] == str(run / "tlog" / "evaluate-002")
     tr_file = tmp_path / "flight.npz"
-    r = mavtwin("replay", str(run / "tlog" / "evaluate"), "--json", "--to-transitions", str(tr_file), "--out", str(tmp_path / "rp"))
+    r = mavtwin("replay", str(run / "tlog" / "evaluate-001"), "--json", "--to-transitions", str(tr_file), "--out", str(tmp_path / "rp"))
     assert r.returncode == 0, r.stderr
     out = json.loads(r.stdout)
     assert [v["sysid"] for v in out["vehicles"]] == [1, 2, 3, 4] and out["slots"] >= 45  # the 50 flown, less the partial edges

@@ -58,7 +58,8 @@ def evaluate_run(run: str | Path, vehicles: list[str] | None = None, clock: str 
     sc = load(cfg["scenario"])
     q = load_policy(run, cfg, sc)
     m = sc.uavs.count
-    uavs = PhysicalUAVs(sc, 1, m, vehicles, clock, log_dir=run / "tlog" / "evaluate", signing_key_file=signing_key_file)
+    logs = rd.new_evaluation_dir()
+    uavs = PhysicalUAVs(sc, 1, m, vehicles, clock, log_dir=logs, signing_key_file=signing_key_file)
     env = MixedWorlds(sc, 1, physical=m, delta=0.0, uavs=uavs)
     try:
         env.home()
@@ -73,10 +74,12 @@ def evaluate_run(run: str | Path, vehicles: list[str] | None = None, clock: str 
     slots = sc.episode.slots
     trained = rd.read_result()
     rep = costs.report(sc.costs, flown.physical / slots, cfg["physical"], cfg["delta"], m, **training_costs(trained))
-    out = {"run": str(run), "slots": slots, "return": flown.physical, **rep.as_dict(),
+    out = {"run": str(run), "tlog_dir": str(logs), "slots": slots, "return": flown.physical, **rep.as_dict(),
            "evaluation_traffic_bytes": measured["traffic_bytes"], "evaluation_energy_j": measured["energy_j"],
            "evaluation_cost_phases": measured["phases"], "training_cost_phases": trained.get("training_cost_phases"),
            "evaluation_energy_unreported": measured.get("energy_unreported", []),
            "staleness": measured["staleness"], "report": rep.format()}
-    (run / "evaluation.json").write_text(json.dumps({**out, "trajectory_xy_m": track}) + "\n")
+    text = json.dumps({**out, "trajectory_xy_m": track}) + "\n"
+    (logs / "evaluation.json").write_text(text)  # each evaluation's own, beside its logs
+    (run / "evaluation.json").write_text(text)  # the newest, which the report reads
     return out

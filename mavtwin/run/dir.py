@@ -81,6 +81,20 @@ class RunDir:
             w.writerow({k: row.get(k, "" if k in BLANK else 0) for k in COLUMNS})
             fh.flush()
 
+    def new_evaluation_dir(self) -> Path:
+        """A fresh ``tlog/evaluate-NNN`` for one evaluation's logs: the first number not taken,
+        made here (so two evaluations never share one, and none appends to an earlier one)."""
+        base = self.path / "tlog"
+        base.mkdir(parents=True, exist_ok=True)
+        n = 1 + max((int(p.name[9:]) for p in base.glob("evaluate-[0-9][0-9][0-9]") if p.name[9:].isdigit()), default=0)
+        while True:
+            d = base / f"evaluate-{n:03d}"
+            try:
+                d.mkdir()
+                return d
+            except FileExistsError:
+                n += 1
+
     def read_result(self) -> dict:
         return self._read_json("result.json", "has no result.json: train it to the end (or --resume it) first")
 
