@@ -111,9 +111,10 @@ def _run_train(cfg, run, out: Path, resume: bool):
               f"measured over {result['training_measured_uav_slots']} UAV-slots on MAVLink; priced over all "
               f"{result['training_physical_uav_slots']} physical UAV-slots: {result['priced_traffic_bytes'] / 1000:.1f} kB "
               f"and {result['priced_energy_j'] / 1000:.1f} kJ")
-    unknown = result.get("training_energy_unreported") or []
-    if unknown:
-        print(f"energy unknown, counted as 0 J (no energy counter or current in BATTERY_STATUS): {', '.join(unknown)}")
+    from mavtwin.twin.cost_phases import energy_gaps
+
+    for line in energy_gaps(result.get("training_energy_unreported"), result.get("training_energy_estimated")):
+        print(line)
     return res
 
 
@@ -138,16 +139,15 @@ def _run_evaluate(run: str, vehicles, clock, signing_key, as_json: bool) -> dict
     print(f"physical-space evaluation of {res['run']}: {res['slots']} slots, return {res['return']:.0f}, "
           f"average sum rate R = {res['sum_rate']:.1f} bit/s/Hz per slot; its logs: {res['tlog_dir']}")
     print(res["report"])
-    from mavtwin.twin.cost_phases import split_table
+    from mavtwin.twin.cost_phases import energy_gaps, split_table
 
     print("\n".join(split_table({"training (measured)": res.get("training_cost_phases"),
                                   "this flight (not priced)": res.get("evaluation_cost_phases")})))
     st = res["staleness"]
     print(f"mirror staleness: {sum(st['stale_slots'])} of {st['slots'] * len(st['stale_slots'])} vehicle-slots without their sample "
           f"(max {max(st['max_stale_ms'], default=0)} ms behind); frames lost on the link: {sum(st['lost_frames'])}")
-    unknown = res.get("evaluation_energy_unreported") or []
-    if unknown:
-        print(f"energy unknown, counted as 0 J (no energy counter or current in BATTERY_STATUS): {', '.join(unknown)}")
+    for line in energy_gaps(res.get("evaluation_energy_unreported"), res.get("evaluation_energy_estimated")):
+        print(line)
     return res
 
 

@@ -46,6 +46,7 @@ def fly(urls: list[str], slots: int, speed: float, alt: float, timeout: float, l
         fleet.close()
     out["costs"] = fleet.cost_split()
     out["energy_unreported"] = [s.name for s in fleet.sessions if s.mirror.energy0_j is None]
+    out["energy_source"] = [s.mirror.energy_source for s in fleet.sessions]  # percentage / model: estimated
     out["staleness"] = fleet.sync.staleness([s.traffic.lost for s in fleet.sessions])
     return out
 

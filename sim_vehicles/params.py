@@ -70,6 +70,8 @@ PX4_SPECS: tuple[ParamSpec, ...] = (
     ParamSpec("COM_DISARM_PRFLT", 10, -1, 20, REAL32, "Disarm when armed on the ground with no takeoff for, s (< 0: never)"),
     ParamSpec("COM_DISARM_LAND", 2, -1, 20, REAL32, "Disarm this long after landing is detected, s (< 0: never)"),
     ParamSpec("SIM_LAND_DET_S", 10, 0, 60, REAL32, "Touchdown until the land detector says landed, s (PX4 SITL SIH)"),
+    ParamSpec("BAT1_CAPACITY", -1, -1, 100000, REAL32, "Battery capacity, mAh (-1: unset, as PX4 SITL leaves it)"),
+    ParamSpec("SIM_BATT_CURRENT", 0, 0, 1, INT32, "BATTERY_STATUS carries current and energy (PX4 SITL's SIH: 0, volts and % only)"),
 )
 FLAVOUR_SPECS = {"ardupilot": SPECS, "px4": SPECS + PX4_SPECS}
 FLAVOUR_DEFAULTS: dict[str, dict[str, float]] = {

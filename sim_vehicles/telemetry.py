@@ -106,10 +106,11 @@ def battery_status(v: Vehicle) -> m.MAVLink_message:
     volts = bat.voltage_v(p, b)
     cells = [U16_MAX] * 10
     cells[0] = int(volts * 1000)
+    metered = not v.autopilot.px4 or v.params["SIM_BATT_CURRENT"] >= 1
     return m.MAVLink_battery_status_message(
         0, m.MAV_BATTERY_FUNCTION_ALL, m.MAV_BATTERY_TYPE_LIPO, 32767, cells,
-        int(v.power_w / volts * 100), int(b.charge_mah), int(b.energy_j / 100.0),
-        int(100 * bat.remaining_fraction(p, b)),
+        int(v.power_w / volts * 100) if metered else -1, int(b.charge_mah) if metered else -1,
+        int(b.energy_j / 100.0) if metered else -1, int(100 * bat.remaining_fraction(p, b)),
     )
 
 

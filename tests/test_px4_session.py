@@ -87,12 +87,12 @@ def test_vehicle_clock_leads_at_the_measured_speedup():
     assert c.rate == 1.0
 
 
-def _battery_msg(energy_hj, current_ca, mv=16000):
+def _battery_msg(energy_hj, current_ca, mv=16000, remaining=90):
     cells = [mv] + [65535] * 9
-    return m.MAVLink_battery_status_message(0, 0, 0, 32767, cells, current_ca, -1, energy_hj, 90)
+    return m.MAVLink_battery_status_message(0, 0, 0, 32767, cells, current_ca, -1, energy_hj, remaining)
 
 
-def test_energy_from_the_counter_else_volts_times_amps_else_unknown():
+def test_energy_from_the_counter_else_volts_times_amps_else_estimated():
     from mavtwin.link.mirror import Mirror
     from mavtwin.link.mirror import battery as _battery
 
@@ -105,10 +105,25 @@ def test_energy_from_the_counter_else_volts_times_amps_else_unknown():
         vi.time_boot_ms, vi.voltage_v = t_ms, 16.0
         _battery(vi, _battery_msg(-1, 2000))  # 16 V x 20 A = 320 W
     assert vi.energy0_j == 0.0 and vi.energy_j == pytest.approx(320.0 * 3)
-    sih = Mirror()  # PX4 SITL's SIH: no counter, no current
-    sih.voltage_v = 16.2
+    assert counter.energy_source == "counter" and vi.energy_source == "current" and not vi.energy_estimated
+    from mavtwin.link.mirror import update_mirror
+    from sim_vehicles.wire.dialect import mavlink as m
+
+    sih = Mirror()  # PX4 SITL's SIH: no counter, no current, BAT1_CAPACITY unset: the power model
+    sih.voltage_v, sih.armed = 16.2, True
     _battery(sih, _battery_msg(-1, -1))
-    assert sih.energy0_j is None and sih.energy_j == 0.0
+    assert sih.energy0_j == 0.0 and sih.energy_source == "model" and sih.energy_estimated
+    update_mirror(sih, m.MAVLink_local_position_ned_message(1000, 0, 0, -5, 4.0, 0, -1.0), 0.0)  # the model's clock starts
+    update_mirror(sih, m.MAVLink_local_position_ned_message(3000, 0, 0, -5, 0, 0, 0), 0.0)  # 2 s at the last sample's motion
+    assert sih.energy_j == pytest.approx(2 * (349.0 + 0.25 * 16 + 5.0 * 1.0))
+    sih.armed = False
+    update_mirror(sih, m.MAVLink_local_position_ned_message(4000, 0, 0, 0, 0, 0, 0), 0.0)
+    assert sih.energy_j == pytest.approx(2 * (349.0 + 0.25 * 16 + 5.0 * 1.0))  # disarmed: idle, 0 W
+    pct = Mirror()  # the capacity is set: the remaining percentage, at the pack's voltage
+    pct.voltage_v, pct.capacity_mah = 16.0, 5000.0
+    _battery(pct, _battery_msg(-1, -1, remaining=90))
+    _battery(pct, _battery_msg(-1, -1, remaining=88))
+    assert pct.energy_source == "percentage" and pct.energy_j == pytest.approx(0.02 * 5000 * 3.6 * 16.0)
 
 
 def test_setpoint_stream_timing():

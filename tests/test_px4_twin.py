@@ -30,6 +30,9 @@ def test_train_over_px4_lockstep_then_free_running_then_evaluate_a_mixed_fleet(t
     phases = res["training_cost_phases"]  # costs by phase, as for ArduPilot, summing to the totals
     assert sum(p["traffic_bytes"] for p in phases.values()) == res["training_traffic_bytes"]
     assert phases["slots"]["energy_j"] > 0 and phases["homing"]["traffic_bytes"] > 0 and res["training_energy_unreported"] == []
+    # the px4 flavour reports volts and % only, as SIH does: the energy is the power model's, and says so
+    assert set(res["training_energy_estimated"].values()) == {"model"} and len(res["training_energy_estimated"]) == 2
+    assert "energy estimated (no energy counter or current in BATTERY_STATUS)" in r.stdout
     assert px4.alive()
     px4.stop()
 

@@ -223,7 +223,8 @@ def _train(cfg: DQNConfig, run: RunConfig, run_dir: Path | str | None, resume: b
         env.close()
         log.close()
     last = env.measured()
-    final = {**measured(), "phases": phases(), "staleness": last["staleness"], "unreported": last.get("energy_unreported", [])}  # after the closing NAV_LAND and its ACK
+    final = {**measured(), "phases": phases(), "staleness": last["staleness"], "unreported": last.get("energy_unreported", []),
+             "estimated": last.get("energy_estimated", {})}  # after the closing NAV_LAND and its ACK
     selected = select.finish(agent.qnet, loop.steps)
     phys = physical_return(agent.qnet, sc, cfg.eval_episodes)
     result = TrainResult(agent.qnet, phys, bound_return(sc), loop.history, time.perf_counter() - t0, sc.episode.slots, loop.steps,
@@ -237,6 +238,7 @@ def _train(cfg: DQNConfig, run: RunConfig, run_dir: Path | str | None, resume: b
                          **training_pricing(cfg, loop.steps, final),
                          "training_cost_phases": final["phases"],
                          "training_staleness": final["staleness"], "training_energy_unreported": final["unreported"],
+                         "training_energy_estimated": final["estimated"],
                          "rejoins": supervisor.rejoins, **twin_error(env, cfg)})
     return result
 

@@ -83,7 +83,7 @@ class MixedWorlds:
 
     def measured(self) -> dict:
         return self.uavs.measured() if self.uavs is not None else {"traffic_bytes": 0, "energy_j": 0.0, "phases": None, "staleness": None,
-                                                                 "energy_unreported": []}
+                                                                 "energy_unreported": [], "energy_estimated": {}}
 
     def state(self) -> dict:
         return {**self.core.state(), **({"calibration": self.calibrator.state()} if self.calibrator is not None else {})}

@@ -78,6 +78,7 @@ def evaluate_run(run: str | Path, vehicles: list[str] | None = None, clock: str 
            "evaluation_traffic_bytes": measured["traffic_bytes"], "evaluation_energy_j": measured["energy_j"],
            "evaluation_cost_phases": measured["phases"], "training_cost_phases": trained.get("training_cost_phases"),
            "evaluation_energy_unreported": measured.get("energy_unreported", []),
+           "evaluation_energy_estimated": measured.get("energy_estimated", {}),
            "staleness": measured["staleness"], "report": rep.format()}
     text = json.dumps({**out, "trajectory_xy_m": track}) + "\n"
     (logs / "evaluation.json").write_text(text)  # each evaluation's own, beside its logs

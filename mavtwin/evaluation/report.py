@@ -15,7 +15,7 @@ from mavtwin.envs.truth import world_baselines, world_placement
 from mavtwin.model.baselines import best_placement, named_baselines
 from mavtwin.model.scenario import load
 from mavtwin.plots import figure, save, user_map
-from mavtwin.twin.cost_phases import split_table
+from mavtwin.twin.cost_phases import energy_gaps, split_table
 
 
 def _physical_line(cfg: dict, result: dict) -> str:
@@ -31,7 +31,9 @@ def _physical_line(cfg: dict, result: dict) -> str:
                f"of the training data (K per transition, in every world), against the {result['training_measured_uav_slots']} "
                f"flown on MAVLink: {result['priced_traffic_bytes'] / 1000:.1f} kB and {result['priced_energy_j'] / 1000:.1f} kJ, "
                "assuming every world's physical UAVs fly, talk and spend as the measured ones did."
-               if result.get("priced_traffic_bytes") is not None else ""))
+               if result.get("priced_traffic_bytes") is not None else "")
+            + "".join(f" {line[0].upper()}{line[1:]}." for line in energy_gaps(result.get("training_energy_unreported"),
+                                                                              result.get("training_energy_estimated"))))
 
 
 def _world_lines(result: dict, wb: dict) -> str:
@@ -121,7 +123,9 @@ def write_report(run: str | Path) -> Path:
         lines += ["## Cost report", "", "R is measured in the physical-space evaluation; traffic and energy are those of "
                   "the physical UAVs during training, priced per physical UAV-slot (above).", "", "```", ev["report"], "```", "",
                   f"The evaluation flight itself exchanged {ev['evaluation_traffic_bytes'] / 1000:.1f} kB and used "
-                  f"{ev['evaluation_energy_j'] / 1000:.1f} kJ (all M vehicles; not priced).", ""]
+                  f"{ev['evaluation_energy_j'] / 1000:.1f} kJ (all M vehicles; not priced)."
+                  + "".join(f" {x[0].upper()}{x[1:]}." for x in energy_gaps(ev.get("evaluation_energy_unreported"),
+                                                                            ev.get("evaluation_energy_estimated"))), ""]
     split = split_table({"training (measured)": result.get("training_cost_phases"),
                          "evaluation (not priced)": ev.get("evaluation_cost_phases") if ev else None})
     if split:

@@ -41,12 +41,16 @@ class Control:
     ground station asked for, and that station may be watching beside the twin."""
     loss_param: str | None = None
     """The parameter that says how soon set-points are missed."""
+    capacity_param: str | None = None
+    """The battery capacity parameter (mAh), asked for where energy may have to be estimated
+    from the remaining percentage (PX4 SITL reports no current and no energy)."""
 
 
 ARDUPILOT = Control("ArduPilot", "GUIDED", CopterMode.GUIDED, (m.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, CopterMode.GUIDED),
                     mode_before_arm=True, takeoff_amsl=False, stream_setpoints=False, quiet_unasked=False)
 PX4 = Control("PX4", "OFFBOARD", Px4Mode.OFFBOARD, (m.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, Px4Mode.OFFBOARD >> 16, 0),
-              mode_before_arm=False, takeoff_amsl=True, stream_setpoints=True, quiet_unasked=True, loss_param="COM_OF_LOSS_T")
+              mode_before_arm=False, takeoff_amsl=True, stream_setpoints=True, quiet_unasked=True, loss_param="COM_OF_LOSS_T",
+              capacity_param="BAT1_CAPACITY")
 
 PX4_LOSS_DEFAULT_S = 1.0
 """COM_OF_LOSS_T's default, used until the vehicle says otherwise."""

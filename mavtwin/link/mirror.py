@@ -12,6 +12,9 @@ from dataclasses import dataclass, field
 from sim_vehicles.wire.dialect import mavlink as m
 from sim_vehicles.wire.rate_report import ReportAssembler, is_report
 
+from . import energy_estimate as estimate
+from .energy_estimate import PowerModel
+
 
 @dataclass
 class Mirror:
@@ -31,8 +34,17 @@ class Mirror:
     energy_j: float = 0.0
     """The vehicle's consumed-energy counter, newest sample."""
     energy0_j: float | None = None
-    """The counter at first contact (its first sample): the twin prices energy from there. None:
-    the vehicle reports neither an energy counter nor a current, so its energy is not known."""
+    """The counter at first contact (its first sample): the twin prices energy from there. None
+    before the first battery sample."""
+    energy_source: str = ""
+    """Where ``energy_j`` comes from: "counter" (the vehicle's own), "current" (V x I), or, where
+    the vehicle reports neither, an estimate (``energy_estimate``): "percentage" (the remaining
+    percentage and the capacity parameter) or "model" (the airframe's power model)."""
+    capacity_mah: float = math.nan
+    """The battery capacity parameter, where the vehicle said it (PX4's BAT1_CAPACITY; unset: NaN)."""
+    power_model: PowerModel = field(default_factory=PowerModel)
+    _pct0: int = -1
+    _model_ms: int = -1
     power_w: float = math.nan  # battery power at the newest sample, where only V and I are reported
     power_ms: int = -1
     battery_pct: int = -1
@@ -53,19 +65,37 @@ class Mirror:
         return self.reports.time_ms if self.reports is not None else -1
 
 
+    @property
+    def energy_estimated(self) -> bool:
+        return self.energy_source in ("percentage", "model")
+
+
 def battery(mir: Mirror, msg) -> None:
     """Energy from the vehicle's own counter (ArduPilot), else V x I integrated between samples
-    (PX4 often reports energy_consumed -1 with a current); neither: unknown (PX4 SITL's SIH)."""
+    (PX4 often reports energy_consumed -1 with a current); neither (PX4 SITL's SIH): estimated,
+    from the remaining percentage where the capacity is known, else from the power model."""
     if msg.energy_consumed >= 0:
-        mir.energy_j = msg.energy_consumed * 100.0
+        mir.energy_j, mir.energy_source = msg.energy_consumed * 100.0, "counter"
     elif msg.current_battery >= 0 and math.isfinite(mir.voltage_v):
         if math.isfinite(mir.power_w) and mir.time_boot_ms > mir.power_ms >= 0:
             mir.energy_j += mir.power_w * (mir.time_boot_ms - mir.power_ms) / 1000.0
         mir.power_w, mir.power_ms = mir.voltage_v * msg.current_battery / 100.0, mir.time_boot_ms
-    else:
-        return
+        mir.energy_source = "current"
+    elif msg.battery_remaining >= 0 and mir.capacity_mah > 0 and math.isfinite(mir.voltage_v):
+        if mir._pct0 < 0:
+            mir._pct0 = msg.battery_remaining
+        mir.energy_j = estimate.from_percentage(mir._pct0, msg.battery_remaining, mir.capacity_mah, mir.voltage_v)
+        mir.energy_source = "percentage"
+    elif mir.energy_source != "model":
+        mir.energy_source, mir._model_ms = "model", mir.time_boot_ms  # integrated on each position sample
     if mir.energy0_j is None:
         mir.energy0_j = mir.energy_j
+
+
+def _model_energy(mir: Mirror, t_ms: int) -> None:
+    if mir._model_ms >= 0 and t_ms > mir._model_ms:
+        mir.energy_j += estimate.model_power_w(mir.power_model, mir.armed, mir.vel) * (t_ms - mir._model_ms) / 1000.0
+    mir._model_ms = max(mir._model_ms, t_ms)
 
 
 def update_mirror(mir: Mirror, msg, now: float) -> None:
@@ -74,6 +104,8 @@ def update_mirror(mir: Mirror, msg, now: float) -> None:
     kind = msg.get_type()
     mir.seen.add(kind)
     if kind == "LOCAL_POSITION_NED":
+        if mir.energy_source == "model":  # the power of the motion up to this sample
+            _model_energy(mir, msg.time_boot_ms)
         mir.ned, mir.vel = (msg.x, msg.y, msg.z), (msg.vx, msg.vy, msg.vz)
         mir.position_ms = max(mir.position_ms, msg.time_boot_ms)
         mir.time_boot_ms = max(mir.time_boot_ms, msg.time_boot_ms)

@@ -266,6 +266,8 @@ class VehicleSession:
             self._on_ack(msg, now)
         elif kind == "PARAM_VALUE" and msg.param_id == self.control.loss_param:
             self._loss_s = msg.param_value
+        elif kind == "PARAM_VALUE" and msg.param_id == self.control.capacity_param:
+            self.mirror.capacity_mah = msg.param_value if msg.param_value > 0 else math.nan  # PX4: -1 is unset
         if (self.control.quiet_unasked and kind not in self._wanted and kind not in NEVER_QUIET and kind not in self._quieted
                 and not kind.startswith("UNKNOWN_")):  # ids the dialect lacks: counted, never argued with
             if self.phase is not Phase.HEARTBEAT:  # (PX4 takes SET_MESSAGE_INTERVAL: no fallback to spoil)
@@ -310,8 +312,9 @@ class VehicleSession:
             self._enter(Phase.STREAMS, now)
             # first contact: the battery now, so energy is priced from here, not from boot
             self.command(m.MAV_CMD_REQUEST_MESSAGE, m.MAVLINK_MSG_ID_BATTERY_STATUS)
-            if ctl.loss_param:  # how often set-points must come
-                self.send(m.MAVLink_param_request_read_message(self._sysid, 1, ctl.loss_param.encode(), -1))
+            for name in (ctl.loss_param, ctl.capacity_param):  # how often set-points must come; the battery's size
+                if name:
+                    self.send(m.MAVLink_param_request_read_message(self._sysid, 1, name.encode(), -1))
         if self.phase is Phase.STREAMS and all(m.mavlink_map[i].msgname in mir.seen and i in self._requested
                                                for i, _ in self._streams):
             self._enter(Phase.MODE if ctl.mode_before_arm else Phase.ARM, now)

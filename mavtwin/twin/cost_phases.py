@@ -77,3 +77,15 @@ def split_table(splits: dict[str, dict | None]) -> list[str]:
             cells.append(f"{b / 1000:.1f} kB, {e / 1000:.2f} kJ")
         lines.append(f"| {p.replace('_', '-')} | " + " | ".join(cells) + " |")
     return lines
+
+
+def energy_gaps(unknown: list[str] | None, estimated: dict[str, str] | None) -> list[str]:
+    """Lines that say whose energy is estimated, and from what, or unknown: never a silent 0 J."""
+    out = []
+    if estimated:
+        how = {"percentage": "remaining percentage and capacity", "model": "airframe power model"}
+        out.append("energy estimated (no energy counter or current in BATTERY_STATUS): "
+                   + ", ".join(f"{n} from its {how.get(h, h)}" for n, h in estimated.items()))
+    if unknown:
+        out.append(f"energy unknown, counted as 0 J (no BATTERY_STATUS came): {', '.join(unknown)}")
+    return out

@@ -133,8 +133,8 @@ class PhysicalUAVs:
 
     def measured(self) -> dict:
         """Sync traffic (bytes, both ways), battery energy (J, since first contact), both split by
-        phase, the vehicles whose energy is unknown (they report neither counter nor current),
-        and mirror staleness so far."""
+        phase, the vehicles whose energy is unknown (no battery sample came) or estimated (they
+        report neither counter nor current: from what, by name), and mirror staleness so far."""
         sessions = self.fleet.sessions
         traffic, energy = self.totals()
         staleness = self.fleet.sync.staleness([s.traffic.lost for s in sessions])
@@ -143,6 +143,7 @@ class PhysicalUAVs:
         return {"traffic_bytes": traffic, "energy_j": energy,
                 "phases": self.fleet.cost_split(),
                 "energy_unreported": [s.name for s in sessions if s.mirror.energy0_j is None],
+                "energy_estimated": {s.name: s.mirror.energy_source for s in sessions if s.mirror.energy_estimated},
                 "staleness": staleness}
 
     def traffic(self) -> list[dict]:

@@ -1,0 +1,35 @@
+"""Energy where a vehicle reports no counter and no current (PX4 SITL's SIH: voltage and
+remaining percentage only). Pure functions; the mirror marks such energy ``estimated``.
+
+Two estimates, in order of preference:
+- the remaining percentage times the battery's capacity (the autopilot's capacity parameter,
+  when set) at the pack voltage: coarse (1 % of a 3.3 Ah 3S pack is 1.5 kJ), but the vehicle's;
+- else the airframe's power model over the telemetry's motion: hover power, plus a term in the
+  horizontal speed squared and one in the climb rate, zero while disarmed. Its defaults are the
+  simulator's, ArduCopter SITL's quad as measured (349 W, 0.25 W/(m/s)^2, 5 W per m/s).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+
+@dataclass(frozen=True)
+class PowerModel:
+    hover_w: float = 349.0
+    drag_w_per_ms2: float = 0.25
+    climb_w_per_ms: float = 5.0
+    idle_w: float = 0.0
+
+
+def model_power_w(p: PowerModel, armed: bool, vel_ned: tuple[float, float, float]) -> float:
+    """The airframe's electrical power at this motion (NED velocity, m/s)."""
+    if not armed:
+        return p.idle_w
+    vn, ve, vd = vel_ned
+    return p.hover_w + p.drag_w_per_ms2 * (vn * vn + ve * ve) + p.climb_w_per_ms * max(-vd, 0.0)
+
+
+def from_percentage(pct0: int, pct: int, capacity_mah: float, voltage_v: float) -> float:
+    """Energy used between two remaining-percentage readings, J."""
+    return max(0, pct0 - pct) / 100.0 * capacity_mah * 3.6 * voltage_v
