@@ -38,7 +38,9 @@ def fly(urls: list[str], slots: int, speed: float, alt: float, timeout: float, l
             fleet.step([(speed, 0.0, 0.0)] * len(urls))
         out["moved_north_m"] = [round(mir.ned[0] - s[0], 2) for mir, s in zip(fleet.mirrors, start)]
         out["guided_throughout"] = [s.mirror.mode == s.control.guided_mode for s in fleet.sessions]
+        before = [mir.time_boot_ms for mir in fleet.mirrors]
         fleet.go_home(alt)
+        out["homing_s"] = [round((mir.time_boot_ms - t) / 1000, 2) for mir, t in zip(fleet.mirrors, before)]  # the vehicles' time
         out["home_error_m"] = [round((mir.ned[0] ** 2 + mir.ned[1] ** 2) ** 0.5, 2) for mir in fleet.mirrors]
     except LinkError as exc:
         out["error"] = str(exc)

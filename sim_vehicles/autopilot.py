@@ -12,6 +12,7 @@ import math
 from dataclasses import dataclass
 
 from . import kinematics as kin
+from . import response
 from .modes import GUIDED, LAND, RTL, TAKEOFF, Flavour, Mode
 from .params import ParamTable
 from .wire.dialect import mavlink as m
@@ -31,8 +32,20 @@ class Setpoint:
     t_us: int
 
 
-def _p_law(err: float, vmax: float) -> float:
-    return max(-vmax, min(vmax, GAIN * err))
+def _law(err: float, v: float, accel: float, lag_s: float, lo: float, hi: float) -> float:
+    """Velocity toward a position ``err`` away, flying ``v`` now: a stopping-aware law on where the
+    lag will have carried the vehicle, at half the shaper's acceleration (room for its jerk)."""
+    return max(lo, min(hi, response.sqrt_controller(err - v * lag_s, GAIN, 0.5 * accel)))
+
+
+def _law_xy(ex: float, ey: float, s: kin.State, r: response.Response, vmax: float) -> tuple[float, float]:
+    """The same toward a horizontal offset, along it, at most ``vmax``."""
+    ex, ey = ex - s.vx * r.lag_s, ey - s.vy * r.lag_s
+    e = math.hypot(ex, ey)
+    if e == 0.0:
+        return 0.0, 0.0
+    speed = min(vmax, response.sqrt_controller(e, GAIN, 0.5 * r.accel_xy))
+    return ex / e * speed, ey / e * speed
 
 
 class Autopilot:
@@ -45,6 +58,7 @@ class Autopilot:
         """Airborne since arming: PX4 times a disarm on the ground by COM_DISARM_LAND, else PRFLT."""
         self._touchdown_us: int | None = None
         self.mode: Mode = flavour.by_name(flavour.boot)
+        self._response_cache: tuple = (-1, None)
         self.armed = False
         self.landed = True
         self.takeoff_alt: float | None = None
@@ -165,11 +179,17 @@ class Autopilot:
         return ACCEPTED
 
     # -- control law -------------------------------------------------------------------
+    def _response(self) -> response.Response:
+        if self._response_cache[0] != self.params.version:
+            self._response_cache = (self.params.version, response.for_flavour(self.params, self.px4))
+        return self._response_cache[1]
+
     def target(self, now_us: int, s: kin.State) -> tuple[tuple[float, float, float], bool]:
         """Commanded velocity (NED) now, and whether it depends on position (needs substeps)."""
         p = self.params
         if not self.armed or (self.landed and self.takeoff_alt is None):
             return (0.0, 0.0, 0.0), False
+        r = self._response()
         up, dn = p["WPNAV_SPEED_UP"] / 100.0, p["WPNAV_SPEED_DN"] / 100.0
         vmax = p["WPNAV_SPEED"] / 100.0
         if self.takeoff_alt is not None:
@@ -177,15 +197,14 @@ class Autopilot:
             if self.px4:  # MPC_TKO_SPEED, reached over MPC_TKO_RAMP_T
                 ramp = p["MPC_TKO_RAMP_T"] * 1e6
                 up = p["MPC_TKO_SPEED"] * (min(1.0, (now_us - self._takeoff_us) / ramp) if ramp > 0 else 1.0)
-            vz = -max(0.3, min(up, GAIN * (self.takeoff_alt + s.z)))
-            return (_p_law(hx - s.x, vmax), _p_law(hy - s.y, vmax), vz), True
+            vz = -max(0.3, min(up, -_law(-self.takeoff_alt - s.z, s.vz, r.accel_z, r.lag_s, -up, dn)))
+            return (*_law_xy(hx - s.x, hy - s.y, s, r, vmax), vz), True
         behaviour = self.mode.behaviour
         if behaviour == GUIDED and self.setpoint is not None:
             sp = self.setpoint
             if sp.position is not None:
                 tx, ty, tz = sp.position
-                vx, vy = kin.clip_xy(GAIN * (tx - s.x), GAIN * (ty - s.y), vmax)
-                return (vx, vy, max(-up, min(dn, GAIN * (tz - s.z)))), True
+                return (*_law_xy(tx - s.x, ty - s.y, s, r, vmax), _law(tz - s.z, s.vz, r.accel_z, r.lag_s, -up, dn)), True
             if now_us - sp.t_us < self._sp_timeout_s() * 1e6:
                 return sp.velocity, False
         if behaviour == LAND:
@@ -194,21 +213,20 @@ class Autopilot:
                 rate = p["MPC_LAND_SPEED"] if -s.z < 5.0 else dn
             else:
                 rate = p["LAND_SPEED"] / 100.0 if -s.z < 10.0 else dn
-            return (_p_law(hx - s.x, vmax), _p_law(hy - s.y, vmax), rate), True
+            return (*_law_xy(hx - s.x, hy - s.y, s, r, vmax), rate), True
         if behaviour == RTL:
-            return self._rtl_target(s, vmax, up, dn), True
+            return self._rtl_target(s, r, vmax, up, dn), True
         hx, hy, hz = self.hold or (s.x, s.y, s.z)
-        return (_p_law(hx - s.x, vmax), _p_law(hy - s.y, vmax), max(-up, min(dn, GAIN * (hz - s.z)))), True
+        return (*_law_xy(hx - s.x, hy - s.y, s, r, vmax), _law(hz - s.z, s.vz, r.accel_z, r.lag_s, -up, dn)), True
 
-    def _rtl_target(self, s: kin.State, vmax: float, up: float, dn: float) -> tuple[float, float, float]:
+    def _rtl_target(self, s: kin.State, r: response.Response, vmax: float, up: float, dn: float) -> tuple[float, float, float]:
         rtl_alt = max(self.params["RTL_ALT"] / 100.0, 0.0)
         dist = math.hypot(s.x, s.y)
         if dist <= 1.0:
-            return (_p_law(-s.x, vmax), _p_law(-s.y, vmax), self.params["LAND_SPEED"] / 100.0)
+            return (*_law_xy(-s.x, -s.y, s, r, vmax), self.params["LAND_SPEED"] / 100.0)
         if -s.z < rtl_alt - 0.5:
             return (0.0, 0.0, -up)
-        vx, vy = kin.clip_xy(-GAIN * s.x, -GAIN * s.y, vmax)
-        return (vx, vy, max(-up, min(dn, GAIN * (-rtl_alt - s.z))))
+        return (*_law_xy(-s.x, -s.y, s, r, vmax), _law(-rtl_alt - s.z, s.vz, r.accel_z, r.lag_s, -up, dn))
 
     # -- transitions ---------------------------------------------------------------------
     def update(self, now_us: int, s: kin.State) -> list[str]:

@@ -9,6 +9,7 @@ import signal
 import sys
 import threading
 
+from . import param_file
 from .geo import Home
 from .impair import Impairment
 from .modes import FLAVOURS
@@ -72,6 +73,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--home", type=_home, default=Home(), help="LAT,LON,ALT of home (AMSL m)")
     p.add_argument("--param", type=list_of(_param), action="extend", default=[], metavar="NAME=VALUE[,...]",
                    help="parameter overrides at launch (comma-separated or repeated)")
+    p.add_argument("--param-file", default=None, metavar="FILE",
+                   help="parameters from a file (NAME VALUE per line, as ArduPilot's .parm; `sim-vehicles fit` writes one); "
+                        "names this simulator does not model are skipped, and --param wins")
     p.add_argument("--log", default=None, metavar="DIR", help="record each vehicle's frames, both ways, as DIR/vehicle-<sysid>.tlog")
     p.add_argument("--impair", type=_impair, default=Impairment(), metavar="SPEC",
                    help="lossy link on every vehicle socket: loss=0.2,delay_ms=20,jitter_ms=10,duplicate=0.01,reorder=0.05,seed=1")
@@ -119,13 +123,24 @@ async def _serve(cfg: FleetConfig, stop_on_eof: bool = False) -> dict:
 
 
 def main(argv: list[str] | None = None) -> int:
+    argv = sys.argv[1:] if argv is None else argv
+    if argv[:1] == ["fit"]:  # `sim-vehicles fit LOG`: learn an airframe from its flight
+        from .fit.cli import main as fit_main
+
+        return fit_main(argv[1:])
     args = build_parser().parse_args(argv)
     try:
         key = read_key(args.signing_key) if args.signing_key else None
+        params = tuple(args.param)
+        if args.param_file:
+            values, skipped = param_file.read(args.param_file, args.flavour)
+            params = tuple(values.items()) + params  # --param comes later and wins
+            print(f"sim-vehicles: {len(values)} parameters from {args.param_file}"
+                  + (f" ({len(skipped)} names this simulator does not model skipped)" if skipped else ""), flush=True)
         cfg = FleetConfig(
             count=args.count, host=args.host, base_port=args.base_port, outs=tuple(args.out),
             speedup=args.speedup, lockstep=args.lockstep, clock_port=args.clock_port, seed=args.seed,
-            flavour=args.flavour, home=args.home, params=tuple(args.param), log_dir=args.log, signing_key=key, impair=args.impair,
+            flavour=args.flavour, home=args.home, params=params, log_dir=args.log, signing_key=key, impair=args.impair,
             allow_sysids=tuple(args.allow_sysid) if args.allow_sysid else None, spin_us=args.spin_us, world=args.world,
         )
         spin = cfg.resolved_spin_us

@@ -1,8 +1,11 @@
 """Point-mass kinematics: pure functions over an immutable state.
 
-The vehicle tracks a commanded velocity with bounded acceleration. For a constant target
-velocity that motion has a closed form, so ``step`` is exact for any ``dt``: lockstep can
-jump straight to the next telemetry instant instead of integrating in small steps.
+``step`` advances toward a constant target velocity under one of two laws:
+- ``Limits``: bounded acceleration only. That motion has a closed form, exact for any
+  ``dt``, so lockstep jumps straight to the next telemetry instant;
+- ``response.Response``: the autopilot's position controller as each flavour flies it
+  (jerk-limited shaping, then the airframe's lag), integrated in substeps while anything is
+  still changing, in closed form once the vehicle flies its target.
 Axes are local NED in metres (z down, so altitude is ``-z``).
 """
 
@@ -10,6 +13,9 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+
+from . import response
+from .response import Response
 
 
 @dataclass(frozen=True, slots=True)
@@ -23,6 +29,13 @@ class State:
     #: Last horizontal acceleration, for the attitude a real multirotor would show.
     ax: float = 0.0
     ay: float = 0.0
+    #: The position controller's shaped command (velocity and its acceleration; ``Response`` only).
+    cvx: float = 0.0
+    cvy: float = 0.0
+    cvz: float = 0.0
+    cax: float = 0.0
+    cay: float = 0.0
+    caz: float = 0.0
 
 
 def tilt(s: State, yaw: float, g: float) -> tuple[float, float]:
@@ -71,19 +84,30 @@ def _approach_z(vz: float, tz: float, a: float, dt: float) -> tuple[float, float
     return vz * dt + 0.5 * a * u * dt * dt, vz + a * u * dt
 
 
-def step(s: State, v_target: tuple[float, float, float], limits: Limits, dt: float) -> State:
+def step(s: State, v_target: tuple[float, float, float], limits: Limits | Response, dt: float) -> State:
     """Advance ``dt`` seconds toward a constant target velocity (vx, vy, vz) in NED.
 
     The ground (z = 0) is a floor: nothing sinks below it.
     """
     if dt <= 0.0:
         return s
+    if isinstance(limits, Response):
+        return _step_response(s, v_target, limits, dt)
     dx, dy, vx, vy, ax, ay = _approach_xy(s.vx, s.vy, v_target[0], v_target[1], limits.accel_xy, dt)
     dz, vz = _approach_z(s.vz, v_target[2], limits.accel_z, dt)
     z = s.z + dz
     if z > 0.0:
         z, vz = 0.0, min(vz, 0.0)
-    return State(s.x + dx, s.y + dy, z, vx, vy, vz, ax, ay)
+    return State(s.x + dx, s.y + dy, z, vx, vy, vz, ax, ay, vx, vy, vz)
+
+
+def _step_response(s: State, t: tuple[float, float, float], r: Response, dt: float) -> State:
+    (x, y, z), (vx, vy, vz), cv, ca, (ax, ay, _) = response.advance(
+        (s.x, s.y, s.z), (s.vx, s.vy, s.vz), (s.cvx, s.cvy, s.cvz), (s.cax, s.cay, s.caz), t, r, dt)
+    cvz, caz = cv[2], ca[2]
+    if z > 0.0:  # on the ground: no sinking, and no descent left to command
+        z, vz, cvz, caz = 0.0, min(vz, 0.0), min(cvz, 0.0), min(caz, 0.0)
+    return State(x, y, z, vx, vy, vz, ax, ay, cv[0], cv[1], cvz, ca[0], ca[1], caz)
 
 
 def speed_xy(s: State) -> float:

@@ -44,8 +44,6 @@ SPECS: tuple[ParamSpec, ...] = (
     ParamSpec("SIM_FS_HOVER_S", 2, 0, 60, REAL32, "GCS failsafe: hover this long before RTL, s"),
     ParamSpec("BATT_CAPACITY", 3300, 100, 100000, INT32, "Battery capacity, mAh"),
     ParamSpec("SIM_SPEED_MAX", 15, 1, 40, REAL32, "Largest accepted horizontal speed set-point, m/s"),
-    ParamSpec("SIM_ACCEL_XY", 8, 0.5, 20, REAL32, "Horizontal acceleration bound, m/s/s"),
-    ParamSpec("SIM_ACCEL_Z", 4, 0.5, 20, REAL32, "Vertical acceleration bound, m/s/s"),
     # the airframe (defaults: ArduCopter SITL's quad, see battery.py and the README)
     ParamSpec("SIM_HOVER_W", 349, 10, 5000, REAL32, "Hover power, W"),
     ParamSpec("SIM_DRAG_W", 0.25, 0, 100, REAL32, "Extra power per (m/s)^2 of horizontal speed, W"),
@@ -58,6 +56,21 @@ SPECS: tuple[ParamSpec, ...] = (
     ParamSpec("SIM_FENCE_RAD", 5000, 10, 100000, REAL32, "Largest accepted distance of a target from home, m"),
 )
 
+
+# How the position controller answers a set-point (``response.py``), by each autopilot's names
+ARDUPILOT_DYNAMICS: tuple[ParamSpec, ...] = (
+    ParamSpec("WPNAV_ACCEL", 250, 50, 500, REAL32, "Horizontal acceleration of guided velocity control, cm/s/s"),
+    ParamSpec("WPNAV_ACCEL_Z", 100, 50, 500, REAL32, "Vertical acceleration, cm/s/s"),
+    ParamSpec("PSC_JERK_XY", 5, 1, 20, REAL32, "Horizontal jerk, m/s/s/s"),
+    ParamSpec("PSC_JERK_Z", 5, 5, 50, REAL32, "Vertical jerk, m/s/s/s"),
+    ParamSpec("ATC_INPUT_TC", 0.15, 0, 1, REAL32, "Attitude input time constant: the airframe's lag behind the command, s"),
+)
+PX4_DYNAMICS: tuple[ParamSpec, ...] = (
+    ParamSpec("MPC_ACC_HOR", 3, 2, 15, REAL32, "Horizontal acceleration, m/s/s"),
+    ParamSpec("MPC_ACC_UP_MAX", 4, 1, 15, REAL32, "Vertical acceleration, m/s/s"),
+    ParamSpec("MPC_JERK_AUTO", 4, 1, 80, REAL32, "Jerk, m/s/s/s"),
+    ParamSpec("MPC_XY_VEL_P_ACC", 1.8, 1.2, 5, REAL32, "Velocity loop gain, 1/s: the airframe's lag is its inverse"),
+)
 
 PX4_SPECS: tuple[ParamSpec, ...] = (
     # PX4's names and defaults (v1.15); SITL with SIH showed them acting as described
@@ -73,12 +86,10 @@ PX4_SPECS: tuple[ParamSpec, ...] = (
     ParamSpec("BAT1_CAPACITY", -1, -1, 100000, REAL32, "Battery capacity, mAh (-1: unset, as PX4 SITL leaves it)"),
     ParamSpec("SIM_BATT_CURRENT", 0, 0, 1, INT32, "BATTERY_STATUS carries current and energy (PX4 SITL's SIH: 0, volts and % only)"),
 )
-FLAVOUR_SPECS = {"ardupilot": SPECS, "px4": SPECS + PX4_SPECS}
+FLAVOUR_SPECS = {"ardupilot": SPECS + ARDUPILOT_DYNAMICS, "px4": SPECS + PX4_DYNAMICS + PX4_SPECS}
 FLAVOUR_DEFAULTS: dict[str, dict[str, float]] = {
     # PX4 SITL (SIH quad): estimator valid ~34 s after boot, checks pass (health all OK) ~36 s
-    "px4": {"SIM_EKF_ORIGIN_S": 34, "SIM_PREARM_S": 36,
-            # PX4 SITL overshot a 2 m/s offboard leg by 0.97 m when it stopped: about 2 m/s/s
-            "SIM_ACCEL_XY": 2},
+    "px4": {"SIM_EKF_ORIGIN_S": 34, "SIM_PREARM_S": 36},
 }
 ALL_NAMES = frozenset(s.name for specs in FLAVOUR_SPECS.values() for s in specs)
 

@@ -13,7 +13,7 @@ import random
 from collections import Counter
 
 from . import battery as bat
-from . import commands, telemetry
+from . import commands, response, telemetry
 from . import kinematics as kin
 from .authority import may_control, needs_control
 from .autopilot import ACCEPTED, SUBSTEP_US, Autopilot
@@ -144,14 +144,14 @@ class Vehicle:
         self.power_w = bat.power_w(bp, self.autopilot.armed, mid_speed, -0.5 * (before.vz + s.vz))
         self.battery = bat.drain(bp, self.battery, self.power_w, dt)
 
-    def _physics(self) -> tuple[float, kin.Limits, bat.BatteryParams]:
+    def _physics(self) -> tuple[float, response.Response, bat.BatteryParams]:
         """The airframe's limits and battery, rebuilt only when a parameter changed: this is
         read at every event, and 500 vehicles in real time have ~40 µs per event in all."""
         p = self.params
         if self._physics_cache[0] != p.version:
             bp = bat.BatteryParams(capacity_mah=p["BATT_CAPACITY"], cells=int(p["SIM_BATT_CELLS"]), hover_w=p["SIM_HOVER_W"],
                                    drag_w_per_ms2=p["SIM_DRAG_W"], climb_w_per_ms=p["SIM_CLIMB_W"], idle_w=p["SIM_IDLE_W"])
-            self._physics_cache = (p.version, (p["SIM_SPEED_MAX"], kin.Limits(p["SIM_ACCEL_XY"], p["SIM_ACCEL_Z"]), bp))
+            self._physics_cache = (p.version, (p["SIM_SPEED_MAX"], response.for_flavour(p, self.autopilot.px4), bp))
         return self._physics_cache[1]
 
     @property

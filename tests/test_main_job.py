@@ -15,7 +15,9 @@ def test_demo_flies_every_vehicle_and_reports():
     assert [row[0] for row in rows] == ["1", "2"]
     for row in rows:
         flown, max_alt, energy_kj, battery = float(row[1]), float(row[2]), float(row[3]), int(row[4])
-        assert 80 < flown < 120  # four 24 m legs (3 s at 8 m/s), plus takeoff and landing
+        # four 3 s legs of 8 m/s set-points, plus takeoff and landing; ArduCopter's guided response
+        # (WPNAV_ACCEL 2.5 m/s^2, PSC_JERK_XY 5 m/s^3) needs 3.7 s to reach 8 m/s, so well short of 4 x 24 m
+        assert 65 < flown < 100
         assert 4.5 < max_alt < 5.5
         assert energy_kj > 1.0 and battery < 100
         assert abs(float(row[-1].rstrip(")"))) < 0.05  # final down = 0: it landed

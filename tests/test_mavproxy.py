@@ -12,7 +12,7 @@ from pathlib import Path
 import pytest
 from conftest import HOST, free_port
 
-from sim_vehicles.params import SPECS
+from sim_vehicles.params import FLAVOUR_SPECS
 
 os.environ.setdefault("MAVLINK20", "1")
 from pymavlink import mavutil  # noqa: E402
@@ -82,7 +82,7 @@ def test_mavproxy_flies_the_fleet(fleet_factory, tmp_path):
     try:
         for k in (1, 2, 3):
             mp.expect(f"Detected vehicle {k}:1")
-        mp.expect(f"Received {len(SPECS)} parameters")
+        mp.expect(f"Received {len(FLAVOUR_SPECS['ardupilot'])} parameters")
         # MAVProxy asks every detected vehicle for streams when the rate setting changes
         mp.send("set streamrate 5")
         mp.send("vehicle 2")

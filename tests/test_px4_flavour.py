@@ -6,6 +6,7 @@ import pytest
 from conftest import quick_vehicle
 from test_vehicle_core import S, cmd, from_gcs
 
+from sim_vehicles import response
 from sim_vehicles.modes import PX4
 from sim_vehicles.server import FleetConfig
 from sim_vehicles.vehicle import Vehicle
@@ -126,7 +127,9 @@ def test_setpoints_are_kept_silently_and_offboard_needs_the_stream():
     assert cmd(v, now, m.MAV_CMD_DO_SET_MODE, 1, OFFBOARD_MAIN)[0].result == m.MAV_RESULT_ACCEPTED
     for k in range(1, 11):  # 5 s at 2 Hz: the stream holds OFFBOARD
         setpoint(v, now + k * 500_000, vn=2.0)
-    assert v.autopilot.mode.name == "OFFBOARD" and v.state.x > 8.0
+    r = response.for_flavour(v.params, True)
+    flown = 2.0 * (5.0 - response.lost_time_s(r.accel_xy, r.jerk_xy, r.lag_s, 2.0))  # MPC_ACC_HOR, MPC_JERK_AUTO, 1 / MPC_XY_VEL_P_ACC
+    assert v.autopilot.mode.name == "OFFBOARD" and v.state.x == pytest.approx(flown, abs=0.05)
 
 
 @pytest.mark.parametrize("action,mode", [(0, "AUTO.LOITER"), (4, "AUTO.LAND"), (3, "AUTO.RTL")])

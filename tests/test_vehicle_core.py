@@ -5,6 +5,7 @@ import math
 import pytest
 from conftest import quick_vehicle as Vehicle  # the quick boot: ArduCopter's is tested apart
 
+from sim_vehicles import response
 from sim_vehicles.wire.codec import FrameCodec
 from sim_vehicles.wire.dialect import command_long
 from sim_vehicles.wire.dialect import mavlink as m
@@ -88,12 +89,15 @@ def test_velocity_setpoint_moves_then_times_out():
     now = fly_ready(v)
     now += 10 * S
     v.tick(now)
-    sp = m.MAVLink_set_position_target_local_ned_message(0, 1, 1, m.MAV_FRAME_LOCAL_NED, 0x0DC7, 0, 0, 0, 8.0, 0, 0, 0, 0, 0, 0, 0)
+    sp = m.MAVLink_set_position_target_local_ned_message(0, 1, 1, m.MAV_FRAME_LOCAL_NED, 0x0DC7, 0, 0, 0, 4.0, 0, 0, 0, 0, 0, 0, 0)
     v.receive(from_gcs(sp), now)
-    v.tick(now + 2 * S)
-    assert v.state.vx == pytest.approx(8.0)
-    # 1 s to reach 8 m/s at 8 m/s^2 (4 m), then 1 s at 8 m/s
-    assert v.state.x == pytest.approx(4.0 + 8.0, abs=1e-6)
+    v.tick(now + S)
+    assert 0.0 < v.state.vx < 4.0 * 0.9  # WPNAV_ACCEL, PSC_JERK_XY and the lag: not there yet
+    v.tick(now + 29 * S // 10)
+    assert v.state.vx == pytest.approx(4.0, abs=0.05)
+    r = response.for_flavour(v.params, False)
+    # an S-curve to 4 m/s, then 4 m/s: the distance is 4 m/s over the time less what the rise and the lag lost
+    assert v.state.x == pytest.approx(4.0 * (2.9 - response.lost_time_s(r.accel_xy, r.jerk_xy, r.lag_s, 4.0)), abs=0.05)
     v.tick(now + 10 * S)  # GUID_TIMEOUT = 3 s: the vehicle stops and holds
     assert abs(v.state.vx) < 0.05
     assert -v.state.z == pytest.approx(5.0, abs=0.05)

@@ -1,0 +1,41 @@
+"""Fit the airframe's power model (``battery.power_w``) to a flight's battery power.
+
+Least squares of the logged volts x amps, in the air (over 1 m), on the estimate's motion at the same instant
+(interpolated): hover power, a term in the horizontal speed squared, one in the climb rate.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .series import Series
+
+
+@dataclass
+class PowerFit:
+    hover_w: float
+    drag_w_per_ms2: float
+    climb_w_per_ms: float
+    rms_w: float
+    samples: int
+
+
+def fit(s: Series) -> PowerFit | None:
+    """None where the log has no current (PX4 SITL's SIH reports none) or too little of it."""
+    pw, smp = s.power, s.samples
+    if len(pw) < 10:
+        return None
+    t = pw[:, 0]
+    alt = -np.interp(t, smp[:, 0], smp[:, 3])
+    inside = (t >= smp[0, 0]) & (t <= smp[-1, 0]) & (pw[:, 1] > 1.0) & (alt > 1.0)  # flying: the motors lift it
+    t, w = t[inside], pw[inside, 1]
+    if len(t) < 10:
+        return None
+    vx, vy, vz = (np.interp(t, smp[:, 0], smp[:, k]) for k in (4, 5, 6))
+    cols = np.column_stack([np.ones_like(t), vx * vx + vy * vy, np.maximum(-vz, 0.0)])
+    coef, *_ = np.linalg.lstsq(cols, w, rcond=None)
+    coef = np.maximum(coef, 0.0)  # no negative drag or climb power
+    resid = w - cols @ coef
+    return PowerFit(float(coef[0]), float(coef[1]), float(coef[2]), float(np.sqrt(np.mean(resid * resid))), int(len(t)))
