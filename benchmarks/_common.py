@@ -10,7 +10,7 @@ from mavtwin.twin.launch import HOST, FleetProcess
 __all__ = ["HOST", "launch_fleet", "median"]
 
 
-QUICK_BOOT = "SIM_EKF_ORIGIN_S=1,SIM_PREARM_S=2"
+QUICK_BOOT = "SIM_EKF_ORIGIN_S=1,SIM_PREARM_S=2,SIM_LOCAL_POS_S=1"
 """The benchmarks measure vehicles in steady state: without this a vehicle sends no position
 stream for ArduCopter's 20 s until a position estimate, which a 10 s window would count as
 loss (a window that began before it counted 2 of 3 streams)."""

@@ -28,7 +28,7 @@ from sim_vehicles.vehicle import Vehicle  # noqa: E402
 from sim_vehicles.wire.codec import FrameCodec  # noqa: E402
 from sim_vehicles.wire.dialect import mavlink as m  # noqa: E402
 
-QUICK = {"SIM_EKF_ORIGIN_S": 1.0, "SIM_PREARM_S": 2.0}
+QUICK = {"SIM_EKF_ORIGIN_S": 1.0, "SIM_PREARM_S": 2.0, "SIM_LOCAL_POS_S": 1.0}
 STREAMS = (m.MAVLINK_MSG_ID_GLOBAL_POSITION_INT, m.MAVLINK_MSG_ID_LOCAL_POSITION_NED, m.MAVLINK_MSG_ID_ATTITUDE)
 STEP_US = 5_000
 

@@ -24,10 +24,14 @@ from mavtwin.twin.fleet import PhysicalFleet  # noqa: E402
 from mavtwin.twin.physical import session_config  # noqa: E402
 
 
-def fly(urls: list[str], slots: int, speed: float, alt: float, timeout: float, log_dir: str | None) -> dict:
+def fly(urls: list[str], slots: int, speed: float, alt: float, timeout: float, log_dir: str | None, launch=None) -> dict:
+    """``launch``: called once the links are open, before bring-up (start a vehicle that streams
+    from its boot to an ``udpin:`` URL here, and the twin hears that boot whole)."""
     t0 = time.monotonic()
     cfg = replace(session_config(load()), takeoff_alt_m=alt)  # the trainer's streams, at one sample per 1 s slot
     fleet = PhysicalFleet(urls, None, cfg, tau_s=1.0, log_dir=log_dir)
+    if launch is not None:
+        launch()
     out: dict = {"vehicles": urls}
     try:
         fleet.bring_up(timeout_s=timeout)

@@ -118,7 +118,7 @@ def run(frames: int, seed: int = 0, min_seconds: float = 5.0) -> dict:
     seeds = random_frames(rng, 400, target_system=77)
     foreign = random_frames(rng, 400, target_system=78)
     forged = rate_report_frames(rng, 400, sysid=1, n_users=100)
-    quick = ("--param", "SIM_EKF_ORIGIN_S=0")  # position from boot: the mirror must move while fuzzed
+    quick = ("--param", "SIM_EKF_ORIGIN_S=0,SIM_LOCAL_POS_S=0")  # position from boot: the mirror must move while fuzzed
     fleet = FleetProcess(2, "--speedup", str(SPEEDUP), *quick)
     twin_port = free_udp_range(1)
     lone = FleetProcess(1, "--speedup", str(SPEEDUP), *quick, "--out", f"udpout:{HOST}:{twin_port}", "--world", "paper-shadowed")

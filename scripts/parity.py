@@ -1,9 +1,11 @@
 """Fly the same commands on a real autopilot (SITL or an aircraft) and on the simulator, and
 print where they differ: the parity table.
 
-The autopilot is already running (start SITL first, in a private network namespace: its
-sockets bind every interface); this launches the simulator itself, in the autopilot's flavour
-(from its heartbeat, or --sim) and at the same --speedup, then on each, one after the other:
+It launches the autopilot's SITL (--arducopter BIN or --px4 BIN) once the twin's link is open,
+so the twin hears its boot whole (or takes --autopilot URL, already running), and then the
+simulator the same way (streaming from its boot with --out, as SITL's serial port does), in
+the autopilot's flavour (or --sim) and at the same --speedup. Run it in a private network
+namespace (``unshare -rn``, then ``ip link set lo up``): SITL binds every interface. On each:
 - ``fly_sitl``'s flight: bring-up, --slots slots of --speed m/s north, home, close;
 - for PX4, MAVSDK's offboard script (``mavsdk_offboard.py``: takeoff, a 5 s leg, land), with
   --mavsdk.
@@ -11,18 +13,22 @@ Each link is logged (--log DIR, else a temporary folder), and the takeoff time i
 the log: from the NAV_TAKEOFF ACK to the first position sample 0.5 m below the altitude.
 Every figure is in the vehicle's own time or its bytes, so the speedup does not enter it.
 
-    .venv/bin/python scripts/parity.py --autopilot udpin:127.0.0.1:14550 [--sim ardupilot] [--speedup 5]
-        [--sim-param-file FILE] [--json]
+    unshare -rn bash -c 'ip link set lo up && .venv/bin/python scripts/parity.py --arducopter ardupilot/build/sitl/bin/arducopter'
+    unshare -rn bash -c 'ip link set lo up && .venv/bin/python scripts/parity.py --px4 PX4/build/px4_sitl_default/bin/px4 --mavsdk'
+    (--speedup 5, --sim-param-file FILE, --json)
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import os
 import subprocess
 import sys
 import tempfile
 from pathlib import Path
+
+import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
@@ -31,6 +37,7 @@ sys.path.insert(0, str(ROOT / "scripts"))
 from fly_sitl import fly  # noqa: E402
 
 from mavtwin.twin.launch import FleetProcess, free_udp_range  # noqa: E402
+from sim_vehicles.fit.series import clock_fit  # noqa: E402
 from sim_vehicles.wire.dialect import mavlink as m  # noqa: E402
 from sim_vehicles.wire.tlog_read import read  # noqa: E402
 
@@ -53,25 +60,34 @@ ROWS = (  # key, label, unit
 
 
 def takeoff_s(log: Path, alt: float) -> float | None:
-    """Vehicle seconds from the NAV_TAKEOFF ACK to the first LOCAL_POSITION_NED at alt - 0.5 m."""
+    """Vehicle seconds from the NAV_TAKEOFF ACK to alt - 0.5 m: the ACK placed on the vehicle's
+    clock by the log's stamps (``fit.series.clock_fit``), the crossing interpolated between samples."""
     mav = m.MAVLink(None)
     mav.robust_parsing = True
-    t_now, t_ack = None, None
+    wall, boot, ack_wall, track = [], [], None, []
     for fr in read(log).frames:
         for msg in mav.parse_buffer(fr.raw) or []:
             t = getattr(msg, "time_boot_ms", None)
             if t is not None and msg.get_srcComponent() == 1:
-                t_now = t / 1000
+                wall.append(fr.t_us / 1e6)
+                boot.append(t / 1000)
             kind = msg.get_type()
-            if kind == "COMMAND_ACK" and msg.command == m.MAV_CMD_NAV_TAKEOFF and msg.result == 0 and t_ack is None:
-                t_ack = t_now
-            elif kind == "LOCAL_POSITION_NED" and t_ack is not None and -msg.z >= alt - 0.5:
-                return round(msg.time_boot_ms / 1000 - t_ack, 2)
+            if kind == "COMMAND_ACK" and msg.command == m.MAV_CMD_NAV_TAKEOFF and msg.result == 0 and ack_wall is None:
+                ack_wall = fr.t_us / 1e6
+            elif kind == "LOCAL_POSITION_NED" and ack_wall is not None:
+                track.append((msg.time_boot_ms / 1000, -msg.z))
+    if ack_wall is None:
+        return None
+    a, b = clock_fit(np.array(wall), np.array(boot))
+    t_ack, goal = a + b * ack_wall, alt - 0.5
+    for (t0, h0), (t1, h1) in zip(track, track[1:]):
+        if h1 >= goal > h0:
+            return round(t0 + (t1 - t0) * (goal - h0) / (h1 - h0) - t_ack, 2)
     return None
 
 
-def measure(url: str, slots: int, speed: float, alt: float, log: Path) -> dict:
-    out = fly([url], slots, speed, alt, timeout=240.0, log_dir=str(log))
+def measure(url: str, slots: int, speed: float, alt: float, log: Path, launch=None) -> dict:
+    out = fly([url], slots, speed, alt, timeout=240.0, log_dir=str(log), launch=launch)
     if "error" in out:
         raise RuntimeError(f"{url}: {out['error']}")
     ph = out["costs"]
@@ -82,6 +98,59 @@ def measure(url: str, slots: int, speed: float, alt: float, log: Path) -> dict:
             "slot_traffic_b": round(ph["slots"]["traffic_bytes"] / slots, 1),
             "takeoff_s": takeoff_s(sorted(log.glob("*.tlog"))[0], alt),
             "energy_source": out["energy_source"][0], "lost_frames": out["staleness"]["lost_frames"][0]}
+
+
+class Launched:
+    """Processes started for one side, stopped together."""
+
+    def __init__(self) -> None:
+        self.procs: list = []
+
+    def stop(self) -> None:
+        for p in self.procs:
+            if isinstance(p, FleetProcess):
+                p.stop()
+            else:
+                p.terminate()
+                try:
+                    p.wait(5)
+                except subprocess.TimeoutExpired:
+                    p.kill()
+
+
+def arducopter(binary: str, defaults: str | None, speedup: float, port: int, run_dir: Path, into: Launched):
+    """ArduCopter SITL, streaming from its boot to udpin:127.0.0.1:PORT (its --serial0 udpclient)."""
+    parm = defaults or str(Path(binary).resolve().parents[3] / "Tools" / "autotest" / "default_params" / "copter.parm")
+    run_dir.mkdir(parents=True, exist_ok=True)
+
+    def launch() -> None:
+        into.procs.append(subprocess.Popen([binary, "--model", "quad", "--speedup", f"{speedup:g}", "--defaults", parm, "-I0",
+                                            "--sysid", "1", "-w", "--serial0", f"udpclient:127.0.0.1:{port}"], cwd=run_dir,
+                                           stdout=open(run_dir / "sitl.log", "w"), stderr=subprocess.STDOUT))
+    return launch
+
+
+def px4(binary: str, speedup: float, run_dir: Path, into: Launched):
+    """PX4 SITL with the SIH quad (no other simulator): it streams to 14540 from its boot."""
+    rootfs = Path(binary).resolve().parents[1] / "rootfs"
+    home = run_dir / "home"
+    home.mkdir(parents=True, exist_ok=True)
+    for stale in rootfs.glob("parameters*.bson"):
+        stale.unlink()
+    env = {**os.environ, "HOME": str(home), "PX4_SIM_SPEED_FACTOR": f"{speedup:g}", "PX4_SIM_MODEL": "sihsim_quadx",
+           "PX4_SIMULATOR": "sihsim"}
+
+    def launch() -> None:
+        into.procs.append(subprocess.Popen([str(Path(binary).resolve()), "-d"], cwd=rootfs, env=env,
+                                           stdout=open(run_dir / "px4.log", "w"), stderr=subprocess.STDOUT))
+    return launch
+
+
+def simulator(flavour: str, speedup: float, port: int, extra: list[str], into: Launched):
+    """The simulator, streaming from its boot to udpin:127.0.0.1:PORT (--out), as SITL does."""
+    def launch() -> None:
+        into.procs.append(FleetProcess(1, "--flavour", flavour, "--speedup", f"{speedup:g}", "--out", f"udpout:127.0.0.1:{port}", *extra))
+    return launch
 
 
 def mavsdk(url: str) -> dict:
@@ -113,37 +182,58 @@ def table(ap: dict, sim: dict, speedup: float) -> str:
 
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--autopilot", required=True, help="the running autopilot's URL (udpin:127.0.0.1:14550 for ArduCopter SITL "
-                   "--serial0 udpclient:127.0.0.1:14550; udpin:127.0.0.1:14540 for PX4 SITL)")
+    who = p.add_mutually_exclusive_group(required=True)
+    who.add_argument("--arducopter", metavar="BIN", help="launch ArduCopter SITL (build/sitl/bin/arducopter) once the link is open")
+    who.add_argument("--px4", metavar="BIN", help="launch PX4 SITL, SIH quad (build/px4_sitl_default/bin/px4) once the link is open")
+    who.add_argument("--autopilot", metavar="URL", help="an autopilot already running (its boot is then not seen whole)")
+    p.add_argument("--arducopter-defaults", default=None, help="ArduCopter's --defaults file (default: the tree's copter.parm)")
     p.add_argument("--sim", choices=("ardupilot", "px4"), default=None, help="the simulator's flavour (default: the autopilot's)")
     p.add_argument("--speedup", type=float, default=5.0, help="the autopilot's speedup; the simulator runs at it")
     p.add_argument("--sim-param-file", default=None, help="the simulator's parameters (sim-vehicles fit writes one)")
     p.add_argument("--slots", type=int, default=10)
     p.add_argument("--speed", type=float, default=2.0)
     p.add_argument("--alt", type=float, default=5.0)
-    p.add_argument("--mavsdk", action="store_true", help="also MAVSDK's offboard leg (PX4): give --mavsdk-url for the autopilot")
-    p.add_argument("--mavsdk-url", default="udpin://127.0.0.1:14540")
+    p.add_argument("--mavsdk", action="store_true", help="also MAVSDK's offboard leg (PX4 SITL: a fresh instance is launched)")
     p.add_argument("--log", default=None, metavar="DIR")
     p.add_argument("--json", action="store_true")
     a = p.parse_args(argv)
     base = Path(a.log) if a.log else Path(tempfile.mkdtemp(prefix="parity-"))
-    ap = measure(a.autopilot, a.slots, a.speed, a.alt, base / "autopilot")
-    flavour = a.sim or ("px4" if ap["autopilot"] == "PX4" else "ardupilot")
     extra = ["--param-file", a.sim_param_file] if a.sim_param_file else []
-    sim_proc = FleetProcess(1, "--flavour", flavour, "--speedup", f"{a.speedup:g}", *extra)
+    procs = Launched()
     try:
-        sim = measure(sim_proc.url(1), a.slots, a.speed, a.alt, base / "sim")
+        if a.autopilot:
+            url, launch = a.autopilot, None
+        elif a.arducopter:
+            port = free_udp_range(1)
+            url, launch = f"udpin:127.0.0.1:{port}", arducopter(a.arducopter, a.arducopter_defaults, a.speedup, port, base / "sitl", procs)
+        else:
+            url, launch = "udpin:127.0.0.1:14540", px4(a.px4, a.speedup, base / "sitl", procs)
+        ap = measure(url, a.slots, a.speed, a.alt, base / "autopilot", launch)
     finally:
-        sim_proc.stop()
+        procs.stop()
+    flavour = a.sim or ("px4" if ap["autopilot"] == "PX4" else "ardupilot")
+    sim_procs = Launched()
+    try:
+        port = free_udp_range(1)
+        sim = measure(f"udpin:127.0.0.1:{port}", a.slots, a.speed, a.alt, base / "sim", simulator(flavour, a.speedup, port, extra, sim_procs))
+    finally:
+        sim_procs.stop()
     sim["autopilot"] = f"sim ({flavour})"
     if a.mavsdk:
-        ap |= mavsdk(a.mavsdk_url)
-        port = free_udp_range(1)
-        mproc = FleetProcess(1, "--flavour", flavour, "--speedup", f"{a.speedup:g}", "--out", f"udpout:127.0.0.1:{port}", *extra)
+        side = Launched()
         try:
+            if a.px4:
+                px4(a.px4, a.speedup, base / "sitl-mavsdk", side)()
+                ap |= mavsdk("udpin://127.0.0.1:14540")
+        finally:
+            side.stop()
+        side = Launched()
+        try:
+            port = free_udp_range(1)
+            simulator(flavour, a.speedup, port, extra, side)()
             sim |= mavsdk(f"udpin://127.0.0.1:{port}")
         finally:
-            mproc.stop()
+            side.stop()
     if a.json:
         print(json.dumps({"autopilot": ap, "sim": sim, "speedup": a.speedup, "logs": str(base)}))
     else:

@@ -85,9 +85,14 @@ class Autopilot:
         return now_us >= self.params["SIM_PREARM_S"] * 1e6
 
     def position_ready(self, now_us: int) -> bool:
-        """The EKF has an origin: local position and home exist. Real ArduCopter gets here
-        some seconds before it will arm (in the fixture log, about 3.5 s before)."""
+        """The EKF has an origin: home and the global position exist. ArduCopter 4.5.2 SITL
+        gets here 18 s after boot, 22 s before it will arm."""
         return now_us >= self.params["SIM_EKF_ORIGIN_S"] * 1e6
+
+    def local_ready(self, now_us: int) -> bool:
+        """LOCAL_POSITION_NED exists. ArduCopter SITL sends none until its EKF uses GPS (with the
+        pre-arm checks); PX4's SIH estimator has a local position 1.9 s after boot."""
+        return now_us >= self.params["SIM_LOCAL_POS_S"] * 1e6
 
     # -- commands ----------------------------------------------------------------------
     def arm(self, now_us: int, force: bool) -> tuple[int, str | None]:
@@ -179,6 +184,9 @@ class Autopilot:
         return ACCEPTED
 
     # -- control law -------------------------------------------------------------------
+    def _spooling(self, now_us: int) -> bool:
+        return self.landed and now_us - self._takeoff_us < self.params["SIM_TKOFF_DELAY_S"] * 1e6
+
     def _response(self) -> response.Response:
         if self._response_cache[0] != self.params.version:
             self._response_cache = (self.params.version, response.for_flavour(self.params, self.px4))
@@ -194,6 +202,8 @@ class Autopilot:
         vmax = p["WPNAV_SPEED"] / 100.0
         if self.takeoff_alt is not None:
             hx, hy, _ = self.hold or (s.x, s.y, 0.0)
+            if self._spooling(now_us):  # ArduCopter spools up and slews its throttle first
+                return (0.0, 0.0, 0.0), False
             if self.px4:  # MPC_TKO_SPEED, reached over MPC_TKO_RAMP_T
                 ramp = p["MPC_TKO_RAMP_T"] * 1e6
                 up = p["MPC_TKO_SPEED"] * (min(1.0, (now_us - self._takeoff_us) / ramp) if ramp > 0 else 1.0)
@@ -305,7 +315,7 @@ class Autopilot:
 
     def next_event_us(self, now_us: int) -> float:
         """The next instant a timer of ``update`` fires, strictly after ``now_us``."""
-        times = [self.params["SIM_PREARM_S"] * 1e6, self.params["SIM_EKF_ORIGIN_S"] * 1e6]
+        times = [self.params["SIM_PREARM_S"] * 1e6, self.params["SIM_EKF_ORIGIN_S"] * 1e6, self.params["SIM_LOCAL_POS_S"] * 1e6]
         sp = self.setpoint
         if sp is not None and (sp.velocity is not None or self.px4):
             times.append(sp.t_us + self._sp_timeout_s() * 1e6)
@@ -313,6 +323,8 @@ class Autopilot:
             times.append(self._ground_since_us + self._ground_delay_s() * 1e6)
         if self._touchdown_us is not None:
             times.append(self._touchdown_us + self.params["SIM_LAND_DET_S"] * 1e6)
+        if self.takeoff_alt is not None:
+            times.append(self._takeoff_us + self.params["SIM_TKOFF_DELAY_S"] * 1e6)
         if self.params["FS_GCS_ENABLE"] >= 1 and self.gcs_heard_us is not None and self.failsafe_since_us is None:
             times.append(self.gcs_heard_us + self.params["FS_GCS_TIMEOUT"] * 1e6)
         if self.failsafe_since_us is not None:

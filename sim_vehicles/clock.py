@@ -1,6 +1,8 @@
 """Fleet clocks. Vehicle time is integer µs since the fleet started.
 
-- ``RealTimeClock``: wall time, optionally sped up.
+- ``RealTimeClock``: wall time, optionally sped up; held at 0 until first contact, where nobody
+  watches the boot (no ``--out``), so the bring-up a ground station sees does not depend on how
+  long the fleet waited for it, nor, through that wait, on the speedup.
 - ``LockstepClock``: time moves only when the trainer asks. The request travels as MAVLink
   (COMMAND_LONG MAV_CMD_USER_1 to the fleet's simulator component, param1 = dt in ms), so
   it is counted and logged like every other frame; ``parse_advance`` is its sans-IO core.
@@ -19,15 +21,23 @@ MAX_ADVANCE_MS = 60_000
 
 
 class RealTimeClock:
-    def __init__(self, speedup: float = 1.0, monotonic: Callable[[], float] = time.monotonic) -> None:
+    """``held``: time stays at 0 until ``start`` (the fleet starts it at first contact)."""
+
+    def __init__(self, speedup: float = 1.0, monotonic: Callable[[], float] = time.monotonic, held: bool = False) -> None:
         if not math.isfinite(speedup) or speedup <= 0:
             raise ValueError(f"speedup must be a positive number, got {speedup}")
         self.speedup = speedup
         self._mono = monotonic
         self._t0 = monotonic()
+        self.held = held
+
+    def start(self) -> None:
+        if self.held:
+            self.held = False
+            self._t0 = self._mono()
 
     def now_us(self) -> int:
-        return int((self._mono() - self._t0) * self.speedup * 1e6)
+        return 0 if self.held else int((self._mono() - self._t0) * self.speedup * 1e6)
 
     def wall_seconds_until(self, t_us: float) -> float:
         return max(0.0, (t_us - self.now_us()) / 1e6 / self.speedup)

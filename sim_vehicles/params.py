@@ -50,9 +50,14 @@ SPECS: tuple[ParamSpec, ...] = (
     ParamSpec("SIM_CLIMB_W", 5, 0, 1000, REAL32, "Extra power per m/s of climb, W"),
     ParamSpec("SIM_IDLE_W", 0, 0, 500, REAL32, "Power while disarmed, W"),
     ParamSpec("SIM_BATT_CELLS", 3, 1, 14, INT32, "Pack cells in series (4.2 V full, 3.5 V empty)"),
-    ParamSpec("SIM_EKF_ORIGIN_S", 20, 0, 600, REAL32, "Time after boot until position estimate and home exist, s"),
-    ParamSpec("SIM_PREARM_S", 42, 0, 600, REAL32, "Time after boot until pre-arm checks pass (GPS in use), s"),
+    ParamSpec("SIM_EKF_ORIGIN_S", 18, 0, 600, REAL32, "Time after boot until the EKF's origin and home exist, s"),
+    ParamSpec("SIM_PREARM_S", 41.5, 0, 600, REAL32, "Time after boot until pre-arm checks pass (GPS in use), s"),
+    ParamSpec("SIM_LOCAL_POS_S", 41.5, 0, 600, REAL32,
+              "Time after boot until LOCAL_POSITION_NED (ArduCopter SITL: once its EKF uses GPS; PX4 SIH: 1.9 s), s"),
     ParamSpec("SIM_GPS_NOISE", 0.3, 0, 10, REAL32, "Std of raw GPS position noise, m"),
+    ParamSpec("SIM_TKOFF_DELAY_S", 2.4, 0, 10, REAL32,
+              "NAV_TAKEOFF's ACK to the climb: spool-up and throttle slew (ArduCopter SITL: 2.4 s), s"),
+    ParamSpec("SIM_VEL_NOISE", 0.01, 0, 1, REAL32, "Std of the estimate's velocity error, m/s (0: exact, and frames trimmed)"),
     ParamSpec("SIM_FENCE_RAD", 5000, 10, 100000, REAL32, "Largest accepted distance of a target from home, m"),
 )
 
@@ -64,6 +69,21 @@ ARDUPILOT_DYNAMICS: tuple[ParamSpec, ...] = (
     ParamSpec("PSC_JERK_XY", 5, 1, 20, REAL32, "Horizontal jerk, m/s/s/s"),
     ParamSpec("PSC_JERK_Z", 5, 5, 50, REAL32, "Vertical jerk, m/s/s/s"),
     ParamSpec("ATC_INPUT_TC", 0.15, 0, 1, REAL32, "Attitude input time constant: the airframe's lag behind the command, s"),
+)
+_RO = "as ArduCopter SITL reports it; not modelled"
+# parameters ArduCopter saves, and so sends, unasked (``unasked.py``): values as SITL shows them
+ARDUPILOT_REPORTED: tuple[ParamSpec, ...] = (
+    *(ParamSpec(n, 0.0, -1e9, 1e9, REAL32, f"Gyro calibration, {_RO}", read_only=True) for n in (
+        "INS_GYROFFS_X", "INS_GYROFFS_Y", "INS_GYROFFS_Z", "INS_GYR2OFFS_X", "INS_GYR2OFFS_Y", "INS_GYR2OFFS_Z",
+        "INS_GYR3OFFS_X", "INS_GYR3OFFS_Y", "INS_GYR3OFFS_Z")),
+    *(ParamSpec(n, 2752772, 0, 1e9, INT32, f"Gyro id, {_RO}", read_only=True) for n in ("INS_GYR_ID", "INS_GYR2_ID", "INS_GYR3_ID")),
+    *(ParamSpec(n, 25.0, -100, 100, REAL32, f"Gyro calibration temperature, {_RO}", read_only=True)
+      for n in ("INS_GYR1_CALTEMP", "INS_GYR2_CALTEMP")),
+    ParamSpec("EK3_SRC1_POSXY", 3, 0, 6, INT32, f"EKF3 horizontal position source (3: GPS), {_RO}", read_only=True),
+    ParamSpec("BARO1_GND_PRESS", 0.0, 0, 2e5, REAL32, "Ground pressure at the origin, Pa (set with the origin)", read_only=True),
+    ParamSpec("BARO2_GND_PRESS", 0.0, 0, 2e5, REAL32, "Ground pressure at the origin, Pa (set with the origin)", read_only=True),
+    ParamSpec("STAT_RUNTIME", 0, 0, 1e9, INT32, "Time since boot, s (saved every 30 s)", read_only=True),
+    ParamSpec("STAT_FLTTIME", 0, 0, 1e9, INT32, "Time flown, s (saved every 30 s once it flew)", read_only=True),
 )
 PX4_DYNAMICS: tuple[ParamSpec, ...] = (
     ParamSpec("MPC_ACC_HOR", 3, 2, 15, REAL32, "Horizontal acceleration, m/s/s"),
@@ -86,10 +106,11 @@ PX4_SPECS: tuple[ParamSpec, ...] = (
     ParamSpec("BAT1_CAPACITY", -1, -1, 100000, REAL32, "Battery capacity, mAh (-1: unset, as PX4 SITL leaves it)"),
     ParamSpec("SIM_BATT_CURRENT", 0, 0, 1, INT32, "BATTERY_STATUS carries current and energy (PX4 SITL's SIH: 0, volts and % only)"),
 )
-FLAVOUR_SPECS = {"ardupilot": SPECS + ARDUPILOT_DYNAMICS, "px4": SPECS + PX4_DYNAMICS + PX4_SPECS}
+FLAVOUR_SPECS = {"ardupilot": SPECS + ARDUPILOT_DYNAMICS + ARDUPILOT_REPORTED,
+                 "px4": SPECS + PX4_DYNAMICS + PX4_SPECS}
 FLAVOUR_DEFAULTS: dict[str, dict[str, float]] = {
     # PX4 SITL (SIH quad): estimator valid ~34 s after boot, checks pass (health all OK) ~36 s
-    "px4": {"SIM_EKF_ORIGIN_S": 34, "SIM_PREARM_S": 36},
+    "px4": {"SIM_EKF_ORIGIN_S": 34, "SIM_PREARM_S": 36, "SIM_LOCAL_POS_S": 1.9, "SIM_TKOFF_DELAY_S": 0.0},
 }
 ALL_NAMES = frozenset(s.name for specs in FLAVOUR_SPECS.values() for s in specs)
 
@@ -111,6 +132,11 @@ class ParamTable:
 
     def __getitem__(self, name: str) -> float:
         return self.values[self.index[name]]
+
+    def report(self, name: str, value: float) -> None:
+        """The vehicle's own update of a value it reports (a read-only statistic)."""
+        self.values[self.index[name]] = float(value)
+        self.version += 1
 
     def set(self, name: str, value: float) -> str | None:
         """Set a value; returns None on success, else the reason it was refused."""

@@ -170,13 +170,16 @@ class Fleet:
 
     def __init__(self, cfg: FleetConfig) -> None:
         self.cfg = cfg
-        self.clock = LockstepClock() if cfg.lockstep else RealTimeClock(cfg.speedup)
+        # free-running vehicles boot at first contact unless --out streams them from launch (as
+        # SITL's serial ports do): a twin that connects 3 s after launch at 20x would otherwise
+        # meet vehicles 60 s into their boot, and price a bring-up 40 % lighter than at 5x
+        self.clock = LockstepClock() if cfg.lockstep else RealTimeClock(cfg.speedup, held=not cfg.outs)
         epoch = LOCKSTEP_EPOCH_US if cfg.lockstep else int(time.time() * 1e6)
         self.epoch_us = epoch  # log timestamps are vehicle time: epoch + clock
         # signing time is the wall clock at start plus vehicle time (never the fixed lockstep
         # epoch: a ground station would take months-old timestamps for a replay)
-        sign_epoch = int(time.time() * 1e6)
-        signing = (lambda: Signing(cfg.signing_key, lambda: sign_epoch + self.clock.now_us())) if cfg.signing_key else (lambda: None)
+        self._sign_epoch = int(time.time() * 1e6)
+        signing = (lambda: Signing(cfg.signing_key, lambda: self._sign_epoch + self.clock.now_us())) if cfg.signing_key else (lambda: None)
         world = load_world(cfg.world, packaged_scenarios()) if cfg.world else None
         # a later fleet's vehicle draws its own sensor noise: its seed names the fleet
         self.slots = [
@@ -253,6 +256,15 @@ class Fleet:
             for addr in dests:
                 self._send(slot, tx, buf, addr)
 
+    def _boot(self) -> None:
+        """First contact: the vehicles' time starts now, and every wall-clock epoch with it."""
+        held_us = int(time.time() * 1e6) - self._sign_epoch
+        self.clock.start()
+        self.epoch_us += held_us
+        self._sign_epoch += held_us
+        for s in self.slots:
+            s.vehicle.epoch_unix_us += held_us
+
     def _send(self, slot: Slot, tx, buf: bytes, addr) -> None:
         if slot.downlink is None:
             tx.sendto(buf, addr)
@@ -280,6 +292,8 @@ class Fleet:
         msgs = slot.codec.decode(data)
         if not msgs:
             return  # garbage does not make a peer
+        if isinstance(self.clock, RealTimeClock) and self.clock.held:
+            self._boot()
         slot.peers.pop(addr, None)
         slot.peers[addr] = time.monotonic()
         while len(slot.peers) > MAX_PEERS:

@@ -45,6 +45,11 @@ def _param_value(v: Vehicle, i: int) -> m.MAVLink_param_value_message:
     return m.MAVLink_param_value_message(spec.name.encode(), v.params.values[i], spec.kind, len(v.params), i)
 
 
+def send_param(v: Vehicle, name: str) -> None:
+    """A PARAM_VALUE nobody asked for: what ArduPilot sends when it saves a value itself."""
+    v.send(_param_value(v, v.params.index[name]))
+
+
 def param_request_list(v: Vehicle, msg) -> None:
     for i in range(len(v.params)):
         v.send(_param_value(v, i))

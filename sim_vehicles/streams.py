@@ -12,7 +12,7 @@ from .wire.dialect import mavlink as m
 
 HEARTBEAT = m.MAVLINK_MSG_ID_HEARTBEAT
 #: Messages only the px4 flavour streams (its onboard port's extras).
-PX4_ONLY = frozenset(PX4_BUILDERS)
+PX4_ONLY = frozenset(PX4_BUILDERS) | {m.MAVLINK_MSG_ID_TIMESYNC}
 
 #: Every periodic message a vehicle can produce.
 STREAMABLE = (

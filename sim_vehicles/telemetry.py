@@ -111,6 +111,7 @@ def battery_status(v: Vehicle) -> m.MAVLink_message:
         0, m.MAV_BATTERY_FUNCTION_ALL, m.MAV_BATTERY_TYPE_LIPO, 32767, cells,
         int(v.power_w / volts * 100) if metered else -1, int(b.charge_mah) if metered else -1,
         int(b.energy_j / 100.0) if metered else -1, int(100 * bat.remaining_fraction(p, b)),
+        0, m.MAV_BATTERY_CHARGE_STATE_OK,  # ArduPilot sends the extensions: a 41-byte payload, not 36
     )
 
 
@@ -123,20 +124,20 @@ def _geodetic(v: Vehicle) -> tuple[int, int, int]:
 def global_position_int(v: Vehicle) -> m.MAVLink_message | None:
     if v.autopilot.px4 and not v.autopilot.position_ready(v.now_us):
         return None  # PX4 sends none before its estimate; ArduCopter sends lat/lon 0
-    s = v.state
+    s, (nx, ny, nz) = v.state, v.velocity_noise()
     lat, lon, alt = _geodetic(v) if v.autopilot.position_ready(v.now_us) else (0, 0, 0)
-    hdg = int(round(math.degrees(v.yaw) % 360 * 100)) % 36000
+    hdg = int(round(math.degrees(v.yaw + v.heading_noise()) % 360 * 100)) % 36000
     return m.MAVLink_global_position_int_message(
         v.now_us // 1000, lat, lon, alt, int(round(-s.z * 1000)),
-        int(round(s.vx * 100)), int(round(s.vy * 100)), int(round(s.vz * 100)), hdg,
+        int(round((s.vx + nx) * 100)), int(round((s.vy + ny) * 100)), int(round((s.vz + nz) * 100)), hdg,
     )
 
 
 def local_position_ned(v: Vehicle) -> m.MAVLink_message | None:
-    if not v.autopilot.position_ready(v.now_us):
+    if not v.autopilot.local_ready(v.now_us):
         return None
-    s = v.state
-    return m.MAVLink_local_position_ned_message(v.now_us // 1000, s.x, s.y, s.z, s.vx, s.vy, s.vz)
+    s, (nx, ny, nz) = v.state, v.velocity_noise()
+    return m.MAVLink_local_position_ned_message(v.now_us // 1000, s.x, s.y, s.z, s.vx + nx, s.vy + ny, s.vz + nz)
 
 
 def attitude(v: Vehicle) -> m.MAVLink_message | None:
@@ -168,6 +169,19 @@ def home_position(v: Vehicle) -> m.MAVLink_message | None:
         int(round(h.lat_deg * 1e7)), int(round(h.lon_deg * 1e7)), int(round(h.alt_m * 1000)),
         0.0, 0.0, 0.0, [1.0, 0.0, 0.0, 0.0], 0.0, 0.0, 0.0, v.now_us,
     )
+
+
+def gps_global_origin(v: Vehicle) -> m.MAVLink_message | None:
+    if not v.autopilot.position_ready(v.now_us):
+        return None
+    h = v.home
+    return m.MAVLink_gps_global_origin_message(int(round(h.lat_deg * 1e7)), int(round(h.lon_deg * 1e7)), int(round(h.alt_m * 1000)),
+                                               v.now_us)
+
+
+def timesync(v: Vehicle) -> m.MAVLink_message:
+    """A time-synchronisation request (tc1 = 0): both autopilots start one themselves."""
+    return m.MAVLink_timesync_message(0, v.now_us * 1000)
 
 
 def extended_sys_state(v: Vehicle) -> m.MAVLink_message:
@@ -236,5 +250,7 @@ BUILDERS = {
     m.MAVLINK_MSG_ID_VFR_HUD: vfr_hud,
     m.MAVLINK_MSG_ID_AUTOPILOT_VERSION: autopilot_version,
     m.MAVLINK_MSG_ID_EKF_STATUS_REPORT: ekf_status_report,
+    m.MAVLINK_MSG_ID_GPS_GLOBAL_ORIGIN: gps_global_origin,
+    m.MAVLINK_MSG_ID_TIMESYNC: timesync,
     **PX4_BUILDERS,
 }

@@ -54,7 +54,7 @@ def altitude(v: Vehicle) -> m.MAVLink_message | None:
 
 
 def odometry(v: Vehicle) -> m.MAVLink_message | None:
-    if not _estimate(v):
+    if not v.autopilot.local_ready(v.now_us):
         return None
     s = v.state
     roll, pitch = kin.tilt(v.state, v.yaw, bat.G)
@@ -103,11 +103,6 @@ def servo_output_raw(v: Vehicle) -> m.MAVLink_message:
     return m.MAVLink_servo_output_raw_message(v.now_us % 2**32, 0, *([pwm] * 4), *([0] * 12))
 
 
-def timesync(v: Vehicle) -> m.MAVLink_message:
-    """PX4 starts time synchronisation itself (tc1 = 0): a peer answers with its own clock."""
-    return m.MAVLink_timesync_message(0, v.now_us * 1000)
-
-
 BUILDERS = {
     m.MAVLINK_MSG_ID_HIGHRES_IMU: highres_imu,
     m.MAVLINK_MSG_ID_ATTITUDE_QUATERNION: attitude_quaternion,
@@ -119,7 +114,6 @@ BUILDERS = {
     m.MAVLINK_MSG_ID_ESTIMATOR_STATUS: estimator_status,
     m.MAVLINK_MSG_ID_VIBRATION: vibration,
     m.MAVLINK_MSG_ID_SERVO_OUTPUT_RAW: servo_output_raw,
-    m.MAVLINK_MSG_ID_TIMESYNC: timesync,
 }
 
 #: What PX4 (v1.15) streams unasked on its onboard port, in Hz of vehicle time.

@@ -13,7 +13,7 @@ import random
 from collections import Counter
 
 from . import battery as bat
-from . import commands, response, telemetry
+from . import commands, response, services, telemetry, unasked
 from . import kinematics as kin
 from .authority import may_control, needs_control
 from .autopilot import ACCEPTED, SUBSTEP_US, Autopilot
@@ -67,6 +67,16 @@ class Vehicle:
         if flavour.name == "px4":  # PX4 streams on its own; ArduPilot sends only heartbeats until asked
             defaults |= {k: int(1e6 / hz) for k, hz in ONBOARD_HZ.items()}
         self.streams = StreamSchedule(defaults)
+        p = self.params
+        self.unasked = (unasked.Schedule(unasked.ARDUPILOT, {unasked.BOOT: 0.0, unasked.ORIGIN: p["SIM_EKF_ORIGIN_S"],
+                                                             unasked.GPS: p["SIM_PREARM_S"]}, unasked.ARDUPILOT_PERIODIC)
+                        if flavour.name == "ardupilot" else unasked.Schedule((), {}))
+        self._lifted = True
+        """Airborne once since arming (ArduCopter's in-flight yaw alignment is said then)."""
+        self.flown_us = 0
+        """Vehicle time in the air, all flights (ArduCopter's STAT_FLTTIME)."""
+        self._noise = [0.0, 0.0, 0.0, 0.0]
+        self._noise_us = 0
         self.now_us = 0
         self.ignored: Counter = Counter()
         """Well-formed frames not for us (foreign target) or not understood, by reason."""
@@ -104,6 +114,8 @@ class Vehicle:
         handler(self, msg)
         if self.autopilot.armed and not was_armed:
             self.owner = src
+            self.unasked.fire(unasked.ARM, now_us)
+            self._lifted = False
 
     def tick(self, now_us: int) -> list[m.MAVLink_message]:
         self._advance(now_us)
@@ -113,26 +125,33 @@ class Vehicle:
 
     def next_event_us(self) -> float:
         """When ``tick`` next has something to say, absent new input."""
-        return min(self.streams.next_due_us(), self.autopilot.next_event_us(self.now_us))
+        return min(self.streams.next_due_us(), self.autopilot.next_event_us(self.now_us), self.unasked.next_us())
 
     # -- time ------------------------------------------------------------------------------
     def _advance(self, now_us: int) -> None:
         while True:
             for msg_id in self.streams.pop_due(self.now_us):
                 self._queue(msg_id)
+            for what in self.unasked.due(self.now_us):
+                self._unasked(what)
             if self.now_us >= now_us:
                 return
-            t_next = min(now_us, self.streams.next_due_us(), self.autopilot.next_event_us(self.now_us))
+            t_next = min(now_us, self.streams.next_due_us(), self.autopilot.next_event_us(self.now_us), self.unasked.next_us())
             v_target, substeps = self.autopilot.target(self.now_us, self.state)
             if substeps:
                 t_next = min(t_next, self.now_us + SUBSTEP_US)
             self._integrate(int(t_next) - self.now_us, v_target)
             self.now_us = int(t_next)
-            for text in self.autopilot.update(self.now_us, self.state):
-                self.statustext(text, m.MAV_SEVERITY_INFO)
+            for text in self.autopilot.update(self.now_us, self.state):  # a failsafe is a warning, as both autopilots say it
+                self.statustext(text, m.MAV_SEVERITY_WARNING if "Failsafe" in text else m.MAV_SEVERITY_INFO)
+            if not self._lifted and not self.autopilot.landed:
+                self._lifted = True
+                self.unasked.fire(unasked.AIRBORNE, self.now_us)
 
     def _integrate(self, dt_us: int, v_target: tuple[float, float, float]) -> None:
         dt = dt_us / 1e6
+        if not self.autopilot.landed:
+            self.flown_us += dt_us
         speed_max, limits, bp = self._physics()
         vx, vy = kin.clip_xy(v_target[0], v_target[1], speed_max)
         before = self.state
@@ -141,7 +160,9 @@ class Vehicle:
         if speed > 0.5:
             self.yaw = math.atan2(s.vy, s.vx)
         mid_speed = 0.5 * (kin.speed_xy(before) + speed)
-        self.power_w = bat.power_w(bp, self.autopilot.armed, mid_speed, -0.5 * (before.vz + s.vz))
+        # on the ground the motors only spin (ArduCopter SITL reports 0 A until liftoff): idle power
+        lifting = self.autopilot.armed and not (self.autopilot.landed and s.z >= 0.0 and before.z >= 0.0)
+        self.power_w = bat.power_w(bp, lifting, mid_speed, -0.5 * (before.vz + s.vz))
         self.battery = bat.drain(bp, self.battery, self.power_w, dt)
 
     def _physics(self) -> tuple[float, response.Response, bat.BatteryParams]:
@@ -157,6 +178,53 @@ class Vehicle:
     @property
     def battery_params(self) -> bat.BatteryParams:
         return self._physics()[2]
+
+    # -- what the estimate adds ------------------------------------------------------------
+    def _estimate_noise(self) -> list[float]:
+        """The estimate's error (vn, ve, vd in m/s, heading in rad): first-order Gauss-Markov
+        (2 s), so it wanders as an EKF's does; SIM_VEL_NOISE sets its size (SITL's is about 0.01
+        m/s in hover). A real estimate is never exactly 0, so MAVLink 2 trims no trailing bytes."""
+        dt = (self.now_us - self._noise_us) / 1e6
+        if dt > 0 or self._noise_us == 0:
+            keep = math.exp(-dt / 2.0) if dt > 0 else 0.0
+            sigma = self.params["SIM_VEL_NOISE"]
+            scale = math.sqrt(1.0 - keep * keep)
+            self._noise = [n * keep + s * scale * self.rng.gauss(0.0, 1.0)
+                           for n, s in zip(self._noise, (sigma, sigma, sigma, math.radians(0.5)))]
+            self._noise_us = self.now_us or 1
+        return self._noise
+
+    def velocity_noise(self) -> tuple[float, float, float]:
+        n = self._estimate_noise()
+        return n[0], n[1], n[2]
+
+    def heading_noise(self) -> float:
+        return self._estimate_noise()[3]
+
+    def _unasked(self, what) -> None:
+        """One thing the autopilot says unasked (``unasked.py``)."""
+        if what == "timesync":
+            self._queue(m.MAVLINK_MSG_ID_TIMESYNC)
+        elif what == "stats":
+            self.params.report("STAT_RUNTIME", self.now_us // 1_000_000)
+            services.send_param(self, "STAT_RUNTIME")
+            if self._flown_s() > 0:
+                self.params.report("STAT_FLTTIME", self._flown_s())
+                services.send_param(self, "STAT_FLTTIME")
+        elif what.kind == "text":
+            self.statustext(what.arg, m.MAV_SEVERITY_INFO)
+        elif what.kind == "field":
+            self.statustext(f"Field Elevation Set: {self.home.alt_m:.0f}m", m.MAV_SEVERITY_INFO)
+        elif what.kind == "home":
+            self._queue(m.MAVLINK_MSG_ID_GPS_GLOBAL_ORIGIN)
+            self._queue(m.MAVLINK_MSG_ID_HOME_POSITION)
+        elif what.kind == "param":
+            if what.arg.endswith("_GND_PRESS"):
+                self.params.report(what.arg, round(101325.0 * (1 - 2.25577e-5 * self.home.alt_m) ** 5.25588, 1))
+            services.send_param(self, what.arg)
+
+    def _flown_s(self) -> int:
+        return int(self.flown_us // 1_000_000)
 
     # -- output ----------------------------------------------------------------------------
     def _payload_command(self, msg) -> None:
@@ -183,7 +251,7 @@ class Vehicle:
     def _rate_report(self) -> list[m.MAVLink_message]:
         """What the payload measures now, from the vehicle's true position (none before the
         position estimate, as LOCAL_POSITION_NED)."""
-        if not self.autopilot.position_ready(self.now_us):
+        if not self.autopilot.local_ready(self.now_us):
             return []
         s = self.state
         out = rate_report.encode(self.now_us, self.world.rates_at_ned(s.x, s.y, s.z))

@@ -6,6 +6,8 @@ import time
 
 from conftest import HOST, command, mavutil, wait_msg
 
+from sim_vehicles import response
+from sim_vehicles.params import ParamTable
 from sim_vehicles.wire.codec import FrameCodec
 from sim_vehicles.wire.dialect import CMD_LOCKSTEP_ADVANCE, SIM_COMPID, SIM_SYSID
 
@@ -118,9 +120,12 @@ def test_same_seed_gives_byte_identical_telemetry(fleet_factory):
     assert len(frames) > 100  # counted in frames: due frames share a datagram
     assert a == b
     assert a != c  # GPS noise follows the seed
-    # and the square was really flown: 40 m legs at 5 m
+    # and the square was really flown at 5 m: legs of 5 s at 8 m/s set-points, each at least what
+    # the guided response (S-curve rise, lag) leaves of 40 m
     track = [x for x in frames if x.get_type() == "LOCAL_POSITION_NED"]
-    assert max(p.x for p in track) > 35 and max(p.y for p in track) > 35
+    r = response.for_flavour(ParamTable(), False)
+    leg = 8.0 * (5.0 - response.lost_time_s(r.accel_xy, r.jerk_xy, r.lag_s, 8.0))
+    assert max(p.x for p in track) > leg and max(p.y for p in track) > leg
     assert track[-1].z < -4.5
 
 

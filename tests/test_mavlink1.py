@@ -20,7 +20,10 @@ out = {"sent_v1": sent_v1, "heartbeat": hb is not None}
 if hb is not None:
     out["reply_marker"] = hb.get_msgbuf()[0]
     c.mav.param_request_read_send(1, 1, b"SYSID_THISMAV", -1)
-    pv = c.recv_match(type="PARAM_VALUE", blocking=True, timeout=5)
+    end, pv = time.monotonic() + 5, None
+    while time.monotonic() < end and pv is None:  # ArduPilot also sends values it saves itself, unasked
+        got = c.recv_match(type="PARAM_VALUE", blocking=True, timeout=1)
+        pv = got if got is not None and got.param_id == "SYSID_THISMAV" else None
     out["param"] = None if pv is None else pv.param_value
 print(json.dumps(out))
 """

@@ -99,7 +99,7 @@ def test_mavproxy_flies_the_fleet(fleet_factory, tmp_path):
         mp.expect("ARMED")
         mp.send("takeoff 5")
         mp.expect("NAV_TAKEOFF: ACCEPTED")
-        time.sleep(4.5)
+        time.sleep(6.0)  # the climb to 5 m, jerk-limited as ArduCopter's (WPNAV_ACCEL_Z, PSC_JERK_Z)
         # SYS_STATUS carries ArduCopter's bits: a geofence present, not enabled, healthy
         # (MAVProxy says "fence present", as it does for ArduCopter, and never "fence breach")
         printed = mp.printed()

@@ -62,7 +62,7 @@ def test_mavsdk_health_follows_the_estimate(fleet_factory):
 
     port = free_port()
     # a late estimate (4 s) and pre-arm (6 s) leave a window to see health not yet OK
-    fleet_factory(1, "--out", f"udpout:{HOST}:{port}", "--param", "SIM_EKF_ORIGIN_S=4,SIM_PREARM_S=6")
+    fleet_factory(1, "--out", f"udpout:{HOST}:{port}", "--param", "SIM_EKF_ORIGIN_S=4,SIM_PREARM_S=6,SIM_LOCAL_POS_S=6")
     sdk = _ground_station(port, 1)
     try:
         tel = Telemetry(sdk.get_systems()[0])

@@ -95,7 +95,10 @@ def test_heartbeat_flags_and_system_status_progress_as_px4s():
     hb = last(v.tick(10 * S), "HEARTBEAT")
     assert (hb.base_mode, hb.custom_mode, hb.system_status) == (29, Px4Mode.AUTO_LOITER, m.MAV_STATE_UNINIT)
     out = v.tick(33 * S)
-    assert not [o for o in out if o.get_type() in ("ATTITUDE", "GLOBAL_POSITION_INT", "LOCAL_POSITION_NED")]
+    # SIH's local estimate exists 1.9 s after boot; the global one and the attitude come with GPS
+    assert not [o for o in out if o.get_type() in ("ATTITUDE", "GLOBAL_POSITION_INT")]
+    local = [o for o in out if o.get_type() in ("LOCAL_POSITION_NED", "ODOMETRY")]
+    assert local and min(o.time_boot_ms if hasattr(o, "time_boot_ms") else o.time_usec // 1000 for o in local) >= 1900
     assert last(out, "HEARTBEAT").system_status == m.MAV_STATE_UNINIT
     out = v.tick(35 * S)
     assert {"ATTITUDE", "GLOBAL_POSITION_INT", "LOCAL_POSITION_NED"} <= {o.get_type() for o in out}

@@ -61,7 +61,9 @@ def test_lockstep_mirror_matches_simulator_and_traffic_matches_the_wire():
                 # the twin's sample is stamped at the slot's end and is the simulator's state then
                 assert mir.position_ms == sim.vehicle(k).now_us // 1000 == fleet.clock.time_ms
                 assert mir.ned == pytest.approx((s.x, s.y, s.z), abs=1e-3)
-                assert mir.vel == pytest.approx((s.vx, s.vy, s.vz), abs=1e-3)
+                # the velocity is the estimate's: the truth plus its error at that instant (SIM_VEL_NOISE)
+                nx, ny, nz = sim.vehicle(k).velocity_noise()
+                assert mir.vel == pytest.approx((s.vx + nx, s.vy + ny, s.vz + nz), abs=1e-3)
         assert fleet.mirrors[0].ned[0] > 60  # it really flew
         fleet.align_streams()
         fleet.go_home(5.0)

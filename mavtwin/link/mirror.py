@@ -53,6 +53,7 @@ class Mirror:
     armed: bool = False
     last_heard: float = -math.inf
     last_text: str = ""
+    """The newest warning or worse the vehicle said (an arming refusal, a failsafe)."""
     seen: set = field(default_factory=set)
     reports: ReportAssembler | None = None
     """The payload's rate reports (only where the twin asked for them): the newest whole one."""
@@ -122,7 +123,7 @@ def update_mirror(mir: Mirror, msg, now: float) -> None:
         mir.time_boot_ms = max(mir.time_boot_ms, msg.time_boot_ms)
     elif kind == "HEARTBEAT" and msg.get_srcComponent() == 1:
         mir.mode, mir.armed = msg.custom_mode, bool(msg.base_mode & m.MAV_MODE_FLAG_SAFETY_ARMED)
-    elif kind == "STATUSTEXT":
-        mir.last_text = msg.text
+    elif kind == "STATUSTEXT" and msg.severity <= m.MAV_SEVERITY_WARNING:
+        mir.last_text = msg.text  # what went wrong: not the boot's and the estimator's news
     elif kind == "DEBUG_FLOAT_ARRAY" and mir.reports is not None and is_report(msg):
         mir.report_dropped = mir.reports.add(msg, mir.time_boot_ms) or ""

@@ -29,6 +29,9 @@ from sim_vehicles.wire.rate_report import RATE_COMPID, ReportAssembler
 from sim_vehicles.wire.signing import Signing
 
 #: Never switched off: the protocol's own messages, not telemetry streams.
+EVENTS = frozenset({410, 411, 412, 413})
+"""The events protocol (EVENT, CURRENT_EVENT_SEQUENCE, ...): PX4 sends them as news, not as
+streams, so they cannot be switched off; they are counted, never argued with."""
 NEVER_QUIET = frozenset({"HEARTBEAT", "COMMAND_ACK", "STATUSTEXT", "PARAM_VALUE", "AUTOPILOT_VERSION", "MISSION_COUNT",
                          "FILE_TRANSFER_PROTOCOL", "PROTOCOL_VERSION", "MISSION_ACK"})
 
@@ -268,11 +271,12 @@ class VehicleSession:
             self._loss_s = msg.param_value
         elif kind == "PARAM_VALUE" and msg.param_id == self.control.capacity_param:
             self.mirror.capacity_mah = msg.param_value if msg.param_value > 0 else math.nan  # PX4: -1 is unset
+        msg_id = msg.msg_id if kind.startswith("UNKNOWN_") else msg.get_msgId()  # an id the dialect lacks: still a stream
         if (self.control.quiet_unasked and kind not in self._wanted and kind not in NEVER_QUIET and kind not in self._quieted
-                and not kind.startswith("UNKNOWN_")):  # ids the dialect lacks: counted, never argued with
+                and msg_id not in EVENTS):
             if self.phase is not Phase.HEARTBEAT:  # (PX4 takes SET_MESSAGE_INTERVAL: no fallback to spoil)
                 self._quieted.add(kind)
-                self.command(m.MAV_CMD_SET_MESSAGE_INTERVAL, msg.get_msgId(), -1)
+                self.command(m.MAV_CMD_SET_MESSAGE_INTERVAL, msg_id, -1)
         self._advance(now)
 
     def _on_ack(self, ack, now: float) -> None:

@@ -82,14 +82,14 @@ def _from_tlog(p: Path) -> Series:
                     sps.append((fr.t_us / 1e6, msg.vx, msg.vy, msg.vz))
     if vehicle is None or len(samples) < 10:
         raise BadValue(f"{p}: no vehicle's LOCAL_POSITION_NED in it (a fit needs the estimate, 10 samples at least)")
-    a, b = _clock_fit(np.array(stamps), np.array(boots))
+    a, b = clock_fit(np.array(stamps), np.array(boots))
     s = Series(str(p), autopilot, np.array(samples), _on_clock(sps, a, b), _on_clock(pending_power, a, b), _on_clock(armed, a, b),
                speedup=b)
     s.notes.append(f"{len(log.frames)} frames; vehicle {vehicle} ({autopilot}); its clock runs {b:.2f}x the log's stamps")
     return s
 
 
-def _clock_fit(wall: np.ndarray, boot: np.ndarray) -> tuple[float, float]:
+def clock_fit(wall: np.ndarray, boot: np.ndarray) -> tuple[float, float]:
     """boot = a + b * wall, by least squares over the vehicle's timed messages."""
     if len(wall) < 2 or np.ptp(wall) == 0:
         return (boot[0] - wall[0], 1.0) if len(wall) else (0.0, 1.0)

@@ -77,7 +77,11 @@ def chunk(msg, n_users: int) -> tuple[int, int, list[float]]:
         raise BadReport("user index out of range", f"first user {first:g}: not in [0, {n_users}) on the {PER_CHUNK}-rate chunk grid")
     first = int(first)
     vals = list(d[2:2 + min(PER_CHUNK, n_users - first)])
-    if not math.isfinite(math.fsum(vals)):  # NaN and infinities carry into the sum; finite rates cannot overflow it
+    try:  # NaN and infinities carry into the sum (finite rates cannot overflow it); -inf + inf raises
+        finite = math.isfinite(math.fsum(vals))
+    except (ValueError, OverflowError):
+        finite = False
+    if not finite:
         raise BadReport("rate not finite", f"users {first}..{first + len(vals) - 1}")
     if min(vals) < 0:
         raise BadReport("negative rate", f"{min(vals):g}, users {first}..{first + len(vals) - 1}")
