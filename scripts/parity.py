@@ -37,12 +37,13 @@ sys.path.insert(0, str(ROOT / "scripts"))
 from fly_sitl import fly  # noqa: E402
 
 from mavtwin.twin.launch import FleetProcess, free_udp_range  # noqa: E402
-from sim_vehicles.fit.series import clock_fit  # noqa: E402
+from sim_vehicles.fit import series  # noqa: E402
 from sim_vehicles.wire.dialect import mavlink as m  # noqa: E402
 from sim_vehicles.wire.tlog_read import read  # noqa: E402
 
 ROWS = (  # key, label, unit
-    ("moved_north_m", "distance flown north in the slots", "m"),
+    ("north_10s_m", "distance flown north, 10 s from the first set-point", "m"),
+    ("moved_north_m", "distance flown north in the slots (the twin's count)", "m"),
     ("home_error_m", "home error after homing", "m"),
     ("homing_s", "homing time", "s"),
     ("homing_energy_j", "homing energy", "J"),
@@ -61,7 +62,7 @@ ROWS = (  # key, label, unit
 
 def takeoff_s(log: Path, alt: float) -> float | None:
     """Vehicle seconds from the NAV_TAKEOFF ACK to alt - 0.5 m: the ACK placed on the vehicle's
-    clock by the log's stamps (``fit.series.clock_fit``), the crossing interpolated between samples."""
+    clock between the vehicle's timed messages around it, the crossing interpolated between samples."""
     mav = m.MAVLink(None)
     mav.robust_parsing = True
     wall, boot, ack_wall, track = [], [], None, []
@@ -78,12 +79,29 @@ def takeoff_s(log: Path, alt: float) -> float | None:
                 track.append((msg.time_boot_ms / 1000, -msg.z))
     if ack_wall is None:
         return None
-    a, b = clock_fit(np.array(wall), np.array(boot))
-    t_ack, goal = a + b * ack_wall, alt - 0.5
+    t_ack = float(np.interp(ack_wall, np.array(wall), np.maximum.accumulate(np.array(boot))))  # between the vehicle's own stamps
+    goal = alt - 0.5
     for (t0, h0), (t1, h1) in zip(track, track[1:]):
         if h1 >= goal > h0:
             return round(t0 + (t1 - t0) * (goal - h0) / (h1 - h0) - t_ack, 2)
     return None
+
+
+def from_log(log: Path, seconds: float) -> dict:
+    """What the log says, on the vehicle's clock (set-points placed there by ``fit.series``): the
+    distance north in ``seconds`` from the first velocity set-point (the twin's slot count can
+    shift by one: free-running, a slot's end is the vehicle's sample, not the twin's send), and
+    the homing time, first to last position set-point (the twin streams them until it is home)."""
+    s = series.load(log)
+    smp, sp = s.samples, s.setpoints
+    moving = sp[np.abs(sp[:, 1:3]).sum(axis=1) > 0]
+    out: dict = {}
+    if len(moving):
+        t0 = moving[0, 0]
+        out["north_10s_m"] = round(float(np.interp(t0 + seconds, smp[:, 0], smp[:, 1]) - np.interp(t0, smp[:, 0], smp[:, 1])), 2)
+    if len(s.position_setpoints) >= 2:
+        out["homing_s"] = round(float(s.position_setpoints[-1, 0] - s.position_setpoints[0, 0]), 2)
+    return out
 
 
 def measure(url: str, slots: int, speed: float, alt: float, log: Path, launch=None) -> dict:
@@ -97,7 +115,8 @@ def measure(url: str, slots: int, speed: float, alt: float, log: Path, launch=No
             "bring_up_traffic_b": round(ph["bring_up"]["traffic_bytes"]),
             "slot_traffic_b": round(ph["slots"]["traffic_bytes"] / slots, 1),
             "takeoff_s": takeoff_s(sorted(log.glob("*.tlog"))[0], alt),
-            "energy_source": out["energy_source"][0], "lost_frames": out["staleness"]["lost_frames"][0]}
+            "energy_source": out["energy_source"][0], "lost_frames": out["staleness"]["lost_frames"][0],
+            **from_log(sorted(log.glob("*.tlog"))[0], float(slots))}
 
 
 class Launched:

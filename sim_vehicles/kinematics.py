@@ -36,6 +36,9 @@ class State:
     cax: float = 0.0
     cay: float = 0.0
     caz: float = 0.0
+    #: The velocity loop's integrator (``Response.integral``).
+    ix: float = 0.0
+    iy: float = 0.0
 
 
 def tilt(s: State, yaw: float, g: float) -> tuple[float, float]:
@@ -102,12 +105,12 @@ def step(s: State, v_target: tuple[float, float, float], limits: Limits | Respon
 
 
 def _step_response(s: State, t: tuple[float, float, float], r: Response, dt: float) -> State:
-    (x, y, z), (vx, vy, vz), cv, ca, (ax, ay, _) = response.advance(
-        (s.x, s.y, s.z), (s.vx, s.vy, s.vz), (s.cvx, s.cvy, s.cvz), (s.cax, s.cay, s.caz), t, r, dt)
+    (x, y, z), (vx, vy, vz), cv, ca, (ax, ay, _), (ix, iy) = response.advance(
+        (s.x, s.y, s.z), (s.vx, s.vy, s.vz), (s.cvx, s.cvy, s.cvz), (s.cax, s.cay, s.caz), t, r, dt, (s.ix, s.iy))
     cvz, caz = cv[2], ca[2]
     if z > 0.0:  # on the ground: no sinking, and no descent left to command
         z, vz, cvz, caz = 0.0, min(vz, 0.0), min(cvz, 0.0), min(caz, 0.0)
-    return State(x, y, z, vx, vy, vz, ax, ay, cv[0], cv[1], cvz, ca[0], ca[1], caz)
+    return State(x, y, z, vx, vy, vz, ax, ay, cv[0], cv[1], cvz, ca[0], ca[1], caz, ix, iy)
 
 
 def speed_xy(s: State) -> float:

@@ -69,6 +69,7 @@ ARDUPILOT_DYNAMICS: tuple[ParamSpec, ...] = (
     ParamSpec("PSC_JERK_XY", 5, 1, 20, REAL32, "Horizontal jerk, m/s/s/s"),
     ParamSpec("PSC_JERK_Z", 5, 5, 50, REAL32, "Vertical jerk, m/s/s/s"),
     ParamSpec("ATC_INPUT_TC", 0.15, 0, 1, REAL32, "Attitude input time constant: the airframe's lag behind the command, s"),
+    ParamSpec("PSC_VELZ_P", 5, 1, 8, REAL32, "Vertical velocity loop gain, 1/s: the vertical lag is its inverse"),
 )
 _RO = "as ArduCopter SITL reports it; not modelled"
 # parameters ArduCopter saves, and so sends, unasked (``unasked.py``): values as SITL shows them
@@ -77,6 +78,7 @@ ARDUPILOT_REPORTED: tuple[ParamSpec, ...] = (
         "INS_GYROFFS_X", "INS_GYROFFS_Y", "INS_GYROFFS_Z", "INS_GYR2OFFS_X", "INS_GYR2OFFS_Y", "INS_GYR2OFFS_Z",
         "INS_GYR3OFFS_X", "INS_GYR3OFFS_Y", "INS_GYR3OFFS_Z")),
     *(ParamSpec(n, 2752772, 0, 1e9, INT32, f"Gyro id, {_RO}", read_only=True) for n in ("INS_GYR_ID", "INS_GYR2_ID", "INS_GYR3_ID")),
+    *(ParamSpec(n, 2753028, 0, 1e9, INT32, f"Accelerometer id, {_RO}", read_only=True) for n in ("INS_ACC_ID", "INS_ACC2_ID")),
     *(ParamSpec(n, 25.0, -100, 100, REAL32, f"Gyro calibration temperature, {_RO}", read_only=True)
       for n in ("INS_GYR1_CALTEMP", "INS_GYR2_CALTEMP")),
     ParamSpec("EK3_SRC1_POSXY", 3, 0, 6, INT32, f"EKF3 horizontal position source (3: GPS), {_RO}", read_only=True),
@@ -90,6 +92,10 @@ PX4_DYNAMICS: tuple[ParamSpec, ...] = (
     ParamSpec("MPC_ACC_UP_MAX", 4, 1, 15, REAL32, "Vertical acceleration, m/s/s"),
     ParamSpec("MPC_JERK_AUTO", 4, 1, 80, REAL32, "Jerk, m/s/s/s"),
     ParamSpec("MPC_XY_VEL_P_ACC", 1.8, 1.2, 5, REAL32, "Velocity loop gain, 1/s: the airframe's lag is its inverse"),
+    ParamSpec("MPC_XY_VEL_I_ACC", 0.4, 0, 60, REAL32, "Velocity loop integral gain, 1/s/s"),
+    ParamSpec("MPC_Z_VEL_P_ACC", 4, 2, 15, REAL32, "Vertical velocity loop gain, 1/s: the vertical lag is its inverse"),
+    ParamSpec("SIH_KDV", 1.0, 0, 5, REAL32, "SIH airframe: linear drag, N/(m/s)"),
+    ParamSpec("SIH_MASS", 1.0, 0.1, 50, REAL32, "SIH airframe: mass, kg"),
 )
 
 PX4_SPECS: tuple[ParamSpec, ...] = (
@@ -102,6 +108,7 @@ PX4_SPECS: tuple[ParamSpec, ...] = (
     ParamSpec("COM_OBL_RC_ACT", 0, 0, 7, INT32, "Offboard-loss action; with no RC: 3 Return, 4 Land, else Hold"),
     ParamSpec("COM_DISARM_PRFLT", 10, -1, 20, REAL32, "Disarm when armed on the ground with no takeoff for, s (< 0: never)"),
     ParamSpec("COM_DISARM_LAND", 2, -1, 20, REAL32, "Disarm this long after landing is detected, s (< 0: never)"),
+    ParamSpec("SIM_MAVLINK_S", 1.76, 0, 60, REAL32, "Time after boot until PX4's MAVLink instance streams (SITL SIH: 1.76 s), s"),
     ParamSpec("SIM_LAND_DET_S", 10, 0, 60, REAL32, "Touchdown until the land detector says landed, s (PX4 SITL SIH)"),
     ParamSpec("BAT1_CAPACITY", -1, -1, 100000, REAL32, "Battery capacity, mAh (-1: unset, as PX4 SITL leaves it)"),
     ParamSpec("SIM_BATT_CURRENT", 0, 0, 1, INT32, "BATTERY_STATUS carries current and energy (PX4 SITL's SIH: 0, volts and % only)"),
@@ -109,8 +116,17 @@ PX4_SPECS: tuple[ParamSpec, ...] = (
 FLAVOUR_SPECS = {"ardupilot": SPECS + ARDUPILOT_DYNAMICS + ARDUPILOT_REPORTED,
                  "px4": SPECS + PX4_DYNAMICS + PX4_SPECS}
 FLAVOUR_DEFAULTS: dict[str, dict[str, float]] = {
+    # the response fitted (`sim-vehicles fit`) to two flights at once: a 24-slot step flight of
+    # ArduCopter 4.5.2 SITL at 5x (position at 10 Hz) and the shipped fixture's 8 m/s square
+    # (docs/parity.md); the specs' defaults above are ArduCopter's own
+    "ardupilot": {"WPNAV_ACCEL": 255.4, "WPNAV_ACCEL_Z": 106.0, "PSC_JERK_XY": 20.0, "PSC_JERK_Z": 10.6, "ATC_INPUT_TC": 0.3385,
+                  "PSC_VELZ_P": 8.0},
     # PX4 SITL (SIH quad): estimator valid ~34 s after boot, checks pass (health all OK) ~36 s
-    "px4": {"SIM_EKF_ORIGIN_S": 34, "SIM_PREARM_S": 36, "SIM_LOCAL_POS_S": 1.9, "SIM_TKOFF_DELAY_S": 0.0},
+    "px4": {"SIM_EKF_ORIGIN_S": 34, "SIM_PREARM_S": 36, "SIM_LOCAL_POS_S": 1.9, "SIM_TKOFF_DELAY_S": 3.5,
+            # fitted as for ArduPilot, to PX4 SITL (SIH) at 5x: SIH's dragged airframe and PX4's PI velocity loop;
+            # PX4 smooths only its own modes' set-points, so offboard velocity fits a shaper that barely acts
+            "MPC_ACC_HOR": 12.58, "MPC_ACC_UP_MAX": 13.86, "MPC_JERK_AUTO": 51.97, "MPC_XY_VEL_P_ACC": 2.847, "MPC_XY_VEL_I_ACC": 1.028,
+            "SIH_KDV": 1.873, "MPC_Z_VEL_P_ACC": 9.435},
 }
 ALL_NAMES = frozenset(s.name for specs in FLAVOUR_SPECS.values() for s in specs)
 

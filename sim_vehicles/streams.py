@@ -74,6 +74,12 @@ class StreamSchedule:
         # The heartbeat keeps its phase; a newly requested stream starts one interval out.
         self._due[msg_id] = self._due.get(msg_id, now_us) if msg_id == HEARTBEAT else now_us + interval_us
 
+    def start_at(self, start_us: int, first_us: dict[int, int] | None = None) -> None:
+        """Nothing before ``start_us``: each stream falls due one interval after it (or at its
+        own ``first_us``), as an autopilot whose MAVLink instance starts late in its boot."""
+        for msg_id, iv in self.interval_us.items():
+            self._due[msg_id] = (first_us or {}).get(msg_id, start_us + iv)
+
     def next_due_us(self) -> float:
         return min(self._due.values(), default=float("inf"))
 

@@ -2,11 +2,12 @@
 itself, time synchronisation, and home and origin as they are set. Pure data and one scheduler.
 
 The ArduPilot list is ArduCopter 4.5.2 SITL's (quad, default parameters), read off the .tlog
-of a ground station that connected at boot (times in seconds of vehicle time after the
-trigger): 24 texts and 18 parameter values in a 70 s flight, TIMESYNC every 10 s, STAT_RUNTIME
-every 30 s, and HOME_POSITION with GPS_GLOBAL_ORIGIN when the EKF's origin is set and again on
-arming. Without them a simulated flight was 12 % lighter in bring-up traffic and 10 % in slot
-traffic than the autopilot's. The px4 flavour streams its own set (``telemetry_px4``).
+of a ground station that heard its boot whole (times in seconds of vehicle time after the
+trigger): 26 texts and 26 parameter values in a 70 s flight, TIMESYNC every 10 s, STAT_RUNTIME
+every 30 s, the ground pressure at boot and again with the EKF's origin, and HOME_POSITION with
+GPS_GLOBAL_ORIGIN when the origin is set and again on arming. Without them a simulated flight
+was 12 % lighter in bring-up traffic and 10 % in slot traffic than the autopilot's. The px4
+flavour streams its own set (``telemetry_px4``).
 """
 
 from __future__ import annotations
@@ -33,6 +34,10 @@ _GYRO = ("INS_GYROFFS_X", "INS_GYROFFS_Y", "INS_GYROFFS_Z", "INS_GYR_ID", "INS_G
          "INS_GYR2OFFS_Z", "INS_GYR2_ID", "INS_GYR2_CALTEMP", "INS_GYR3OFFS_X", "INS_GYR3OFFS_Y", "INS_GYR3OFFS_Z", "INS_GYR3_ID")
 
 ARDUPILOT: tuple[Event, ...] = (
+    Event(BOOT, 0.0, "text", "Barometer 1 calibration complete"),
+    Event(BOOT, 0.0, "text", "Barometer 2 calibration complete"),
+    *(Event(BOOT, 0.0, "param", name) for name in ("BARO1_GND_PRESS", "BARO2_GND_PRESS", "INS_GYR_ID", "INS_ACC_ID", "INS_GYR2_ID",
+                                                   "INS_ACC2_ID")),
     Event(BOOT, 0.5, "text", "ArduPilot Ready"),
     Event(BOOT, 0.5, "text", "AHRS: DCM active"),
     *(Event(BOOT, 0.5, "param", name) for name in _GYRO),  # the gyro calibration at boot
@@ -60,6 +65,18 @@ ARDUPILOT: tuple[Event, ...] = (
 )
 #: (period, first, what): sent for ever on the vehicle's clock, in seconds.
 ARDUPILOT_PERIODIC: tuple[tuple[float, float, str], ...] = ((10.0, 8.2, "timesync"), (30.0, 28.4, "stats"))
+
+# PX4 v1.15 SITL (SIH): its events protocol (EVENT, in bursts as its modules start and as it
+# arms and flies; CURRENT_EVENT_SEQUENCE every 3 s) and MISSION_CURRENT at 1 Hz, which it goes
+# on sending when asked to stop (all three unasked, none a stream it switches off)
+PX4: tuple[Event, ...] = (
+    Event(BOOT, 1.8, "events", "1"),
+    Event(BOOT, 2.1, "events", "10"),
+    Event(BOOT, 4.1, "events", "8"),
+    Event(ARM, 0.0, "events", "6"),
+    Event(AIRBORNE, 0.0, "events", "1"),
+)
+PX4_PERIODIC: tuple[tuple[float, float, str], ...] = ((3.0, 1.8, "event_sequence"), (1.0, 2.0, "mission_current"))
 
 
 class Schedule:

@@ -23,7 +23,7 @@ from .params import ParamTable
 from .services import DISPATCH
 from .streams import HEARTBEAT, StreamSchedule
 from .telemetry_px4 import ONBOARD_HZ
-from .wire import rate_report
+from .wire import rate_report, upstream_ids
 from .wire.dialect import mavlink as m
 
 COMPID = m.MAV_COMP_ID_AUTOPILOT1
@@ -70,7 +70,10 @@ class Vehicle:
         p = self.params
         self.unasked = (unasked.Schedule(unasked.ARDUPILOT, {unasked.BOOT: 0.0, unasked.ORIGIN: p["SIM_EKF_ORIGIN_S"],
                                                              unasked.GPS: p["SIM_PREARM_S"]}, unasked.ARDUPILOT_PERIODIC)
-                        if flavour.name == "ardupilot" else unasked.Schedule((), {}))
+                        if flavour.name == "ardupilot" else unasked.Schedule(unasked.PX4, {unasked.BOOT: 0.0}, unasked.PX4_PERIODIC))
+        self._event_seq = 0
+        if flavour.name == "px4":  # PX4's MAVLink instance starts 1.76 s after boot, its heartbeat 0.7 s later
+            self.streams.start_at(int(p["SIM_MAVLINK_S"] * 1e6), {HEARTBEAT: int((p["SIM_MAVLINK_S"] + 0.7) * 1e6)})
         self._lifted = True
         """Airborne once since arming (ArduCopter's in-flight yaw alignment is said then)."""
         self.flown_us = 0
@@ -202,15 +205,9 @@ class Vehicle:
         return self._estimate_noise()[3]
 
     def _unasked(self, what) -> None:
-        """One thing the autopilot says unasked (``unasked.py``)."""
-        if what == "timesync":
-            self._queue(m.MAVLINK_MSG_ID_TIMESYNC)
-        elif what == "stats":
-            self.params.report("STAT_RUNTIME", self.now_us // 1_000_000)
-            services.send_param(self, "STAT_RUNTIME")
-            if self._flown_s() > 0:
-                self.params.report("STAT_FLTTIME", self._flown_s())
-                services.send_param(self, "STAT_FLTTIME")
+        """One thing the autopilot says unasked (``unasked.py``): a periodic one by name, or an Event."""
+        if isinstance(what, str):
+            self._periodic(what)
         elif what.kind == "text":
             self.statustext(what.arg, m.MAV_SEVERITY_INFO)
         elif what.kind == "field":
@@ -222,6 +219,24 @@ class Vehicle:
             if what.arg.endswith("_GND_PRESS"):
                 self.params.report(what.arg, round(101325.0 * (1 - 2.25577e-5 * self.home.alt_m) ** 5.25588, 1))
             services.send_param(self, what.arg)
+        elif what.kind == "events":
+            for _ in range(int(what.arg)):
+                self._event_seq = (self._event_seq + 1) % 65536
+                self._out.append(upstream_ids.event(self._event_seq, self.now_us // 1000, 0x1000 + self._event_seq, b"\x01\x02\x03\x04\x05"))
+
+    def _periodic(self, what: str) -> None:
+        if what == "timesync":
+            self._queue(m.MAVLINK_MSG_ID_TIMESYNC)
+        elif what == "event_sequence":
+            self._out.append(upstream_ids.current_event_sequence(self._event_seq))
+        elif what == "mission_current":
+            self._out.append(m.MAVLink_mission_current_message(0, 65535, 0, 0))  # no mission: the 4-byte payload PX4 sends
+        elif what == "stats":
+            self.params.report("STAT_RUNTIME", self.now_us // 1_000_000)
+            services.send_param(self, "STAT_RUNTIME")
+            if self._flown_s() > 0:
+                self.params.report("STAT_FLTTIME", self._flown_s())
+                services.send_param(self, "STAT_FLTTIME")
 
     def _flown_s(self) -> int:
         return int(self.flown_us // 1_000_000)

@@ -113,7 +113,7 @@ def test_heartbeat_flags_and_system_status_progress_as_px4s():
     setpoint(v, 38 * S)
     assert cmd(v, 38 * S, m.MAV_CMD_DO_SET_MODE, 1, OFFBOARD_MAIN, NAN)[0].result == m.MAV_RESULT_ACCEPTED
     setpoint(v, 38 * S + 500_000)
-    hb = last(v.tick(39 * S), "HEARTBEAT")
+    hb = last(v.tick(39 * S + 500_000), "HEARTBEAT")  # (the heartbeat's phase: 0.46 s, from its start at 2.46 s)
     assert (hb.base_mode, hb.custom_mode) == (145, 393216)
 
 
@@ -189,7 +189,8 @@ def test_onboard_streams_are_px4s():
     kinds = {o.get_type() for o in out}
     assert len(kinds) >= 20, sorted(kinds)
     rate = {k: sum(o.get_type() == k for o in out if o.get_type() == k) for k in ("HIGHRES_IMU", "LOCAL_POSITION_NED")}
-    assert 45 * 13 <= rate["HIGHRES_IMU"] <= 51 * 13  # streamed from boot
+    on = 13 - v.params["SIM_MAVLINK_S"]
+    assert 45 * on <= rate["HIGHRES_IMU"] <= 51 * on  # streamed from the start of PX4's MAVLink instance
     assert 28 * 12 <= rate["LOCAL_POSITION_NED"] <= 31 * 12  # from the estimate on
     assert "EKF_STATUS_REPORT" not in kinds
     ack, _ = cmd(v, 13 * S, m.MAV_CMD_SET_MESSAGE_INTERVAL, m.MAVLINK_MSG_ID_HIGHRES_IMU, -1)

@@ -48,7 +48,7 @@ def simulate(seg: Segment, r: Response) -> np.ndarray:
     smp, sp = seg.samples, seg.setpoints
     pos = tuple(smp[0, 1:4])
     v = cv = tuple(smp[0, 4:7])
-    ca = (0.0, 0.0, 0.0)
+    ca, i = (0.0, 0.0, 0.0), response._held(cv, r)
     t = smp[0, 0]
     k = int(np.searchsorted(sp[:, 0], t, side="right")) - 1
     out = []
@@ -57,7 +57,7 @@ def simulate(seg: Segment, r: Response) -> np.ndarray:
             nxt = sp[k + 1, 0] if k + 1 < len(sp) else math.inf
             until = min(row[0], nxt)
             target = tuple(sp[k, 1:4]) if k >= 0 else cv
-            pos, v, cv, ca, _ = response.advance(pos, v, cv, ca, target, r, until - t)
+            pos, v, cv, ca, _, i = response.advance(pos, v, cv, ca, target, r, until - t, i)
             t = until
             if t >= nxt:
                 k += 1
@@ -95,26 +95,50 @@ def _within(b: Bounds, name: str, v: float) -> float:
     return min(max(v, lo), hi)
 
 
-def fit(s: Series, start: Response, bounds: Bounds, timeout_s: float = 3.0) -> DynamicsFit:
-    segs = segments(s, timeout_s)
+def fit(logs: list[Series], start: Response, bounds: Bounds, timeout_s: float = 3.0, loop: bool = False) -> DynamicsFit:
+    """``loop``: fit the velocity loop's drag and integral too (PX4's SIH airframe). Several logs
+    are fitted as one: their runs of set-points pooled."""
+    segs = [g for s in logs for g in segments(s, timeout_s)]
     if not segs:
         raise ValueError("no run of velocity set-points with the estimate's samples in it: nothing to fit the dynamics to")
     n = sum(len(g.samples) - 1 for g in segs)
 
-    def horizontal(x) -> Response:
-        a, j, lag = np.exp(x)
-        return replace(start, accel_xy=_within(bounds, "accel_xy", a), jerk_xy=_within(bounds, "jerk_xy", j),
-                       lag_s=_within(bounds, "lag_s", lag))
+    names = ("accel_xy", "jerk_xy", "lag_s") + (("drag", "integral") if loop else ())
+    lo = np.log([max(bounds.get(n, (1e-3, 1e3))[0], 0.02) for n in names])
+    hi = np.log([bounds.get(n, (1e-3, 1e3))[1] for n in names])
 
-    x, _ = minimise(lambda x: rms(segs, horizontal(x)), np.log([start.accel_xy, start.jerk_xy, max(start.lag_s, 0.02)]))
-    r = horizontal(x)
+    def horizontal(u) -> Response:  # u in R^n -> each field inside its range (a logistic map of log-space)
+        x = lo + (hi - lo) / (1.0 + np.exp(-np.asarray(u)))
+        return replace(start, **{n: float(v) for n, v in zip(names, np.exp(x))})
+
+    def to_u(resp: Response) -> np.ndarray:
+        x = np.clip(np.log([max(getattr(resp, n), 0.02) for n in names]), lo + 1e-6, hi - 1e-6)
+        return -np.log((hi - lo) / (x - lo) - 1.0)
+
+    # several starts (the defaults, then a spread), each polished once more from its end: the
+    # loop's terms trade against one another and a single simplex stalls on a ridge
+    best = None
+    for u0 in [to_u(start)] + [np.full(len(names), c) for c in (-1.5, 0.0, 1.5)]:
+        u, f = minimise(lambda u: rms(segs, horizontal(u)), u0, step=1.0, iters=60 * len(names))
+        u, f = minimise(lambda u: rms(segs, horizontal(u)), u, step=0.3, iters=60 * len(names))
+        if best is None or f < best[1]:
+            best = (u, f)
+    r = horizontal(best[0])
     moves_z = any(np.ptp(g.setpoints[:, 3]) > 0.3 or abs(g.setpoints[:, 3]).max() > 0.3 for g in segs)
     z_before = rms(segs, start, (2,))
     if moves_z:
-        def vertical(x) -> Response:
-            az, jz = np.exp(x)
-            return replace(r, accel_z=_within(bounds, "accel_z", az), jerk_z=_within(bounds, "jerk_z", jz))
+        znames = ("accel_z", "jerk_z", "lag_z_s")
+        zlo = np.log([max(bounds.get(n, (1e-3, 1e3))[0], 0.02) for n in znames])
+        zhi = np.log([bounds.get(n, (1e-3, 1e3))[1] for n in znames])
 
-        x, _ = minimise(lambda x: rms(segs, vertical(x), (2,)), np.log([start.accel_z, start.jerk_z]))
-        r = vertical(x)
+        def vertical(u) -> Response:
+            x = zlo + (zhi - zlo) / (1.0 + np.exp(-np.asarray(u)))
+            return replace(r, **{n: float(v) for n, v in zip(znames, np.exp(x))})
+
+        zbest = None
+        for u0 in (np.full(3, c) for c in (-1.5, 0.0, 1.5)):
+            u, f = minimise(lambda u: rms(segs, vertical(u), (2,)), u0, step=1.0, iters=180)
+            if zbest is None or f < zbest[1]:
+                zbest = (u, f)
+        r = vertical(zbest[0])
     return DynamicsFit(r, rms(segs, start), rms(segs, r), z_before, rms(segs, r, (2,)), len(segs), n, moves_z)

@@ -12,6 +12,9 @@ import numpy as np
 
 from .series import Series
 
+MIN_SAMPLES = 30
+"""Fewer battery samples in the air than this fit no power model (three terms, noisy samples)."""
+
 
 @dataclass
 class PowerFit:
@@ -22,20 +25,26 @@ class PowerFit:
     samples: int
 
 
-def fit(s: Series) -> PowerFit | None:
-    """None where the log has no current (PX4 SITL's SIH reports none) or too little of it."""
+def _rows(s: Series) -> tuple[np.ndarray, np.ndarray]:
+    """(the model's columns, the watts) at this log's battery samples in the air."""
     pw, smp = s.power, s.samples
-    if len(pw) < 10:
-        return None
+    if len(pw) == 0:
+        return np.zeros((0, 3)), np.zeros(0)
     t = pw[:, 0]
     alt = -np.interp(t, smp[:, 0], smp[:, 3])
     inside = (t >= smp[0, 0]) & (t <= smp[-1, 0]) & (pw[:, 1] > 1.0) & (alt > 1.0)  # flying: the motors lift it
     t, w = t[inside], pw[inside, 1]
-    if len(t) < 10:
-        return None
     vx, vy, vz = (np.interp(t, smp[:, 0], smp[:, k]) for k in (4, 5, 6))
-    cols = np.column_stack([np.ones_like(t), vx * vx + vy * vy, np.maximum(-vz, 0.0)])
+    return np.column_stack([np.ones_like(t), vx * vx + vy * vy, np.maximum(-vz, 0.0)]), w
+
+
+def fit(logs: list[Series]) -> PowerFit | None:
+    """None where the logs have no current (PX4 SITL's SIH reports none) or too little of it."""
+    rows = [_rows(s) for s in logs]
+    cols, w = np.vstack([c for c, _ in rows]), np.concatenate([x for _, x in rows])
+    if len(w) < MIN_SAMPLES:
+        return None
     coef, *_ = np.linalg.lstsq(cols, w, rcond=None)
     coef = np.maximum(coef, 0.0)  # no negative drag or climb power
     resid = w - cols @ coef
-    return PowerFit(float(coef[0]), float(coef[1]), float(coef[2]), float(np.sqrt(np.mean(resid * resid))), int(len(t)))
+    return PowerFit(float(coef[0]), float(coef[1]), float(coef[2]), float(np.sqrt(np.mean(resid * resid))), int(len(w)))

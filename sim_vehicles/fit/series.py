@@ -4,8 +4,8 @@ the estimate's position and velocity, battery power, arming and mode.
 From a .tlog (both directions, as the twin, MAVProxy or QGroundControl record it): the
 vehicle's LOCAL_POSITION_NED and BATTERY_STATUS, and the SET_POSITION_TARGET_LOCAL_NED that a
 ground station sent it. A tlog stamps frames with the wall clock, so set-points are placed on
-the vehicle's clock by a straight-line fit of its ``time_boot_ms`` against the stamps (the
-slope is SITL's speedup). From an ArduPilot dataflash .bin: GUIP (guided targets), XKF1 (the
+the vehicle's clock between the vehicle's own timed messages around them (the overall slope is
+SITL's speedup, printed). From an ArduPilot dataflash .bin: GUIP (guided targets), XKF1 (the
 EKF's velocity and position, core 0) and BAT, all already on the vehicle's clock.
 """
 
@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..wire.dialect import IGNORE_VELOCITY
+from ..wire.dialect import IGNORE_POSITION, IGNORE_VELOCITY
 from ..wire.dialect import mavlink as m
 from ..wire.errors import BadValue
 from ..wire.tlog_read import read as read_tlog
@@ -30,6 +30,8 @@ class Series:
     """t_s, x, y, z, vx, vy, vz: the estimate (NED)."""
     setpoints: np.ndarray = field(default_factory=lambda: np.zeros((0, 4)))
     """t_s, vx, vy, vz: velocity set-points as they were sent."""
+    position_setpoints: np.ndarray = field(default_factory=lambda: np.zeros((0, 4)))
+    """t_s, x, y, z: position set-points (the twin's homing)."""
     power: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
     """t_s, W: battery power (volts x amps)."""
     armed: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
@@ -54,7 +56,7 @@ def _from_tlog(p: Path) -> Series:
     vehicle = None
     stamps, boots = [], []
     samples, sps, power, armed = [], [], [], []
-    pending_power = []
+    pending_power, psps = [], []
     for fr in log.frames:
         msgs = mav.parse_buffer(fr.raw) or []
         for msg in msgs:
@@ -80,11 +82,15 @@ def _from_tlog(p: Path) -> Series:
             elif kind == "SET_POSITION_TARGET_LOCAL_NED" and msg.target_system == vehicle:
                 if msg.type_mask & IGNORE_VELOCITY != IGNORE_VELOCITY and msg.coordinate_frame == m.MAV_FRAME_LOCAL_NED:
                     sps.append((fr.t_us / 1e6, msg.vx, msg.vy, msg.vz))
+                elif msg.type_mask & IGNORE_POSITION != IGNORE_POSITION and msg.coordinate_frame == m.MAV_FRAME_LOCAL_NED:
+                    psps.append((fr.t_us / 1e6, msg.x, msg.y, msg.z))
     if vehicle is None or len(samples) < 10:
         raise BadValue(f"{p}: no vehicle's LOCAL_POSITION_NED in it (a fit needs the estimate, 10 samples at least)")
-    a, b = clock_fit(np.array(stamps), np.array(boots))
-    s = Series(str(p), autopilot, np.array(samples), _on_clock(sps, a, b), _on_clock(pending_power, a, b), _on_clock(armed, a, b),
-               speedup=b)
+    wall, boot = np.array(stamps), np.maximum.accumulate(np.array(boots))
+    _, b = clock_fit(wall, boot)
+    s = Series(str(p), autopilot, samples=np.array(samples), setpoints=_on_clock(sps, wall, boot),
+               position_setpoints=_on_clock(psps, wall, boot), power=_on_clock(pending_power, wall, boot),
+               armed=_on_clock(armed, wall, boot), speedup=b)
     s.notes.append(f"{len(log.frames)} frames; vehicle {vehicle} ({autopilot}); its clock runs {b:.2f}x the log's stamps")
     return s
 
@@ -97,11 +103,13 @@ def clock_fit(wall: np.ndarray, boot: np.ndarray) -> tuple[float, float]:
     return a - b * wall[0], b
 
 
-def _on_clock(rows: list[tuple], a: float, b: float) -> np.ndarray:
+def _on_clock(rows: list[tuple], wall: np.ndarray, boot: np.ndarray) -> np.ndarray:
+    """Stamps -> vehicle time, piecewise between the vehicle's own timed messages: a SITL under
+    load runs slower than its speedup, and not evenly (PX4 at 5x ran 4.57x here)."""
     if not rows:
         return np.zeros((0, 2))
     arr = np.array(rows, dtype=float)
-    arr[:, 0] = a + b * arr[:, 0]
+    arr[:, 0] = np.interp(arr[:, 0], wall, boot)
     return arr
 
 
@@ -131,7 +139,7 @@ def _from_bin(p: Path) -> Series:
             armed.append((t, float(msg.ArmState)))
     if len(samples) < 10:
         raise BadValue(f"{p}: no EKF estimate (XKF1) in it")
-    s = Series(str(p), "ardupilot", np.array(samples), np.array(sps).reshape(-1, 4), np.array(power).reshape(-1, 2),
-               np.array(armed).reshape(-1, 2))
+    s = Series(str(p), "ardupilot", samples=np.array(samples), setpoints=np.array(sps).reshape(-1, 4),
+               power=np.array(power).reshape(-1, 2), armed=np.array(armed).reshape(-1, 2))
     s.notes.append(f"dataflash: {len(samples)} XKF1, {len(sps)} GUIP, {len(power)} BAT")
     return s

@@ -11,6 +11,10 @@ gaps. Name and CRC_EXTRA per id, from upstream mavlink at the commit PX4 v1.15 p
 
 from __future__ import annotations
 
+import struct
+
+from .dialect import mavlink
+
 UPSTREAM: dict[int, tuple[str, int]] = {
     8: ("LINK_NODE_STATUS", 117),
     19: ("PARAM_ACK_TRANSACTION", 137),
@@ -50,3 +54,26 @@ def name_of(msg_id: int) -> str:
     """The upstream name of an id the dialect lacks, else UNKNOWN_<id> (as pymavlink calls it)."""
     known = UPSTREAM.get(msg_id)
     return known[0] if known else f"UNKNOWN_{msg_id}"
+
+
+class UpstreamMessage(mavlink.MAVLink_message):
+    """A message of one of these ids with its payload already laid out (the px4 flavour sends
+    PX4's EVENT and CURRENT_EVENT_SEQUENCE); framed, signed and trimmed like any other."""
+
+    def __init__(self, msg_id: int, payload: bytes) -> None:
+        name, self.crc_extra = UPSTREAM[msg_id]
+        super().__init__(msg_id, name)
+        self._fieldnames = []
+        self.payload = payload
+
+    def pack(self, mav, force_mavlink1: bool = False) -> bytes:
+        return self._pack(mav, self.crc_extra, self.payload, force_mavlink1=force_mavlink1)
+
+
+def event(seq: int, time_boot_ms: int, event_id: int, args: bytes = b"") -> UpstreamMessage:
+    """EVENT (410): id, its time, the sequence number, broadcast, info level, 40 argument bytes."""
+    return UpstreamMessage(410, struct.pack("<IIHBBB", event_id, time_boot_ms, seq, 0, 0, 0x66) + args.ljust(40, b"\0")[:40])
+
+
+def current_event_sequence(seq: int) -> UpstreamMessage:
+    return UpstreamMessage(411, struct.pack("<HB", seq, 0))
