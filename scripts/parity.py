@@ -99,8 +99,9 @@ def from_log(log: Path, seconds: float) -> dict:
     if len(moving):
         t0 = moving[0, 0]
         out["north_10s_m"] = round(float(np.interp(t0 + seconds, smp[:, 0], smp[:, 1]) - np.interp(t0, smp[:, 0], smp[:, 1])), 2)
-    if len(s.position_setpoints) >= 2:
-        out["homing_s"] = round(float(s.position_setpoints[-1, 0] - s.position_setpoints[0, 0]), 2)
+    homing = s.position_setpoints[s.position_setpoints[:, 0] > moving[-1, 0]] if len(moving) else s.position_setpoints[:0]
+    if len(homing) >= 2:  # (PX4's bring-up holds by position set-points too: those are not homing)
+        out["homing_s"] = round(float(homing[-1, 0] - homing[0, 0]), 2)
     return out
 
 

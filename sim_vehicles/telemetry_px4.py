@@ -3,7 +3,9 @@
 PX4 SITL's offboard API port (14540) runs MAVLink in its "onboard" mode and streams about 30
 message types unasked, the fast ones at tens of Hz (HIGHRES_IMU 47 Hz, LOCAL_POSITION_NED
 28 Hz were measured). The vehicle's one port plays that port here. Estimate-derived messages
-are absent until the estimator is valid (SIM_EKF_ORIGIN_S), as on PX4.
+are absent until the estimator is valid, as on PX4: the local ones (LOCAL_POSITION_NED,
+ODOMETRY, ALTITUDE, POSITION_TARGET_LOCAL_NED) from SIM_LOCAL_POS_S (SIH: 1.9 s), the global ones
+and the attitude from SIM_EKF_ORIGIN_S (34 s).
 """
 
 from __future__ import annotations
@@ -47,7 +49,7 @@ def attitude_quaternion(v: Vehicle) -> m.MAVLink_message | None:
 
 
 def altitude(v: Vehicle) -> m.MAVLink_message | None:
-    if not _estimate(v):
+    if not v.autopilot.local_ready(v.now_us):
         return None
     amsl = v.home.alt_m - v.state.z
     return m.MAVLink_altitude_message(v.now_us, amsl, amsl, -v.state.z, -v.state.z, NAN, NAN)
@@ -64,7 +66,7 @@ def odometry(v: Vehicle) -> m.MAVLink_message | None:
 
 
 def position_target_local_ned(v: Vehicle) -> m.MAVLink_message | None:
-    if not _estimate(v):
+    if not v.autopilot.local_ready(v.now_us):
         return None
     sp = v.autopilot.setpoint
     x, y, z = sp.position if sp is not None and sp.position else (v.state.x, v.state.y, v.state.z)
@@ -100,7 +102,14 @@ def vibration(v: Vehicle) -> m.MAVLink_message:
 
 def servo_output_raw(v: Vehicle) -> m.MAVLink_message:
     pwm = 1000 + int(min(1000, 500 * v.power_w / max(v.battery_params.hover_w, 1.0))) if v.autopilot.armed else 900
-    return m.MAVLink_servo_output_raw_message(v.now_us % 2**32, 0, *([pwm] * 4), *([0] * 12))
+    # the outputs PX4 does not drive report its disarmed value, 900: all 16, as SITL sends them
+    return m.MAVLink_servo_output_raw_message(v.now_us % 2**32, 0, *([pwm] * 4), *([900] * 12))
+
+
+def distance_sensor(v: Vehicle) -> m.MAVLink_message:
+    """SIH's downward range finder (0.1 to 100 m, in cm)."""
+    return m.MAVLink_distance_sensor_message(v.now_us // 1000, 10, 10000, max(10, int(round(-v.state.z * 100))),
+                                             m.MAV_DISTANCE_SENSOR_LASER, 0, m.MAV_SENSOR_ROTATION_PITCH_270, 0)
 
 
 BUILDERS = {
@@ -114,6 +123,7 @@ BUILDERS = {
     m.MAVLINK_MSG_ID_ESTIMATOR_STATUS: estimator_status,
     m.MAVLINK_MSG_ID_VIBRATION: vibration,
     m.MAVLINK_MSG_ID_SERVO_OUTPUT_RAW: servo_output_raw,
+    m.MAVLINK_MSG_ID_DISTANCE_SENSOR: distance_sensor,
 }
 
 #: What PX4 (v1.15) streams unasked on its onboard port, in Hz of vehicle time.
@@ -139,4 +149,5 @@ ONBOARD_HZ = {
     m.MAVLINK_MSG_ID_SYSTEM_TIME: 1,
     m.MAVLINK_MSG_ID_VFR_HUD: 10,
     m.MAVLINK_MSG_ID_VIBRATION: 0.5,
+    m.MAVLINK_MSG_ID_DISTANCE_SENSOR: 10,
 }

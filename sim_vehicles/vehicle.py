@@ -72,8 +72,8 @@ class Vehicle:
                                                              unasked.GPS: p["SIM_PREARM_S"]}, unasked.ARDUPILOT_PERIODIC)
                         if flavour.name == "ardupilot" else unasked.Schedule(unasked.PX4, {unasked.BOOT: 0.0}, unasked.PX4_PERIODIC))
         self._event_seq = 0
-        if flavour.name == "px4":  # PX4's MAVLink instance starts 1.76 s after boot, its heartbeat 0.7 s later
-            self.streams.start_at(int(p["SIM_MAVLINK_S"] * 1e6), {HEARTBEAT: int((p["SIM_MAVLINK_S"] + 0.7) * 1e6)})
+        if flavour.name == "px4":  # PX4's MAVLink instance starts 1.76 s after boot, its heartbeat about 1 s later
+            self.streams.start_at(int(p["SIM_MAVLINK_S"] * 1e6), {HEARTBEAT: int((p["SIM_MAVLINK_S"] + 1.0) * 1e6)})
         self._lifted = True
         """Airborne once since arming (ArduCopter's in-flight yaw alignment is said then)."""
         self.flown_us = 0

@@ -113,7 +113,7 @@ def test_heartbeat_flags_and_system_status_progress_as_px4s():
     setpoint(v, 38 * S)
     assert cmd(v, 38 * S, m.MAV_CMD_DO_SET_MODE, 1, OFFBOARD_MAIN, NAN)[0].result == m.MAV_RESULT_ACCEPTED
     setpoint(v, 38 * S + 500_000)
-    hb = last(v.tick(39 * S + 500_000), "HEARTBEAT")  # (the heartbeat's phase: 0.46 s, from its start at 2.46 s)
+    hb = last(v.tick(40 * S), "HEARTBEAT")  # (the heartbeat's phase: 0.76 s, from its start at 2.76 s)
     assert (hb.base_mode, hb.custom_mode) == (145, 393216)
 
 
