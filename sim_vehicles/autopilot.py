@@ -184,6 +184,15 @@ class Autopilot:
         return ACCEPTED
 
     # -- control law -------------------------------------------------------------------
+    def _stopping_point(self, s: kin.State) -> tuple[float, float, float]:
+        """Where braking from the current velocity ends: the lag's travel, then the stopping law's."""
+        r = self._response()
+        speed = math.hypot(s.vx, s.vy)
+        if speed == 0.0:
+            return (s.x, s.y, s.z)
+        d = speed * r.lag_s + speed * speed / (2.0 * 0.5 * r.accel_xy)
+        return (s.x + s.vx / speed * d, s.y + s.vy / speed * d, s.z)
+
     def _spooling(self, now_us: int) -> bool:
         return self.landed and now_us - self._takeoff_us < self.params["SIM_TKOFF_DELAY_S"] * 1e6
 
@@ -270,7 +279,7 @@ class Autopilot:
             and now_us - sp.t_us >= self.params["GUID_TIMEOUT"] * 1e6
         ):
             self.setpoint = None
-            self.hold = (s.x, s.y, s.z)
+            self.hold = self._stopping_point(s)  # ArduCopter brakes to a stop and holds there
         if not self.landed and alt <= 0.02 and s.vz >= 0.0 and self.takeoff_alt is None and self._detected_landing(now_us):
             self.landed = True
             self._ground_since_us = now_us

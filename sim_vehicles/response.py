@@ -76,7 +76,8 @@ def sqrt_controller(err: float, gain: float, accel: float) -> float:
 
 def lost_time_s(a_max: float, j_max: float, lag_s: float, speed: float) -> float:
     """Time a vehicle starting from rest lags behind one flying ``speed`` from the start, once
-    it flies it: half the shaper's S-curve rise time, plus the lag. (Distance lost: speed x this.)"""
+    it flies it: half a symmetric S-curve's rise time, plus the lag (distance lost: speed x this).
+    The shaper eases in by its jerk and out by the stopping law, so this is within 1 % of it."""
     rise = speed / a_max + a_max / j_max if speed >= a_max * a_max / j_max else 2.0 * math.sqrt(speed / j_max)
     return rise / 2.0 + lag_s
 

@@ -29,6 +29,8 @@ from .wire.dialect import mavlink as m
 COMPID = m.MAV_COMP_ID_AUTOPILOT1
 RATES = m.MAVLINK_MSG_ID_DEBUG_FLOAT_ARRAY
 HEARTBEAT_US = 1_000_000
+kin_ground_m = 0.05
+"""A landed vehicle this close to the ground is on it (the shaped descent eases in, not out)."""
 
 
 class Vehicle:
@@ -147,6 +149,10 @@ class Vehicle:
             self.now_us = int(t_next)
             for text in self.autopilot.update(self.now_us, self.state):  # a failsafe is a warning, as both autopilots say it
                 self.statustext(text, m.MAV_SEVERITY_WARNING if "Failsafe" in text else m.MAV_SEVERITY_INFO)
+            s = self.state
+            if (self.autopilot.landed and self.autopilot.takeoff_alt is None and s.vz >= 0.0 and s.z != 0.0
+                    and s.z > -kin_ground_m):  # touched down (not taking off): on the ground, at rest
+                self.state = kin.State(s.x, s.y, 0.0)
             if not self._lifted and not self.autopilot.landed:
                 self._lifted = True
                 self.unasked.fire(unasked.AIRBORNE, self.now_us)

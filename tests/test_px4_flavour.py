@@ -113,7 +113,7 @@ def test_heartbeat_flags_and_system_status_progress_as_px4s():
     setpoint(v, 38 * S)
     assert cmd(v, 38 * S, m.MAV_CMD_DO_SET_MODE, 1, OFFBOARD_MAIN, NAN)[0].result == m.MAV_RESULT_ACCEPTED
     setpoint(v, 38 * S + 500_000)
-    hb = last(v.tick(40 * S), "HEARTBEAT")  # (the heartbeat's phase: 0.76 s, from its start at 2.76 s)
+    hb = last(v.tick(39 * S), "HEARTBEAT")  # (the heartbeat's phase: 0.76 s, from its start at 2.76 s)
     assert (hb.base_mode, hb.custom_mode) == (145, 393216)
 
 
@@ -130,9 +130,10 @@ def test_setpoints_are_kept_silently_and_offboard_needs_the_stream():
     assert cmd(v, now, m.MAV_CMD_DO_SET_MODE, 1, OFFBOARD_MAIN)[0].result == m.MAV_RESULT_ACCEPTED
     for k in range(1, 11):  # 5 s at 2 Hz: the stream holds OFFBOARD
         setpoint(v, now + k * 500_000, vn=2.0)
-    r = response.for_flavour(v.params, True)
-    flown = 2.0 * (5.0 - response.lost_time_s(r.accel_xy, r.jerk_xy, r.lag_s, 2.0))  # MPC_ACC_HOR, MPC_JERK_AUTO, 1 / MPC_XY_VEL_P_ACC
-    assert v.autopilot.mode.name == "OFFBOARD" and v.state.x == pytest.approx(flown, abs=0.05)
+    # flown as PX4's velocity loop flies 2 m/s from a hover (fitted to SITL: SIH's drag, the PI loop), 5 s of it
+    (flown, *_), *_ = response.advance((0.0, 0.0, 0.0), (0.0, 0.0, 0.0), (0.0, 0.0, 0.0), (0.0, 0.0, 0.0), (2.0, 0.0, 0.0),
+                                       response.for_flavour(v.params, True), 5.0)
+    assert v.autopilot.mode.name == "OFFBOARD" and v.state.x == pytest.approx(flown, abs=0.05) and 5.0 < flown < 9.0
 
 
 @pytest.mark.parametrize("action,mode", [(0, "AUTO.LOITER"), (4, "AUTO.LAND"), (3, "AUTO.RTL")])

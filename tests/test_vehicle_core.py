@@ -232,12 +232,13 @@ def test_same_seed_same_bytes_other_seed_differs():
 
 def test_params_list_read_set():
     v = Vehicle(2)
-    v.receive(m.MAVLink_param_request_list_message(2, 1), 0)
-    vals = [o for o in v.tick(0) if o.get_type() == "PARAM_VALUE"]
+    v.tick(S)  # past the values ArduPilot saves, and so sends, as it boots
+    v.receive(m.MAVLink_param_request_list_message(2, 1), S)
+    vals = [o for o in v.tick(S) if o.get_type() == "PARAM_VALUE"]
     assert len(vals) == len(v.params) and [p.param_index for p in vals] == list(range(len(vals)))
     assert all(p.param_count == len(vals) for p in vals)
-    v.receive(m.MAVLink_param_set_message(2, 1, b"RTL_ALT", 2500.0, m.MAV_PARAM_TYPE_REAL32), 0)
-    (echo,) = [o for o in v.tick(0) if o.get_type() == "PARAM_VALUE"]
+    v.receive(m.MAVLink_param_set_message(2, 1, b"RTL_ALT", 2500.0, m.MAV_PARAM_TYPE_REAL32), S)
+    (echo,) = [o for o in v.tick(S) if o.get_type() == "PARAM_VALUE"]
     assert echo.param_id == "RTL_ALT" and echo.param_value == 2500.0 and v.params["RTL_ALT"] == 2500.0
     for bad in (math.nan, 1e9):
         v.receive(m.MAVLink_param_set_message(2, 1, b"RTL_ALT", bad, m.MAV_PARAM_TYPE_REAL32), 0)
