@@ -10,6 +10,7 @@ from test_session import run
 from mavtwin.link.autopilots import ARDUPILOT, PX4, for_autopilot, setpoint_period_s, takeoff_params
 from mavtwin.link.session import Phase, VehicleSession
 from mavtwin.link.vehicle_clock import VehicleClock
+from sim_vehicles import response
 from sim_vehicles.modes import PX4 as PX4_FLAVOUR
 from sim_vehicles.wire.dialect import Px4Mode
 from sim_vehicles.wire.dialect import mavlink as m
@@ -30,7 +31,8 @@ def fly(session, vehicle, seconds, streamed=True):
 
 
 def test_the_session_flies_px4_in_offboard():
-    s, v = VehicleSession(), quick_vehicle(2, flavour=PX4_FLAVOUR)
+    # PX4's first heartbeat comes 2.76 s after boot: checks that pass at 4 s keep it arming a while
+    s, v = VehicleSession(), quick_vehicle(2, flavour=PX4_FLAVOUR, params={"SIM_PREARM_S": 4.0})
     phases = fly(s, v, 20)
     assert s.control is PX4 and s.ready
     # PX4's order: no mode switch before arming; OFFBOARD last, named in the status
@@ -45,7 +47,10 @@ def test_the_session_flies_px4_in_offboard():
     assert s.traffic.by_type_in["LOCAL_POSITION_NED"] > 0 and "SYS_STATUS" in s.mirror.seen
     s.send_velocity(2.0, 0.0)
     fly(s, v, 3)
-    assert v.autopilot.mode.name == "OFFBOARD" and v.state.vx == pytest.approx(2.0, abs=0.05)
+    # followed as PX4's velocity loop follows it from a hover (SIH's drag and the PI loop: 1.6 m/s at 3 s)
+    _, (vx, _, _), *_ = response.advance((0.0, 0.0, 0.0), (0.0, 0.0, 0.0), (0.0, 0.0, 0.0), (0.0, 0.0, 0.0), (2.0, 0.0, 0.0),
+                                         response.for_flavour(v.params, True), 3.0)
+    assert v.autopilot.mode.name == "OFFBOARD" and v.state.vx == pytest.approx(vx, abs=0.05) and vx > 1.2
 
 
 def test_without_the_stream_px4_leaves_offboard_and_the_session_says_so():
@@ -59,7 +64,7 @@ def test_without_the_stream_px4_leaves_offboard_and_the_session_says_so():
 
 def test_the_loss_timeout_sets_the_stream_period():
     s, v = VehicleSession(), quick_vehicle(1, flavour=PX4_FLAVOUR, params={"COM_OF_LOSS_T": 0.4})
-    fly(s, v, 2)
+    fly(s, v, 4)  # (PX4's MAVLink is heard from 2.76 s after boot)
     assert s.setpoint_period == pytest.approx(0.1)
     assert setpoint_period_s(float("nan"), 0.25) == 0.25 and setpoint_period_s(10.0, 0.25) == 0.25
     assert VehicleSession().setpoint_period is None  # ArduPilot (the default): one per slot
