@@ -51,7 +51,11 @@ def retry(fn, tries: int = 20, pause: float = 0.5):
             time.sleep(pause)
 
 
-def fly(url: str, alt: float, speed: float, seconds: float, timeout: float, settle: float = 3.0) -> dict:
+def fly(url: str, alt: float, speed: float, seconds: float, timeout: float, settle: float = 3.0, speedup: float = 1.0) -> dict:
+    """Durations are the vehicle's: at --speedup S (SITL's, the simulator's) each wall wait is
+    1/S of it and each measured time S times the wall's."""
+    k = 1.0 / speedup
+    seconds, settle = seconds * k, settle * k
     sdk = Mavsdk(Configuration.create_with_component_type(ComponentType.GROUND_STATION))
     try:
         sdk.add_any_connection(url)
@@ -59,16 +63,16 @@ def fly(url: str, alt: float, speed: float, seconds: float, timeout: float, sett
         wait("a vehicle", lambda: sdk.system_count() > 0, timeout, t0)
         system = sdk.get_systems()[0]
         tel, action, offboard = Telemetry(system), Action(system), Offboard(system)
-        out: dict = {"health_all_ok_s": wait("health_all_ok", tel.health_all_ok, timeout, t0)}
+        out: dict = {"health_all_ok_s": round(wait("health_all_ok", tel.health_all_ok, timeout, t0) * speedup, 2)}
         # health_all_ok leaves out the pre-arm checks: wait for those too, or arm() may fail
-        out["armable_s"] = wait("armable", lambda: tel.health().is_armable, timeout, t0)
+        out["armable_s"] = round(wait("armable", lambda: tel.health().is_armable, timeout, t0) * speedup, 2)
         say(step="healthy", t=out["health_all_ok_s"], armable_t=out["armable_s"])
         action.arm()
         say(step="armed", t=wait("armed", tel.armed, timeout, time.monotonic()))
         action.set_takeoff_altitude(alt)
         t0 = time.monotonic()
         action.takeoff()
-        out["takeoff_4_5m_s"] = wait("4.5 m", lambda: tel.position().relative_altitude_m >= alt - 0.5, timeout, t0)
+        out["takeoff_4_5m_s"] = round(wait("4.5 m", lambda: tel.position().relative_altitude_m >= alt - 0.5, timeout, t0) * speedup, 2)
         time.sleep(settle)  # at the takeoff altitude
         out["takeoff_alt_m"] = round(tel.position().relative_altitude_m, 2)
         say(step="took off", alt_m=out["takeoff_alt_m"], mode=mode(tel))
@@ -78,7 +82,7 @@ def fly(url: str, alt: float, speed: float, seconds: float, timeout: float, sett
         t0 = time.monotonic()
         while time.monotonic() - t0 < seconds:
             offboard.set_velocity_ned(VelocityNedYaw(speed, 0.0, 0.0, 0.0))
-            time.sleep(0.05)
+            time.sleep(0.05 * k)
         pv = tel.position_velocity_ned()
         out["offboard_mode"] = mode(tel)
         out["offboard_north_m"] = round(pv.position.north_m - start.north_m, 2)
@@ -90,8 +94,8 @@ def fly(url: str, alt: float, speed: float, seconds: float, timeout: float, sett
         say(step="offboard", overshoot_m=out["offboard_overshoot_m"], north_m=out["offboard_north_m"], end_speed_mps=out["offboard_end_speed_mps"], mode=out["offboard_mode"])
         t0 = time.monotonic()
         retry(action.land)
-        out["land_on_ground_s"] = wait("on the ground", lambda: not tel.in_air(), timeout, t0)
-        out["land_disarmed_s"] = wait("disarmed", lambda: not tel.armed(), timeout, t0)
+        out["land_on_ground_s"] = round(wait("on the ground", lambda: not tel.in_air(), timeout, t0) * speedup, 2)
+        out["land_disarmed_s"] = round(wait("disarmed", lambda: not tel.armed(), timeout, t0) * speedup, 2)
         out["mode_after_landing"] = mode(tel)
         say(step="landed", on_ground_s=out["land_on_ground_s"], disarmed_s=out["land_disarmed_s"], mode=out["mode_after_landing"])
         return out
@@ -105,11 +109,14 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--alt", type=float, default=5.0, help="takeoff altitude, m")
     p.add_argument("--speed", type=float, default=2.0, help="offboard speed north, m/s")
     p.add_argument("--seconds", type=float, default=5.0, help="offboard leg, s")
-    p.add_argument("--timeout", type=float, default=90.0, help="give up on a step after, s")
+    p.add_argument("--timeout", type=float, default=90.0, help="give up on a step after, wall s")
+    p.add_argument("--speedup", type=float, default=1.0, help="the vehicle's speedup: durations are its time, not the wall's")
     p.add_argument("--settle", type=float, default=3.0, help="wait after the takeoff, s (and 2/3 of it after the leg, for the overshoot)")
     a = p.parse_args(argv)
     try:
-        say(summary=fly(a.url, a.alt, a.speed, a.seconds, a.timeout, a.settle))
+        if not a.speedup > 0:
+            raise ValueError(f"--speedup must be > 0, not {a.speedup}")
+        say(summary=fly(a.url, a.alt, a.speed, a.seconds, a.timeout, a.settle, a.speedup))
     except Exception as exc:  # a step that failed: say which, in one line
         say(error=f"{type(exc).__name__}: {exc}")
         return 1

@@ -7,8 +7,10 @@ simulator the same way (streaming from its boot with --out, as SITL's serial por
 the autopilot's flavour (or --sim) and at the same --speedup. Run it in a private network
 namespace (``unshare -rn``, then ``ip link set lo up``): SITL binds every interface. On each:
 - ``fly_sitl``'s flight: bring-up, --slots slots of --speed m/s north, home, close;
-- for PX4, MAVSDK's offboard script (``mavsdk_offboard.py``: takeoff, a 5 s leg, land), with
-  --mavsdk.
+- a short evaluation: ``mavtwin evaluate`` of one policy, trained here once on the twin alone
+  (M = 1, --eval-slots slots an episode; K = 0, so training touches no vehicle), flown on each
+  (the return R, bring-up and slot costs), unless --no-evaluate;
+- MAVSDK's offboard script (``mavsdk_offboard.py``: takeoff, a 5 s leg, land), with --mavsdk.
 Each link is logged (--log DIR, else a temporary folder), and the takeoff time is read off
 the log: from the NAV_TAKEOFF ACK to the first position sample 0.5 m below the altitude.
 Every figure is in the vehicle's own time or its bytes, so the speedup does not enter it.
@@ -26,6 +28,7 @@ import os
 import subprocess
 import sys
 import tempfile
+import time
 from pathlib import Path
 
 import numpy as np
@@ -41,6 +44,7 @@ from sim_vehicles.fit import series  # noqa: E402
 from sim_vehicles.wire.dialect import mavlink as m  # noqa: E402
 from sim_vehicles.wire.tlog_read import read  # noqa: E402
 
+EVAL_SCENARIO = 'base = "paper"\n[uavs]\ncount = 1\n[episode]\nslots = {slots}\n'
 ROWS = (  # key, label, unit
     ("north_10s_m", "distance flown north, 10 s from the first set-point", "m"),
     ("moved_north_m", "distance flown north in the slots (the twin's count)", "m"),
@@ -54,6 +58,12 @@ ROWS = (  # key, label, unit
     ("takeoff_s", "takeoff (ACK to 0.5 m below the altitude)", "s"),
     ("energy_source", "energy", ""),
     ("lost_frames", "frames the twin counts as lost", ""),
+    ("eval_return", "evaluation: return R (10 slots)", ""),
+    ("eval_bring_up_traffic_b", "evaluation: bring-up traffic", "B"),
+    ("eval_bring_up_energy_j", "evaluation: bring-up energy", "J"),
+    ("eval_slot_traffic_b", "evaluation: slot traffic per UAV-slot", "B"),
+    ("eval_slot_energy_j", "evaluation: slot energy per UAV-slot", "J"),
+    ("eval_lost_frames", "evaluation: frames counted as lost", ""),
     ("mavsdk_leg_m", "MAVSDK offboard leg", "m"),
     ("mavsdk_overshoot_m", "MAVSDK overshoot after the leg", "m"),
     ("mavsdk_takeoff_s", "MAVSDK takeoff to 0.5 m below", "s"),
@@ -173,9 +183,10 @@ def simulator(flavour: str, speedup: float, port: int, extra: list[str], into: L
     return launch
 
 
-def mavsdk(url: str) -> dict:
-    """MAVSDK's offboard script against ``url`` (its udpin:// form)."""
-    r = subprocess.run([sys.executable, str(ROOT / "scripts" / "mavsdk_offboard.py"), "--url", url], capture_output=True,
+def mavsdk(url: str, speedup: float) -> dict:
+    """MAVSDK's offboard script against ``url`` (its udpin:// form), timed in the vehicle's seconds."""
+    r = subprocess.run([sys.executable, str(ROOT / "scripts" / "mavsdk_offboard.py"), "--url", url, "--speedup", f"{speedup:g}"],
+                       capture_output=True,
                        text=True, timeout=400)
     last = json.loads(r.stdout.strip().splitlines()[-1])
     if "summary" not in last:
@@ -183,6 +194,47 @@ def mavsdk(url: str) -> dict:
     s = last["summary"]
     return {"mavsdk_leg_m": s["offboard_north_m"], "mavsdk_overshoot_m": s["offboard_overshoot_m"],
             "mavsdk_takeoff_s": s["takeoff_4_5m_s"]}
+
+
+def train_policy(base: Path, slots: int) -> Path:
+    """The policy both sides are evaluated with: M = 1, trained on the twin alone (seconds)."""
+    scenario = base / "m1.toml"
+    scenario.write_text(EVAL_SCENARIO.format(slots=slots))
+    run = base / "policy"
+    subprocess.run([sys.executable, "-m", "mavtwin", "train", "--scenario", str(scenario), "--steps", "2000", "--n-envs", "8",
+                    "--eval-episodes", "1", "--out", str(run)], check=True, capture_output=True, text=True, timeout=300)
+    return run
+
+
+def _bound(port: int) -> bool:
+    """Whether a UDP socket is bound to 127.0.0.1:port in this namespace (/proc/net/udp)."""
+    want = f"0100007F:{port:04X}"
+    return any(line.split()[1] == want for line in Path("/proc/net/udp").read_text().splitlines()[1:])
+
+
+def evaluate(run: Path, url: str, launch, slots: int) -> dict:
+    """``mavtwin evaluate RUN --vehicles URL``, the vehicle launched once the twin's link is bound."""
+    port = int(url.rsplit(":", 1)[1])
+    proc = subprocess.Popen([sys.executable, "-m", "mavtwin", "evaluate", str(run), "--vehicles", url, "--json"],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        deadline = time.monotonic() + 60
+        while not _bound(port) and proc.poll() is None and time.monotonic() < deadline:
+            time.sleep(0.05)
+        launch()
+        out, err = proc.communicate(timeout=400)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    if proc.returncode != 0:
+        raise RuntimeError(f"mavtwin evaluate on {url}: {err.strip()[-500:]}")
+    ev = json.loads(out.strip().splitlines()[-1])
+    ph = ev["evaluation_cost_phases"]
+    return {"eval_return": round(ev["return"], 1), "eval_bring_up_traffic_b": ph["bring_up"]["traffic_bytes"],
+            "eval_bring_up_energy_j": round(ph["bring_up"]["energy_j"]),
+            "eval_slot_traffic_b": round(ph["slots"]["traffic_bytes"] / slots, 1),
+            "eval_slot_energy_j": round(ph["slots"]["energy_j"] / slots, 1), "eval_lost_frames": ev["staleness"]["lost_frames"][0],
+            "eval_logs": ev["tlog_dir"]}
 
 
 def diff(a, b) -> str:
@@ -213,7 +265,9 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--slots", type=int, default=10)
     p.add_argument("--speed", type=float, default=2.0)
     p.add_argument("--alt", type=float, default=5.0)
-    p.add_argument("--mavsdk", action="store_true", help="also MAVSDK's offboard leg (PX4 SITL: a fresh instance is launched)")
+    p.add_argument("--no-evaluate", action="store_true", help="skip the short evaluation")
+    p.add_argument("--eval-slots", type=int, default=10, help="slots of the evaluation's one episode")
+    p.add_argument("--mavsdk", action="store_true", help="also MAVSDK's offboard script (PX4 SITL: a fresh instance is launched)")
     p.add_argument("--log", default=None, metavar="DIR")
     p.add_argument("--json", action="store_true")
     a = p.parse_args(argv)
@@ -239,19 +293,40 @@ def main(argv: list[str] | None = None) -> int:
     finally:
         sim_procs.stop()
     sim["autopilot"] = f"sim ({flavour})"
+    if not a.no_evaluate:
+        run = train_policy(base, a.eval_slots)
+        side = Launched()
+        try:
+            if a.autopilot:
+                ap |= evaluate(run, a.autopilot, lambda: None, a.eval_slots)
+            elif a.arducopter:
+                port = free_udp_range(1)
+                ap |= evaluate(run, f"udpin:127.0.0.1:{port}",
+                               arducopter(a.arducopter, a.arducopter_defaults, a.speedup, port, base / "sitl-evaluate", side), a.eval_slots)
+            else:
+                ap |= evaluate(run, "udpin:127.0.0.1:14540", px4(a.px4, a.speedup, base / "sitl-evaluate", side), a.eval_slots)
+        finally:
+            side.stop()
+        side = Launched()
+        try:
+            port = free_udp_range(1)
+            sim |= evaluate(run, f"udpin:127.0.0.1:{port}", simulator(flavour, a.speedup, port, extra, side), a.eval_slots)
+        finally:
+            side.stop()
     if a.mavsdk:
         side = Launched()
         try:
             if a.px4:
                 px4(a.px4, a.speedup, base / "sitl-mavsdk", side)()
-                ap |= mavsdk("udpin://127.0.0.1:14540")
+                ap |= mavsdk("udpin://127.0.0.1:14540", a.speedup)
+
         finally:
             side.stop()
         side = Launched()
         try:
             port = free_udp_range(1)
             simulator(flavour, a.speedup, port, extra, side)()
-            sim |= mavsdk(f"udpin://127.0.0.1:{port}")
+            sim |= mavsdk(f"udpin://127.0.0.1:{port}", a.speedup)
         finally:
             side.stop()
     if a.json:

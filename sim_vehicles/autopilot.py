@@ -32,10 +32,15 @@ class Setpoint:
     t_us: int
 
 
-def _law(err: float, v: float, accel: float, lag_s: float, lo: float, hi: float) -> float:
-    """Velocity toward a position ``err`` away, flying ``v`` now: a stopping-aware law on where the
-    lag will have carried the vehicle, at half the shaper's acceleration (room for its jerk)."""
-    return max(lo, min(hi, response.sqrt_controller(err - v * lag_s, GAIN, 0.5 * accel)))
+Z_LAW_ACCEL = 0.7
+"""The vertical law's share of the shaper's acceleration, with no lead for the lag: fitted to
+ArduCopter 4.5.2 SITL's takeoff to 5 m (position at 1 Hz, two flights: 6.5 cm RMS), which
+brakes later and harder than the horizontal law's half with the lag's lead."""
+
+
+def _law(err: float, accel: float, lo: float, hi: float) -> float:
+    """Vertical velocity toward an altitude ``err`` away: the stopping-aware square-root law."""
+    return max(lo, min(hi, response.sqrt_controller(err, GAIN, Z_LAW_ACCEL * accel)))
 
 
 def _law_xy(ex: float, ey: float, s: kin.State, r: response.Response, vmax: float) -> tuple[float, float]:
@@ -196,6 +201,16 @@ class Autopilot:
     def _spooling(self, now_us: int) -> bool:
         return self.landed and now_us - self._takeoff_us < self.params["SIM_TKOFF_DELAY_S"] * 1e6
 
+    def spool_window_us(self) -> tuple[float, float] | None:
+        """While a takeoff waits on the ground: when the motors start spooling up to hover
+        thrust, and when it climbs (ArduCopter 4.5.2 SITL draws 0 A for 2.6 s after the ACK,
+        then ramps to hover current in 0.7 s, MOT_SPOOL_TIME, and lifts off)."""
+        if not (self.landed and self.takeoff_alt is not None):
+            return None
+        end = self._takeoff_us + self.params["SIM_TKOFF_DELAY_S"] * 1e6
+        spool = self.params["COM_SPOOLUP_TIME" if self.px4 else "MOT_SPOOL_TIME"] * 1e6
+        return max(float(self._takeoff_us), end - spool), end
+
     def _response(self) -> response.Response:
         if self._response_cache[0] != self.params.version:
             self._response_cache = (self.params.version, response.for_flavour(self.params, self.px4))
@@ -216,14 +231,15 @@ class Autopilot:
             if self.px4:  # MPC_TKO_SPEED, reached over MPC_TKO_RAMP_T
                 ramp = p["MPC_TKO_RAMP_T"] * 1e6
                 up = p["MPC_TKO_SPEED"] * (min(1.0, (now_us - self._takeoff_us) / ramp) if ramp > 0 else 1.0)
-            vz = -max(0.3, min(up, -_law(-self.takeoff_alt - s.z, s.vz, r.accel_z, r.lag_s, -up, dn)))
+            err = -self.takeoff_alt - s.z
+            vz = -max(0.3 if err < -0.5 else 0.0, min(up, -_law(err, r.accel_z, -up, dn)))
             return (*_law_xy(hx - s.x, hy - s.y, s, r, vmax), vz), True
         behaviour = self.mode.behaviour
         if behaviour == GUIDED and self.setpoint is not None:
             sp = self.setpoint
             if sp.position is not None:
                 tx, ty, tz = sp.position
-                return (*_law_xy(tx - s.x, ty - s.y, s, r, vmax), _law(tz - s.z, s.vz, r.accel_z, r.lag_s, -up, dn)), True
+                return (*_law_xy(tx - s.x, ty - s.y, s, r, vmax), _law(tz - s.z, r.accel_z, -up, dn)), True
             if now_us - sp.t_us < self._sp_timeout_s() * 1e6:
                 return sp.velocity, False
         if behaviour == LAND:
@@ -236,7 +252,7 @@ class Autopilot:
         if behaviour == RTL:
             return self._rtl_target(s, r, vmax, up, dn), True
         hx, hy, hz = self.hold or (s.x, s.y, s.z)
-        return (*_law_xy(hx - s.x, hy - s.y, s, r, vmax), _law(hz - s.z, s.vz, r.accel_z, r.lag_s, -up, dn)), True
+        return (*_law_xy(hx - s.x, hy - s.y, s, r, vmax), _law(hz - s.z, r.accel_z, -up, dn)), True
 
     def _rtl_target(self, s: kin.State, r: response.Response, vmax: float, up: float, dn: float) -> tuple[float, float, float]:
         rtl_alt = max(self.params["RTL_ALT"] / 100.0, 0.0)
@@ -245,7 +261,7 @@ class Autopilot:
             return (*_law_xy(-s.x, -s.y, s, r, vmax), self.params["LAND_SPEED"] / 100.0)
         if -s.z < rtl_alt - 0.5:
             return (0.0, 0.0, -up)
-        return (*_law_xy(-s.x, -s.y, s, r, vmax), _law(-rtl_alt - s.z, s.vz, r.accel_z, r.lag_s, -up, dn))
+        return (*_law_xy(-s.x, -s.y, s, r, vmax), _law(-rtl_alt - s.z, r.accel_z, -up, dn))
 
     # -- transitions ---------------------------------------------------------------------
     def update(self, now_us: int, s: kin.State) -> list[str]:
@@ -332,8 +348,9 @@ class Autopilot:
             times.append(self._ground_since_us + self._ground_delay_s() * 1e6)
         if self._touchdown_us is not None:
             times.append(self._touchdown_us + self.params["SIM_LAND_DET_S"] * 1e6)
-        if self.takeoff_alt is not None:
-            times.append(self._takeoff_us + self.params["SIM_TKOFF_DELAY_S"] * 1e6)
+        window = self.spool_window_us()
+        if window is not None:
+            times.extend(window)
         if self.params["FS_GCS_ENABLE"] >= 1 and self.gcs_heard_us is not None and self.failsafe_since_us is None:
             times.append(self.gcs_heard_us + self.params["FS_GCS_TIMEOUT"] * 1e6)
         if self.failsafe_since_us is not None:

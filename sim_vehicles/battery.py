@@ -1,10 +1,12 @@
 """Battery model: pure functions of power drawn and charge used.
 
-A multirotor draws roughly constant hover power, plus a term growing with airspeed squared and
-one with the climb rate. The defaults are ArduCopter SITL's quad (4.5 and 4.7 alike, default
-copter parameters), read off its BATTERY_STATUS in tests/fixtures: 12.6 V (3S, no sag), 0 A
-disarmed, 27.7 A hovering and descending (349 W), 29.0 A at 8 m/s (365 W: 0.25 W per (m/s)^2),
-28.4 A climbing at 1.7 m/s (about 5 W per m/s). Other airframes set the SIM_* parameters.
+A multirotor draws roughly constant hover power, plus a term growing with airspeed squared, one
+with the climb rate, and one with the upward acceleration (thrust above the weight). The defaults
+are ArduCopter SITL's quad (default copter parameters), fitted (``sim-vehicles fit``) to the
+BATTERY_STATUS of a 4.5.2 SITL flight at 10 Hz and of tests/fixtures together: 12.6 V (3S, no
+sag), 0 A disarmed, 355 W hovering (28.2 A), 0.198 W per (m/s)^2, 10.4 W per m/s of climb, 37 W
+per m/s^2 of upward acceleration (32 A while a takeoff accelerates, 27 A as it brakes); 6.0 W RMS.
+Other airframes set the SIM_* parameters.
 """
 
 from __future__ import annotations
@@ -18,12 +20,14 @@ G = 9.80665
 class BatteryParams:
     capacity_mah: float = 3300.0
     cells: int = 3
-    hover_w: float = 349.0
+    hover_w: float = 355.2
     """Electrical power to hover, W."""
-    drag_w_per_ms2: float = 0.25
+    drag_w_per_ms2: float = 0.198
     """Extra power per (m/s)^2 of horizontal speed, W."""
-    climb_w_per_ms: float = 5.0
+    climb_w_per_ms: float = 10.39
     """Extra power per m/s of climb, W."""
+    accel_w_per_ms2: float = 37.15
+    """Extra power per m/s^2 of upward acceleration (the thrust above the weight), W."""
     idle_w: float = 0.0
     """Avionics while disarmed, W (SITL reports 0 A)."""
 
@@ -34,11 +38,29 @@ class BatteryState:
     charge_mah: float = 0.0
 
 
-def power_w(p: BatteryParams, armed: bool, speed_xy: float, climb_rate: float) -> float:
-    """Electrical power for the given motion; ``climb_rate`` is positive upward (m/s)."""
+def power_w(p: BatteryParams, armed: bool, speed_xy: float, climb_rate: float, accel_up: float = 0.0) -> float:
+    """Electrical power for the given motion; ``climb_rate`` (m/s) and ``accel_up`` (m/s^2) are
+    positive upward. Linear in the acceleration, so over a step its term is exact from the
+    step's change of climb rate alone."""
     if not armed:
         return p.idle_w
-    return p.hover_w + p.drag_w_per_ms2 * speed_xy * speed_xy + p.climb_w_per_ms * max(climb_rate, 0.0)
+    return max(p.idle_w, p.hover_w + p.drag_w_per_ms2 * speed_xy * speed_xy + p.climb_w_per_ms * max(climb_rate, 0.0)
+               + p.accel_w_per_ms2 * accel_up)
+
+
+def spool_share(t0: float, t1: float, start: float, end: float) -> float:
+    """The motors' mean share of hover power over [t0, t1] while they spool up on the ground:
+    0 before ``start``, rising linearly to 1 at ``end`` (exact for a step of any length)."""
+    if t1 <= t0:
+        return 0.0
+
+    def area(t: float) -> float:  # the integral of the share from start to t
+        if t <= start:
+            return 0.0
+        if t >= end or end <= start:
+            return 0.5 * (end - start) + max(0.0, t - end)
+        return 0.5 * (t - start) ** 2 / (end - start)
+    return (area(t1) - area(t0)) / (t1 - t0)
 
 
 def remaining_fraction(p: BatteryParams, b: BatteryState) -> float:

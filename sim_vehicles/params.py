@@ -44,10 +44,12 @@ SPECS: tuple[ParamSpec, ...] = (
     ParamSpec("SIM_FS_HOVER_S", 2, 0, 60, REAL32, "GCS failsafe: hover this long before RTL, s"),
     ParamSpec("BATT_CAPACITY", 3300, 100, 100000, INT32, "Battery capacity, mAh"),
     ParamSpec("SIM_SPEED_MAX", 15, 1, 40, REAL32, "Largest accepted horizontal speed set-point, m/s"),
-    # the airframe (defaults: ArduCopter SITL's quad, see battery.py and the README)
-    ParamSpec("SIM_HOVER_W", 349, 10, 5000, REAL32, "Hover power, W"),
-    ParamSpec("SIM_DRAG_W", 0.25, 0, 100, REAL32, "Extra power per (m/s)^2 of horizontal speed, W"),
-    ParamSpec("SIM_CLIMB_W", 5, 0, 1000, REAL32, "Extra power per m/s of climb, W"),
+    # the airframe (defaults: ArduCopter SITL's quad, fitted by `sim-vehicles fit` to a 4.5.2 SITL
+    # flight at 10 Hz and the shipped fixture together: 6.0 W RMS; see battery.py and docs/parity.md)
+    ParamSpec("SIM_HOVER_W", 355.2, 10, 5000, REAL32, "Hover power, W"),
+    ParamSpec("SIM_DRAG_W", 0.198, 0, 100, REAL32, "Extra power per (m/s)^2 of horizontal speed, W"),
+    ParamSpec("SIM_CLIMB_W", 10.39, 0, 1000, REAL32, "Extra power per m/s of climb, W"),
+    ParamSpec("SIM_ACCEL_W", 37.15, 0, 1000, REAL32, "Extra power per m/s/s of upward acceleration, W"),
     ParamSpec("SIM_IDLE_W", 0, 0, 500, REAL32, "Power while disarmed, W"),
     ParamSpec("SIM_BATT_CELLS", 3, 1, 14, INT32, "Pack cells in series (4.2 V full, 3.5 V empty)"),
     ParamSpec("SIM_EKF_ORIGIN_S", 18, 0, 600, REAL32, "Time after boot until the EKF's origin and home exist, s"),
@@ -55,8 +57,8 @@ SPECS: tuple[ParamSpec, ...] = (
     ParamSpec("SIM_LOCAL_POS_S", 41.5, 0, 600, REAL32,
               "Time after boot until LOCAL_POSITION_NED (ArduCopter SITL: once its EKF uses GPS; PX4 SIH: 1.9 s), s"),
     ParamSpec("SIM_GPS_NOISE", 0.3, 0, 10, REAL32, "Std of raw GPS position noise, m"),
-    ParamSpec("SIM_TKOFF_DELAY_S", 2.4, 0, 10, REAL32,
-              "NAV_TAKEOFF's ACK to the climb: spool-up and throttle slew (ArduCopter SITL: 2.4 s), s"),
+    ParamSpec("SIM_TKOFF_DELAY_S", 3.3, 0, 10, REAL32,
+              "NAV_TAKEOFF's ACK to the climb: spool-up and throttle slew (ArduCopter 4.5.2 SITL: 3.3 s), s"),
     ParamSpec("SIM_VEL_NOISE", 0.01, 0, 1, REAL32, "Std of the estimate's velocity error, m/s (0: exact, and frames trimmed)"),
     ParamSpec("SIM_FENCE_RAD", 5000, 10, 100000, REAL32, "Largest accepted distance of a target from home, m"),
 )
@@ -70,6 +72,7 @@ ARDUPILOT_DYNAMICS: tuple[ParamSpec, ...] = (
     ParamSpec("PSC_JERK_Z", 5, 5, 50, REAL32, "Vertical jerk, m/s/s/s"),
     ParamSpec("ATC_INPUT_TC", 0.15, 0, 1, REAL32, "Attitude input time constant: the airframe's lag behind the command, s"),
     ParamSpec("PSC_VELZ_P", 5, 1, 8, REAL32, "Vertical velocity loop gain, 1/s: the vertical lag is its inverse"),
+    ParamSpec("MOT_SPOOL_TIME", 0.5, 0, 2, REAL32, "Takeoff: the motors spool up to hover thrust over the last this of SIM_TKOFF_DELAY_S, s"),
 )
 _RO = "as ArduCopter SITL reports it; not modelled"
 # parameters ArduCopter saves, and so sends, unasked (``unasked.py``): values as SITL shows them
@@ -96,6 +99,7 @@ PX4_DYNAMICS: tuple[ParamSpec, ...] = (
     ParamSpec("MPC_Z_VEL_P_ACC", 4, 2, 15, REAL32, "Vertical velocity loop gain, 1/s: the vertical lag is its inverse"),
     ParamSpec("SIH_KDV", 1.0, 0, 5, REAL32, "SIH airframe: linear drag, N/(m/s)"),
     ParamSpec("SIH_MASS", 1.0, 0.1, 50, REAL32, "SIH airframe: mass, kg"),
+    ParamSpec("COM_SPOOLUP_TIME", 1.0, 0, 30, REAL32, "Takeoff: the motors spool up over the last this of SIM_TKOFF_DELAY_S, s"),
 )
 
 PX4_SPECS: tuple[ParamSpec, ...] = (
@@ -120,7 +124,7 @@ FLAVOUR_DEFAULTS: dict[str, dict[str, float]] = {
     # ArduCopter 4.5.2 SITL at 5x (position at 10 Hz) and the shipped fixture's 8 m/s square
     # (docs/parity.md); the specs' defaults above are ArduCopter's own
     "ardupilot": {"WPNAV_ACCEL": 255.4, "WPNAV_ACCEL_Z": 106.0, "PSC_JERK_XY": 20.0, "PSC_JERK_Z": 10.6, "ATC_INPUT_TC": 0.3385,
-                  "PSC_VELZ_P": 8.0},
+                  "PSC_VELZ_P": 8.0, "MOT_SPOOL_TIME": 0.7},  # (the spool-up: 4.5.2 SITL's current ramps to hover's in 0.7 s)
     # PX4 SITL (SIH quad): estimator valid ~34 s after boot, checks pass (health all OK) ~36 s
     "px4": {"SIM_EKF_ORIGIN_S": 34, "SIM_PREARM_S": 36, "SIM_LOCAL_POS_S": 1.9, "SIM_TKOFF_DELAY_S": 4.3,
             # fitted as for ArduPilot, to PX4 SITL (SIH) at 5x: SIH's dragged airframe and PX4's PI velocity loop;

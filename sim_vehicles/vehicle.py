@@ -169,9 +169,13 @@ class Vehicle:
         if speed > 0.5:
             self.yaw = math.atan2(s.vy, s.vx)
         mid_speed = 0.5 * (kin.speed_xy(before) + speed)
-        # on the ground the motors only spin (ArduCopter SITL reports 0 A until liftoff): idle power
         lifting = self.autopilot.armed and not (self.autopilot.landed and s.z >= 0.0 and before.z >= 0.0)
-        self.power_w = bat.power_w(bp, lifting, mid_speed, -0.5 * (before.vz + s.vz))
+        window = self.autopilot.spool_window_us()
+        if lifting or window is None:  # (armed on the ground, no takeoff: idle, as SITL's 0 A)
+            self.power_w = bat.power_w(bp, lifting, mid_speed, -0.5 * (before.vz + s.vz), (before.vz - s.vz) / dt if dt > 0 else 0.0)
+        else:  # a takeoff's spool-up: idle, then a ramp to hover power before the climb
+            share = bat.spool_share(self.now_us, self.now_us + dt_us, *window)
+            self.power_w = bp.idle_w + (bp.hover_w - bp.idle_w) * share
         self.battery = bat.drain(bp, self.battery, self.power_w, dt)
 
     def _physics(self) -> tuple[float, response.Response, bat.BatteryParams]:
@@ -180,7 +184,8 @@ class Vehicle:
         p = self.params
         if self._physics_cache[0] != p.version:
             bp = bat.BatteryParams(capacity_mah=p["BATT_CAPACITY"], cells=int(p["SIM_BATT_CELLS"]), hover_w=p["SIM_HOVER_W"],
-                                   drag_w_per_ms2=p["SIM_DRAG_W"], climb_w_per_ms=p["SIM_CLIMB_W"], idle_w=p["SIM_IDLE_W"])
+                                   drag_w_per_ms2=p["SIM_DRAG_W"], climb_w_per_ms=p["SIM_CLIMB_W"], idle_w=p["SIM_IDLE_W"],
+                                   accel_w_per_ms2=p["SIM_ACCEL_W"])
             self._physics_cache = (p.version, (p["SIM_SPEED_MAX"], response.for_flavour(p, self.autopilot.px4), bp))
         return self._physics_cache[1]
 

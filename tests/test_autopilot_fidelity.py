@@ -87,9 +87,13 @@ def test_arducopter_spools_up_before_it_climbs():
     cmd(v, 3 * S, m.MAV_CMD_DO_SET_MODE, 1, 4)
     cmd(v, 3 * S, m.MAV_CMD_COMPONENT_ARM_DISARM, 1)
     cmd(v, 3 * S, m.MAV_CMD_NAV_TAKEOFF, 0, 0, 0, 0, 0, 0, 5)
-    v.tick(3 * S + 2_300_000)
-    assert v.state.z == 0.0 and v.power_w == 0.0  # 2.3 s in: still on the ground, the motors only spinning (SITL: 0 A)
-    v.tick(3 * S + 4_000_000)
+    delay, spool = v.params["SIM_TKOFF_DELAY_S"], v.params["MOT_SPOOL_TIME"]
+    assert (delay, spool) == (3.3, 0.7)  # ArduCopter 4.5.2 SITL's: 0 A for 2.6 s after the ACK, then 0.7 s up to hover current
+    v.tick(3 * S + int((delay - spool - 0.1) * S))
+    assert v.state.z == 0.0 and v.power_w == 0.0  # on the ground, the motors idling (SITL: 0 A)
+    v.tick(3 * S + int((delay - 0.2) * S))
+    assert v.state.z == 0.0 and 0.5 * 355.2 < v.power_w < 355.2  # still on the ground, spooling up to hover power
+    v.tick(3 * S + int((delay + 1.5) * S))
     assert -v.state.z > 0.3 and v.power_w > 300  # climbing, at hover power and more
     v.tick(20 * S)
     assert abs(-v.state.z - 5.0) < 0.05  # and no overshoot of the takeoff altitude beyond it

@@ -76,6 +76,7 @@ def test_the_fitted_file_loads_and_a_simulator_flies_the_logs_commands_like_the_
         g = fly(params)
         err[name] = (float(np.sqrt(np.mean((g[:, :2] - truth[:, 4:6]) ** 2))),
                      float(np.abs(np.hypot(g[-1, 2] - g[0, 2], g[-1, 3] - g[0, 3]) / np.hypot(*(truth[-1, 1:3] - truth[0, 1:3])) - 1)))
+    print({k: {"velocity_rms_mps": round(a, 4), "path_error": f"{100 * b:.2f} %"} for k, (a, b) in err.items()})  # (-s shows it)
     # the fitted simulator flies the square as the log did: its velocity within 0.15 m/s RMS, its path within 2 %
     assert err["fitted"][0] < 0.15 and err["fitted"][1] < 0.02, err
     assert err["a 1 m/s/s airframe"][0] > 2 * err["fitted"][0], err  # and the check can tell a wrong airframe

@@ -55,9 +55,14 @@ def test_battery_drains_with_power_and_speed():
     climb = bat.power_w(p, True, 0.0, 2.0)
     assert hover == 180.0 and fast > hover and climb > hover
     assert bat.power_w(p, False, 0.0, 0.0) == p.idle_w
-    # ArduCopter SITL's quad (the defaults): 349 W hovering, 365 W at 8 m/s
+    # ArduCopter 4.5.2 SITL's quad (the defaults, fitted): 355 W hovering, 368 W at 8 m/s, 32 A (403 W)
+    # climbing at 1.2 m/s while accelerating up at 0.9 m/s/s, as its takeoff does
     q = bat.BatteryParams()
-    assert bat.power_w(q, True, 0.0, 0.0) == 349.0 and bat.power_w(q, True, 8.0, 0.0) == pytest.approx(365.0)
+    assert bat.power_w(q, True, 0.0, 0.0) == 355.2 and bat.power_w(q, True, 8.0, 0.0) == pytest.approx(367.9, abs=0.1)
+    assert bat.power_w(q, True, 0.0, 1.2, 0.9) == pytest.approx(403, abs=3)
+    # a takeoff's spool-up: the share of hover power, exact over any step
+    assert bat.spool_share(0, 1, 2, 3) == 0 and bat.spool_share(3, 4, 2, 3) == 1 and bat.spool_share(2, 3, 2, 3) == 0.5
+    assert bat.spool_share(1.5, 3.5, 2, 3) == pytest.approx((0.5 + 0.5) / 2)
     assert bat.voltage_v(q, bat.BatteryState()) == pytest.approx(12.6)
     b = bat.drain(p, bat.BatteryState(), hover, 60.0)
     assert b.energy_j == pytest.approx(180.0 * 60.0)

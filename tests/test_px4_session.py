@@ -120,10 +120,12 @@ def test_energy_from_the_counter_else_volts_times_amps_else_estimated():
     assert sih.energy0_j == 0.0 and sih.energy_source == "model" and sih.energy_estimated
     update_mirror(sih, m.MAVLink_local_position_ned_message(1000, 0, 0, -5, 4.0, 0, -1.0), 0.0)  # the model's clock starts
     update_mirror(sih, m.MAVLink_local_position_ned_message(3000, 0, 0, -5, 0, 0, 0), 0.0)  # 2 s at the last sample's motion
-    assert sih.energy_j == pytest.approx(2 * (349.0 + 0.25 * 16 + 5.0 * 1.0))
+    pm = sih.power_model  # ArduCopter SITL's quad, fitted: and braking the 1 m/s climb to 0 spends less
+    flown = 2 * (pm.hover_w + pm.drag_w_per_ms2 * 16 + pm.climb_w_per_ms * 1.0) - pm.accel_w_per_ms2 * 1.0
+    assert pm.hover_w == 355.2 and sih.energy_j == pytest.approx(flown)
     sih.armed = False
     update_mirror(sih, m.MAVLink_local_position_ned_message(4000, 0, 0, 0, 0, 0, 0), 0.0)
-    assert sih.energy_j == pytest.approx(2 * (349.0 + 0.25 * 16 + 5.0 * 1.0))  # disarmed: idle, 0 W
+    assert sih.energy_j == pytest.approx(flown)  # disarmed: idle, 0 W
     pct = Mirror()  # the capacity is set: the remaining percentage, at the pack's voltage
     pct.voltage_v, pct.capacity_mah = 16.0, 5000.0
     _battery(pct, _battery_msg(-1, -1, remaining=90))

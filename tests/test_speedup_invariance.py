@@ -54,9 +54,13 @@ def test_free_running_flight_is_the_same_at_any_speedup(speedups):
         assert sum(p["traffic_bytes"] for p in r["phases"].values()) == r["traffic_bytes"]
         assert sum(p["energy_j"] for p in r["phases"].values()) == pytest.approx(r["energy_j"])
         assert r["phases"]["slots"]["energy_j"] > 0 and r["phases"]["homing"]["traffic_bytes"] > 0
-    # the flight from the first slot on (slots, homing, landing) is the twin's doing. Bring-up is
-    # not compared: it starts when the twin attaches to a vehicle that booted on its own, 0.3 s
-    # of wall into its boot at 1x but 6 s at 20x, so the arming retries around pre-arm differ.
+    # the flight from the first slot on (slots, homing, landing) is the twin's doing: within 2 %
     for key in ("energy_j", "traffic_bytes"):
         flight = {s: sum(r["phases"][p][key] for p in ("slots", "homing", "landing")) for s, r in runs.items()}
         assert max(flight.values()) <= 1.02 * min(flight.values()), (key, flight)
+    # bring-up too, within 10 %, as on SITL: the vehicles boot when the twin first reaches them, so
+    # it meets them at boot at every speedup (when they booted at launch, a twin 0.3 s of wall
+    # late met them 6 s into their boot at 20x, and its bring-up was 40 % lighter than at 5x);
+    # what is left is where the arming retries fall around the pre-arm checks
+    up = {s: r["phases"]["bring_up"]["traffic_bytes"] for s, r in runs.items()}
+    assert max(up.values()) <= 1.10 * min(up.values()), up

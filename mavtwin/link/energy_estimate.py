@@ -5,8 +5,9 @@ Two estimates, in order of preference:
 - the remaining percentage times the battery's capacity (the autopilot's capacity parameter,
   when set) at the pack voltage: coarse (1 % of a 3.3 Ah 3S pack is 1.5 kJ), but the vehicle's;
 - else the airframe's power model over the telemetry's motion: hover power, plus a term in the
-  horizontal speed squared and one in the climb rate, zero while disarmed. Its defaults are the
-  simulator's, ArduCopter SITL's quad as measured (349 W, 0.25 W/(m/s)^2, 5 W per m/s).
+  horizontal speed squared, one in the climb rate and one in the upward acceleration, zero while
+  disarmed. Its defaults are the simulator's, ArduCopter SITL's quad as fitted (355.2 W,
+  0.198 W/(m/s)^2, 10.39 W per m/s, 37.15 W per m/s^2).
 """
 
 from __future__ import annotations
@@ -16,18 +17,20 @@ from dataclasses import dataclass
 
 @dataclass(frozen=True)
 class PowerModel:
-    hover_w: float = 349.0
-    drag_w_per_ms2: float = 0.25
-    climb_w_per_ms: float = 5.0
+    hover_w: float = 355.2
+    drag_w_per_ms2: float = 0.198
+    climb_w_per_ms: float = 10.39
+    accel_w_per_ms2: float = 37.15
     idle_w: float = 0.0
 
 
-def model_power_w(p: PowerModel, armed: bool, vel_ned: tuple[float, float, float]) -> float:
-    """The airframe's electrical power at this motion (NED velocity, m/s)."""
+def model_power_w(p: PowerModel, armed: bool, vel_ned: tuple[float, float, float], accel_up: float = 0.0) -> float:
+    """The airframe's electrical power at this motion (NED velocity, m/s; upward acceleration, m/s^2)."""
     if not armed:
         return p.idle_w
     vn, ve, vd = vel_ned
-    return p.hover_w + p.drag_w_per_ms2 * (vn * vn + ve * ve) + p.climb_w_per_ms * max(-vd, 0.0)
+    return max(p.idle_w, p.hover_w + p.drag_w_per_ms2 * (vn * vn + ve * ve) + p.climb_w_per_ms * max(-vd, 0.0)
+               + p.accel_w_per_ms2 * accel_up)
 
 
 def from_percentage(pct0: int, pct: int, capacity_mah: float, voltage_v: float) -> float:

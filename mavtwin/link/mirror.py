@@ -93,9 +93,12 @@ def battery(mir: Mirror, msg) -> None:
         mir.energy0_j = mir.energy_j
 
 
-def _model_energy(mir: Mirror, t_ms: int) -> None:
+def _model_energy(mir: Mirror, t_ms: int, vd: float) -> None:
+    """The model's energy from the last sample to this one, at the last sample's motion; the
+    acceleration term from the change of climb rate between them (``vd``: this sample's, down)."""
     if mir._model_ms >= 0 and t_ms > mir._model_ms:
-        mir.energy_j += estimate.model_power_w(mir.power_model, mir.armed, mir.vel) * (t_ms - mir._model_ms) / 1000.0
+        dt = (t_ms - mir._model_ms) / 1000.0
+        mir.energy_j += estimate.model_power_w(mir.power_model, mir.armed, mir.vel, (mir.vel[2] - vd) / dt) * dt
     mir._model_ms = max(mir._model_ms, t_ms)
 
 
@@ -106,7 +109,7 @@ def update_mirror(mir: Mirror, msg, now: float) -> None:
     mir.seen.add(kind)
     if kind == "LOCAL_POSITION_NED":
         if mir.energy_source == "model":  # the power of the motion up to this sample
-            _model_energy(mir, msg.time_boot_ms)
+            _model_energy(mir, msg.time_boot_ms, msg.vz)
         mir.ned, mir.vel = (msg.x, msg.y, msg.z), (msg.vx, msg.vy, msg.vz)
         mir.position_ms = max(mir.position_ms, msg.time_boot_ms)
         mir.time_boot_ms = max(mir.time_boot_ms, msg.time_boot_ms)

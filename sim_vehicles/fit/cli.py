@@ -42,7 +42,8 @@ def run(logs: list[str], flavour: str | None, out: str | None) -> dict:
     values = {k: round(v, 4) for k, v in response.as_params(dyn.response, px4).items()}
     pw = power.fit(loaded)
     if pw is not None:
-        values |= {"SIM_HOVER_W": round(pw.hover_w, 2), "SIM_DRAG_W": round(pw.drag_w_per_ms2, 4), "SIM_CLIMB_W": round(pw.climb_w_per_ms, 3)}
+        values |= {"SIM_HOVER_W": round(pw.hover_w, 2), "SIM_DRAG_W": round(pw.drag_w_per_ms2, 4), "SIM_CLIMB_W": round(pw.climb_w_per_ms, 3),
+                   "SIM_ACCEL_W": round(pw.accel_w_per_ms2, 2)}
     result = {"logs": logs, "flavour": flavour, "notes": notes, "params": values,
               "dynamics": {"segments": dyn.segments, "samples": dyn.samples, "vertical_fitted": dyn.vertical_fitted,
                            "rms_velocity_xy_mps": {"defaults": round(dyn.rms_before, 4), "fitted": round(dyn.rms_after, 4)},
