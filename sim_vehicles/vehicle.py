@@ -115,8 +115,9 @@ class Vehicle:
                 self.ack(msg, getattr(msg, "command", m.MAVLINK_MSG_ID_SET_MODE), m.MAV_RESULT_DENIED,
                          f"Denied: system {src} does not control this vehicle ({who})")
             return
-        was_armed = self.autopilot.armed
+        was_armed, mode = self.autopilot.armed, self.autopilot.mode
         handler(self, msg)
+        self._mode_heartbeat(mode)
         if self.autopilot.armed and not was_armed:
             self.owner = src
             self.unasked.fire(unasked.ARM, now_us)
@@ -147,8 +148,10 @@ class Vehicle:
                 t_next = min(t_next, self.now_us + SUBSTEP_US)
             self._integrate(int(t_next) - self.now_us, v_target)
             self.now_us = int(t_next)
+            mode = self.autopilot.mode
             for text in self.autopilot.update(self.now_us, self.state):  # a failsafe is a warning, as both autopilots say it
                 self.statustext(text, m.MAV_SEVERITY_WARNING if "Failsafe" in text else m.MAV_SEVERITY_INFO)
+            self._mode_heartbeat(mode)
             s = self.state
             if (self.autopilot.landed and self.autopilot.takeoff_alt is None and s.vz >= 0.0 and s.z != 0.0
                     and s.z > -kin_ground_m):  # touched down (not taking off): on the ground, at rest
@@ -284,6 +287,12 @@ class Vehicle:
         for msg in out:
             msg.sender_compid = rate_report.RATE_COMPID
         return out
+
+    def _mode_heartbeat(self, before) -> None:
+        """ArduCopter sends a HEARTBEAT on every mode change (``Copter::set_mode``), besides its
+        1 Hz one: a ground station that waits to see the mode hears it at once."""
+        if self.autopilot.mode is not before and not self.autopilot.px4:
+            self._queue(m.MAVLINK_MSG_ID_HEARTBEAT)
 
     def _queue(self, msg_id: int) -> bool:
         if msg_id == RATES:

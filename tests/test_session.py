@@ -105,9 +105,9 @@ def test_a_stalled_ground_station_tries_to_arm_before_it_gives_up():
     hands it 90 s of vehicle time at once: that is not 90 s of refusals."""
     cfg = SessionConfig(arm_timeout_s=10.0)
     s, v = VehicleSession(cfg), Vehicle(1, params={"SIM_PREARM_S": 1000})
-    t = run(s, v, 3)
-    assert s.phase is Phase.ARM
+    t = run(s, v, 2)
     tries = s.arm_attempts
+    assert s.phase is Phase.ARM and tries < cfg.arm_tries_to_fail  # refused, not yet given up on
     jump = t + 30.0  # the stall: three arm timeouts pass between two looks
     v.tick(int(jump * 1e6))
     sent = [msg for buf in s.datagrams_to_send(jump) for msg in FrameCodec(1, 1).decode(buf)]
