@@ -228,9 +228,9 @@ class Autopilot:
             hx, hy, _ = self.hold or (s.x, s.y, 0.0)
             if self._spooling(now_us):  # ArduCopter spools up and slews its throttle first
                 return (0.0, 0.0, 0.0), False
-            if self.px4:  # MPC_TKO_SPEED, reached over MPC_TKO_RAMP_T
-                ramp = p["MPC_TKO_RAMP_T"] * 1e6
-                up = p["MPC_TKO_SPEED"] * (min(1.0, (now_us - self._takeoff_us) / ramp) if ramp > 0 else 1.0)
+            if self.px4:  # MPC_TKO_SPEED, reached over MPC_TKO_RAMP_T from the climb's start (PX4 SITL: liftoff, then the ramp)
+                ramp, climbing_us = p["MPC_TKO_RAMP_T"] * 1e6, now_us - self._takeoff_us - p["SIM_TKOFF_DELAY_S"] * 1e6
+                up = p["MPC_TKO_SPEED"] * (min(1.0, max(climbing_us, 0.0) / ramp) if ramp > 0 else 1.0)
             err = -self.takeoff_alt - s.z
             vz = -max(0.3 if err < -0.5 else 0.0, min(up, -_law(err, r.accel_z, -up, dn)))
             return (*_law_xy(hx - s.x, hy - s.y, s, r, vmax), vz), True
