@@ -32,15 +32,16 @@ class Setpoint:
     t_us: int
 
 
-Z_LAW_ACCEL = 0.7
-"""The vertical law's share of the shaper's acceleration, with no lead for the lag: fitted to
-ArduCopter 4.5.2 SITL's takeoff to 5 m (position at 1 Hz, two flights: 6.5 cm RMS), which
-brakes later and harder than the horizontal law's half with the lag's lead."""
+Z_LAW_ACCEL, Z_GAIN = 0.6, 2.0
+"""The vertical law's share of the shaper's acceleration (no lead for the lag) and its gain
+near the target, 1/s: fitted to ArduCopter 4.5.2 SITL's takeoff to 5 m (position at 10 Hz:
+7.8 cm RMS), which brakes later and harder than the horizontal law, and arrives without the
+creep of a gain of 1."""
 
 
 def _law(err: float, accel: float, lo: float, hi: float) -> float:
     """Vertical velocity toward an altitude ``err`` away: the stopping-aware square-root law."""
-    return max(lo, min(hi, response.sqrt_controller(err, GAIN, Z_LAW_ACCEL * accel)))
+    return max(lo, min(hi, response.sqrt_controller(err, Z_GAIN, Z_LAW_ACCEL * accel)))
 
 
 def _law_xy(ex: float, ey: float, s: kin.State, r: response.Response, vmax: float) -> tuple[float, float]:
