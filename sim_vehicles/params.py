@@ -57,8 +57,10 @@ SPECS: tuple[ParamSpec, ...] = (
     ParamSpec("SIM_LOCAL_POS_S", 41.5, 0, 600, REAL32,
               "Time after boot until LOCAL_POSITION_NED (ArduCopter SITL: once its EKF uses GPS; PX4 SIH: 1.9 s), s"),
     ParamSpec("SIM_GPS_NOISE", 0.3, 0, 10, REAL32, "Std of raw GPS position noise, m"),
-    ParamSpec("SIM_TKOFF_DELAY_S", 3.3, 0, 10, REAL32,
-              "NAV_TAKEOFF's ACK to the climb: spool-up and throttle slew (ArduCopter 4.5.2 SITL: 3.3 s), s"),
+    # (ArduCopter 4.5.2 SITL lifts off 3.2-3.3 s after the ACK; 3.4 puts the model settled at 5 m
+    # when it is, 8.1 s after the ACK, as its climb's top is 0.1 s quicker)
+    ParamSpec("SIM_TKOFF_DELAY_S", 3.4, 0, 10, REAL32,
+              "NAV_TAKEOFF's ACK to the climb: spool-up and throttle slew (ArduCopter 4.5.2 SITL: 3.2-3.3 s), s"),
     ParamSpec("SIM_VEL_NOISE", 0.01, 0, 1, REAL32, "Std of the estimate's velocity error, m/s (0: exact, and frames trimmed)"),
     ParamSpec("SIM_FENCE_RAD", 5000, 10, 100000, REAL32, "Largest accepted distance of a target from home, m"),
 )

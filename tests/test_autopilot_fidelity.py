@@ -88,7 +88,7 @@ def test_arducopter_spools_up_before_it_climbs():
     cmd(v, 3 * S, m.MAV_CMD_COMPONENT_ARM_DISARM, 1)
     cmd(v, 3 * S, m.MAV_CMD_NAV_TAKEOFF, 0, 0, 0, 0, 0, 0, 5)
     delay, spool = v.params["SIM_TKOFF_DELAY_S"], v.params["MOT_SPOOL_TIME"]
-    assert (delay, spool) == (3.3, 0.7)  # ArduCopter 4.5.2 SITL's: 0 A for 2.6 s after the ACK, then 0.7 s up to hover current
+    assert (delay, spool) == (3.4, 0.7)  # ArduCopter 4.5.2 SITL's: 0 A for 2.6 s after the ACK, then 0.7 s up to hover current
     v.tick(3 * S + int((delay - spool - 0.1) * S))
     assert v.state.z == 0.0 and v.power_w == 0.0  # on the ground, the motors idling (SITL: 0 A)
     v.tick(3 * S + int((delay - 0.2) * S))
