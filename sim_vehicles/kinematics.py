@@ -41,6 +41,11 @@ class State:
     iy: float = 0.0
 
 
+def at_rest(s: State) -> bool:
+    """Nothing moving and nothing left to shape: a step toward a zero target leaves it as it is."""
+    return not (s.vx or s.vy or s.vz or s.ax or s.ay or s.cvx or s.cvy or s.cvz or s.cax or s.cay or s.caz or s.ix or s.iy)
+
+
 def tilt(s: State, yaw: float, g: float) -> tuple[float, float]:
     """(roll, pitch) a multirotor shows to make its horizontal acceleration, heading ``yaw``."""
     c, sn = math.cos(yaw), math.sin(yaw)

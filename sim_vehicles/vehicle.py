@@ -165,6 +165,12 @@ class Vehicle:
         if not self.autopilot.landed:
             self.flown_us += dt_us
         speed_max, limits, bp = self._physics()
+        if not self.autopilot.armed and v_target == (0.0, 0.0, 0.0) and kin.at_rest(self.state):
+            # a vehicle parked and disarmed (most of a hosted fleet, most of the time): only the avionics draw
+            self.power_w = bp.idle_w
+            if bp.idle_w:
+                self.battery = bat.drain(bp, self.battery, bp.idle_w, dt)
+            return
         vx, vy = kin.clip_xy(v_target[0], v_target[1], speed_max)
         before = self.state
         self.state = s = kin.step(before, (vx, vy, v_target[2]), limits, dt)
