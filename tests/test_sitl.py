@@ -58,8 +58,10 @@ def test_the_twin_flies_px4_sitl_in_offboard(tmp_path):
     build = Path(PX4).resolve().parents[1]
     home = tmp_path / "home"
     home.mkdir()
-    out = _fly_beside(f"cd {build} && rm -rf rootfs/parameters*.bson; HOME={home} PX4_SIM_MODEL=sihsim_quadx ./bin/px4 -d "
-                      f"> {tmp_path}/px4.log 2>&1", "udpin:127.0.0.1:14540", tmp_path)
+    # from its rootfs with PX4_SIMULATOR set, as PX4's `make px4_sitl sihsim_quadx` runs it (run
+    # from the build folder without it, SIH's magnetometer timed out and arming was refused), at 5x
+    out = _fly_beside(f"cd {build}/rootfs && rm -f parameters*.bson; HOME={home} PX4_SIM_MODEL=sihsim_quadx PX4_SIMULATOR=sihsim "
+                      f"PX4_SIM_SPEED_FACTOR=5 ../bin/px4 -d > {tmp_path}/px4.log 2>&1", "udpin:127.0.0.1:14540", tmp_path)
     assert out["autopilots"] == ["PX4"] and out["guided_throughout"] == [True]
     assert out["moved_north_m"][0] > 10.0  # 10 slots at 2 m/s: PX4 lags its set-point, but flies it
     assert out["home_error_m"][0] < 1.0

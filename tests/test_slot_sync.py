@@ -100,3 +100,12 @@ def test_free_running_slots_lie_on_a_tau_grid_of_the_vehicle_clock():
     at(5200)
     sync.begin_free(mirrors)
     assert sync.ends == [a + 6000] and sync.late_slots == [1]
+    # a fresh grid whose first slot begins most of a sample after the newest one (PX4's OFFBOARD,
+    # confirmed by a later heartbeat): it starts where the vehicle's clock is, so the slot is not cut short
+    sync.realign()
+    sync.begin_free(mirrors, [a + 6900])
+    assert sync.ends == [a + 7900]
+    at(7000)
+    assert not sync.done(mirrors, [False])  # the sample at a + 7000 is 100 ms into the slot: not its end
+    at(8000)
+    assert sync.done(mirrors, [False]) and mirrors[0].position_ms == a + 8000  # within tau/2 of the end: it closes it

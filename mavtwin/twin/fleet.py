@@ -328,7 +328,8 @@ class PhysicalFleet(LostVehicles):
             sync.begin_lockstep(self.clock.time_ms)
             wait = self.sample_grace_s  # the samples were sent before the ACK: only loss delays them
         else:  # real time: wait for each sample, or until its vehicle has been silent too long
-            sync.begin_free(self.mirrors)
+            wall = time.monotonic()
+            sync.begin_free(self.mirrors, [int(c.lead(wall) * 1000) for c in self.clocks])
             wait = self._free_wait_s()
         await self._until(lambda: sync.done(self.mirrors, self._lost()), wait)
         sync.finish(self.mirrors)

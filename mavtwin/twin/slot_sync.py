@@ -4,7 +4,10 @@ A slot ends, for each vehicle, with a position sample stamped at least at the sl
 the vehicle's own clock (time_boot_ms):
 - lockstep: the end is the lockstep clock's time after the advance (every vehicle shares it);
 - free-running: the ends lie on a grid of tau on the vehicle's clock, anchored at the sample
-  the episode (or bring-up, or homing) ended on. The twin takes one sample per slot, and the
+  the episode (or bring-up, or homing) ended on, or where the vehicle's clock stands when the
+  first slot begins if that is later (PX4's OFFBOARD is confirmed by a heartbeat that may come
+  most of a sample period after the settled sample: anchored there, the first slot would be
+  cut short). The twin takes one sample per slot, and the
   first sample within half a sample period (tau/2 at one a slot) of an end closes the slot: so a slot lasts tau of vehicle time
   whatever the speedup, and the time the twin spends between slots does not stretch it. A twin
   slower than tau/2 of vehicle time finds the next end already sampled: that slot is late, and
@@ -53,11 +56,13 @@ class SlotSync:
         """After the advance: every vehicle's slot ends at the clock's new time."""
         self.ends, self.tol_ms = [clock_ms] * self.n, 0
 
-    def begin_free(self, mirrors) -> None:
-        """Free-running: each vehicle's slot ends one tau on along its grid."""
+    def begin_free(self, mirrors, now_ms: list[int] | None = None) -> None:
+        """Free-running: each vehicle's slot ends one tau on along its grid; a fresh grid starts
+        at the newest sample, or at ``now_ms`` (each vehicle's clock, extrapolated) if later."""
         self.tol_ms = min(self.tau_ms, self.sample_ms or self.tau_ms) // 2
         if not self.ends:
-            self.ends = [m.position_ms + self.tau_ms for m in mirrors]
+            now_ms = now_ms or [0] * len(mirrors)
+            self.ends = [max(m.position_ms, t) + self.tau_ms for m, t in zip(mirrors, now_ms)]
             return
         ends = []
         for i, (m, e) in enumerate(zip(mirrors, self.ends)):
