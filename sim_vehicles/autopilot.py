@@ -105,14 +105,16 @@ class Autopilot:
         if self.armed:
             return ACCEPTED, None
         force = force or self.params["ARMING_CHECK"] == 0
-        if not force and not self.ready(now_us):
+        if not force and not self.ready(now_us):  # (each autopilot's answer and words, as SITL gives them)
+            if self.px4:
+                return TEMPORARILY_REJECTED, "Arming denied: Resolve system health failures first\t"  # (PX4 ends its texts with a tab)
             return FAILED, "Arm: Need Position Estimate"
         if not force and not self.mode.armable:
             return FAILED, f"Arm: Mode {self.mode.name} not armable"
         self.armed = True
         self._ground_since_us = now_us
         self._flew = False
-        return ACCEPTED, "Arming motors"
+        return ACCEPTED, "Armed by external command\t" if self.px4 else "Arming motors"
 
     def disarm(self, force: bool) -> tuple[int, str | None]:
         if not self.armed:

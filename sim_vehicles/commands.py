@@ -73,8 +73,8 @@ def set_message_interval(v: Vehicle, p: list[float]) -> Result:
     if not _finite(p[0], p[1]):
         return DENIED, "Interval: parameters must be finite"
     msg_id, interval = int(p[0]), p[1]
-    if not streamable(msg_id, v.autopilot.flavour.name):
-        return DENIED, f"Interval: message {msg_id} is not streamed"
+    if not streamable(msg_id, v.autopilot.flavour.name):  # (PX4 refuses without a word)
+        return DENIED, None if v.autopilot.px4 else f"Interval: message {msg_id} is not streamed"
     if interval == 0:
         v.streams.set(msg_id, v.streams.defaults_us.get(msg_id), v.now_us)
     elif interval == -1:

@@ -87,6 +87,7 @@ class Vehicle:
         """Well-formed frames not for us (foreign target) or not understood, by reason."""
         self._out: list[m.MAVLink_message] = []
         self._deferred: list[m.MAVLink_message] = []
+        self._text_id = 0
 
     # -- the sans-IO surface --------------------------------------------------------------
     def receive(self, msg: m.MAVLink_message, now_us: int) -> None:
@@ -159,6 +160,8 @@ class Vehicle:
             if not self._lifted and not self.autopilot.landed:
                 self._lifted = True
                 self.unasked.fire(unasked.AIRBORNE, self.now_us)
+                if self.autopilot.px4:  # PX4's land detector says so (ArduCopter says nothing)
+                    self.statustext("Takeoff detected\t", m.MAV_SEVERITY_INFO)
 
     def _integrate(self, dt_us: int, v_target: tuple[float, float, float]) -> None:
         dt = dt_us / 1e6
@@ -323,7 +326,14 @@ class Vehicle:
         self._out.append(msg)
 
     def statustext(self, text: str, severity: int) -> None:
-        self.send(m.MAVLink_statustext_message(severity, text.encode()[:50]))
+        raw = text.encode()
+        if len(raw) <= 50:
+            self.send(m.MAVLink_statustext_message(severity, raw))
+            return
+        # longer: in 50-byte chunks under one id, as the MAVLink spec (and PX4) sends them
+        self._text_id = self._text_id % 65535 + 1
+        for seq, i in enumerate(range(0, len(raw), 50)):
+            self.send(m.MAVLink_statustext_message(severity, raw[i:i + 50], self._text_id, seq))
 
     def ack(self, msg, command: int, result: int, text: str | None = None) -> None:
         self.send(

@@ -102,11 +102,17 @@ def test_heartbeat_flags_and_system_status_progress_as_px4s():
     assert last(out, "HEARTBEAT").system_status == m.MAV_STATE_UNINIT
     out = v.tick(35 * S)
     assert {"ATTITUDE", "GLOBAL_POSITION_INT", "LOCAL_POSITION_NED"} <= {o.get_type() for o in out}
-    assert arm_nan(v, 35 * S).result == m.MAV_RESULT_FAILED  # checks not passed yet
+    # checks not passed yet: refused for now, in PX4's words (SITL: "Arming denied: Resolve system health failures first")
+    refused, said = cmd(v, 35 * S, m.MAV_CMD_COMPONENT_ARM_DISARM, 1, *[NAN] * 6)
+    assert refused.result == m.MAV_RESULT_TEMPORARILY_REJECTED
+    chunks = [o for o in said if o.get_type() == "STATUSTEXT"]  # 52 bytes: two chunks of one id, as SITL sent them
+    assert [o.text for o in chunks] == ["Arming denied: Resolve system health failures firs", "t\t"]
+    assert chunks[0].id == chunks[1].id > 0 and [o.chunk_seq for o in chunks] == [0, 1]
     hb = last(v.tick(37 * S), "HEARTBEAT")
     assert hb.system_status == m.MAV_STATE_STANDBY
     v.receive(from_gcs(m.MAVLink_param_set_message(1, 1, b"MIS_TAKEOFF_ALT", 5.0, m.MAV_PARAM_TYPE_REAL32)), 37 * S)
-    arm_nan(v, 37 * S)
+    _, said = cmd(v, 37 * S, m.MAV_CMD_COMPONENT_ARM_DISARM, 1, *[NAN] * 6)
+    assert "Armed by external command\t" in [o.text for o in said if o.get_type() == "STATUSTEXT"]
     cmd(v, 37 * S, m.MAV_CMD_NAV_TAKEOFF, *[NAN] * 7)
     hb = last(v.tick(38 * S), "HEARTBEAT")
     assert (hb.base_mode, hb.custom_mode, hb.system_status) == (157, Px4Mode.AUTO_TAKEOFF, m.MAV_STATE_ACTIVE)
@@ -203,3 +209,11 @@ def test_px4_parameters_belong_to_the_px4_flavour():
     assert FleetConfig(count=1, flavour="px4", params=(("COM_OF_LOSS_T", 2.0),)).params
     with pytest.raises(BadValue, match="COM_OF_LOSS_T: not a parameter of the ardupilot flavour"):
         FleetConfig(count=1, params=(("COM_OF_LOSS_T", 2.0),))
+
+
+def test_px4_says_takeoff_detected_once_it_lifts_off():
+    v = px4()
+    now = airborne(v)
+    out = v.tick(now + 20 * S)  # spool-up, the climb, the hold
+    texts = [o.text for o in out if o.get_type() == "STATUSTEXT"]
+    assert texts == ["Takeoff detected\t"] and -v.state.z > 4.0  # as PX4 SITL's land detector says, once
