@@ -64,6 +64,7 @@ ROWS = (  # key, label, unit
     ("eval_slot_traffic_b", "evaluation: slot traffic per UAV-slot", "B"),
     ("eval_slot_energy_j", "evaluation: slot energy per UAV-slot", "J"),
     ("eval_lost_frames", "evaluation: frames counted as lost", ""),
+    ("eval_error", "evaluation: failed", ""),
     ("mavsdk_leg_m", "MAVSDK offboard leg", "m"),
     ("mavsdk_overshoot_m", "MAVSDK overshoot after the leg", "m"),
     ("mavsdk_takeoff_s", "MAVSDK takeoff to 0.5 m below", "s"),
@@ -296,7 +297,7 @@ def main(argv: list[str] | None = None) -> int:
     if not a.no_evaluate:
         run = train_policy(base, a.eval_slots)
         side = Launched()
-        try:
+        try:  # a side whose evaluation fails is reported so, and the rest still measured
             if a.autopilot:
                 ap |= evaluate(run, a.autopilot, lambda: None, a.eval_slots)
             elif a.arducopter:
@@ -305,12 +306,16 @@ def main(argv: list[str] | None = None) -> int:
                                arducopter(a.arducopter, a.arducopter_defaults, a.speedup, port, base / "sitl-evaluate", side), a.eval_slots)
             else:
                 ap |= evaluate(run, "udpin:127.0.0.1:14540", px4(a.px4, a.speedup, base / "sitl-evaluate", side), a.eval_slots)
+        except RuntimeError as exc:
+            ap["eval_error"] = str(exc)
         finally:
             side.stop()
         side = Launched()
         try:
             port = free_udp_range(1)
             sim |= evaluate(run, f"udpin:127.0.0.1:{port}", simulator(flavour, a.speedup, port, extra, side), a.eval_slots)
+        except RuntimeError as exc:
+            sim["eval_error"] = str(exc)
         finally:
             side.stop()
     if a.mavsdk:

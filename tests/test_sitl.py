@@ -87,7 +87,9 @@ def _parity(flag: str, binary: str, tmp_path: Path, *extra: str) -> tuple[dict, 
     assert r.returncode == 0, r.stderr[-3000:]
     out = _last_json(r)
     print(json.dumps(out, indent=1))
-    return out["autopilot"], out["sim"]
+    ap, sim = out["autopilot"], out["sim"]
+    assert "eval_error" not in ap and "eval_error" not in sim, (ap.get("eval_error"), sim.get("eval_error"))
+    return ap, sim
 
 
 @pytest.mark.slow  # two flights, two evaluations: about 5 min
