@@ -26,7 +26,11 @@ class Traffic:
     unknown_ids: Counter = field(default_factory=Counter)
     """Frames received of ids the twin's dialect lacks, by name (upstream's where it has one,
     ``wire.upstream_ids``): PX4's EVENT and the like. Counted as received, read no further."""
+    reordered: int = 0
+    """Frames that came after a later one (counted as lost when the gap opened, then taken back)."""
     _last_seq: dict = field(default_factory=dict, repr=False)
+    _missing: dict = field(default_factory=dict, repr=False)
+    """Per source, the sequence numbers of the open gaps: a late frame that fills one is no loss."""
 
     def datagram_in(self, nbytes: int) -> None:
         self.bytes_in += nbytes
@@ -42,13 +46,21 @@ class Traffic:
         src = (msg.get_srcSystem(), msg.get_srcComponent())
         seq = msg.get_seq()
         last = self._last_seq.get(src)
-        if last is not None:
-            gap = (seq - last - 1) & 0xFF
-            if gap < 128:  # a larger "gap" is a late or repeated frame
-                self.lost += gap
-                self._last_seq[src] = seq
-        else:
+        if last is None:
             self._last_seq[src] = seq
+            return
+        gap = (seq - last - 1) & 0xFF
+        missing = self._missing.setdefault(src, set())
+        if gap < 128:
+            self.lost += gap
+            self._last_seq[src] = seq
+            missing.update((last + k) & 0xFF for k in range(1, gap + 1))
+            # a gap more than half the sequence space behind can no longer be told from a new one
+            missing.difference_update({m for m in missing if (seq - m) & 0xFF >= 128})
+        elif seq in missing:  # a larger "gap" is a late or repeated frame: a late one fills its gap
+            missing.discard(seq)
+            self.lost -= 1
+            self.reordered += 1
 
     def message_out(self, msg, nbytes: int) -> None:
         t = msg.get_type()
@@ -68,6 +80,7 @@ class Traffic:
             "msgs_in": self.msgs_in,
             "msgs_out": self.msgs_out,
             "lost": self.lost,
+            "reordered": self.reordered,
             "unknown_system": self.unknown_system,
             "unknown_ids": dict(self.unknown_ids),
             "by_type_in": dict(self.by_type_in),
