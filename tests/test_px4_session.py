@@ -146,3 +146,17 @@ def test_setpoint_stream_timing():
     assert st.due(periods, [1.4, 9.0, 1.1]) == [2]
     assert SetpointStream.wall_wait(periods, [20.0, 1.0, 1.0]) == pytest.approx(0.00625)  # 0.25 s of a 20x vehicle
     assert SetpointStream.wall_wait([None], [1.0]) == 0.05
+
+
+def test_a_long_text_in_chunks_is_read_whole():
+    """PX4 sends "Arming denied: Resolve system health failures first" in two chunks of one id:
+    the mirror (and so a bring-up's error) quotes it whole, not its last chunk."""
+    from mavtwin.link.mirror import Mirror, update_mirror
+    from sim_vehicles.wire.dialect import mavlink as m
+
+    mir = Mirror()
+    for seq, part in enumerate((b"Arming denied: Resolve system health failures firs", b"t\t")):
+        update_mirror(mir, m.MAVLink_statustext_message(m.MAV_SEVERITY_WARNING, part, 7, seq), 0.0)
+    assert mir.last_text == "Arming denied: Resolve system health failures first"
+    update_mirror(mir, m.MAVLink_statustext_message(m.MAV_SEVERITY_WARNING, b"Takeoff denied"), 0.0)
+    assert mir.last_text == "Takeoff denied"  # a new text replaces it

@@ -58,8 +58,9 @@ def test_the_twin_flies_px4_sitl_in_offboard(tmp_path):
     build = Path(PX4).resolve().parents[1]
     home = tmp_path / "home"
     home.mkdir()
-    # from its rootfs with PX4_SIMULATOR set, as PX4's `make px4_sitl sihsim_quadx` runs it (run
-    # from the build folder without it, SIH's magnetometer timed out and arming was refused), at 5x
+    # from its rootfs with PX4_SIMULATOR set, as PX4's `make px4_sitl sihsim_quadx` runs it, at 5x.
+    # (On this loaded 2-core machine SIH's sensors sometimes time out, "No valid data from Baro 0 /
+    # Compass 0", and PX4 refuses to arm: the test then fails with PX4's own words)
     out = _fly_beside(f"cd {build}/rootfs && rm -f parameters*.bson; HOME={home} PX4_SIM_MODEL=sihsim_quadx PX4_SIMULATOR=sihsim "
                       f"PX4_SIM_SPEED_FACTOR=5 ../bin/px4 -d > {tmp_path}/px4.log 2>&1", "udpin:127.0.0.1:14540", tmp_path)
     assert out["autopilots"] == ["PX4"] and out["guided_throughout"] == [True]

@@ -45,6 +45,7 @@ class Mirror:
     power_model: PowerModel = field(default_factory=PowerModel)
     _pct0: int = -1
     _model_ms: int = -1
+    _text_id: int = 0
     power_w: float = math.nan  # battery power at the newest sample, where only V and I are reported
     power_ms: int = -1
     battery_pct: int = -1
@@ -127,6 +128,10 @@ def update_mirror(mir: Mirror, msg, now: float) -> None:
     elif kind == "HEARTBEAT" and msg.get_srcComponent() == 1:
         mir.mode, mir.armed = msg.custom_mode, bool(msg.base_mode & m.MAV_MODE_FLAG_SAFETY_ARMED)
     elif kind == "STATUSTEXT" and msg.severity <= m.MAV_SEVERITY_WARNING:
-        mir.last_text = msg.text  # what went wrong: not the boot's and the estimator's news
+        # what went wrong (not the boot's and the estimator's news); a long text comes in chunks
+        # of one id (PX4's "Arming denied: ..."), the later ones appended
+        chunked = getattr(msg, "id", 0) and getattr(msg, "chunk_seq", 0) and msg.id == mir._text_id
+        mir.last_text = (mir.last_text + msg.text if chunked else msg.text).strip()
+        mir._text_id = getattr(msg, "id", 0)
     elif kind == "DEBUG_FLOAT_ARRAY" and mir.reports is not None and is_report(msg):
         mir.report_dropped = mir.reports.add(msg, mir.time_boot_ms) or ""
