@@ -56,6 +56,9 @@ def fly(url: str, alt: float, speed: float, seconds: float, timeout: float, sett
     1/S of it and each measured time S times the wall's."""
     k = 1.0 / speedup
     seconds, settle = seconds * k, settle * k
+
+    def vt(wall_s: float) -> float:  # wall seconds as the vehicle's
+        return round(wall_s * speedup, 2)
     sdk = Mavsdk(Configuration.create_with_component_type(ComponentType.GROUND_STATION))
     try:
         sdk.add_any_connection(url)
@@ -63,16 +66,16 @@ def fly(url: str, alt: float, speed: float, seconds: float, timeout: float, sett
         wait("a vehicle", lambda: sdk.system_count() > 0, timeout, t0)
         system = sdk.get_systems()[0]
         tel, action, offboard = Telemetry(system), Action(system), Offboard(system)
-        out: dict = {"health_all_ok_s": round(wait("health_all_ok", tel.health_all_ok, timeout, t0) * speedup, 2)}
+        out: dict = {"health_all_ok_s": vt(wait("health_all_ok", tel.health_all_ok, timeout, t0))}
         # health_all_ok leaves out the pre-arm checks: wait for those too, or arm() may fail
-        out["armable_s"] = round(wait("armable", lambda: tel.health().is_armable, timeout, t0) * speedup, 2)
+        out["armable_s"] = vt(wait("armable", lambda: tel.health().is_armable, timeout, t0))
         say(step="healthy", t=out["health_all_ok_s"], armable_t=out["armable_s"])
         action.arm()
         say(step="armed", t=wait("armed", tel.armed, timeout, time.monotonic()))
         action.set_takeoff_altitude(alt)
         t0 = time.monotonic()
         action.takeoff()
-        out["takeoff_4_5m_s"] = round(wait("4.5 m", lambda: tel.position().relative_altitude_m >= alt - 0.5, timeout, t0) * speedup, 2)
+        out["takeoff_4_5m_s"] = vt(wait("4.5 m", lambda: tel.position().relative_altitude_m >= alt - 0.5, timeout, t0))
         time.sleep(settle)  # at the takeoff altitude
         out["takeoff_alt_m"] = round(tel.position().relative_altitude_m, 2)
         say(step="took off", alt_m=out["takeoff_alt_m"], mode=mode(tel))
@@ -94,8 +97,8 @@ def fly(url: str, alt: float, speed: float, seconds: float, timeout: float, sett
         say(step="offboard", overshoot_m=out["offboard_overshoot_m"], north_m=out["offboard_north_m"], end_speed_mps=out["offboard_end_speed_mps"], mode=out["offboard_mode"])
         t0 = time.monotonic()
         retry(action.land)
-        out["land_on_ground_s"] = round(wait("on the ground", lambda: not tel.in_air(), timeout, t0) * speedup, 2)
-        out["land_disarmed_s"] = round(wait("disarmed", lambda: not tel.armed(), timeout, t0) * speedup, 2)
+        out["land_on_ground_s"] = vt(wait("on the ground", lambda: not tel.in_air(), timeout, t0))
+        out["land_disarmed_s"] = vt(wait("disarmed", lambda: not tel.armed(), timeout, t0))
         out["mode_after_landing"] = mode(tel)
         say(step="landed", on_ground_s=out["land_on_ground_s"], disarmed_s=out["land_disarmed_s"], mode=out["mode_after_landing"])
         return out

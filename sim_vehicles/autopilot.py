@@ -32,6 +32,9 @@ class Setpoint:
     t_us: int
 
 
+XY_LAW_ACCEL = 0.5
+"""The horizontal law's share of the shaper's acceleration: room for its jerk, so it stops on
+the target (also where a lapsed set-point's braking ends)."""
 Z_LAW_ACCEL, Z_GAIN = 0.6, 2.0
 """The vertical law's share of the shaper's acceleration (no lead for the lag) and its gain
 near the target, 1/s: fitted to ArduCopter 4.5.2 SITL's takeoff to 5 m (position at 10 Hz:
@@ -50,7 +53,7 @@ def _law_xy(ex: float, ey: float, s: kin.State, r: response.Response, vmax: floa
     e = math.hypot(ex, ey)
     if e == 0.0:
         return 0.0, 0.0
-    speed = min(vmax, response.sqrt_controller(e, GAIN, 0.5 * r.accel_xy))
+    speed = min(vmax, response.sqrt_controller(e, GAIN, XY_LAW_ACCEL * r.accel_xy))
     return ex / e * speed, ey / e * speed
 
 
@@ -198,7 +201,7 @@ class Autopilot:
         speed = math.hypot(s.vx, s.vy)
         if speed == 0.0:
             return (s.x, s.y, s.z)
-        d = speed * r.lag_s + speed * speed / (2.0 * 0.5 * r.accel_xy)
+        d = speed * r.lag_s + speed * speed / (2.0 * XY_LAW_ACCEL * r.accel_xy)
         return (s.x + s.vx / speed * d, s.y + s.vy / speed * d, s.z)
 
     def _spooling(self, now_us: int) -> bool:
