@@ -65,7 +65,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", type=list_of(parse_out), action="extend", default=[], metavar="URL[,URL...]",
                    help="also stream to udpout:HOST:PORT, unasked (comma-separated or repeated)")
     p.add_argument("--speedup", type=positive(float), default=1.0, help="simulated seconds per wall second")
-    p.add_argument("--lockstep", action="store_true", help="time advances only on request (see README)")
+    p.add_argument("--lockstep", action="store_true", help="time advances only on request (see docs/simulator.md)")
     p.add_argument("--clock-port", type=positive(int), default=None, help="lockstep simulator port (default P-1)")
     p.add_argument("--seed", type=int, default=0, help="sensor-noise seed")
     p.add_argument("--flavour", default="ardupilot", metavar="|".join(sorted(FLAVOURS)),

@@ -28,14 +28,14 @@ PRESETS = {
               "state": "positions"},
 }
 """'tuned': the defaults. 'quality': twice the gradient steps per transition and a snapshot
-rollout every 10k transitions, the best return measured at 1M transitions (README, "The
+rollout every 10k transitions, the best return measured at 1M transitions (docs/agent.md, "The
 learning recipe"), for about twice the compute. 'fleet': 'quality' with each UAV learning
 from its own marginal gain, half its exploration along the heuristic's flight and epsilon
-decaying over 60 % of the run, the best measured past M = 4 (README, "Fleets past the paper's four UAVs"). 'best-m4':
+decaying over 60 % of the run, the best measured past M = 4 (docs/agent.md, "Fleets past the paper's four UAVs"). 'best-m4':
 'fleet' with epsilon over 30 % of the run and 6 gradient steps per batched step, the best
-measured at M = 4 (README, "The learning recipe"), for about three times 'tuned''s compute.
+measured at M = 4 (docs/agent.md, "The learning recipe"), for about three times 'tuned''s compute.
 'fleet-imitate': 'fleet' with a weak pull toward the heuristic's headings (``imitate``), the
-only recipe measured above the heuristic at M = 16 (README, "Fleets past the paper's four UAVs").
+only recipe measured above the heuristic at M = 16 (docs/agent.md, "Fleets past the paper's four UAVs").
 'paper': the paper's plain DQN."""
 
 
@@ -93,7 +93,7 @@ class DQNConfig:
     sampled state, each UAV's heuristic heading (toward its slot of the static placement)
     should be worth ``imitate_margin`` more than any other heading. The weight sets who wins
     where the TD targets disagree: at 1e-3 and above the greedy policy became the heuristic
-    itself; at 3e-4 the TD targets moved it off in places (README, "Fleets past the paper's
+    itself; at 3e-4 the TD targets moved it off in places (docs/agent.md, "Fleets past the paper's
     four UAVs"). 0: off."""
     imitate_margin: float = 0.001
     """The margin of ``imitate``, in the scaled reward's units (a slot at the static bound
@@ -109,7 +109,7 @@ class DQNConfig:
     precision: str = "fp32"
     """'fp32', or 'bf16': the gradient steps' hidden-layer products in bfloat16, by a gradient
     derived by hand (agent/td_step.py). Faster where the CPU has AMX or AVX512-BF16, slower
-    where it has neither; the parameters, Adam, the loss and acting stay fp32 (README, "Speed
+    where it has neither; the parameters, Adam, the loss and acting stay fp32 (docs/agent.md, "Speed
     against Stable-Baselines3")."""
     state: str = "positions"
     """What the Q-network sees: 'positions' (the observation), 'rates' (the positions, and each
@@ -226,7 +226,7 @@ class RunConfig:
     warm_start: str | None = None
     """Put logged transitions (replay --to-transitions) in the replay buffer first."""
     threads: int = DEFAULT_THREADS
-    """CPU threads for torch while training (the measured best on a 2-core machine is 1; see the README)."""
+    """CPU threads for torch while training (the measured best on a 2-core machine is 1; see docs/agent.md, "Threads")."""
 
     def __post_init__(self) -> None:
         """Checked before a run writes anything: a bad argument leaves no run directory behind."""

@@ -8,7 +8,7 @@ same code hot: the twin's heading rule took 37 us after a wait, then 12 us. Poll
 to ``spin_us`` first keeps the core awake. Each poll yields the CPU (``sched_yield``), so a
 process that shares the core still runs: with two lockstep pairs on two cores, both went
 faster than without the spin. Past ``spin_us`` the loop sleeps as usual, so an idle fleet
-costs nothing. Measured in the README ("Lockstep speed").
+costs nothing. Measured in docs/simulator.md ("Waiting in lockstep").
 """
 
 from __future__ import annotations
