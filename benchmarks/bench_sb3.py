@@ -17,6 +17,9 @@ Paths:
 - ``SB3, 1 env``: SB3's usual set-up, one ``mavtwin/MixedFleet-v0`` (backend ideal),
   train_freq 64, gradient_steps 1. **The named baseline** of the speed ratio.
 - ``SB3, 128 envs``: a DummyVecEnv of 128 such envs, train_freq 1, gradient_steps 2.
+- ``SB3, batched VecEnv``: the same SB3 agent over ``mavtwin.envs.sb3_vec``'s VecEnv, 128
+  batched worlds stepped in one call (the reward scaled by Gymnasium's vector
+  ``TransformReward``). Against ``mavtwin (matched)`` it compares trainers, not env loops.
 - ``mavtwin (tuned)``: the default preset (factored head, double DQN, n = 3, snapshot
   selection), for the return it reaches at the same budget.
 
@@ -103,11 +106,20 @@ def sb3_return(model, sc) -> float:
     return total
 
 
-def run_sb3(steps: int, seed: int, n_envs: int, scale: float, sc, defaults: bool = False) -> tuple[float, float]:
+def batched_sb3_env(scale: float, n_envs: int):
+    """SB3's VecEnv over mavtwin's batched worlds, the reward scaled as ``sb3_env``'s."""
+    from mavtwin.envs.sb3_vec import MixedFleetSB3VecEnv
+    from mavtwin.envs.vector import MixedFleetVectorEnv
+
+    vec = MixedFleetVectorEnv(n_envs, physical=K, delta=DELTA, backend="ideal")
+    return MixedFleetSB3VecEnv(gym.wrappers.vector.TransformReward(vec, lambda r: r * scale))
+
+
+def run_sb3(steps: int, seed: int, n_envs: int, scale: float, sc, defaults: bool = False, batched: bool = False) -> tuple[float, float]:
     from stable_baselines3 import DQN
     from stable_baselines3.common.vec_env import DummyVecEnv
 
-    env = DummyVecEnv([lambda: sb3_env(scale)] * n_envs)
+    env = batched_sb3_env(scale, n_envs) if batched else DummyVecEnv([lambda: sb3_env(scale)] * n_envs)
     if defaults:  # SB3's own defaults, as its users get them
         model = DQN("MlpPolicy", env, seed=seed, device="cpu", verbose=0)
     else:
@@ -156,7 +168,8 @@ def main() -> None:
     if args.hyper == "sb3-defaults":
         rows = {"mavtwin (SB3 defaults)": [], "SB3, 1 env": []}
     else:
-        rows = {"mavtwin (matched)": [], "mavtwin (matched, bf16)": [], "SB3, 1 env": [], "SB3, 128 envs": [], "mavtwin (tuned)": []}
+        rows = {"mavtwin (matched)": [], "mavtwin (matched, bf16)": [], "SB3, 1 env": [], "SB3, 128 envs": [],
+                "SB3, batched VecEnv": [], "mavtwin (tuned)": []}
     for seed in seeds:
         if args.hyper == "sb3-defaults":
             rows["mavtwin (SB3 defaults)"].append(run_ours(sb3_defaults(args.steps, seed), "mavtwin (SB3 defaults)"))
@@ -166,6 +179,7 @@ def main() -> None:
             rows["mavtwin (matched, bf16)"].append(run_ours(replace(matched(args.steps, seed), precision="bf16"), "mavtwin (matched, bf16)"))
             rows["SB3, 1 env"].append(run_sb3(args.steps, seed, 1, 1.0 / bound, sc))
             rows["SB3, 128 envs"].append(run_sb3(args.steps, seed, ENVS, 1.0 / bound, sc))
+            rows["SB3, batched VecEnv"].append(run_sb3(args.steps, seed, ENVS, 1.0 / bound, sc, batched=True))
             rows["mavtwin (tuned)"].append(run_ours(DQNConfig(physical=K, delta=DELTA, seed=seed, steps=args.steps, n_envs=ENVS, mavlink_worlds=0),
                                                      "mavtwin (tuned)"))
         print(f"seed {seed}: " + "; ".join(f"{k} {v[-1][0]:.0f}/s {100 * v[-1][1] / (50 * bound):.2f} %" for k, v in rows.items()), flush=True)

@@ -12,6 +12,11 @@ divided by the area's size.
 **Reward**: the twin's sum rate for the slot, in bit/s/Hz. It carries the twin's noise where
 UAVs are virtual. The noiseless (physical-space) value is in ``info["sum_rate"]``.
 
+**Credit**: ``credit="marginal"`` (per-pair noise only) adds ``info["credit"]``, each UAV's
+marginal gain (the twin's sum rate less what it would be without that UAV), the
+per-UAV reward the trainer's marginal credit learns from. The reward stays the sum: a
+single-agent env has one reward (the PettingZoo env gives each UAV its own).
+
 **Episode end**:
 - ``truncated`` at ``episode.slots`` slots (a time limit);
 - ``truncated`` with ``info["lost"]`` when a physical vehicle is lost: silent for 3
@@ -44,17 +49,12 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
-from mavtwin.envs.worlds import MixedWorlds
+from mavtwin.envs.fleet_options import action_mode, make_worlds, scenario_of, start_episodes
 from mavtwin.errors import ConfigError
 from mavtwin.link.session import LinkError
 from mavtwin.model import motion
-from mavtwin.model.scenario import Scenario, load
-from mavtwin.twin.physical import PhysicalUAVs
+from mavtwin.model.scenario import Scenario
 
-JOINT_MAX_M = 8
-"""Largest fleet whose joint action space is the default (4^8 = 65,536 actions)."""
-JOINT_LIMIT_M = 31
-"""Largest fleet whose joint action still fits a 64-bit integer."""
 
 
 class MixedFleetEnv(gym.Env[np.ndarray, np.int64]):
@@ -74,23 +74,19 @@ class MixedFleetEnv(gym.Env[np.ndarray, np.int64]):
         log_dir: str | None = None,
         signing_key_file: str | None = None,
         actions: str | None = None,
+        credit: str = "shared",
         render_mode: str | None = None,
     ) -> None:
-        self.sc = scenario if isinstance(scenario, Scenario) else load(scenario)
+        self.sc = scenario_of(scenario)
         mm = self.sc.uavs.count
-        k = mm if physical_space else int(physical)
-        if not 0 <= k <= mm:
-            raise ConfigError(f"physical must be in [0, {mm}] for scenario {self.sc.name!r}, got {physical}")
-        if backend not in ("mavlink", "ideal"):
-            raise ConfigError(f"backend must be 'mavlink' or 'ideal', got {backend!r}")
-        self.actions = actions or ("joint" if mm <= JOINT_MAX_M else "headings")
-        if self.actions not in ("joint", "headings"):
-            raise ConfigError(f"actions must be 'joint' or 'headings', got {actions!r}")
-        if self.actions == "joint" and mm > JOINT_LIMIT_M:
-            raise ConfigError(f"actions='joint' needs M <= {JOINT_LIMIT_M} (4^M must fit 64 bits); M = {mm}: use actions='headings'")
-        self.physical = k
+        self.actions = action_mode(actions, mm)
+        self.worlds = make_worlds(self.sc, 1, physical=physical, delta=delta, noise_model=noise_model, credit=credit,
+                                  vehicles=vehicles, clock=clock, launch=launch, physical_space=physical_space, backend=backend,
+                                  mavlink_worlds=1 if vehicles is not None else None, log_dir=log_dir,
+                                  signing_key_file=signing_key_file)
+        self.physical = self.worlds.physical
         self.physical_space = physical_space
-        self.worlds = MixedWorlds(self.sc, 1, physical=k, delta=0.0 if physical_space else delta, noise_model=noise_model)
+        self.credit = credit
         self.delta = self.worlds.delta
         self.action_space = gym.spaces.Discrete(4**mm) if self.actions == "joint" else gym.spaces.MultiDiscrete([4] * mm)
         self.observation_space = gym.spaces.Box(0.0, 1.0, (2 * mm,), np.float32)
@@ -98,13 +94,6 @@ class MixedFleetEnv(gym.Env[np.ndarray, np.int64]):
         self._lost: str | None = None
         self._seed: int | None = None
         self._restarted = False
-        if k and backend == "mavlink":
-            if vehicles is None and not launch:
-                raise ConfigError(f"{k} physical UAV(s) need vehicles=[{k} URLs] (and clock= for lockstep) or launch=True")
-            if vehicles is not None and len(vehicles) != k:
-                raise ConfigError(f"physical={k} but {len(vehicles)} vehicle URL(s) given")
-            self.worlds.uavs = PhysicalUAVs(self.sc, 1, k, None if launch else list(vehicles), clock, log_dir=log_dir,
-                                            signing_key_file=signing_key_file)
 
     @property
     def fleet(self) -> PhysicalUAVs | None:
@@ -124,17 +113,12 @@ class MixedFleetEnv(gym.Env[np.ndarray, np.int64]):
     # -- Gymnasium API -------------------------------------------------------------------------
     def reset(self, *, seed: int | None = None, options: dict | None = None) -> tuple[np.ndarray, dict]:
         super().reset(seed=seed)
+        seeds = None
         if seed is not None or self._seed is None:
             self._seed = int(seed) if seed is not None else int(self.np_random.integers(0, 2**62))
-            self.worlds.reset([self._seed])
-        elif not self._restarted:  # (after a time limit the core has already moved on)
-            self.worlds.next_episode()
+            seeds = [self._seed]
+        self._lost = start_episodes(self.worlds, seeds, self._restarted)
         self._restarted = False
-        self._lost = None
-        try:
-            self.worlds.home()
-        except LinkError as exc:
-            self._lost = str(exc)
         return self.worlds.observe()[0], self._info(None)
 
     def step(self, action) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
@@ -163,6 +147,8 @@ class MixedFleetEnv(gym.Env[np.ndarray, np.int64]):
             "traffic_bytes": traffic,
             "energy_j": energy,
         }
+        if self.credit == "marginal":
+            info["credit"] = out.marginal[0].copy() if out is not None else np.zeros(self.sc.uavs.count)
         if self._lost is not None:
             info["lost"] = self._lost
         return info

@@ -81,6 +81,14 @@ class MixedWorlds:
         """(traffic bytes, energy J) measured so far on the MAVLink vehicles."""
         return self.uavs.totals() if self.uavs is not None else (0, 0.0)
 
+    def totals_by_world(self) -> tuple[np.ndarray, np.ndarray]:
+        """``totals()`` per world, (E,) bytes and (E,) J: 0 for the in-process worlds."""
+        traffic, energy = np.zeros(self.n_envs, dtype=np.int64), np.zeros(self.n_envs)
+        if self.uavs is not None:
+            w = self.uavs.worlds
+            traffic[:w], energy[:w] = self.uavs.totals_by_world()
+        return traffic, energy
+
     def measured(self) -> dict:
         return self.uavs.measured() if self.uavs is not None else {"traffic_bytes": 0, "energy_j": 0.0, "phases": None, "staleness": None,
                                                                  "energy_unreported": [], "energy_estimated": {}}

@@ -131,6 +131,11 @@ class PhysicalUAVs:
         readings = self.fleet.readings()
         return sum(b for b, _ in readings), sum(e for _, e in readings)
 
+    def totals_by_world(self) -> tuple[np.ndarray, np.ndarray]:
+        """``totals()`` per MAVLink world: bytes (W,) and energy J (W,) of each world's K vehicles."""
+        readings = np.array(self.fleet.readings(), dtype=float).reshape(self.worlds, self.k, 2).sum(1)
+        return readings[:, 0].astype(np.int64), readings[:, 1]
+
     def measured(self) -> dict:
         """Sync traffic (bytes, both ways), battery energy (J, since first contact), both split by
         phase, the vehicles whose energy is unknown (no battery sample came) or estimated (they
