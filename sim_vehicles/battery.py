@@ -48,6 +48,15 @@ def power_w(p: BatteryParams, armed: bool, speed_xy: float, climb_rate: float, a
                + p.accel_w_per_ms2 * accel_up)
 
 
+def spool_share_at(t: float, start: float, end: float) -> float:
+    """The motors' share of hover power at ``t`` while they spool up: 0 before ``start``, 1 from ``end``."""
+    if t <= start:
+        return 0.0
+    if t >= end or end <= start:
+        return 1.0
+    return (t - start) / (end - start)
+
+
 def spool_share(t0: float, t1: float, start: float, end: float) -> float:
     """The motors' mean share of hover power over [t0, t1] while they spool up on the ground:
     0 before ``start``, rising linearly to 1 at ``end`` (exact for a step of any length)."""

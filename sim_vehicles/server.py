@@ -23,7 +23,7 @@ from .geo import Home
 from .impair import ImpairedPath, Impairment
 from .modes import FLAVOURS
 from .params import FLAVOUR_SPECS
-from .vehicle import COMPID, Vehicle
+from .vehicle import COMPID, DEFAULT_LINK, Vehicle
 from .wire.codec import FrameCodec, coalesce
 from .wire.datagram import CallbackDatagrams
 from .wire.dialect import CMD_LOCKSTEP_ADVANCE, SIM_COMPID, SIM_SYSID
@@ -145,13 +145,19 @@ def _bound_socket(host: str, port: int) -> socket.socket:
 
 
 class Slot:
-    """One vehicle with its codec, socket and peers."""
+    """One vehicle with its codec, socket and peers, and each link's own encoders."""
 
-    def __init__(self, vehicle: Vehicle, signing: Signing | None = None) -> None:
+    def __init__(self, vehicle: Vehicle, signing: Signing | None = None, signing_factory=lambda: None) -> None:
         self.vehicle = vehicle
         self.codec = FrameCodec(vehicle.sysid, COMPID, signing)
-        self.payload_codec = FrameCodec(vehicle.sysid, RATE_COMPID, signing) if vehicle.world is not None else None
-        """The payload component's own sequence numbers (its rate reports and their ACKs)."""
+        """Decodes what arrives (every link: one socket)."""
+        self._signing = signing_factory
+        self.links: dict[tuple, tuple[FrameCodec, FrameCodec | None]] = {}
+        """Per destination: the autopilot's and the payload component's encoders, each link
+        with its own sequence numbers, as each ArduPilot channel has (so a ground station
+        never sees another link's frames as a gap)."""
+        self.closed_out = [0, 0]
+        """Frames and bytes sent on links since closed."""
         self.endpoint: CallbackDatagrams | None = None
         self.sock: socket.socket | None = None
         self.peers: OrderedDict[tuple, float] = OrderedDict()
@@ -163,6 +169,26 @@ class Slot:
         Why cached: the real-time loop passes over every vehicle at each wake, and asking each
         vehicle anew (its streams' and autopilot's next times) was what capped one process at
         about 250 vehicles at 10 Hz."""
+
+    def encoders(self, addr) -> tuple[FrameCodec, FrameCodec | None]:
+        if addr not in self.links:
+            v = self.vehicle
+            self.links[addr] = (FrameCodec(v.sysid, COMPID, self._signing()),
+                                FrameCodec(v.sysid, RATE_COMPID, self._signing()) if v.world is not None else None)
+        return self.links[addr]
+
+    def close(self, addr) -> None:
+        """A peer gone quiet: its link's streams end with it."""
+        self.vehicle.close_link(addr)
+        for codec in self.links.pop(addr, ()):
+            if codec is not None:
+                self.closed_out[0] += codec.frames_out
+                self.closed_out[1] += codec.bytes_out
+
+    def sent(self) -> tuple[int, int]:
+        """(frames, bytes) sent on every link so far."""
+        codecs = [c for pair in self.links.values() for c in pair if c is not None]
+        return (self.closed_out[0] + sum(c.frames_out for c in codecs), self.closed_out[1] + sum(c.bytes_out for c in codecs))
 
 
 class Fleet:
@@ -185,9 +211,13 @@ class Fleet:
         self.slots = [
             Slot(Vehicle(sysid, flavour=FLAVOURS[cfg.flavour_of(sysid)], home=cfg.home, seed=cfg.seed if not f else f"{cfg.seed}/{f}",
                          params=dict(cfg.params), epoch_unix_us=epoch, allow=frozenset(cfg.allow_sysids) if cfg.allow_sysids else None, world=world),
-                 signing())
+                 signing(), signing)
             for f, sysid in map(cfg.placed, range(1, cfg.count + 1))
         ]
+        for slot in self.slots:  # one link per --out address from the start, then one per peer heard
+            slot.vehicle.close_link(DEFAULT_LINK)
+            for out in cfg.outs:
+                slot.vehicle.open_link(out)
         self.sim_codec = FrameCodec(SIM_SYSID, SIM_COMPID, signing())
         self._sim_endpoint: CallbackDatagrams | None = None
         self._wake = asyncio.Event()
@@ -238,23 +268,29 @@ class Fleet:
 
     # -- I/O -------------------------------------------------------------------------------
     def _flush(self, slot: Slot, now_us: int) -> None:
-        msgs = slot.vehicle.tick(now_us)
+        pairs = slot.vehicle.tick_links(now_us)
         slot.next_us = slot.vehicle.next_event_us()
-        if not msgs or slot.endpoint is None or slot.endpoint.transport is None:
+        if not pairs or slot.endpoint is None or slot.endpoint.transport is None:
             return
         wall = time.monotonic()
         while slot.peers and wall - next(iter(slot.peers.values())) > PEER_TIMEOUT_S:
-            slot.peers.popitem(last=False)
-        dests = list(dict.fromkeys([*self.cfg.outs, *slot.peers]))
+            self._forget(slot, slot.peers.popitem(last=False)[0])
         tx = slot.endpoint.transport
-        frames = [(slot.payload_codec if getattr(msg, "sender_compid", COMPID) == RATE_COMPID else slot.codec).encode(msg)
-                  for msg in msgs]
-        if slot.log is not None:
-            for fr in frames:
-                slot.log.write(self.epoch_us + now_us, fr)
-        for buf in coalesce(frames):
-            for addr in dests:
+        for addr in dict.fromkeys([*self.cfg.outs, *slot.peers]):  # each link hears its own streams and replies
+            msgs = [msg for msg, link in pairs if link is None or link == addr]
+            if not msgs:
+                continue
+            codec, payload_codec = slot.encoders(addr)
+            frames = [(payload_codec if getattr(msg, "sender_compid", COMPID) == RATE_COMPID else codec).encode(msg) for msg in msgs]
+            if slot.log is not None:  # what each link carried
+                for fr in frames:
+                    slot.log.write(self.epoch_us + now_us, fr)
+            for buf in coalesce(frames):
                 self._send(slot, tx, buf, addr)
+
+    def _forget(self, slot: Slot, addr) -> None:
+        if addr not in self.cfg.outs:
+            slot.close(addr)
 
     def _boot(self) -> None:
         """First contact: the vehicles' time starts now, and every wall-clock epoch with it."""
@@ -297,13 +333,13 @@ class Fleet:
         slot.peers.pop(addr, None)
         slot.peers[addr] = time.monotonic()
         while len(slot.peers) > MAX_PEERS:
-            slot.peers.popitem(last=False)
+            self._forget(slot, slot.peers.popitem(last=False)[0])
         now = self.clock.now_us()
         for msg in msgs:
             if slot.log is not None:
                 slot.log.write(self.epoch_us + now, msg.get_msgbuf())
             try:
-                slot.vehicle.receive(msg, now)
+                slot.vehicle.receive(msg, now, link=addr)
             except Exception as exc:  # a client must never take the fleet down
                 slot.vehicle.ignored["handler_error"] += 1
                 self.errors.append(f"vehicle {slot.vehicle.sysid}: {type(exc).__name__}: {exc}")
@@ -376,9 +412,9 @@ class Fleet:
                     "fleet": self.cfg.placed(i + 1)[0] + 1,
                     "frames_in": s.codec.frames_in,
                     "frames_in_v1": s.codec.frames_in_v1,
-                    "frames_out": s.codec.frames_out,
+                    "frames_out": s.sent()[0],
                     "bytes_in": s.codec.bytes_in,
-                    "bytes_out": s.codec.bytes_out,
+                    "bytes_out": s.sent()[1],
                     "rejected": dict(s.codec.rejects.by_reason),
                     "ignored": dict(s.vehicle.ignored),
                     **({"impaired_up": s.uplink.counts(), "impaired_down": s.downlink.counts()} if s.uplink else {}),

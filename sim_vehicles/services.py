@@ -47,7 +47,7 @@ def _param_value(v: Vehicle, i: int) -> m.MAVLink_param_value_message:
 
 def send_param(v: Vehicle, name: str) -> None:
     """A PARAM_VALUE nobody asked for: what ArduPilot sends when it saves a value itself."""
-    v.send(_param_value(v, v.params.index[name]))
+    v.send(_param_value(v, v.params.index[name]), to_all=True)
 
 
 def param_request_list(v: Vehicle, msg) -> None:
@@ -73,7 +73,7 @@ def param_set(v: Vehicle, msg) -> None:
     why = v.params.set(name, msg.param_value)
     if why:
         v.statustext(f"Param refused: {why}"[:50], m.MAV_SEVERITY_WARNING)
-    v.send(_param_value(v, i))  # the value now in force: the new one, or the old
+    v.send(_param_value(v, i), to_all=True)  # the value now in force, on every link (as ArduPilot's PARAM_SET)
 
 
 def _setpoint(v: Vehicle, msg, parse) -> None:

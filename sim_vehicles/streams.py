@@ -80,6 +80,16 @@ class StreamSchedule:
         for msg_id, iv in self.interval_us.items():
             self._due[msg_id] = (first_us or {}).get(msg_id, start_us + iv)
 
+    def clone_at(self, now_us: int) -> StreamSchedule:
+        """A copy whose streams keep this one's phase, each next due at its first grid point at
+        or after ``now_us``: a link opened late hears the same beat as one there from boot."""
+        out = StreamSchedule({})
+        out.defaults_us, out.interval_us = dict(self.defaults_us), dict(self.interval_us)
+        for msg_id, due in self._due.items():
+            iv = self.interval_us[msg_id]
+            out._due[msg_id] = due if due >= now_us else due + -(-(now_us - due) // iv) * iv
+        return out
+
     def next_due_us(self) -> float:
         return min(self._due.values(), default=float("inf"))
 

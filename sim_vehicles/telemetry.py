@@ -152,7 +152,7 @@ def gps_raw_int(v: Vehicle) -> m.MAVLink_message:
     if not v.autopilot.position_ready(v.now_us):
         return m.MAVLink_gps_raw_int_message(v.now_us, 1, 0, 0, 0, U16_MAX, U16_MAX, 0, 0, 0)
     sigma = v.params["SIM_GPS_NOISE"]
-    n, e = v.rng.gauss(0.0, sigma), v.rng.gauss(0.0, sigma)
+    n, e = v.gps_noise(sigma)
     lat, lon, alt = ned_to_geodetic(v.home, s.x + n, s.y + e, s.z)
     cog = int(round(math.degrees(math.atan2(s.vy, s.vx)) % 360 * 100)) % 36000
     return m.MAVLink_gps_raw_int_message(

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import math
 import random
-from collections import Counter
+from collections import Counter, deque
 
 from . import battery as bat
 from . import commands, response, services, telemetry, unasked
@@ -29,6 +29,11 @@ from .wire.dialect import mavlink as m
 COMPID = m.MAV_COMP_ID_AUTOPILOT1
 RATES = m.MAVLINK_MSG_ID_DEBUG_FLOAT_ARRAY
 HEARTBEAT_US = 1_000_000
+NOISE_STEP_US = 100_000
+NOISE_KEEP = 256
+"""Steps of estimate noise kept (25.6 s): a preview reads at most one span ahead."""
+DEFAULT_LINK = "default"
+"""The link of an in-process caller that never names one (the server names each peer)."""
 kin_ground_m = 0.05
 """A landed vehicle this close to the ground is on it (the shaped descent eases in, not out)."""
 
@@ -64,34 +69,71 @@ class Vehicle:
         self.battery = bat.BatteryState()
         self.power_w = 0.0
         self.yaw = 0.0
-        self.rng = random.Random(f"{seed}:{sysid}")
+        self._seed = f"{seed}:{sysid}"
+        self.rng = random.Random(self._seed)
+        """The estimate's error process (``_estimate_noise``), and nothing else: a draw made
+        only when some link asks would make one link's answers depend on another's questions."""
         defaults = {HEARTBEAT: HEARTBEAT_US}
         if flavour.name == "px4":  # PX4 streams on its own; ArduPilot sends only heartbeats until asked
             defaults |= {k: int(1e6 / hz) for k, hz in ONBOARD_HZ.items()}
-        self.streams = StreamSchedule(defaults)
+        self._template = StreamSchedule(defaults)
+        """The streams a new link starts with (PX4's unasked ones; ArduPilot's heartbeat), on the
+        phase they have had since boot; never popped itself."""
         p = self.params
         self.unasked = (unasked.Schedule(unasked.ARDUPILOT, {unasked.BOOT: 0.0, unasked.ORIGIN: p["SIM_EKF_ORIGIN_S"],
                                                              unasked.GPS: p["SIM_PREARM_S"]}, unasked.ARDUPILOT_PERIODIC)
                         if flavour.name == "ardupilot" else unasked.Schedule(unasked.PX4, {unasked.BOOT: 0.0}, unasked.PX4_PERIODIC))
         self._event_seq = 0
         if flavour.name == "px4":  # PX4's MAVLink instance starts 1.76 s after boot, its heartbeat about 1 s later
-            self.streams.start_at(int(p["SIM_MAVLINK_S"] * 1e6), {HEARTBEAT: int((p["SIM_MAVLINK_S"] + 1.0) * 1e6)})
+            self._template.start_at(int(p["SIM_MAVLINK_S"] * 1e6), {HEARTBEAT: int((p["SIM_MAVLINK_S"] + 1.0) * 1e6)})
         self._lifted = True
         """Airborne once since arming (ArduCopter's in-flight yaw alignment is said then)."""
         self.flown_us = 0
         """Vehicle time in the air, all flights (ArduCopter's STAT_FLTTIME)."""
-        self._noise = [0.0, 0.0, 0.0, 0.0]
-        self._noise_us = 0
+        self._noise_hist: deque[list[float]] = deque(maxlen=NOISE_KEEP)
+        """The estimate error of the newest steps drawn, one per ``NOISE_STEP_US``."""
+        self._noise_step = -1
         self.now_us = 0
         self.ignored: Counter = Counter()
         """Well-formed frames not for us (foreign target) or not understood, by reason."""
-        self._out: list[m.MAVLink_message] = []
-        self._deferred: list[m.MAVLink_message] = []
+        self._out: list[tuple[m.MAVLink_message, object]] = []
+        """(message, link): a link's own, or None for every link."""
+        self._deferred: list[tuple[m.MAVLink_message, object]] = []
         self._text_id = 0
+        self.links: dict[object, StreamSchedule] = {}
+        """Each link's own stream rates, as ArduPilot keeps SRx_* and message intervals per
+        channel: a stream asked for on one link is sent on that link only."""
+        self._link: object = None
+        """The link the frame being handled came in on (replies go there); None outside."""
+        self.open_link(DEFAULT_LINK)
+
+    # -- links -----------------------------------------------------------------------------
+    def open_link(self, link) -> None:
+        """A new ground-station link: the default streams, on their phase since boot."""
+        if link not in self.links:
+            self.links[link] = self._template.clone_at(self.now_us)
+
+    def close_link(self, link) -> None:
+        self.links.pop(link, None)
+
+    @property
+    def streams(self) -> StreamSchedule:
+        """The stream schedule of the link being handled (the default link's outside a handler)."""
+        return self.links[self._link if self._link is not None else DEFAULT_LINK]
 
     # -- the sans-IO surface --------------------------------------------------------------
-    def receive(self, msg: m.MAVLink_message, now_us: int) -> None:
+    def receive(self, msg: m.MAVLink_message, now_us: int, link=DEFAULT_LINK) -> None:
+        """One frame from a ground station on ``link`` (any hashable: the server uses the
+        peer's address); its replies and the streams it sets are that link's."""
+        self.open_link(link)
         self._advance(now_us)
+        self._link = link
+        try:
+            self._handle(msg, now_us)
+        finally:
+            self._link = None
+
+    def _handle(self, msg: m.MAVLink_message, now_us: int) -> None:
         if msg.get_msgId() == m.MAVLINK_MSG_ID_HEARTBEAT and msg.type == m.MAV_TYPE_GCS:
             self.autopilot.heard_gcs(now_us)
         handler = DISPATCH.get(msg.get_msgId())
@@ -125,30 +167,43 @@ class Vehicle:
             self._lifted = False
 
     def tick(self, now_us: int) -> list[m.MAVLink_message]:
+        """Every message due by ``now_us``, whichever link it is for."""
+        return [msg for msg, _ in self.tick_links(now_us)]
+
+    def tick_links(self, now_us: int) -> list[tuple[m.MAVLink_message, object]]:
+        """(message, link) due by ``now_us``; link None: every link."""
         self._advance(now_us)
         out, self._out = self._out + self._deferred, []
         self._deferred = []
         return out
 
+    def _streams_next_us(self) -> float:
+        return min((s.next_due_us() for s in self.links.values()), default=float("inf"))
+
     def next_event_us(self) -> float:
         """When ``tick`` next has something to say, absent new input."""
-        return min(self.streams.next_due_us(), self.autopilot.next_event_us(self.now_us), self.unasked.next_us())
+        return min(self._streams_next_us(), self.autopilot.next_event_us(self.now_us), self.unasked.next_us())
 
     # -- time ------------------------------------------------------------------------------
     def _advance(self, now_us: int) -> None:
+        """Fly to ``now_us``, saying what falls due on the way. The flight's integration
+        breaks only where the flight changes (the caller's times, the autopilot's events, the
+        substeps of a position law), never where a message falls due: what is due in between
+        is said from a preview of the flight. So a ground station that asks for more
+        telemetry on its own link changes nothing another link is told, to the byte."""
         while True:
-            for msg_id in self.streams.pop_due(self.now_us):
-                self._queue(msg_id)
-            for what in self.unasked.due(self.now_us):
-                self._unasked(what)
+            self._emit_due()
             if self.now_us >= now_us:
                 return
-            t_next = min(now_us, self.streams.next_due_us(), self.autopilot.next_event_us(self.now_us), self.unasked.next_us())
+            t_next = min(now_us, self.autopilot.next_event_us(self.now_us))
             v_target, substeps = self.autopilot.target(self.now_us, self.state)
             if substeps:
                 t_next = min(t_next, self.now_us + SUBSTEP_US)
-            self._integrate(int(t_next) - self.now_us, v_target)
-            self.now_us = int(t_next)
+            t_next = int(t_next)
+            while (t_emit := min(self._streams_next_us(), self.unasked.next_us())) < t_next:
+                self._preview(int(t_emit), v_target)
+            self._integrate(t_next - self.now_us, v_target)
+            self.now_us = t_next
             mode = self.autopilot.mode
             for text in self.autopilot.update(self.now_us, self.state):  # a failsafe is a warning, as both autopilots say it
                 self.statustext(text, m.MAV_SEVERITY_WARNING if "Failsafe" in text else m.MAV_SEVERITY_INFO)
@@ -162,6 +217,24 @@ class Vehicle:
                 self.unasked.fire(unasked.AIRBORNE, self.now_us)
                 if self.autopilot.px4:  # PX4's land detector says so (ArduCopter says nothing)
                     self.statustext("Takeoff detected\t", m.MAV_SEVERITY_INFO)
+
+    def _emit_due(self) -> None:
+        for link, schedule in self.links.items():
+            for msg_id in schedule.pop_due(self.now_us):
+                self._queue(msg_id, link)
+        for what in self.unasked.due(self.now_us):
+            self._unasked(what)
+
+    def _preview(self, t_us: int, v_target: tuple[float, float, float]) -> None:
+        """Say what is due at ``t_us`` from the flight integrated there in one piece from the
+        last breakpoint, then put the flight back where it was."""
+        kept = self.now_us, self.state, self.battery, self.power_w, self.yaw, self.flown_us
+        self._integrate(t_us - self.now_us, v_target)
+        self.now_us = t_us
+        try:
+            self._emit_due()
+        finally:
+            self.now_us, self.state, self.battery, self.power_w, self.yaw, self.flown_us = kept
 
     def _integrate(self, dt_us: int, v_target: tuple[float, float, float]) -> None:
         dt = dt_us / 1e6
@@ -187,7 +260,10 @@ class Vehicle:
             self.power_w = bat.power_w(bp, lifting, mid_speed, -0.5 * (before.vz + s.vz), (before.vz - s.vz) / dt if dt > 0 else 0.0)
         else:  # a takeoff's spool-up: idle, then a ramp to hover power before the climb
             share = bat.spool_share(self.now_us, self.now_us + dt_us, *window)
-            self.power_w = bp.idle_w + (bp.hover_w - bp.idle_w) * share
+            # the pack drains by the step's mean; the current sensor reads the power at its end
+            self.battery = bat.drain(bp, self.battery, bp.idle_w + (bp.hover_w - bp.idle_w) * share, dt)
+            self.power_w = bp.idle_w + (bp.hover_w - bp.idle_w) * bat.spool_share_at(self.now_us + dt_us, *window)
+            return
         self.battery = bat.drain(bp, self.battery, self.power_w, dt)
 
     def _physics(self) -> tuple[float, response.Response, bat.BatteryParams]:
@@ -209,16 +285,31 @@ class Vehicle:
     def _estimate_noise(self) -> list[float]:
         """The estimate's error (vn, ve, vd in m/s, heading in rad): first-order Gauss-Markov
         (2 s), so it wanders as an EKF's does; SIM_VEL_NOISE sets its size (SITL's is about 0.01
-        m/s in hover). A real estimate is never exactly 0, so MAVLink 2 trims no trailing bytes."""
-        dt = (self.now_us - self._noise_us) / 1e6
-        if dt > 0 or self._noise_us == 0:
-            keep = math.exp(-dt / 2.0) if dt > 0 else 0.0
+        m/s in hover). A real estimate is never exactly 0, so MAVLink 2 trims no trailing bytes.
+        It steps on a fixed 100 ms grid of vehicle time, one draw per step, however often it is
+        read: a second ground station asking for more telemetry must not change what the first
+        one is told (nor, through its set-points, how the vehicle flies)."""
+        step = self.now_us // NOISE_STEP_US
+        if step > self._noise_step:
             sigma = self.params["SIM_VEL_NOISE"]
+            sizes = (sigma, sigma, sigma, math.radians(0.5))
+            keep = math.exp(-NOISE_STEP_US / 1e6 / 2.0)
             scale = math.sqrt(1.0 - keep * keep)
-            self._noise = [n * keep + s * scale * self.rng.gauss(0.0, 1.0)
-                           for n, s in zip(self._noise, (sigma, sigma, sigma, math.radians(0.5)))]
-            self._noise_us = self.now_us or 1
-        return self._noise
+            if self._noise_step < 0:  # the first reading: the stationary spread
+                self._noise_hist.append([s * self.rng.gauss(0.0, 1.0) for s in sizes])
+                self._noise_step = 0
+            for _ in range(step - self._noise_step):
+                self._noise_hist.append([n * keep + s * scale * self.rng.gauss(0.0, 1.0) for n, s in zip(self._noise_hist[-1], sizes)])
+            self._noise_step = step
+        # a preview may have read further ahead: the value of this step, not the newest
+        back = min(self._noise_step - step, len(self._noise_hist) - 1)
+        return self._noise_hist[-1 - back]
+
+    def gps_noise(self, sigma: float) -> tuple[float, float]:
+        """The GPS fix's error (north, east, m) at this instant: drawn from the instant alone,
+        so it is the same whoever asks, and however often."""
+        rng = random.Random(f"{self._seed}:gps:{self.now_us}")
+        return rng.gauss(0.0, sigma), rng.gauss(0.0, sigma)
 
     def velocity_noise(self) -> tuple[float, float, float]:
         n = self._estimate_noise()
@@ -245,15 +336,15 @@ class Vehicle:
         elif what.kind == "events":
             for _ in range(int(what.arg)):
                 self._event_seq = (self._event_seq + 1) % 65536
-                self._out.append(upstream_ids.event(self._event_seq, self.now_us // 1000, 0x1000 + self._event_seq, b"\x01\x02\x03\x04\x05"))
+                self._out.append((upstream_ids.event(self._event_seq, self.now_us // 1000, 0x1000 + self._event_seq, b"\x01\x02\x03\x04\x05"), None))
 
     def _periodic(self, what: str) -> None:
         if what == "timesync":
             self._queue(m.MAVLINK_MSG_ID_TIMESYNC)
         elif what == "event_sequence":
-            self._out.append(upstream_ids.current_event_sequence(self._event_seq))
+            self._out.append((upstream_ids.current_event_sequence(self._event_seq), None))
         elif what == "mission_current":
-            self._out.append(m.MAVLink_mission_current_message(0, 65535, 0, 0))  # no mission: the 4-byte payload PX4 sends
+            self._out.append((m.MAVLink_mission_current_message(0, 65535, 0, 0), None))  # no mission: the 4-byte payload PX4 sends
         elif what == "stats":
             self.params.report("STAT_RUNTIME", self.now_us // 1_000_000)
             services.send_param(self, "STAT_RUNTIME")
@@ -279,12 +370,12 @@ class Vehicle:
             self.streams.set(RATES, int(msg.param2), self.now_us)
             result = ACCEPTED
         elif msg.command == m.MAV_CMD_REQUEST_MESSAGE and ours:
-            result = ACCEPTED if self._queue(RATES) else commands.FAILED
+            result = ACCEPTED if self._queue(RATES, self._link) else commands.FAILED
         else:
             result = commands.UNSUPPORTED
         ack = m.MAVLink_command_ack_message(msg.command, result, 0, 0, msg.get_srcSystem(), msg.get_srcComponent())
         ack.sender_compid = rate_report.RATE_COMPID
-        self._out.append(ack)
+        self._out.append((ack, self._link))
 
     def _rate_report(self) -> list[m.MAVLink_message]:
         """What the payload measures now, from the vehicle's true position (none before the
@@ -303,14 +394,15 @@ class Vehicle:
         if self.autopilot.mode is not before and not self.autopilot.px4:
             self._queue(m.MAVLINK_MSG_ID_HEARTBEAT)
 
-    def _queue(self, msg_id: int) -> bool:
+    def _queue(self, msg_id: int, link=None) -> bool:
+        """Build ``msg_id`` now for ``link`` (None: every link)."""
         if msg_id == RATES:
             out = self._rate_report()
-            self._out.extend(out)
+            self._out.extend((msg, link) for msg in out)
             return bool(out)
         msg = telemetry.BUILDERS[msg_id](self)
         if msg is not None:
-            self._out.append(msg)
+            self._out.append((msg, link))
         return msg is not None
 
     def emit_now(self, msg_id: int) -> int:
@@ -319,21 +411,23 @@ class Vehicle:
         msg = telemetry.BUILDERS[msg_id](self)
         if msg is None:
             return commands.FAILED
-        self._deferred.append(msg)
+        self._deferred.append((msg, self._link))
         return ACCEPTED
 
-    def send(self, msg: m.MAVLink_message) -> None:
-        self._out.append(msg)
+    def send(self, msg: m.MAVLink_message, to_all: bool = False) -> None:
+        """A reply, on the link the frame being handled came in on (ArduPilot answers on the
+        channel that asked); outside a handler, or ``to_all``, on every link."""
+        self._out.append((msg, None if to_all else self._link))
 
     def statustext(self, text: str, severity: int) -> None:
         raw = text.encode()
-        if len(raw) <= 50:
-            self.send(m.MAVLink_statustext_message(severity, raw))
+        if len(raw) <= 50:  # said on every link, as both autopilots' text goes to every channel
+            self.send(m.MAVLink_statustext_message(severity, raw), to_all=True)
             return
         # longer: in 50-byte chunks under one id, as the MAVLink spec (and PX4) sends them
         self._text_id = self._text_id % 65535 + 1
         for seq, i in enumerate(range(0, len(raw), 50)):
-            self.send(m.MAVLink_statustext_message(severity, raw[i:i + 50], self._text_id, seq))
+            self.send(m.MAVLink_statustext_message(severity, raw[i:i + 50], self._text_id, seq), to_all=True)
 
     def ack(self, msg, command: int, result: int, text: str | None = None) -> None:
         self.send(

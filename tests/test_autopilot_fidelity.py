@@ -4,6 +4,7 @@ as long as the autopilot's; it boots when it is first heard; ArduCopter spools u
 import socket
 import time
 from collections import Counter
+from pathlib import Path
 
 from conftest import HOST, connect, wait_msg
 
@@ -15,6 +16,18 @@ from sim_vehicles.wire.dialect import mavlink as m
 from test_vehicle_core import S, cmd, from_gcs
 
 ENCODE = FrameCodec(1, 1)
+
+
+def _fixture_messages(kind: str) -> list:
+    """Every ``kind`` message ArduCopter SITL sent in the shipped fixture log."""
+    from pymavlink import mavutil
+
+    log = mavutil.mavlink_connection(str(Path(__file__).parent / "fixtures" / "arducopter-sitl-guided-square.tlog"), dialect="ardupilotmega")
+    out = []
+    while (msg := log.recv_match(type=kind)) is not None:
+        out.append(msg)
+    log.close()
+    return out
 
 
 def _seen(v, until_s):
@@ -70,10 +83,13 @@ def test_frames_are_as_long_as_the_autopilots():
     out, _ = _seen(v, 20)
     size = {k: {len(ENCODE.encode(o)) for o in out if o.get_type() == k} for k in ("LOCAL_POSITION_NED", "BATTERY_STATUS", "GLOBAL_POSITION_INT")}
     # ArduCopter SITL's: a hovering estimate is never exactly 0 (40 and 40 B, no trailing zeros
-    # trimmed; GLOBAL_POSITION_INT's last field is the heading, whose high byte is 0 within
-    # 2.56 deg of north, as SITL's is there too), and BATTERY_STATUS carries its charge state (53 B)
+    # trimmed; GLOBAL_POSITION_INT's last fields are vz and the heading, whose high byte is 0
+    # within 2.56 deg of north and which is 0 itself within 0.005 deg, as SITL's is there too),
+    # and BATTERY_STATUS carries its charge state (53 B)
     assert size["LOCAL_POSITION_NED"] == {40} and size["BATTERY_STATUS"] == {53}, size
-    assert 40 in size["GLOBAL_POSITION_INT"] and size["GLOBAL_POSITION_INT"] <= {39, 40}, size
+    sitl = Counter(len(o.get_msgbuf()) for o in _fixture_messages("GLOBAL_POSITION_INT"))
+    sim = Counter(len(ENCODE.encode(o)) for o in out if o.get_type() == "GLOBAL_POSITION_INT")
+    assert sitl.most_common(1)[0][0] == 40 and 40 in sim and set(sim) <= set(sitl), (sim, sitl)
     still = Vehicle(1, params={"SIM_LOCAL_POS_S": 1.0, "SIM_VEL_NOISE": 0.0})  # no estimate error: the frame is trimmed
     cmd(still, 0, m.MAV_CMD_SET_MESSAGE_INTERVAL, m.MAVLINK_MSG_ID_LOCAL_POSITION_NED, 200_000)
     out, _ = _seen(still, 5)
