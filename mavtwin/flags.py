@@ -33,9 +33,9 @@ def flag(name: str) -> str:
 
 
 def add_fields(parser: argparse.ArgumentParser, cls, only: tuple[str, ...] | None = None, skip: tuple[str, ...] = (),
-               defaults: dict | None = None) -> None:
+               defaults: dict | None = None, unset: str = "none") -> None:
     """A flag per field of ``cls``. ``defaults`` shows (in the help) values that a command
-    uses in place of the dataclass's own."""
+    uses in place of the dataclass's own; ``unset`` says what a field without a default means."""
     docs = field_docs(cls)
     defaults = defaults or {}
     for f in fields(cls):
@@ -44,7 +44,7 @@ def add_fields(parser: argparse.ArgumentParser, cls, only: tuple[str, ...] | Non
         ann = f.type if isinstance(f.type, str) else getattr(f.type, "__name__", str(f.type))
         default = defaults.get(f.name, f.default if f.default is not MISSING else None)
         shown = ",".join(default) if isinstance(default, tuple) else default
-        help_ = f"{docs.get(f.name, f.name)} (default: {shown if shown not in ('', None) else 'none'})"
+        help_ = f"{docs.get(f.name, f.name)} (default: {shown if shown not in ('', None) else unset})"
         if ann == "bool":
             parser.add_argument(flag(f.name), action=argparse.BooleanOptionalAction, default=None, help=help_)
         elif ann.startswith("tuple[str"):

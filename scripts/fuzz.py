@@ -121,7 +121,7 @@ def run(frames: int, seed: int = 0, min_seconds: float = 5.0) -> dict:
     quick = ("--param", "SIM_EKF_ORIGIN_S=0,SIM_LOCAL_POS_S=0")  # position from boot: the mirror must move while fuzzed
     fleet = FleetProcess(2, "--speedup", str(SPEEDUP), *quick)
     twin_port = free_udp_range(1)
-    lone = FleetProcess(1, "--speedup", str(SPEEDUP), *quick, "--out", f"udpout:{HOST}:{twin_port}", "--world", "paper-shadowed")
+    lone = FleetProcess(1, "--speedup", str(SPEEDUP), *quick, "--gcs", f"udpout:{HOST}:{twin_port}", "--world", "paper-shadowed")
     twin = PhysicalFleet([f"udpin:{HOST}:{twin_port}"], None, SessionConfig(streams_hz=((m.MAVLINK_MSG_ID_LOCAL_POSITION_NED, STREAM_HZ),),
                                                                             report_users=100))
     sane = [True]

@@ -4,7 +4,7 @@ It connects, waits for health_all_ok and the pre-arm checks (is_armable), arms, 
 takeoff), flies --speed m/s north in OFFBOARD for --seconds, lands and waits for the disarm.
 Every step goes to stdout as one JSON line with the seconds since the step began; the last
 line is the summary. Point it at PX4 SITL (``udpin://0.0.0.0:14540``) or at
-``sim-vehicles --flavour px4 --out udpout:127.0.0.1:14540`` and compare the two.
+``sim-vehicles --flavour px4 --gcs udpout:127.0.0.1:14540`` and compare the two.
 
     .venv/bin/python scripts/mavsdk_offboard.py [--url udpin://127.0.0.1:14540] [--alt 5]
 """

@@ -180,7 +180,7 @@ def px4(binary: str, speedup: float, run_dir: Path, into: Launched):
 def simulator(flavour: str, speedup: float, port: int, extra: list[str], into: Launched):
     """The simulator, streaming from its boot to udpin:127.0.0.1:PORT (--out), as SITL does."""
     def launch() -> None:
-        into.procs.append(FleetProcess(1, "--flavour", flavour, "--speedup", f"{speedup:g}", "--out", f"udpout:127.0.0.1:{port}", *extra))
+        into.procs.append(FleetProcess(1, "--flavour", flavour, "--speedup", f"{speedup:g}", "--gcs", f"udpout:127.0.0.1:{port}", *extra))
     return launch
 
 

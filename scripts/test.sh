@@ -17,4 +17,8 @@ cd "$root"
 # Each worker's torch then gets one thread (docs/agent.md, "Threads"). A later -n wins (-n 0:
 # one process); a MAVTWIN_THREADS already set wins too.
 export MAVTWIN_THREADS="${MAVTWIN_THREADS:-1}"
+# and so does every torch a test starts outside the trainer (an Agent built directly, a child
+# process): two workers of torch's default two threads each spin-wait on busy cores, which
+# made a 2 s test take 40 s beside the quickstart test's five processes
+export OMP_NUM_THREADS="${OMP_NUM_THREADS:-1}"
 exec "$root/.venv/bin/python" -m pytest -n 2 "$@"

@@ -24,8 +24,14 @@ from .wire.urls import parse as parse_url
 
 def parse_out(url: str) -> tuple[str, int]:
     """``udpout:HOST:PORT`` -> (host, port)."""
-    u = parse_url(url, ("udpout",), "--out")
+    u = parse_url(url, ("udpout",), "--gcs")
     return u.host, u.port
+
+
+def _moved(text: str):
+    """``--out``, the old name of ``--gcs``, is refused: mavtwin's ``--out`` names a directory."""
+    raise argparse.ArgumentTypeError(f"--out is now --gcs (a ground station to stream to: --gcs {text}); "
+                                     "mavtwin's --out names a run directory")
 
 
 def _home(text: str) -> Home:
@@ -57,20 +63,23 @@ def _impair(text: str) -> Impairment:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    p = OneLineParser(prog="sim-vehicles", description=__doc__)
+    p = OneLineParser(prog="sim-vehicles", description=__doc__.strip() + " Each vehicle answers any ground station as "
+                      "ArduCopter (or PX4) SITL would; `sim-vehicles fit LOG` learns an airframe from a log.\n\nexample:\n"
+                      "  sim-vehicles --count 2 --lockstep --gcs udpout:127.0.0.1:14550")
     p.add_argument("--count", type=positive(int), default=4, help="number of vehicles: system ids 1..N, and past 250 "
                    "further fleets of 250 system ids each, on the following ports (one lockstep clock for all)")
     p.add_argument("--base-port", type=positive(int), default=14560, help="vehicle k listens on P+k-1")
     p.add_argument("--host", default="127.0.0.1", help="address the vehicle sockets bind")
-    p.add_argument("--out", type=list_of(parse_out), action="extend", default=[], metavar="URL[,URL...]",
-                   help="also stream to udpout:HOST:PORT, unasked (comma-separated or repeated)")
+    p.add_argument("--gcs", dest="out", type=list_of(parse_out), action="extend", default=[], metavar="URL[,URL...]",
+                   help="a ground station to stream to, unasked, as SITL's --out: udpout:HOST:PORT (comma-separated or repeated)")
+    p.add_argument("--out", type=_moved, help=argparse.SUPPRESS)  # the old name: refused with the new one
     p.add_argument("--speedup", type=positive(float), default=1.0, help="simulated seconds per wall second")
     p.add_argument("--lockstep", action="store_true", help="time advances only on request (see docs/simulator.md)")
-    p.add_argument("--clock-port", type=positive(int), default=None, help="lockstep simulator port (default P-1)")
+    p.add_argument("--clock-port", type=positive(int), default=None, help="lockstep simulator port (default: P-1)")
     p.add_argument("--seed", type=int, default=0, help="sensor-noise seed")
     p.add_argument("--flavour", default="ardupilot", metavar="|".join(sorted(FLAVOURS)),
                    help="which autopilot the vehicles answer as; a comma list is cycled over them (ardupilot,px4)")
-    p.add_argument("--home", type=_home, default=Home(), help="LAT,LON,ALT of home (AMSL m)")
+    p.add_argument("--home", type=_home, default=Home(), help="LAT,LON,ALT of home (AMSL m) (default: -35.363262,149.165237,584: ArduPilot SITL's CMAC)")
     p.add_argument("--param", type=list_of(_param), action="extend", default=[], metavar="NAME=VALUE[,...]",
                    help="parameter overrides at launch (comma-separated or repeated)")
     p.add_argument("--param-file", default=None, metavar="FILE",
@@ -78,9 +87,10 @@ def build_parser() -> argparse.ArgumentParser:
                         "names this simulator does not model are skipped, and --param wins")
     p.add_argument("--log", default=None, metavar="DIR", help="record each vehicle's frames, both ways, as DIR/vehicle-<sysid>.tlog")
     p.add_argument("--impair", type=_impair, default=Impairment(), metavar="SPEC",
-                   help="lossy link on every vehicle socket: loss=0.2,delay_ms=20,jitter_ms=10,duplicate=0.01,reorder=0.05,seed=1")
+                   help="lossy link on every vehicle socket, e.g. loss=0.2,delay_ms=20,jitter_ms=10,duplicate=0.01,reorder=0.05,seed=1 "
+                   "(default: a clean link)")
     p.add_argument("--allow-sysid", type=list_of(positive(int)), action="extend", default=None, metavar="ID[,ID...]",
-                   help="only these ground-station system ids may fly the vehicles (comma-separated or repeated); default: whoever armed it")
+                   help="only these ground-station system ids may fly the vehicles (comma-separated or repeated) (default: whoever armed it)")
     p.add_argument("--signing-key", default=None, metavar="FILE",
                    help="MAVLink 2 signing: obey only frames signed with this key (a 0600 file; 'mavtwin keygen FILE')")
     p.add_argument("--world", default=None, metavar="SCENARIO",

@@ -137,7 +137,7 @@ def test_with_out_the_boot_streams_from_launch(fleet_factory):
     rx.bind((HOST, 0))
     rx.settimeout(3.0)
     port = rx.getsockname()[1]
-    fleet_factory(1, "--speedup", "5", "--out", f"udpout:{HOST}:{port}")  # SITL's serial port: streams from its boot
+    fleet_factory(1, "--speedup", "5", "--gcs", f"udpout:{HOST}:{port}")  # SITL's serial port: streams from its boot
     codec = FrameCodec(255, 190)
     data, _ = rx.recvfrom(65536)
     first = codec.decode(data)

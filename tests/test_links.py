@@ -78,7 +78,7 @@ def test_a_watching_ground_station_leaves_the_training_bill_unchanged_to_the_byt
 
     def train(watched: bool) -> dict:
         gcs = free_port()
-        fleet = FleetProcess(2, "--lockstep", "--out", f"udpout:{HOST}:{gcs}")
+        fleet = FleetProcess(2, "--lockstep", "--gcs", f"udpout:{HOST}:{gcs}")
         mp = None
         try:
             # in both runs, the same vehicle time before training: the fleet's first seconds

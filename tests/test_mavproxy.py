@@ -17,7 +17,7 @@ pytestmark = needs_mavproxy
 
 def test_mavproxy_flies_the_fleet(fleet_factory, tmp_path):
     port = free_port()
-    fleet = fleet_factory(3, "--out", f"udpout:{HOST}:{port}")
+    fleet = fleet_factory(3, "--gcs", f"udpout:{HOST}:{port}")
     mp = MavProxy(f"udpin:{HOST}:{port}", tmp_path)
     try:
         for k in (1, 2, 3):

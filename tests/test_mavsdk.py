@@ -27,7 +27,7 @@ def _ground_station(port: int, systems: int) -> Mavsdk:
 
 def test_mavsdk_sees_fleet_and_flies(fleet_factory):
     port = free_port()
-    fleet = fleet_factory(3, "--out", f"udpout:{HOST}:{port}")
+    fleet = fleet_factory(3, "--gcs", f"udpout:{HOST}:{port}")
     sdk = _ground_station(port, 3)
     try:
         systems = {s.get_system_id(): s for s in sdk.get_systems()}
@@ -62,7 +62,7 @@ def test_mavsdk_health_follows_the_estimate(fleet_factory):
 
     port = free_port()
     # a late estimate (4 s) and pre-arm (6 s) leave a window to see health not yet OK
-    fleet_factory(1, "--out", f"udpout:{HOST}:{port}", "--param", "SIM_EKF_ORIGIN_S=4,SIM_PREARM_S=6,SIM_LOCAL_POS_S=6")
+    fleet_factory(1, "--gcs", f"udpout:{HOST}:{port}", "--param", "SIM_EKF_ORIGIN_S=4,SIM_PREARM_S=6,SIM_LOCAL_POS_S=6")
     sdk = _ground_station(port, 1)
     try:
         tel = Telemetry(sdk.get_systems()[0])
@@ -97,7 +97,7 @@ def test_mavsdk_offboard_script_flies_the_px4_flavour(fleet_factory):
 
     port = free_port()
     # a quicker takeoff ramp and landing keep the suite short (tests/test_px4_flavour.py times PX4's defaults)
-    fleet_factory(1, "--flavour", "px4", "--out", f"udpout:{HOST}:{port}",
+    fleet_factory(1, "--flavour", "px4", "--gcs", f"udpout:{HOST}:{port}",
                   "--param", "SIM_LAND_DET_S=0.5,MPC_LAND_SPEED=2,COM_DISARM_LAND=1,MPC_TKO_RAMP_T=0.5")
     r = subprocess.run([sys.executable, str(SCRIPT), "--url", f"udpin://{HOST}:{port}", "--timeout", "30", "--settle", "1"],
                        capture_output=True, text=True, timeout=120)

@@ -22,7 +22,7 @@ def test_each_vehicle_on_its_port_with_its_sysid(fleet_factory):
 def test_out_streams_whole_fleet_to_one_gcs(fleet_factory):
     port = free_port()
     gcs = mavutil.mavlink_connection(f"udpin:{HOST}:{port}", source_system=255)
-    fleet = fleet_factory(3, "--out", f"udpout:{HOST}:{port}")
+    fleet = fleet_factory(3, "--gcs", f"udpout:{HOST}:{port}")
     seen = set()
     deadline = time.monotonic() + 5
     while len(seen) < 3 and time.monotonic() < deadline:
@@ -160,7 +160,7 @@ def test_cli_rejects_bad_values_in_one_line():
     import subprocess
     import sys
 
-    for args, word in ((["--count", "0"], "--count"), (["--speedup", "nan"], "--speedup"), (["--out", "x"], "--out"), (["--param", "NOPE=1"], "--param")):
+    for args, word in ((["--count", "0"], "--count"), (["--speedup", "nan"], "--speedup"), (["--gcs", "x"], "--gcs"), (["--out", "udpout:127.0.0.1:1"], "--out is now --gcs"), (["--param", "NOPE=1"], "--param")):
         r = subprocess.run([sys.executable, "-m", "sim_vehicles", *args], capture_output=True, text=True, timeout=30)
         assert r.returncode == 2
         lines = r.stderr.strip().splitlines()

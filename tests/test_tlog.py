@@ -165,9 +165,9 @@ def test_not_a_tlog_and_empty_logs(tmp_path):
     empty = tmp_path / "empty.tlog"
     empty.write_bytes(b"")
     r = subprocess.run([sys.executable, "-m", "mavtwin", "replay", str(empty), "--json"], capture_output=True, text=True, timeout=60)
-    assert r.returncode == 0, r.stderr
-    out = json.loads(r.stdout)
+    out = json.loads(r.stdout)  # what there is, said; then the error: nothing to price
     assert out["frames"] == 0 and out["vehicles"] == [] and out["slots"] == 0
+    assert r.returncode == 1 and "no whole slot" in r.stderr and len(r.stderr.strip().splitlines()) == 1, r.stderr
 
 
 def test_a_logged_flight_warm_starts_training(tmp_path):
@@ -204,3 +204,24 @@ def test_a_logged_flight_warm_starts_training(tmp_path):
     junk.write_text("not numpy")
     r = mavtwin("train", *short, "--warm-start", str(junk), "--out", str(tmp_path / "j"))
     assert r.returncode == 1 and "not a mavtwin transitions file" in r.stderr
+
+
+def test_replay_prices_a_runs_training_logs_as_evaluate_does(tmp_path):
+    """One price per run: the training logs' bytes, replayed, are priced over the run's
+    physical UAV-slots by the rule evaluate uses, to the same traffic and energy terms."""
+    def mavtwin(*a):
+        return subprocess.run([sys.executable, "-m", "mavtwin", *a], capture_output=True, text=True, timeout=300)
+
+    run = tmp_path / "r"
+    assert (r := mavtwin("train", "--steps", "6400", "--n-envs", "64", "--physical", "1", "--mavlink-worlds", "1",
+                         "--select-every", "0", "--out", str(run))).returncode == 0, r.stderr
+    assert (r := mavtwin("evaluate", str(run), "--json")).returncode == 0, r.stderr
+    ev = json.loads(r.stdout)
+    r = mavtwin("replay", str(run / "tlog" / "train"), "--json")
+    assert r.returncode == 0, r.stderr
+    rp = json.loads(r.stdout)
+    assert rp["costs"]["traffic_bytes"] == ev["traffic_bytes"] and rp["costs"]["measured_uav_slots"] == ev["measured_uav_slots"]
+    assert abs(rp["costs"]["traffic"] - ev["traffic"]) < 1e-9 and abs(rp["costs"]["energy"] - ev["energy"]) < 1e-9
+    assert f"the run's U, with R = {ev['sum_rate']:.1f}" in rp["pricing"]
+    r = mavtwin("replay", str(run / "tlog" / "evaluate-001"), "--json")  # not training: priced as measured, and said so
+    assert r.returncode == 0 and json.loads(r.stdout)["pricing"].startswith("assumed: the logged flight is all the physical flying")

@@ -62,7 +62,7 @@ def test_resume_refuses_a_different_experiment(tmp_path):
                        capture_output=True, text=True, timeout=120)
     assert r.returncode == 1 and "no checkpoint" in r.stderr
     r = subprocess.run([sys.executable, "-m", "mavtwin", "train", "--delta", "-1", "--out", str(tmp_path / "bad")], capture_output=True, text=True, timeout=60)
-    assert r.returncode == 1 and "delta=-1.0" in r.stderr
+    assert r.returncode == 1 and "--delta -1.0: must be a finite number >= 0" in r.stderr
 
 
 def test_corrupt_checkpoint_is_reported(tmp_path):

@@ -68,7 +68,7 @@ def test_physical_space_mode_flies_all_uavs_without_noise():
 
 def test_udpin_link_to_a_streaming_fleet(fleet_factory):
     port = free_port()
-    proc = fleet_factory(1, "--speedup", "4", "--out", f"udpout:{HOST}:{port}")
+    proc = fleet_factory(1, "--speedup", "4", "--gcs", f"udpout:{HOST}:{port}")
     fleet = PhysicalFleet([f"udpin:{HOST}:{port}"], None, SessionConfig())
     try:
         fleet.bring_up(timeout_s=30)

@@ -12,7 +12,7 @@ from pathlib import Path
 
 from mavtwin.agent.state import STATES
 from mavtwin.agent.threads import DEFAULT_THREADS
-from mavtwin.errors import ConfigError
+from mavtwin.errors import ConfigError, FieldError
 from sim_vehicles.wire.signing import read_key
 from sim_vehicles.wire.urls import parse as parse_url
 
@@ -145,42 +145,42 @@ class DQNConfig:
         if self.physical == 0:
             object.__setattr__(self, "mavlink_worlds", 0)  # no physical UAV to fly
         checks = {
-            "physical": self.physical >= 0,
-            "delta": self.delta >= 0 and math.isfinite(self.delta),
-            "noise_model": self.noise_model in ("per_pair", "reward"),
-            "steps": self.steps > 0,
-            "n_envs": self.n_envs >= 1,
-            "head": self.head in ("joint", "factored"),
-            "n_step": self.n_step >= 1,
-            "gamma": 0 <= self.gamma < 1,
-            "lr": self.lr > 0,
-            "batch_size": self.batch_size >= 1,
-            "buffer_size": self.buffer_size >= self.batch_size,
-            "learning_starts": self.learning_starts >= self.batch_size,
-            "grad_steps": self.grad_steps >= 0,
-            "target_every": self.target_every >= 1,
-            "eps_start": 0 <= self.eps_start <= 1,
-            "eps_end": 0 <= self.eps_end <= 1,
-            "eps_fraction": 0 < self.eps_fraction <= 1,
-            "guide": 0 <= self.guide <= 1,
-            "imitate": self.imitate >= 0 and math.isfinite(self.imitate),
-            "imitate_margin": self.imitate_margin >= 0 and math.isfinite(self.imitate_margin),
-            "imitate_decay": 0 <= self.imitate_decay <= 1,
-            "max_grad_norm": self.max_grad_norm > 0,
-            "hidden": self.hidden >= 1,
-            "precision": self.precision in ("fp32", "bf16"),
-            "state": self.state in STATES,
-            "credit": self.credit in ("shared", "marginal"),
-            "eval_episodes": self.eval_episodes >= 1,
-            "checkpoint_every": self.checkpoint_every >= 1,
-            "select_every": self.select_every >= 0,
-            "select_episodes": self.select_episodes >= 1,
-            "mavlink_worlds": 0 <= self.mavlink_worlds <= self.n_envs,
-            "calibrate_every": self.calibrate_every >= 1,
+            "physical": (self.physical >= 0, "a whole number >= 0"),
+            "delta": (self.delta >= 0 and math.isfinite(self.delta), "a finite number >= 0 (a variance)"),
+            "noise_model": (self.noise_model in ("per_pair", "reward"), "'per_pair' or 'reward'"),
+            "steps": (self.steps > 0, "a whole number > 0"),
+            "n_envs": (self.n_envs >= 1, "a whole number >= 1"),
+            "head": (self.head in ("joint", "factored"), "'joint' or 'factored'"),
+            "n_step": (self.n_step >= 1, "a whole number >= 1"),
+            "gamma": (0 <= self.gamma < 1, "in [0, 1)"),
+            "lr": (self.lr > 0, "> 0"),
+            "batch_size": (self.batch_size >= 1, "a whole number >= 1"),
+            "buffer_size": (self.buffer_size >= self.batch_size, f"at least batch_size ({self.batch_size})"),
+            "learning_starts": (self.learning_starts >= self.batch_size, f"at least batch_size ({self.batch_size})"),
+            "grad_steps": (self.grad_steps >= 0, "a whole number >= 0"),
+            "target_every": (self.target_every >= 1, "a whole number >= 1"),
+            "eps_start": (0 <= self.eps_start <= 1, "in [0, 1]"),
+            "eps_end": (0 <= self.eps_end <= 1, "in [0, 1]"),
+            "eps_fraction": (0 < self.eps_fraction <= 1, "in (0, 1]"),
+            "guide": (0 <= self.guide <= 1, "in [0, 1]"),
+            "imitate": (self.imitate >= 0 and math.isfinite(self.imitate), "a finite number >= 0"),
+            "imitate_margin": (self.imitate_margin >= 0 and math.isfinite(self.imitate_margin), "a finite number >= 0"),
+            "imitate_decay": (0 <= self.imitate_decay <= 1, "in [0, 1]"),
+            "max_grad_norm": (self.max_grad_norm > 0, "> 0"),
+            "hidden": (self.hidden >= 1, "a whole number >= 1"),
+            "precision": (self.precision in ("fp32", "bf16"), "'fp32' or 'bf16'"),
+            "state": (self.state in STATES, "one of " + ", ".join(map(repr, STATES))),
+            "credit": (self.credit in ("shared", "marginal"), "'shared' or 'marginal'"),
+            "eval_episodes": (self.eval_episodes >= 1, "a whole number >= 1"),
+            "checkpoint_every": (self.checkpoint_every >= 1, "a whole number >= 1"),
+            "select_every": (self.select_every >= 0, "a whole number >= 0"),
+            "select_episodes": (self.select_episodes >= 1, "a whole number >= 1"),
+            "mavlink_worlds": (0 <= self.mavlink_worlds <= self.n_envs, f"in [0, n_envs={self.n_envs}]"),
+            "calibrate_every": (self.calibrate_every >= 1, "a whole number >= 1"),
         }
-        bad = [k for k, ok in checks.items() if not ok]
+        bad = [k for k, (ok, _) in checks.items() if not ok]
         if bad:
-            raise ConfigError(f"bad DQNConfig value: {bad[0]}={getattr(self, bad[0])!r}")
+            raise FieldError("DQNConfig", bad[0], getattr(self, bad[0]), checks[bad[0]][1])
         if self.credit == "marginal" and (self.head, self.noise_model) != ("factored", "per_pair"):
             raise ConfigError(f"bad DQNConfig value: credit='marginal' needs head 'factored' (one branch per UAV to credit) and "
                               f"noise_model 'per_pair' (the 'reward' model's noise is on the sum alone); got head {self.head!r}, "

@@ -10,6 +10,7 @@ from pathlib import Path
 import numpy as np
 
 from mavtwin.errors import ConfigError
+from mavtwin.model.disk_cache import disk_cached
 from mavtwin.model.scenario import Scenario, packaged_dir
 
 # The oracle's functions below import the baselines (and so torch) where they are called: the
@@ -33,6 +34,7 @@ def truth_of(sc: Scenario):
 
 
 @functools.lru_cache(maxsize=16)
+@disk_cached
 def world_placement(sc: Scenario):
     """The static bound in the true world: the best placement among the world's grid points
     (its loss maps' own grid), by coordinate ascent from the model's best placement and from
@@ -51,6 +53,7 @@ def world_placement(sc: Scenario):
 
 
 @functools.lru_cache(maxsize=16)
+@disk_cached
 def world_baselines(sc: Scenario, horizon: int = 3, beam: int = 16) -> dict:
     """Every model-based baseline twice: as planned (its return on the twin's model, where it
     planned) and as measured (the same headings judged in the true world); the trajectory

@@ -58,6 +58,10 @@ def evaluate_run(run: str | Path, vehicles: list[str] | None = None, clock: str 
     sc = load(cfg["scenario"])
     q = load_policy(run, cfg, sc)
     m = sc.uavs.count
+    if vehicles is not None and len(vehicles) != m:
+        raise UserError(f"evaluate flies all M = {m} UAVs of scenario {sc.name!r} as MAVLink vehicles (the physical space): give "
+                        f"{m} vehicle URLs with --vehicles, got {len(vehicles)}; or leave --vehicles out and it launches {m} "
+                        "simulated ones")
     logs = rd.new_evaluation_dir()
     uavs = PhysicalUAVs(sc, 1, m, vehicles, clock, log_dir=logs, signing_key_file=signing_key_file)
     env = MixedWorlds(sc, 1, physical=m, delta=0.0, uavs=uavs)

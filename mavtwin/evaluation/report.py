@@ -12,9 +12,10 @@ from pathlib import Path
 import numpy as np
 
 from mavtwin.envs.truth import world_baselines, world_placement
-from mavtwin.model.baselines import best_placement, named_baselines
+from mavtwin.model.baselines import assign_targets, best_placement, named_baselines
 from mavtwin.model.scenario import load
 from mavtwin.plots import figure, save, user_map
+from mavtwin.run.dir import RunDir
 from mavtwin.twin.cost_phases import energy_gaps, split_table
 
 
@@ -36,6 +37,16 @@ def _physical_line(cfg: dict, result: dict) -> str:
                                                                               result.get("training_energy_estimated"))))
 
 
+def _verdict(ret: float, heuristic: float, steps: int) -> list[str]:
+    """One sentence where the trained policy is below the heuristic, and the likely reason."""
+    if ret >= heuristic:
+        return [f"The trained policy beats the fly-to-placement heuristic by {ret - heuristic:.0f} over the episode.", ""]
+    why = (f"the run was short ({steps:,} transitions; the learning results in docs/agent.md are at 1M)"
+           if steps < 1_000_000 else "this seed or configuration did not learn past it (see the learning results in docs/agent.md)")
+    return [f"**The trained policy is below the fly-to-placement heuristic** ({ret:.0f} against {heuristic:.0f}, "
+            f"{ret - heuristic:+.0f}). Most likely {why}.", ""]
+
+
 def _world_lines(result: dict, wb: dict) -> str:
     """What the true world means for this run's figures, and how wrong the twin was."""
     text = ("The physical UAVs measured a world that the twin's channel model gets wrong, and reported their users' rates "
@@ -54,8 +65,9 @@ def _world_lines(result: dict, wb: dict) -> str:
 
 def write_report(run: str | Path) -> Path:
     run = Path(run)
-    cfg = json.loads((run / "config.json").read_text())
-    result = json.loads((run / "result.json").read_text())
+    rd = RunDir(run)
+    cfg = rd.read_config()  # a folder that is no run: one line, not a traceback
+    result = rd.read_result()
     ev_file = run / "evaluation.json"
     ev = json.loads(ev_file.read_text()) if ev_file.exists() else None
     with (run / "episodes.csv").open() as f:
@@ -71,23 +83,25 @@ def write_report(run: str | Path) -> Path:
     steps = np.array([float(r["step"]) for r in rows])
     ret = np.array([float(r["sum_rate_return"]) for r in rows])
     fig, ax = figure(7, 4)
-    ax.plot(steps, ret, lw=0.8, alpha=0.5, label="training episodes (noiseless sum rate)")
+    ax.plot(steps, ret, lw=0.8, alpha=0.5, label="each training episode's return (mean over the worlds, noiseless)")
     if len(ret) >= 5:
         k = max(5, len(ret) // 20)
-        ax.plot(steps[k - 1 :], np.convolve(ret, np.ones(k) / k, mode="valid"), lw=2, label=f"moving average ({k})")
-    ax.axhline(bound, color="k", ls="--", lw=1, label="static-placement bound x slots")
-    ax.axhline(heur, color="tab:red", ls=":", lw=1.5, label="fly-to-placement heuristic")
-    ax.axhline(result["physical_return"], color="tab:green", lw=1.5, label="greedy policy, physical space")
+        ax.plot(steps[k - 1 :], np.convolve(ret, np.ones(k) / k, mode="valid"), lw=2, label=f"the same, averaged over {k} episodes")
+    ax.axhline(bound, color="k", ls="--", lw=1, label="upper bound: the static optimum held every slot")
+    ax.axhline(heur, color="tab:red", ls=":", lw=1.5, label="fly-to-placement heuristic (the baseline to beat)")
+    ax.axhline(result["physical_return"], color="tab:green", lw=1.5, label="the trained policy, judged in the physical space")
     ax.set_xlabel("transitions")
     ax.set_ylabel("episode sum rate (bit/s/Hz, summed over slots)")
-    ax.legend(fontsize=7, loc="lower right")
+    ax.legend(fontsize=7, loc="lower right")  # the curves climb from the lower left
     ax.set_title(f"Convergence: K={cfg['physical']} physical, delta={cfg['delta']:g}, seed {cfg['seed']}")
     save(fig, run / "convergence.png")
 
     if ev is not None:
         track = np.array(ev["trajectory_xy_m"])  # (slots + 1, M, 2)
+        hangar = np.tile(np.asarray(sc.uavs.hangar_xy_m, dtype=float), (sc.uavs.count, 1))
+        stars = placement.xy[assign_targets(hangar, placement.xy)]  # each UAV's slot, as the heuristic assigns them
         user_map(run / "trajectory.png", sc, {f"UAV {j + 1}": track[:, j] for j in range(track.shape[1])},
-                 "Physical-space flight (MAVLink vehicles)", stars=placement.xy, style="-o")
+                 "Physical-space flight (MAVLink vehicles)", stars=stars, style="-o")
 
     lines = [
         f"# mavtwin run report: {run.name}",
@@ -98,6 +112,7 @@ def write_report(run: str | Path) -> Path:
         "",
         _physical_line(cfg, result),
         "",
+        *_verdict(result["physical_return"], heur, result["steps"]),
         "| policy | episode return | share of bound |",
         "| --- | --- | --- |",
         f"| static-placement bound x slots | {bound:.0f} | 100.0 % |",

@@ -14,6 +14,7 @@ import numpy as np
 import torch
 
 from mavtwin.model import channel, motion
+from mavtwin.model.disk_cache import disk_cached
 from mavtwin.model.scenario import Scenario
 
 
@@ -34,6 +35,7 @@ def _kmeans(users: np.ndarray, m: int, rng: np.random.Generator, iters: int = 50
 
 
 @functools.lru_cache(maxsize=64)
+@disk_cached
 def best_placement(sc: Scenario, restarts: int = 16, steps: int = 300, seed: int = 0) -> Placement:
     """Deterministic in its arguments (a frozen scenario), so cached: sweeps, the trainer and
     the report ask for the same bound many times, and each ask costs ~1-2 s."""
@@ -155,6 +157,7 @@ def heuristic_return(sc: Scenario, placement: Placement | None = None) -> float:
 
 
 @functools.lru_cache(maxsize=64)
+@disk_cached
 def named_baselines(sc: Scenario, horizon: int = 3, beam: int = 16) -> dict[str, float]:
     """Every model-based baseline's noiseless episode return, by name: the heuristic, the
     one-step greedy planner, the receding-horizon beam planner and the whole-episode

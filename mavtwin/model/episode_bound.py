@@ -28,6 +28,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from mavtwin.model import channel, motion
+from mavtwin.model.disk_cache import disk_cached
 from mavtwin.model.scenario import Scenario
 
 _TOL = 1e-9
@@ -117,6 +118,7 @@ def slot_bound(r: np.ndarray, m: int, iters: int = 3000) -> tuple[float, float]:
 
 
 @functools.lru_cache(maxsize=64)
+@disk_cached
 def episode_bound(sc: Scenario) -> EpisodeBound:
     """The episode upper bound for ``sc`` on the twin's model (cached: a frozen scenario, a few
     seconds each)."""

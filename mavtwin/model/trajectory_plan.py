@@ -21,6 +21,7 @@ import functools
 import numpy as np
 
 from mavtwin.model import channel, motion
+from mavtwin.model.disk_cache import disk_cached
 from mavtwin.model.scenario import Scenario
 
 ROUNDS = 50
@@ -59,6 +60,7 @@ def best_path(gain: np.ndarray, nxt: np.ndarray, start: int) -> tuple[np.ndarray
 
 
 @functools.lru_cache(maxsize=16)
+@disk_cached
 def plan(sc: Scenario) -> np.ndarray:
     """The planned headings (T, M) on the twin's model: iterated best response from the
     heuristic's paths."""

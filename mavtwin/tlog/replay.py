@@ -28,7 +28,34 @@ def load_logs(paths: list[str | Path]) -> Tlog:
     return merged
 
 
-def summarise(log: Tlog, sc: Scenario) -> tuple[dict, Flight, SlotGrid | None]:
+def run_pricing(paths: list[Path]) -> dict | None:
+    """Where the logs are a run's training logs (``RUN/tlog/train/``): the UAV-slots that run
+    measured on MAVLink and the physical UAV-slots it priced them over (its result.json), so
+    replay prices the bytes by the rule ``evaluate`` uses. None for any other log."""
+    import json
+
+    for p in paths:
+        p = Path(p).resolve()
+        for d in p.parents:
+            if (d / "result.json").is_file() and (d / "config.json").is_file():
+                if (d / "tlog" / "train") not in (p, *p.parents):
+                    return None
+                res = json.loads((d / "result.json").read_text())
+                if not res.get("training_measured_uav_slots"):
+                    return None
+                out = {"measured_uav_slots": int(res["training_measured_uav_slots"]),
+                       "priced_uav_slots": int(res["training_physical_uav_slots"]), "run": str(d)}
+                if (d / "evaluation.json").is_file():  # the run's one U: R from its physical-space evaluation
+                    ev = json.loads((d / "evaluation.json").read_text())
+                    out["run_utility"], out["run_sum_rate"] = ev.get("utility"), ev.get("sum_rate")
+                return out
+    return None
+
+
+def summarise(log: Tlog, sc: Scenario, pricing: dict | None = None) -> tuple[dict, Flight, SlotGrid | None]:
+    """``pricing`` (``run_pricing``): the logs are a run's training, priced per physical UAV-slot
+    over all of its training data as ``evaluate`` prices it; None: the logged flight is taken
+    for all the physical flying there is (one world), priced as measured, and the summary says so."""
     fl = rebuild(log)
     g = grid(fl, sc)
     vehicles = []
@@ -41,7 +68,20 @@ def summarise(log: Tlog, sc: Scenario) -> tuple[dict, Flight, SlotGrid | None]:
     traffic = sum(v["from_vehicle"]["bytes"] + v["to_vehicle"]["bytes"] for v in vehicles) + fl.broadcast.bytes
     energy = sum(v["energy_j"] for v in vehicles)
     r = float(g.sum_rate.mean()) if g is not None and len(g.sum_rate) else 0.0
-    rep = costs.report(sc.costs, r, len(vehicles), sc.twin.delta, sc.uavs.count, traffic_bytes=traffic, energy_j=energy)
+    if pricing is not None:
+        measured = {"traffic_bytes": traffic, "energy_j": energy, "uav_slots": pricing["measured_uav_slots"],
+                    "priced_uav_slots": pricing["priced_uav_slots"]}
+        rep = costs.report(sc.costs, r, len(vehicles), sc.twin.delta, sc.uavs.count,
+                           traffic_bytes=costs.priced(traffic, pricing["measured_uav_slots"], pricing["priced_uav_slots"]),
+                           energy_j=costs.priced(energy, pricing["measured_uav_slots"], pricing["priced_uav_slots"]), measured=measured)
+        assumed = f"the training logs of the run {pricing['run']}, priced per physical UAV-slot as mavtwin evaluate prices it"
+        if pricing.get("run_utility") is not None:
+            assumed += (f"; the run's U, with R = {pricing['run_sum_rate']:.1f} from its physical-space evaluation, is "
+                        f"{pricing['run_utility']:.2f} (the U above uses this log's own R)")
+    else:
+        rep = costs.report(sc.costs, r, len(vehicles), sc.twin.delta, sc.uavs.count, traffic_bytes=traffic, energy_j=energy)
+        assumed = ("assumed: the logged flight is all the physical flying (one world, nothing to extrapolate to), priced as "
+                   "measured; a run's training logs (RUN/tlog/train) are priced over the run's UAV-slots")
     out = {
         "log": log.path, "bytes": log.size, "frames": len(log.frames), "duration_s": fl.duration_s,
         "skipped": [{"offset": s.offset, "length": s.length, "reason": s.reason} for s in log.skipped],
@@ -49,7 +89,7 @@ def summarise(log: Tlog, sc: Scenario) -> tuple[dict, Flight, SlotGrid | None]:
         "slots": 0 if g is None else len(g.sum_rate), "sum_rate_mean": r,
         "reported_vehicle_slots": 0 if g is None else g.reported,
         "bad_rate_reports": sum(v.bad_reports for v in fl.vehicles.values()),
-        "costs": rep.as_dict(), "report": rep.format(),
+        "costs": rep.as_dict(), "report": rep.format(), "pricing": assumed,
     }
     return out, fl, g
 
@@ -76,7 +116,7 @@ def format_summary(s: dict) -> str:
         bad = f"; {s['bad_rate_reports']} report chunks made no sense" if s.get("bad_rate_reports") else ""
         lines.append(f"  from the vehicles' own rate reports at {s['reported_vehicle_slots']} vehicle-slots (the twin's model "
                      f"elsewhere){bad}")
-    return "\n".join(lines + [s["report"]])
+    return "\n".join(lines + [s["report"], f"pricing: {s['pricing']}"])
 
 
 def write_outputs(s: dict, fl: Flight, g: SlotGrid | None, sc: Scenario, out: Path) -> list[Path]:

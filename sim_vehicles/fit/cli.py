@@ -78,14 +78,19 @@ def _say(r: dict) -> str:
     return "\n".join(lines)
 
 
-def main(argv: list[str] | None = None) -> int:
-    p = OneLineParser(prog="sim-vehicles fit", description=__doc__)
+def build_parser() -> OneLineParser:
+    p = OneLineParser(prog="sim-vehicles fit", description=__doc__.strip() + "\n\nexample:\n  sim-vehicles fit "
+                      "tests/fixtures/arducopter-sitl-guided-square.tlog --out square.parm")
     p.add_argument("logs", nargs="+", metavar="LOG",
                    help="a .tlog (both directions: the set-points and the estimate) or an ArduPilot dataflash .bin; several are fitted as one")
-    p.add_argument("--flavour", choices=("ardupilot", "px4"), default=None, help="default: the log's autopilot")
+    p.add_argument("--flavour", choices=("ardupilot", "px4"), default=None, help="the flavour to fit (default: the log's autopilot)")
     p.add_argument("--out", default=None, metavar="FILE", help="write the fitted parameters here (.parm format)")
     p.add_argument("--json", action="store_true", help="one JSON object instead of the text")
-    a = p.parse_args(argv)
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    a = build_parser().parse_args(argv)
     try:
         r = run(a.logs, a.flavour, a.out)
     except (UserError, ValueError) as exc:

@@ -14,8 +14,27 @@ from typing import Callable
 from .errors import UserError
 
 
+class Help(argparse.RawDescriptionHelpFormatter):
+    """Every help in one style: each option's default as ``(default: X)`` where its help does
+    not already say it, the description's own line breaks kept (its examples), and no
+    reStructuredText double backticks (a docstring's) in what a terminal shows."""
+
+    def _get_help_string(self, action):
+        text = (action.help or "").replace("``", "")
+        empty = action.default is None or action.default is False or action.default == [] or action.default == argparse.SUPPRESS
+        quiet = empty or not action.option_strings or "default" in text or "%(default)" in text
+        return text if quiet else f"{text} (default: %(default)s)"
+
+    def _format_text(self, text):
+        return super()._format_text(text.replace("``", ""))
+
+
 class OneLineParser(argparse.ArgumentParser):
-    """Bad values get one line naming the option, not a usage dump."""
+    """Bad values get one line naming the option, not a usage dump. Helps in one style (``Help``)."""
+
+    def __init__(self, *args, **kwargs) -> None:
+        kwargs.setdefault("formatter_class", Help)
+        super().__init__(*args, **kwargs)
 
     def error(self, message: str):
         self.exit(2, f"{self.prog}: error: {message} (see --help)\n")

@@ -2,7 +2,8 @@
 ``udpin:HOST:PORT`` (bind there and answer who streams to us), ``tcp:HOST:PORT`` (connect).
 
 pymavlink reads a bare ``udp:`` as ``udpin:``, while SITL's ``--out udp:`` sends: the two
-disagree, so ``udp:`` is refused with a hint instead of guessed.
+disagree, so ``udp:`` is refused with a hint instead of guessed. MAVSDK's own spelling,
+``udpin://HOST:PORT`` and ``udpout://HOST:PORT``, means the same as without the slashes.
 """
 
 from __future__ import annotations
@@ -28,6 +29,8 @@ def parse(url: str, kinds: tuple[str, ...] = KINDS, what: str = "vehicle URL") -
     """``what`` names the URL in the error ("--out", "--serve", "clock URL", ...)."""
     want = ", ".join(k + ":HOST:PORT" for k in kinds)
     kind, sep, rest = url.partition(":")
+    if rest.startswith("//"):  # MAVSDK's form (udpin://HOST:PORT)
+        rest = rest[2:]
     if kind == "udp" and sep:
         raise BadValue(f"bad {what} {url!r}: 'udp:' is ambiguous (pymavlink binds, SITL's --out sends); write {want}")
     host, _, port = rest.rpartition(":")

@@ -70,7 +70,7 @@ class Relay:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    p = OneLineParser(prog="radio-world", formatter_class=argparse.RawDescriptionHelpFormatter,
+    p = OneLineParser(prog="radio-world",
                       description="Relays each vehicle's MAVLink to the twin unchanged and adds its users' true rates "
                                   "(DEBUG_FLOAT_ARRAY from component 191), as measured at the vehicle's own position in "
                                   "the scenario's [world].",
@@ -81,8 +81,8 @@ def build_parser() -> argparse.ArgumentParser:
                    "(a packaged name or a .toml path)")
     p.add_argument("--vehicles", type=list_of(str), required=True, metavar="URL[,URL...]",
                    help="how to reach each vehicle: udpin:HOST:PORT where it sends (SITL's udpclient), or udpout:HOST:PORT")
-    p.add_argument("--base-port", type=positive(int), default=14650, help="the twin reaches vehicle i at HOST:P+i (default 14650)")
-    p.add_argument("--host", default="127.0.0.1", help="address the twin-side sockets bind (default 127.0.0.1)")
+    p.add_argument("--base-port", type=positive(int), default=14650, help="the twin reaches vehicle i at HOST:P+i (default: 14650)")
+    p.add_argument("--host", default="127.0.0.1", help="address the twin-side sockets bind (default: 127.0.0.1)")
     p.add_argument("--signing-key", default=None, metavar="FILE", help="sign the payload's frames with this MAVLink 2 key "
                    "(default: unsigned)")
     return p

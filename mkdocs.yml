@@ -1,0 +1,58 @@
+# The docs site: `.venv/bin/mkdocs serve` to browse it, `.venv/bin/mkdocs build --strict` to
+# check it (tests/test_docs.py does, in the suite). Pages live in docs/.
+site_name: mavtwin
+site_description: A MAVLink-connected UAV fleet trainer with a digital twin
+docs_dir: docs
+site_dir: site
+strict: true
+theme:
+  name: material
+  features:
+    - navigation.sections
+    - content.code.copy
+markdown_extensions:
+  - tables
+  - admonition
+  - toc:
+      permalink: true
+validation:
+  nav:
+    omitted_files: warn
+    not_found: warn
+  links:
+    not_found: warn
+    anchors: warn
+    unrecognized_links: warn
+nav:
+  - Home: index.md
+  - User guides:
+      - The two commands: getting-started.md
+      - Simulated vehicles, then the trainer: guides/train-over-mavlink.md
+      - Replay a telemetry log: guides/replay.md
+      - The tests: guides/tests.md
+      - Your own RL library: rl-libraries.md
+  - The parts:
+      - The simulator: simulator.md
+      - The twin: twin.md
+      - The trainer: agent.md
+      - The experiments: experiments.md
+      - The world behind the wire: world.md
+  - Vehicles:
+      - SITL and real vehicles: sitl.md
+      - Parity with the autopilots: parity.md
+  - Security: hardening.md
+  - Results:
+      - Where each result comes from: results.md
+      - Benchmarks: benchmarks.md
+      - The paper's experiments (reproduce --quick): reproduce/README.md
+      - Reproduce summary: reproduce/summary.md
+      - The world experiment: results/world.md
+      - World, best-m4 at 1M: results/world-best-m4/paper-shadowed/world.md
+      - Reproduce on paper-urban: results/reproduce-paper-urban/summary.md
+      - World experiment on paper-urban: results/reproduce-paper-urban/world.md
+  - Reference:
+      - Command line: cli.md
+  - Design:
+      - Architecture: ARCHITECTURE.md
+      - Where things live: layout.md
+      - Design decisions: decisions.md

@@ -1,0 +1,38 @@
+"""The docs site builds with no broken link or missing page, the CLI reference is the
+parsers' own, and the README stays a front door whose links all lead somewhere."""
+
+import os
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def test_the_site_builds_strict(tmp_path):
+    mkdocs = Path(sys.executable).parent / "mkdocs"
+    r = subprocess.run([str(mkdocs), "build", "--strict", "--site-dir", str(tmp_path / "site")], cwd=ROOT, capture_output=True,
+                       text=True, timeout=300, env={**os.environ, "NO_MKDOCS_2_WARNING": "1"})
+    assert r.returncode == 0, r.stderr[-3000:]
+    assert "WARNING" not in r.stderr, r.stderr[-3000:]
+    for page in ("index.html", "cli/index.html", "rl-libraries/index.html", "guides/train-over-mavlink/index.html"):
+        assert (tmp_path / "site" / page).is_file(), page
+
+
+def test_the_cli_reference_is_generated_from_the_parsers():
+    r = subprocess.run([sys.executable, str(ROOT / "scripts" / "cli_reference.py"), "--check"], capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stderr
+    text = (ROOT / "docs" / "cli.md").read_text()
+    for sub in ("train", "evaluate", "report", "replay", "scenario", "reproduce", "plan", "main", "keygen", "demo"):
+        assert f"### `mavtwin {sub}`" in text
+    assert "## `sim-vehicles`" in text and "## `radio-world`" in text
+
+
+def test_the_readme_is_a_front_door_whose_links_resolve():
+    text = (ROOT / "README.md").read_text()
+    assert len(text.splitlines()) <= 250
+    links = re.findall(r"\]\(([^)#\s]+)(?:#[^)]*)?\)", text)
+    assert len(links) > 20
+    missing = [link for link in links if not link.startswith("http") and not (ROOT / link).exists()]
+    assert not missing, missing
