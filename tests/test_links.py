@@ -97,7 +97,7 @@ def test_a_watching_ground_station_leaves_the_training_bill_unchanged_to_the_byt
                 mp.expect("ATTITUDE {", timeout=10)
             out = tmp_path / ("watched" if watched else "quiet")
             r = subprocess.run([sys.executable, "-m", "mavtwin", "train", "--physical", "2", "--vehicles",
-                                f"{fleet.url(1)},{fleet.url(2)}", "--clock", fleet.clock_url, "--steps", "12800",
+                                f"{fleet.url(1)},{fleet.url(2)}", "--clock", fleet.clock_url, "--steps", "6400", "--n-envs", "64",
                                 "--out", str(out)], capture_output=True, text=True, timeout=300)
             assert r.returncode == 0, r.stderr
             return json.loads((out / "result.json").read_text())

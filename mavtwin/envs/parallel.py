@@ -19,7 +19,8 @@ BenchMARL) that speak PettingZoo. It needs the ``pettingzoo`` extra.
   vehicle is lost, with ``info["lost"]``); ``agents`` is then empty until ``reset()``.
   Never terminated.
 - **Infos** per agent: ``sum_rate`` (the noiseless fleet sum), ``uav_rate`` (that UAV's
-  own), ``slot``, ``traffic_bytes`` and ``energy_j`` (the MAVLink vehicles').
+  own), ``slot``, ``traffic_bytes`` and ``energy_j`` (the MAVLink vehicles'); a reset's have
+  no rates (no slot flown yet).
 - **Seeds and physical UAVs** as in the single env: ``reset(seed=s)`` gives exactly the
   transitions of ``MixedFleetEnv`` reset with ``seed=s`` under the same headings; UAVs
   0..K-1 are physical (``vehicles``/``clock``, ``launch=True``, or ``backend="ideal"``).
@@ -152,11 +153,14 @@ class MixedFleetParallelEnv(ParallelEnv):
         return h
 
     def _infos(self, out) -> dict[str, dict]:
+        """Per agent; before any slot is flown (a reset, a lost vehicle) there is no rate to give
+        (no NaN either: PettingZoo's seed test compares infos for equality)."""
         traffic, energy = self.worlds.totals()
         slot = self.sc.episode.slots if out is not None and out.truncated[0] else int(self.worlds.core.slot[0])
-        common = {"sum_rate": float(out.sum_rate[0]) if out is not None else float("nan"), "slot": slot,
-                  "traffic_bytes": traffic, "energy_j": energy, **({"lost": self._lost} if self._lost is not None else {})}
-        return {a: {**common, "uav_rate": float(out.per_uav[0, j]) if out is not None else 0.0}
+        common = {"slot": slot, "traffic_bytes": traffic, "energy_j": energy, **({"lost": self._lost} if self._lost is not None else {})}
+        if out is None:
+            return {a: dict(common) for a in self.possible_agents}
+        return {a: {**common, "sum_rate": float(out.sum_rate[0]), "uav_rate": float(out.per_uav[0, j])}
                 for j, a in enumerate(self.possible_agents)}
 
     def render(self) -> None:
