@@ -14,7 +14,8 @@ from .geo import Home
 from .impair import Impairment
 from .modes import FLAVOURS
 from .params import ALL_NAMES
-from .server import FLEET_SIZE, Fleet, FleetConfig
+from .fleet_config import FLEET_SIZE, FleetConfig
+from .server import Fleet
 from .wire.cli_args import OneLineParser, list_of, positive
 from .wire.errors import UserError
 from .wire.signing import read_key

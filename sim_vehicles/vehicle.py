@@ -9,17 +9,17 @@ substeps only while the control law depends on position.
 from __future__ import annotations
 
 import math
-import random
-from collections import Counter, deque
+from collections import Counter
 
 from . import battery as bat
-from . import commands, response, services, telemetry, unasked
+from . import commands, estimate_noise, rate_payload, response, services, telemetry, unasked
 from . import kinematics as kin
 from .authority import may_control, needs_control
 from .autopilot import ACCEPTED, SUBSTEP_US, Autopilot
 from .geo import Home
 from .modes import ARDUPILOT, Flavour
 from .params import ParamTable
+from .rate_payload import RATES
 from .services import DISPATCH
 from .streams import HEARTBEAT, StreamSchedule
 from .telemetry_px4 import ONBOARD_HZ
@@ -27,11 +27,7 @@ from .wire import rate_report, upstream_ids
 from .wire.dialect import mavlink as m
 
 COMPID = m.MAV_COMP_ID_AUTOPILOT1
-RATES = m.MAVLINK_MSG_ID_DEBUG_FLOAT_ARRAY
 HEARTBEAT_US = 1_000_000
-NOISE_STEP_US = 100_000
-NOISE_KEEP = 256
-"""Steps of estimate noise kept (25.6 s): a preview reads at most one span ahead."""
 DEFAULT_LINK = "default"
 """The link of an in-process caller that never names one (the server names each peer)."""
 kin_ground_m = 0.05
@@ -70,9 +66,9 @@ class Vehicle:
         self.power_w = 0.0
         self.yaw = 0.0
         self._seed = f"{seed}:{sysid}"
-        self.rng = random.Random(self._seed)
-        """The estimate's error process (``_estimate_noise``), and nothing else: a draw made
-        only when some link asks would make one link's answers depend on another's questions."""
+        self.noise = estimate_noise.EstimateNoise(self._seed)
+        """The estimate's error process: stepped by vehicle time, so no link's questions change
+        what another link is told."""
         defaults = {HEARTBEAT: HEARTBEAT_US}
         if flavour.name == "px4":  # PX4 streams on its own; ArduPilot sends only heartbeats until asked
             defaults |= {k: int(1e6 / hz) for k, hz in ONBOARD_HZ.items()}
@@ -90,9 +86,6 @@ class Vehicle:
         """Airborne once since arming (ArduCopter's in-flight yaw alignment is said then)."""
         self.flown_us = 0
         """Vehicle time in the air, all flights (ArduCopter's STAT_FLTTIME)."""
-        self._noise_hist: deque[list[float]] = deque(maxlen=NOISE_KEEP)
-        """The estimate error of the newest steps drawn, one per ``NOISE_STEP_US``."""
-        self._noise_step = -1
         self.now_us = 0
         self.ignored: Counter = Counter()
         """Well-formed frames not for us (foreign target) or not understood, by reason."""
@@ -143,7 +136,7 @@ class Vehicle:
         tgt = getattr(msg, "target_system", 0)
         comp = getattr(msg, "target_component", 0)
         if comp == rate_report.RATE_COMPID and tgt == self.sysid and self.world is not None:
-            self._payload_command(msg)
+            rate_payload.command(self, msg)
             return
         if tgt not in (0, self.sysid) or comp not in (0, COMPID):
             self.ignored["foreign_target"] += 1
@@ -281,42 +274,16 @@ class Vehicle:
     def battery_params(self) -> bat.BatteryParams:
         return self._physics()[2]
 
-    # -- what the estimate adds ------------------------------------------------------------
-    def _estimate_noise(self) -> list[float]:
-        """The estimate's error (vn, ve, vd in m/s, heading in rad): first-order Gauss-Markov
-        (2 s), so it wanders as an EKF's does; SIM_VEL_NOISE sets its size (SITL's is about 0.01
-        m/s in hover). A real estimate is never exactly 0, so MAVLink 2 trims no trailing bytes.
-        It steps on a fixed 100 ms grid of vehicle time, one draw per step, however often it is
-        read: a second ground station asking for more telemetry must not change what the first
-        one is told (nor, through its set-points, how the vehicle flies)."""
-        step = self.now_us // NOISE_STEP_US
-        if step > self._noise_step:
-            sigma = self.params["SIM_VEL_NOISE"]
-            sizes = (sigma, sigma, sigma, math.radians(0.5))
-            keep = math.exp(-NOISE_STEP_US / 1e6 / 2.0)
-            scale = math.sqrt(1.0 - keep * keep)
-            if self._noise_step < 0:  # the first reading: the stationary spread
-                self._noise_hist.append([s * self.rng.gauss(0.0, 1.0) for s in sizes])
-                self._noise_step = 0
-            for _ in range(step - self._noise_step):
-                self._noise_hist.append([n * keep + s * scale * self.rng.gauss(0.0, 1.0) for n, s in zip(self._noise_hist[-1], sizes)])
-            self._noise_step = step
-        # a preview may have read further ahead: the value of this step, not the newest
-        back = min(self._noise_step - step, len(self._noise_hist) - 1)
-        return self._noise_hist[-1 - back]
-
+    # -- what the estimate adds (estimate_noise.py) ----------------------------------------
     def gps_noise(self, sigma: float) -> tuple[float, float]:
-        """The GPS fix's error (north, east, m) at this instant: drawn from the instant alone,
-        so it is the same whoever asks, and however often."""
-        rng = random.Random(f"{self._seed}:gps:{self.now_us}")
-        return rng.gauss(0.0, sigma), rng.gauss(0.0, sigma)
+        return estimate_noise.gps_error(self._seed, self.now_us, sigma)
 
     def velocity_noise(self) -> tuple[float, float, float]:
-        n = self._estimate_noise()
+        n = self.noise.at(self.now_us, self.params["SIM_VEL_NOISE"])
         return n[0], n[1], n[2]
 
     def heading_noise(self) -> float:
-        return self._estimate_noise()[3]
+        return self.noise.at(self.now_us, self.params["SIM_VEL_NOISE"])[3]
 
     def _unasked(self, what) -> None:
         """One thing the autopilot says unasked (``unasked.py``): a periodic one by name, or an Event."""
@@ -356,38 +323,6 @@ class Vehicle:
         return int(self.flown_us // 1_000_000)
 
     # -- output ----------------------------------------------------------------------------
-    def _payload_command(self, msg) -> None:
-        """The payload component (the rate-measuring radio) takes SET_MESSAGE_INTERVAL and
-        REQUEST_MESSAGE for its one message, and answers from its own component id."""
-        if msg.get_msgId() != m.MAVLINK_MSG_ID_COMMAND_LONG:
-            self.ignored[f"payload:{msg.get_type()}"] += 1
-            return
-        ours = msg.param1 == RATES
-        if msg.command == m.MAV_CMD_SET_MESSAGE_INTERVAL and ours and msg.param2 in (-1, 0):
-            self.streams.set(RATES, None, self.now_us)
-            result = ACCEPTED
-        elif msg.command == m.MAV_CMD_SET_MESSAGE_INTERVAL and ours and 0 < msg.param2 <= 60e6:
-            self.streams.set(RATES, int(msg.param2), self.now_us)
-            result = ACCEPTED
-        elif msg.command == m.MAV_CMD_REQUEST_MESSAGE and ours:
-            result = ACCEPTED if self._queue(RATES, self._link) else commands.FAILED
-        else:
-            result = commands.UNSUPPORTED
-        ack = m.MAVLink_command_ack_message(msg.command, result, 0, 0, msg.get_srcSystem(), msg.get_srcComponent())
-        ack.sender_compid = rate_report.RATE_COMPID
-        self._out.append((ack, self._link))
-
-    def _rate_report(self) -> list[m.MAVLink_message]:
-        """What the payload measures now, from the vehicle's true position (none before the
-        position estimate, as LOCAL_POSITION_NED)."""
-        if not self.autopilot.local_ready(self.now_us):
-            return []
-        s = self.state
-        out = rate_report.encode(self.now_us, self.world.rates_at_ned(s.x, s.y, s.z))
-        for msg in out:
-            msg.sender_compid = rate_report.RATE_COMPID
-        return out
-
     def _mode_heartbeat(self, before) -> None:
         """ArduCopter sends a HEARTBEAT on every mode change (``Copter::set_mode``), besides its
         1 Hz one: a ground station that waits to see the mode hears it at once."""
@@ -397,7 +332,7 @@ class Vehicle:
     def _queue(self, msg_id: int, link=None) -> bool:
         """Build ``msg_id`` now for ``link`` (None: every link)."""
         if msg_id == RATES:
-            out = self._rate_report()
+            out = rate_payload.report(self)
             self._out.extend((msg, link) for msg in out)
             return bool(out)
         msg = telemetry.BUILDERS[msg_id](self)

@@ -8,7 +8,8 @@ import selectors
 import socket
 import threading
 
-from sim_vehicles.server import Fleet, FleetConfig
+from sim_vehicles.fleet_config import FleetConfig
+from sim_vehicles.server import Fleet
 
 
 class ThreadFleet:

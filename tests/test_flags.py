@@ -6,7 +6,8 @@ from dataclasses import fields
 import pytest
 
 from mavtwin.agent.config import DQNConfig, RunConfig
-from mavtwin.cli import _train_configs, build_parser
+from mavtwin.cli import build_parser
+from mavtwin.cli.commands import train_configs
 from mavtwin.errors import ConfigError
 from mavtwin.flags import field_docs
 
@@ -26,21 +27,21 @@ def test_every_config_field_is_a_train_flag_with_its_docstring_and_default():
             assert docs[f.name].split(".")[0] in " ".join(a.help.split()), (f.name, a.help)
             assert a.default is None  # absent means the dataclass's (or the preset's) value
     # the defaults users get are the dataclass's: no second set on the command line
-    cfg, run = _train_configs(build_parser().parse_args(["train"]))
+    cfg, run = train_configs(build_parser().parse_args(["train"]))
     assert cfg == DQNConfig() and run == RunConfig()
     assert (cfg.steps, cfg.n_envs) == (1_000_000, 128)
 
 
 def test_preset_then_flags_and_lists_in_one_syntax():
     p = build_parser()
-    cfg, run = _train_configs(p.parse_args(["train", "--preset", "paper", "--gamma", "0.95", "--physical", "2", "--no-double",
+    cfg, run = train_configs(p.parse_args(["train", "--preset", "paper", "--gamma", "0.95", "--physical", "2", "--no-double",
                                             "--vehicles", "udpout:127.0.0.1:1,udpout:127.0.0.1:2", "--vehicles", "udpout:127.0.0.1:3,udpout:127.0.0.1:4"]))
     assert (cfg.head, cfg.n_step, cfg.gamma, cfg.double) == ("joint", 1, 0.95, False)
     assert run.vehicles == tuple(f"udpout:127.0.0.1:{k}" for k in (1, 2, 3, 4)) and cfg.mavlink_worlds == 2
     with pytest.raises(ConfigError, match="not a multiple of --physical 3"):
-        _train_configs(p.parse_args(["train", "--physical", "3", "--vehicles", "udpout:127.0.0.1:1,udpout:127.0.0.1:2"]))
+        train_configs(p.parse_args(["train", "--physical", "3", "--vehicles", "udpout:127.0.0.1:1,udpout:127.0.0.1:2"]))
     with pytest.raises(ConfigError, match="gamma"):
-        _train_configs(p.parse_args(["train", "--gamma", "1.5"]))
+        train_configs(p.parse_args(["train", "--gamma", "1.5"]))
 
 
 def test_a_flag_means_one_thing():

@@ -10,7 +10,7 @@ import time
 import pytest
 
 from mavtwin.twin.loop_host import LoopHost
-from sim_vehicles.server import FleetConfig
+from sim_vehicles.fleet_config import FleetConfig
 from sim_vehicles.wire.errors import BadValue
 from sim_vehicles.wire.spin_wait import LOCKSTEP_SPIN_US, SpinSelector, check_spin_us, default_spin_us, new_loop
 

@@ -10,7 +10,7 @@ from sim_in_thread import CountingRelay, ThreadFleet
 from mavtwin.link.session import Phase, SessionConfig
 from mavtwin.twin.fleet import PhysicalFleet
 from mavtwin.twin.launch import free_udp_range
-from sim_vehicles.server import FleetConfig
+from sim_vehicles.fleet_config import FleetConfig
 from sim_vehicles.wire.dialect import mavlink as m
 
 # what the twin asks for in lockstep (twin/physical.py): battery only every 5 slots

@@ -17,7 +17,7 @@ from mavtwin.model import channel
 from mavtwin.model.scenario import load
 from mavtwin.twin.launch import free_udp_range
 from mavtwin.twin.physical import PhysicalUAVs
-from sim_vehicles.server import FleetConfig
+from sim_vehicles.fleet_config import FleetConfig
 from sim_vehicles.wire import rate_report
 from sim_vehicles.wire.codec import FrameCodec
 

@@ -1,20 +1,13 @@
-"""``mavtwin``: the twin's command line.
-
-Every flag of ``train`` (and ``main``, ``evaluate``, ``plan``) is made from a config
-dataclass field (``flags.py``). User errors are one type (``UserError``), caught once here.
-"""
+"""The ``mavtwin`` subcommands, one function each; ``HANDLERS`` maps a subcommand's name to
+its function. User errors are raised as ``UserError`` and caught once, in ``main``."""
 
 from __future__ import annotations
 
-import argparse
 import sys
-from importlib.metadata import version
 from pathlib import Path
 
-from mavtwin.errors import ConfigError, FieldError, UserError
-from mavtwin.flags import add_fields, given
-from sim_vehicles.wire.cli_args import OneLineParser, checked, list_of, positive
-from sim_vehicles.wire.urls import parse as parse_url
+from mavtwin.errors import ConfigError, UserError
+from mavtwin.flags import given
 
 ALL_WORLDS = "all"
 MAIN_DEFAULTS = {"physical": 2}
@@ -77,7 +70,7 @@ def _scenario(args) -> int:
     return 0
 
 
-def _train_configs(args, defaults: dict | None = None):
+def train_configs(args, defaults: dict | None = None):
     """(DQNConfig, RunConfig) from the flags: the preset, then every flag given."""
     from mavtwin.agent.config import DQNConfig, RunConfig
 
@@ -125,7 +118,7 @@ def _run_train(cfg, run, out: Path, resume: bool):
 def _train(args) -> int:
     import time
 
-    cfg, run = _train_configs(args)
+    cfg, run = train_configs(args)
     out = Path(args.out or f"runs/{time.strftime('%Y%m%d-%H%M%S')}-K{cfg.physical}-d{cfg.delta:g}-s{cfg.seed}")
     _run_train(cfg, run, out, args.resume)
     return 0
@@ -276,7 +269,7 @@ def _main_job(args) -> int:
 
     from mavtwin.evaluation.report import write_report
 
-    cfg, run = _train_configs(args, MAIN_DEFAULTS)
+    cfg, run = train_configs(args, MAIN_DEFAULTS)
     out = Path(args.out)
     if out.exists() and not args.resume:
         shutil.rmtree(out)
@@ -286,141 +279,5 @@ def _main_job(args) -> int:
     return 0
 
 
-def _worlds_flag(parser) -> None:
-    """--mavlink-worlds: a count, or 'all' (every batched world; past 250 vehicles the launched
-    simulator hosts them as several fleets on one lockstep clock)."""
-    from mavtwin.agent.config import DQNConfig
-    from mavtwin.flags import field_docs
-
-    def worlds(text: str):
-        if text == ALL_WORLDS:
-            return text
-        try:
-            n = int(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"expected a count of worlds or 'all', got {text!r}") from None
-        if n < 0:
-            raise argparse.ArgumentTypeError(f"must be >= 0 or 'all', got {n}")
-        return n
-
-    parser.add_argument("--mavlink-worlds", type=worlds, default=None, metavar="W|all",
-                        help=f"{field_docs(DQNConfig)['mavlink_worlds']} 'all': every world (default: {DQNConfig.mavlink_worlds})")
-
-
-def _about(text: str, example: str) -> str:
-    """A subcommand's help: what it does, then an example to copy."""
-    return f"{text}\n\nexample:\n  {example}"
-
-
-def build_parser() -> argparse.ArgumentParser:
-    from mavtwin.agent.config import PRESETS, DQNConfig, RunConfig
-    from mavtwin.model.costs import Weights
-
-    p = OneLineParser(prog="mavtwin", description="mavtwin: the digital twin and trainer of a MAVLink UAV fleet. "
-                      "Each subcommand's --help has an example.")
-    p.add_argument("--version", action="version", version=f"mavtwin {version('mavtwin')}")
-    sub = p.add_subparsers(dest="command", required=True)
-    d = sub.add_parser("demo", help="launch a simulated fleet, fly a square per vehicle, print telemetry",
-                       description=_about('Launches a simulated fleet, flies a square per vehicle with pymavlink as the ground station, and prints a telemetry summary per vehicle.', 'mavtwin demo --count 4 --speedup 5'))
-    d.add_argument("--count", type=int, default=4, choices=range(1, 65), metavar="N", help="vehicles (1-64)")
-    d.add_argument("--base-port", type=positive(int), default=None, help="first vehicle port (default: a free range)")
-    d.add_argument("--speedup", type=positive(float), default=5.0, help="simulated seconds per wall second (default: 5)")
-    d.add_argument("--speed-mps", type=positive(float), default=8.0, help="leg speed, m/s (default: 8)")
-    d.add_argument("--leg-s", type=positive(float), default=5.0, help="leg duration in vehicle time, s (default: 5)")
-    d.add_argument("--seed", type=int, default=0, help="the fleet's sensor-noise seed (default: 0)")
-    d.set_defaults(func=_demo)
-    sc = sub.add_parser("scenario", help="print a scenario's constants, its static bound and the heuristic's score",
-                       description=_about("Prints a scenario's constants, the start sum rate, the static-placement bound, every model-based baseline and the episode upper bound (cached on disk: a second call is quick).", 'mavtwin scenario --scenario paper-shadowed --json'))
-    sc.add_argument("--scenario", default="paper", help="packaged name or path to a .toml file (default: paper)")
-    sc.add_argument("--json", action="store_true", help="machine-readable output")
-    sc.add_argument("--horizon", type=positive(int), default=3, help="the beam planner's horizon, slots (default: 3)")
-    sc.add_argument("--beam", type=positive(int), default=16, help="the beam planner's width (default: 16)")
-    sc.set_defaults(func=_scenario)
-    t = sub.add_parser("train", help="train the DQN over the mixed fleet (physical UAVs over MAVLink)",
-                       description=_about("Trains the DQN over the mixed fleet: K physical UAVs (MAVLink vehicles in the first worlds; a lockstep fleet is launched when --vehicles is left out) and M-K virtual ones with the twin's noise. Without --physical, K is the number of --vehicles URLs.", 'mavtwin train --physical 2 --vehicles udpout:127.0.0.1:14560,udpout:127.0.0.1:14561 --clock udpout:127.0.0.1:14559 --out runs/try'))
-    t.add_argument("--preset", choices=sorted(PRESETS), default=None, help="'quality': more gradient steps per transition; 'fleet': quality with per-UAV credit and guided exploration (M >= 8); 'best-m4': fleet with shorter exploration and 6 gradient steps (M <= 4); 'fleet-imitate': fleet with a weak pull toward the heuristic's headings (M = 16); 'paper': the paper's plain DQN; flags given override it (default: tuned)")
-    add_fields(t, DQNConfig, skip=("mavlink_worlds",))
-    _worlds_flag(t)
-    add_fields(t, RunConfig)
-    t.add_argument("--out", default=None, help="run directory (default: runs/<time>-K<k>-d<delta>-s<seed>)")
-    t.add_argument("--resume", action="store_true", help="continue from the run directory's checkpoint")
-    t.set_defaults(func=_train)
-    e = sub.add_parser("evaluate", help="fly a trained run in the physical space over MAVLink and price it",
-                       description=_about("Flies a trained run's policy in the physical space: all M UAVs are MAVLink vehicles, with no noise. It needs M vehicle URLs, or launches M simulated vehicles when --vehicles is left out. Prints R, each cost term and the utility U.", 'mavtwin evaluate runs/try'))
-    e.add_argument("run", help="run directory")
-    add_fields(e, RunConfig, only=("vehicles", "clock", "signing_key"))
-    e.add_argument("--json", action="store_true", help="every figure as one JSON line")
-    e.set_defaults(func=_evaluate)
-    r = sub.add_parser("report", help="write report.md, convergence.png and trajectory.png for a run",
-                       description=_about('Writes RUN/report.md, convergence.png and trajectory.png for a trained (and evaluated) run.', 'mavtwin report runs/try'))
-    r.add_argument("run", help="run directory")
-    r.set_defaults(func=_report)
-    rp = sub.add_parser("replay", help="rebuild a flight from .tlog files: trajectories, sum rate, traffic, energy, costs",
-                       description=_about('Rebuilds a flight from .tlog files: tracks, legs, per-slot sum rate, traffic, energy and the cost report; --serve plays it to a ground station.', 'mavtwin replay tests/fixtures/arducopter-sitl-guided-square.tlog --out runs/replay'))
-    rp.add_argument("logs", nargs="+", metavar="LOG", help=".tlog file(s), or a folder of them (a fleet logged per vehicle)")
-    rp.add_argument("--scenario", default="paper", help="whose users and costs to price the flight with (default: paper)")
-    rp.add_argument("--json", action="store_true", help="machine-readable output")
-    rp.add_argument("--out", default=None, metavar="DIR", help="write trajectory.csv, traffic.csv, slots.csv and PNGs here")
-    rp.add_argument("--serve", default=None, metavar="URL", type=checked(lambda u: str(parse_url(u, ("udpout",), "--serve URL"))),
-                    help="then play the vehicle frames to udpout:HOST:PORT, where a ground station listens")
-    rp.add_argument("--speedup", type=positive(float), default=1.0, help="--serve time factor: 2 plays twice as fast (default: 1)")
-    rp.add_argument("--to-transitions", default=None, metavar="FILE", help="write the logged slots as DQN transitions (.npz)")
-    rp.set_defaults(func=_replay)
-    kg = sub.add_parser("keygen", help="create a MAVLink 2 signing key file (32 random bytes, mode 0600)",
-                       description=_about('Creates a MAVLink 2 signing key file (32 random bytes, mode 0600) for sim-vehicles and mavtwin --signing-key.', 'mavtwin keygen fleet.key'))
-    kg.add_argument("file", help="the new key file (never overwritten)")
-    kg.set_defaults(func=_keygen)
-    rr = sub.add_parser("reproduce", help="run the paper's five experiments: figures 2-6, CSVs, surrogate, G, summary.md",
-                       description=_about("Runs the paper's five experiments (figures 2-6, their CSVs, the surrogate, G and summary.md), decided over paired seeds; on a world scenario the world experiment follows.", 'mavtwin reproduce --quick --out runs/reproduce-quick'))
-    rr.add_argument("--quick", action="store_true", help="a smoke test (under 3 minutes, 2 seeds, no verdicts)")
-    rr.add_argument("--seeds", type=positive(int), default=None, metavar="N", help="train every point under seeds 0..N-1 "
-                    "(default: 10; 2 with --quick); at least 2")
-    rr.add_argument("--steps", type=positive(int), default=None, help="transitions per training run (default: 250000; 12800 with --quick)")
-    rr.add_argument("--out", default="runs/reproduce", help="output folder (default: runs/reproduce); runs already in its "
-                    "runs.jsonl are kept, so a stopped reproduce goes on where it stopped")
-    rr.add_argument("--scenario", default="paper", help="packaged name or path to a .toml file (default: paper)")
-    rr.add_argument("--workers", type=positive(int), default=None, help="local process pool size (default: the cores)")
-    rr.add_argument("--ray", default=None, metavar="ADDRESS", help="run the sweep on this Ray cluster instead")
-    rr.add_argument("--preset", default=None, metavar="NAME", help="every run starts from this DQN preset (default: the tuned "
-                    "defaults)")
-    rr.add_argument("--sparse-deltas", action="store_true", help="every other delta of the noise sweeps (6 per-pair, 5 "
-                    "reward; the exact twin's and the paper's kept): about two thirds of the runs, every seed")
-    rr.add_argument("--only", choices=("world", "world-main"), default=None, help="world: only the world experiment (K = 0..M "
-                    "in the true world, calibration on and off; world.md), for a scenario whose UAVs report rates; "
-                    "world-main: only its all-virtual and all-physical runs (default: the paper's experiments, then the "
-                    "world experiment where there is a world)")
-    rr.set_defaults(func=_reproduce)
-    pl = sub.add_parser("plan", help="G's choice of (K, delta) for cost weights, beside the oracle's grid search",
-                       description=_about("Prints G's choice of (K, delta) for cost weights, beside the oracle's grid search on the fitted surrogate.", 'mavtwin plan --fit runs/reproduce --eta 1.5'))
-    pl.add_argument("--fit", default="runs/reproduce", help="a reproduce output folder, with its surrogate.json and g.pt (default: runs/reproduce)")
-    pl.add_argument("--scenario", default="paper", help="whose weights are the defaults (default: paper)")
-    add_fields(pl, Weights, unset="the scenario's")
-    pl.add_argument("--json", action="store_true", help="machine-readable output")
-    pl.set_defaults(func=_plan)
-    mj = sub.add_parser("main", help="the main job: train, evaluate over MAVLink in the physical space, report",
-                       description=_about('The main job: trains K=2 physical + 2 virtual UAVs at delta=0.8 over MAVLink, evaluates in the physical space over MAVLink, and writes the report.', 'mavtwin main --steps 300000'))
-    add_fields(mj, DQNConfig, only=("scenario", "physical", "delta", "steps", "seed"), defaults=MAIN_DEFAULTS)
-    _worlds_flag(mj)
-    add_fields(mj, RunConfig, only=("threads",))
-    mj.add_argument("--out", default="runs/main", help="run directory (default: runs/main)")
-    mj.add_argument("--resume", action="store_true", help="continue an interrupted main job")
-    mj.set_defaults(func=_main_job)
-    return p
-
-
-def main(argv: list[str] | None = None) -> int:
-    args = build_parser().parse_args(argv)
-    try:
-        return args.func(args)
-    except KeyboardInterrupt:
-        print("mavtwin: interrupted", file=sys.stderr)
-        return 130
-    except FieldError as exc:  # a flag out of its range: named as the flag
-        print(f"mavtwin: error: {exc.as_flag()}", file=sys.stderr)
-        return 1
-    except UserError as exc:
-        print(f"mavtwin: error: {exc}", file=sys.stderr)
-        return 1
-
-
-__all__ = ["main", "build_parser", "list_of"]
+HANDLERS = {"demo": _demo, "scenario": _scenario, "train": _train, "evaluate": _evaluate, "report": _report,
+            "replay": _replay, "keygen": _keygen, "reproduce": _reproduce, "plan": _plan, "main": _main_job}
