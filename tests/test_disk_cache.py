@@ -5,6 +5,7 @@ import json
 import os
 import subprocess
 import sys
+from pathlib import Path
 
 from mavtwin.evaluation.reference import reference_figures
 from mavtwin.model import baselines, disk_cache, episode_bound, trajectory_plan
@@ -20,12 +21,18 @@ def forget():
         fn.cache_clear()
 
 
-def test_a_second_process_reads_the_same_figures_and_a_damaged_file_is_recomputed(tmp_path, monkeypatch):
+def tiny_scenario(tmp_path, monkeypatch) -> tuple[Path, Path]:
+    """(the cache folder, a tiny scenario file), with the in-process caches empty."""
     cache = tmp_path / "cache"
     monkeypatch.setenv("MAVTWIN_CACHE_DIR", str(cache))
     f = tmp_path / "tiny.toml"
     f.write_text(TINY)
     forget()
+    return cache, f
+
+
+def test_a_second_process_reads_the_same_figures_and_a_damaged_file_is_recomputed(tmp_path, monkeypatch):
+    cache, f = tiny_scenario(tmp_path, monkeypatch)
     first = reference_figures(load(str(f)))
     files = sorted((cache / "reference").glob("*.pkl"))
     assert {p.name.split("-")[0] for p in files} >= {"best_placement", "named_baselines", "episode_bound", "plan"}
@@ -47,11 +54,7 @@ def test_a_second_process_reads_the_same_figures_and_a_damaged_file_is_recompute
 
 
 def test_a_changed_scenario_is_a_new_key_and_off_writes_nothing(tmp_path, monkeypatch):
-    cache = tmp_path / "cache"
-    monkeypatch.setenv("MAVTWIN_CACHE_DIR", str(cache))
-    f = tmp_path / "tiny.toml"
-    f.write_text(TINY)
-    forget()
+    cache, f = tiny_scenario(tmp_path, monkeypatch)
     baselines.best_placement(load(str(f)))
     before = set((cache / "reference").glob("*.pkl"))
     f.write_text(TINY.replace("count = 6", "count = 7"))

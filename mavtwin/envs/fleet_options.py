@@ -11,6 +11,8 @@ from __future__ import annotations
 
 import operator
 
+import numpy as np
+
 from mavtwin.envs.worlds import MixedWorlds
 from mavtwin.errors import ConfigError
 from mavtwin.link.session import LinkError
@@ -102,6 +104,16 @@ def action_mode(actions: str | None, m: int) -> str:
     if mode == "joint" and m > JOINT_LIMIT_M:
         raise ConfigError(f"actions='joint' needs M <= {JOINT_LIMIT_M} (4^M must fit 64 bits); M = {m}: use actions='headings'")
     return mode
+
+
+def world_seed(seed: int | None, last: int | None, rng: np.random.Generator) -> tuple[int, list[int] | None]:
+    """A one-world env's reset: (its seed, the seeds to restart the world with). A given seed
+    restarts it; the first reset without one draws from ``rng``; later ones restart nothing
+    (None: the world goes on to its next episode)."""
+    if seed is None and last is not None:
+        return last, None
+    chosen = int(seed) if seed is not None else int(rng.integers(0, 2**62))
+    return chosen, [chosen]
 
 
 def start_episodes(worlds: MixedWorlds, seeds, restarted: bool) -> str | None:

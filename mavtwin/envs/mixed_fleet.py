@@ -49,7 +49,7 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
-from mavtwin.envs.fleet_options import action_mode, make_worlds, scenario_of, start_episodes
+from mavtwin.envs.fleet_options import action_mode, make_worlds, scenario_of, start_episodes, world_seed
 from mavtwin.errors import ConfigError
 from mavtwin.link.session import LinkError
 from mavtwin.model import motion
@@ -113,10 +113,7 @@ class MixedFleetEnv(gym.Env[np.ndarray, np.int64]):
     # -- Gymnasium API -------------------------------------------------------------------------
     def reset(self, *, seed: int | None = None, options: dict | None = None) -> tuple[np.ndarray, dict]:
         super().reset(seed=seed)
-        seeds = None
-        if seed is not None or self._seed is None:
-            self._seed = int(seed) if seed is not None else int(self.np_random.integers(0, 2**62))
-            seeds = [self._seed]
+        self._seed, seeds = world_seed(seed, self._seed, self.np_random)
         self._lost = start_episodes(self.worlds, seeds, self._restarted)
         self._restarted = False
         return self.worlds.observe()[0], self._info(None)

@@ -38,7 +38,7 @@ import gymnasium as gym
 import numpy as np
 from pettingzoo import ParallelEnv
 
-from mavtwin.envs.fleet_options import make_worlds, scenario_of, start_episodes
+from mavtwin.envs.fleet_options import make_worlds, scenario_of, start_episodes, world_seed
 from mavtwin.errors import ConfigError
 from mavtwin.link.session import LinkError
 from mavtwin.model.scenario import Scenario
@@ -92,10 +92,7 @@ class MixedFleetParallelEnv(ParallelEnv):
     def reset(self, seed: int | None = None, options: dict | None = None) -> tuple[dict, dict]:
         if seed is not None:
             self._rng = np.random.default_rng(seed)
-        seeds = None
-        if seed is not None or self._seed is None:
-            self._seed = int(seed) if seed is not None else int(self._rng.integers(0, 2**62))
-            seeds = [self._seed]
+        self._seed, seeds = world_seed(seed, self._seed, self._rng)
         self._lost = start_episodes(self.worlds, seeds, self._restarted)
         self._restarted = False
         self.agents = list(self.possible_agents)
