@@ -59,7 +59,7 @@ def test_the_design_stages_and_the_snapped_choices():
     assert {(k, 0.8, design.PER_PAIR) for k in range(4)} <= set(pts)
     assert len(plan.seeds) >= 10 and plan.per_pair_deltas[0] == 0.1 and plan.per_pair_deltas[-1] >= 1000
     d2, second = design.second_stage(4, plan, 950.0)
-    assert d2 == 8000.0 and second == [(k, 8000.0, design.PER_PAIR) for k in (1, 2, 3)]
+    assert d2 == 8e4 and second == [(k, 8e4, design.PER_PAIR) for k in (1, 2, 3)]
     assert design.second_stage(4, plan, math.inf)[0] == plan.per_pair_deltas[-1]
     assert design.snap(0, 3660.0, 4, 4) == (0, 3162.0, design.PER_PAIR)
     assert design.snap(4, 3.0, 4, 4) == (4, 0.0, design.PER_PAIR)
@@ -94,7 +94,25 @@ def test_a_sparse_grid_keeps_the_ends_and_the_papers_delta_and_every_seed():
 
     full, sparse = design.FULL, Overrides(sparse=True).apply(design.FULL)
     assert sparse.seeds == full.seeds and sparse.steps == full.steps
-    assert sparse.per_pair_deltas == (0.1, 0.8, 80.0, 8e3, 8e5, 8e7)
-    assert sparse.reward_deltas == (0.1, 800.0, 8e4, 8e6, 8e8)
+    assert sparse.per_pair_deltas == (0.1, 0.8, 80.0, 8e4)
+    assert sparse.reward_deltas == (0.1, 8e4, 8e6)
     assert set(sparse.per_pair_deltas) <= set(full.per_pair_deltas) and set(sparse.reward_deltas) <= set(full.reward_deltas)
-    assert len(design.first_stage(4, sparse)) == 15 < len(design.first_stage(4, full)) == 24
+    assert len(design.first_stage(4, sparse)) == 11 < len(design.first_stage(4, full)) == 17
+
+
+def test_kept_runs_without_a_physical_space_curve_are_set_aside_and_trained_again(tmp_path):
+    import json
+
+    from mavtwin.experiments.measurements import Measurements
+    from mavtwin.experiments.sweep import CURVE_BASIS
+
+    plan = design.QUICK
+    good = {"physical": 4, "delta": 0.0, "seed": 0, "steps": plan.steps, "n_envs": plan.n_envs, "curve_basis": CURVE_BASIS}
+    old = {**good, "seed": 1}
+    del old["curve_basis"]  # a run from before the curves had one basis: its curve is the training return
+    (tmp_path / "runs.jsonl").write_text(json.dumps(good) + "\n" + json.dumps(old) + "\n")
+    said = []
+    runs = Measurements(tmp_path, plan, "paper", 1, None, said.append)
+    assert runs.kept == 1 and any("1 runs in" in s and "runs.stale.jsonl" in s for s in said)
+    assert json.loads((tmp_path / "runs.stale.jsonl").read_text()) == old  # set aside, not lost
+    assert [json.loads(ln) for ln in (tmp_path / "runs.jsonl").read_text().splitlines()] == [good]

@@ -72,8 +72,12 @@ def test_main_job_trains_evaluates_over_mavlink_and_reports(tmp_path):
     assert (out / "convergence.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     ea = pytest.importorskip("tensorboard.backend.event_processing.event_accumulator").EventAccumulator(str(out))
     ea.Reload()
-    assert {"charts/train_return", "charts/sum_rate_return", "charts/epsilon"} <= set(ea.Tags()["scalars"])
+    assert {"charts/train_return", "charts/train_basis_return", "charts/physical_R", "charts/epsilon"} <= set(ea.Tags()["scalars"])
     rows = (out / "episodes.csv").read_text().strip().splitlines()[1:]
-    tb = [(e.step, e.value) for e in ea.Scalars("charts/sum_rate_return")]
+    tb = [(e.step, e.value) for e in ea.Scalars("charts/train_basis_return")]
     assert [int(x.split(",")[0]) for x in rows] == [s for s, _ in tb]
     assert all(abs(float(x.split(",")[2]) - v) < 1e-2 * abs(v) for x, (_, v) in zip(rows, tb))
+    curve = [ln.split(",") for ln in (out / "curve.csv").read_text().strip().splitlines()[1:]]
+    phys = [(e.step, e.value) for e in ea.Scalars("charts/physical_R")]
+    assert [int(s) for s, _ in curve] == [s for s, _ in phys] and curve[0][0] == "0"
+    assert all(abs(float(v) - w) < 1e-3 * w for (_, v), (_, w) in zip(curve, phys))

@@ -28,12 +28,15 @@ def _check_outputs(out: Path, seeds: int) -> tuple[str, dict]:
     for name in NAMES:
         assert (out / f"{name}.png").stat().st_size > 10_000
         csv = (out / f"{name}.csv").read_text().splitlines()
-        assert "seed" in csv[0] and len(csv) > 5  # per-seed values, not only means
+        assert len(csv) > 5
+        if name != "fig7_break_even":  # G's K against the price, drawn from the means
+            assert "seed" in csv[0]  # per-seed values, not only means
     summary = (out / "summary.md").read_text()
     for claim in CLAIMS:
         assert claim in summary
-    for section in ("The twin's tolerance", "biased upward", "Training cost, measured and priced", "G, judged on measurements",
-                    "The default trade-off", "Cannot be told apart"):
+    for section in ("## Past the heuristic", "The twin's tolerance", "biases the twin's reward upward", "Training cost, measured and priced",
+                    "## G, checked against what was measured", "## The price at which a physical UAV pays", "The default trade-off",
+                    "Cannot be told apart", "Made by commit"):
         assert section in summary
     rows = [ln for ln in summary.splitlines() if ln.startswith("| Fig ")]
     assert len(rows) == 8 and all(re.search(r"\| \[-?[\d.]+, -?[\d.]+\] \| \*\*(agrees|disagrees|not resolved)\*\* \|", r) for r in rows)
@@ -82,12 +85,13 @@ def test_reproduce_quick_writes_every_figure_the_summary_and_goes_on_where_it_st
 @pytest.mark.slow
 @pytest.mark.timeout(6000)
 def test_the_full_reproduce_decides_with_ten_seeds(tmp_path):
-    """The full run (about 50 minutes on 2 cores). MAVTWIN_REPRODUCE_OUT keeps its output."""
+    """The full run (about an hour on 2 cores). MAVTWIN_REPRODUCE_OUT keeps its output."""
     out = Path(os.environ.get("MAVTWIN_REPRODUCE_OUT") or tmp_path / "full")
     r = _reproduce(out, timeout=5900)
     assert r.returncode == 0, r.stderr[-3000:]
     summary, m = _check_outputs(out, 10)
-    assert "A smoke test" not in summary and m["plan"]["steps"] >= 250_000
+    assert "A smoke test" not in summary and m["plan"]["steps"] >= 300_000 and m["plan"]["preset"] == "best-m4"
+    assert "All-physical beats the fly-to-placement heuristic" in summary and "on every seed" in summary
 
 
 def test_a_sweep_gives_the_same_numbers_in_the_pool_as_here():

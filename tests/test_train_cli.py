@@ -45,6 +45,8 @@ def test_sigkill_then_resume_matches_an_uninterrupted_run(tmp_path):
     assert a["physical_return"] == b["physical_return"] and a["steps"] == b["steps"]
     assert a["selected_step"] == b["selected_step"]  # the selection state survived the kill too
     assert (tmp_path / "whole" / "episodes.csv").read_text() == (killed / "episodes.csv").read_text()
+    assert a["curve"] == b["curve"] and len(a["curve"]) >= 3  # the physical-space learning curve, kill or not
+    assert (tmp_path / "whole" / "curve.csv").read_text() == (killed / "curve.csv").read_text()
 
 
 def test_resume_refuses_a_different_experiment(tmp_path):
@@ -121,8 +123,10 @@ def test_run_directory_edges(tmp_path):
                         "--learning-starts", "256", "--out", str(run)], capture_output=True, text=True, timeout=120)
     assert r.returncode == 0, r.stderr
     assert "150 rounded up to 192" in r.stderr
-    assert (run / "episodes.csv").read_text().strip() == "step,train_return,sum_rate_return,epsilon,traffic_bytes,energy_j,twin_residual_var,twin_residual_mean,twin_theta,twin_g0_db"
+    assert (run / "episodes.csv").read_text().strip() == "step,train_return,train_basis_return,epsilon,traffic_bytes,energy_j,twin_residual_var,twin_residual_mean,twin_theta,twin_g0_db"
     assert json.loads((run / "result.json").read_text())["steps"] == 192
+    curve = (run / "curve.csv").read_text().strip().splitlines()  # the untrained network, then the last one
+    assert curve[0] == "step,physical_R" and [ln.split(",")[0] for ln in curve[1:]] == ["0", "192"]
     rep = subprocess.run([sys.executable, "-m", "mavtwin", "report", str(run)], capture_output=True, text=True, timeout=120)
     assert rep.returncode == 0, rep.stderr
     assert (run / "report.md").exists() and (run / "convergence.png").exists()

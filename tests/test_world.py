@@ -190,14 +190,15 @@ def test_the_world_experiment_end_to_end_and_resumed(tmp_path):
     for section in ("## Is a physical UAV worth flying?", "## Does calibration help?", "## Learning from measurements"):
         assert section in text
     assert len([ln for ln in text.splitlines() if ln.startswith("| ") and ln[2].isdigit()]) == 5 + 3  # K = 0..4, then K = 1..3
-    assert len((out / "runs.jsonl").read_text().splitlines()) == 2 * 8 * 2  # two budgets x 8 points x 2 seeds
+    assert len((out / "runs.jsonl").read_text().splitlines()) == 8 * 2  # 8 points x 2 seeds: convergence is read off the curves
+    assert (out / "world_convergence.png").stat().st_size > 10_000 and "(curve)" in text
     again = subprocess.run(cmd, capture_output=True, text=True, timeout=300, cwd=ROOT)
     assert again.returncode == 0 and "0 runs to train" in again.stderr
     # world-main is a subset of the same runs: it trains nothing more, and its tables say what was left out
     main = subprocess.run(cmd[:6] + ["world-main"] + cmd[7:], capture_output=True, text=True, timeout=300, cwd=ROOT)
     assert main.returncode == 0, main.stderr[-3000:]
     stages = [ln for ln in main.stderr.splitlines() if "runs to train" in ln]
-    assert len(stages) == 2 and all(ln.endswith(" 0 runs to train") for ln in stages), stages
+    assert len(stages) == 1 and all(ln.endswith(" 0 runs to train") for ln in stages), stages
     text = (out / "world.md").read_text()
     assert [ln.split("|")[1].strip() for ln in text.splitlines() if ln.startswith("| ") and ln[2].isdigit()] == ["0", "4"]
     assert "Not measured: only all-virtual and all-physical" in text

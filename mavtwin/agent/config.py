@@ -121,7 +121,12 @@ class DQNConfig:
     that UAV (a difference reward). 'marginal' needs the factored head and the per-pair noise
     model."""
     eval_episodes: int = 1
-    """Physical-space evaluation episodes (deterministic: greedy, noiseless)."""
+    """Physical-space evaluation episodes (deterministic: greedy, noiseless), at the end and at
+    every point of the learning curve."""
+    curve_every: int = 10_000
+    """Transitions between points of the learning curve: the greedy policy's R in the physical
+    space (every UAV real and noiseless: the true world where the scenario has one), written
+    to curve.csv. 0: no curve."""
     checkpoint_every: int = 50_000
     """Transitions between checkpoints (taken at episode ends) when a run directory is given."""
     select_every: int = 50_000
@@ -172,6 +177,7 @@ class DQNConfig:
             "state": (self.state in STATES, "one of " + ", ".join(map(repr, STATES))),
             "credit": (self.credit in ("shared", "marginal"), "'shared' or 'marginal'"),
             "eval_episodes": (self.eval_episodes >= 1, "a whole number >= 1"),
+            "curve_every": (self.curve_every >= 0, "a whole number >= 0"),
             "checkpoint_every": (self.checkpoint_every >= 1, "a whole number >= 1"),
             "select_every": (self.select_every >= 0, "a whole number >= 0"),
             "select_episodes": (self.select_episodes >= 1, "a whole number >= 1"),

@@ -21,6 +21,7 @@ import torch
 from mavtwin.agent import checkpoint
 from mavtwin.agent.config import DQNConfig, RunConfig
 from mavtwin.agent.learner import Agent
+from mavtwin.agent.physical_curve import PhysicalCurve
 from mavtwin.agent.qnet import QNet
 from mavtwin.agent.rollout import physical_return
 from mavtwin.agent.run_log import RunLog
@@ -49,14 +50,19 @@ class TrainResult:
     """episode.slots x the static-placement bound of the space it is judged in (the true
     world's where physical UAVs report rates)."""
     history: list[dict]
+    """Per training episode, in the training basis (``train_return``: the twin's noisy reward;
+    ``train_basis_return``: noiseless, physical UAVs in the truth and virtual ones in the twin's model)."""
     seconds: float
     slots: int
     """Slots per episode of the scenario."""
     steps: int
     """Transitions collected (steps rounded up to whole batches)."""
     selections: list[dict] = field(default_factory=list)
-    """The snapshot selector's rollouts: {"step", "score" (the twin's return), "seconds"
-    (since the run started)}; at delta = 0 and K = M the score is the physical return."""
+    """The snapshot selector's rollouts: {"step", "score" (the return in the twin's own model),
+    "seconds" (since the run started)}."""
+    curve: list[dict] = field(default_factory=list)
+    """The learning curve in the physical space: {"step", "physical_R"} every ``curve_every``
+    transitions (the online network, before the snapshot selection)."""
 
     @property
     def share_of_bound(self) -> float:
@@ -117,6 +123,8 @@ def _train(cfg: DQNConfig, run: RunConfig, run_dir: Path | str | None, resume: b
     m = sc.uavs.count
     if cfg.physical > m:
         raise ConfigError(f"bad DQNConfig value: physical={cfg.physical} (scenario has {m} UAVs)")
+    if resume and run_dir is None:
+        raise ConfigError("resume needs the run directory whose checkpoint it continues")
     rd = RunDir(run_dir) if run_dir is not None else None
     if rd is not None and not resume:
         rd.check_new()
@@ -143,15 +151,17 @@ def _train(cfg: DQNConfig, run: RunConfig, run_dir: Path | str | None, resume: b
             loop.new_episodes(env.next_episode())
             agent.drop_window()
         rd.rewrite_episodes(loop.history)
+        rd.rewrite_curve(st.get("curve", []))
     if rd is not None:
         rd.write_config(cfg, run)
-    log = RunLog(rd, cfg.steps, bool(cfg.mavlink_worlds), progress, on_episode)
+    log = RunLog(rd, cfg.steps, bool(cfg.mavlink_worlds), progress, on_episode, sc.episode.slots)
     if resume:
         log.note(f"resumed {rd.path} at step {loop.steps}")
     batches = -(-cfg.steps // cfg.n_envs)
     if batches * cfg.n_envs != cfg.steps:
         log.note(f"steps: {cfg.steps} rounded up to {batches * cfg.n_envs}, whole batches of {cfg.n_envs} worlds")
     select = SnapshotSelector(cfg, sc, loop.steps, st.get("best"))
+    curve = PhysicalCurve(sc, cfg.curve_every, cfg.eval_episodes, st.get("curve"))
     ckpt = checkpoint.Checkpointer(rd.path, cfg.checkpoint_every, loop.steps) if rd is not None else None
     supervisor = FleetSupervisor(env, run.rejoin_s, log.note)
 
@@ -166,7 +176,8 @@ def _train(cfg: DQNConfig, run: RunConfig, run_dir: Path | str | None, resume: b
     def save(aborted: bool = False) -> None:
         ckpt.save({"config": asdict(cfg), "agent": agent.state(), "env": env.state(), "obs": loop.obs, "steps": loop.steps,
                    "history": loop.history, "ep_train": loop.ep_train, "ep_phys": loop.ep_phys, "best": select.best,
-                   "measured": {**measured(), "phases": phases()}, "aborted": aborted, "warm": warm}, loop.steps)
+                   "measured": {**measured(), "phases": phases()}, "aborted": aborted, "warm": warm, "curve": curve.points},
+                  loop.steps)
 
     def lost(exc: LinkError) -> None:
         """Wait for the vehicles; if they come back, drop the interrupted episode, else stop."""
@@ -184,6 +195,8 @@ def _train(cfg: DQNConfig, run: RunConfig, run_dir: Path | str | None, resume: b
         env.uavs = PhysicalUAVs(sc, cfg.mavlink_worlds, cfg.physical, list(run.vehicles) or None, run.clock,
                                 log_dir=rd.path / "tlog" / "train" if rd is not None else None, signing_key_file=run.signing_key)
     losses: list[float] = []
+    if curve.due(loop.steps):
+        log.curve(curve.record(agent.qnet, loop.steps))  # the untrained network: where the curve starts
     try:
         try:
             env.home()
@@ -204,7 +217,7 @@ def _train(cfg: DQNConfig, run: RunConfig, run_dir: Path | str | None, resume: b
             loop.obs = torch.as_tensor(out.obs)
             if out.truncated.any():
                 loop.history.append({"step": loop.steps, "train_return": float(loop.ep_train.mean()),
-                                     "sum_rate_return": float(loop.ep_phys.mean()), "epsilon": eps, **measured(),
+                                     "train_basis_return": float(loop.ep_phys.mean()), "epsilon": eps, **measured(),
                                      **env.episode_end()})
                 log.episode(loop.history[-1], losses)
                 losses = []
@@ -214,11 +227,15 @@ def _train(cfg: DQNConfig, run: RunConfig, run_dir: Path | str | None, resume: b
                 except LinkError as exc:
                     lost(exc)
             losses += agent.learn(cfg.imitation(loop.steps))
+            if curve.due(loop.steps):
+                log.curve(curve.record(agent.qnet, loop.steps))
             if out.truncated.any():
                 select.twin.model = env.core.model  # its virtual UAVs as the twin now models them (calibrated)
                 select.offer(agent.qnet, loop.steps)
                 if ckpt is not None and ckpt.due(loop.steps):
                     save()
+        if cfg.curve_every and curve.points[-1]["step"] != loop.steps:
+            log.curve(curve.record(agent.qnet, loop.steps))  # the last network, whatever the period
     finally:
         env.close()
         log.close()
@@ -228,11 +245,13 @@ def _train(cfg: DQNConfig, run: RunConfig, run_dir: Path | str | None, resume: b
     selected = select.finish(agent.qnet, loop.steps)
     phys = physical_return(agent.qnet, sc, cfg.eval_episodes)
     result = TrainResult(agent.qnet, phys, bound_return(sc), loop.history, time.perf_counter() - t0, sc.episode.slots, loop.steps,
-                         [{"step": s["step"], "score": s["score"], "seconds": s["clock"] - t0} for s in select.scores])
+                         [{"step": s["step"], "score": s["score"], "seconds": s["clock"] - t0} for s in select.scores],
+                         curve.points)
     if rd is not None:
         torch.save({"qnet": agent.qnet.state_dict(), "obs_dim": 2 * m, "config": asdict(cfg)}, rd.path / "policy.pt")
         rd.write_result({"steps": loop.steps, "physical_return": phys, "bound_return": result.bound_return,
                          "selected_step": selected, "share_of_bound": result.share_of_bound, "seconds": result.seconds,
+                         "curve_every": cfg.curve_every, "curve": curve.points, "curve_seconds": curve.seconds,
                          "mavlink_worlds": cfg.mavlink_worlds, "warm_start_transitions": warm,
                          "training_traffic_bytes": final["traffic_bytes"], "training_energy_j": final["energy_j"],
                          **training_pricing(cfg, loop.steps, final),

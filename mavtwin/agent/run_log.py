@@ -1,8 +1,11 @@
 """The training log: episodes.csv, TensorBoard scalars and the progress display, in one place.
 
-Tags: ``charts/train_return``, ``charts/sum_rate_return``, ``charts/epsilon``,
-``costs/traffic_kB``, ``costs/energy_kJ``, ``losses/td_loss``, and where physical UAVs
-report rates ``twin/residual_var`` and ``twin/theta``. The progress display is a
+Tags: ``charts/physical_R`` (the learning curve: the greedy policy's per-slot sum rate in
+the physical space), and in the training basis ``charts/train_return`` (the twin's noisy
+reward) and ``charts/train_basis_return`` (noiseless; physical UAVs in the truth, virtual
+ones in the twin's model); ``charts/epsilon``, ``costs/traffic_kB``, ``costs/energy_kJ``,
+``losses/td_loss``, and where physical UAVs report rates ``twin/residual_var`` and
+``twin/theta``. The progress display is a
 tqdm bar on a terminal; elsewhere (CI logs, files) it degrades to a plain line at every
 tenth of the run, so no carriage returns pile up into one huge line.
 """
@@ -20,13 +23,15 @@ from mavtwin.run.tb_events import EventWriter
 
 
 class Progress:
-    def __init__(self, total: int, mavlink: bool, stream=None) -> None:
-        self.total, self.mavlink = total, mavlink
+    def __init__(self, total: int, mavlink: bool, stream=None, slots: int = 1) -> None:
+        self.total, self.mavlink, self.slots = total, mavlink, slots
         self.stream = stream or sys.stderr
         self.t0 = time.monotonic()
         self.bar = None
         self.next_line = 0.1
         self.last: dict | None = None
+        self.physical_R: float | None = None
+        """The learning curve's last point (the physical space), per slot."""
         if self.stream.isatty():
             from tqdm import tqdm
 
@@ -34,7 +39,8 @@ class Progress:
 
     def _fields(self, row: dict) -> str:
         sync = f" sync {row['traffic_bytes'] / 1000:.1f} kB" if self.mavlink else ""
-        return f"ep-return {row['sum_rate_return']:.0f} eps {row['epsilon']:.2f}{sync}"
+        phys = f"physical R {self.physical_R:.1f}/slot, " if self.physical_R is not None else ""
+        return f"{phys}train-basis R {row['train_basis_return'] / self.slots:.1f}/slot eps {row['epsilon']:.2f}{sync}"
 
     def episode(self, row: dict) -> None:
         self.last = row
@@ -66,10 +72,10 @@ class RunLog:
     """``episode(row, losses)`` at every episode end; ``note(text)`` for one-line notices."""
 
     def __init__(self, run: RunDir | None, total: int, mavlink: bool, progress: bool = False,
-                 on_episode: Callable[[dict], None] | None = None) -> None:
+                 on_episode: Callable[[dict], None] | None = None, slots: int = 1) -> None:
         self.run = run
         self.tb = EventWriter(run.path) if run is not None else None
-        self.progress = Progress(total, mavlink) if progress else None
+        self.progress = Progress(total, mavlink, slots=slots) if progress else None
         self.on_episode = on_episode
 
     def episode(self, row: dict, losses: list[float]) -> None:
@@ -77,7 +83,7 @@ class RunLog:
             self.run.append_episode(row)
             self.tb.scalars(row["step"], {
                 "charts/train_return": row["train_return"],
-                "charts/sum_rate_return": row["sum_rate_return"],
+                "charts/train_basis_return": row["train_basis_return"],
                 "charts/epsilon": row["epsilon"],
                 "costs/traffic_kB": row["traffic_bytes"] / 1000,
                 "costs/energy_kJ": row["energy_j"] / 1000,
@@ -88,6 +94,14 @@ class RunLog:
             self.progress.episode(row)
         if self.on_episode is not None:
             self.on_episode(row)
+
+    def curve(self, point: dict) -> None:
+        """A point of the learning curve (the physical space)."""
+        if self.run is not None:
+            self.run.append_curve(point)
+            self.tb.scalars(point["step"], {"charts/physical_R": point["physical_R"]})
+        if self.progress is not None:
+            self.progress.physical_R = point["physical_R"]
 
     def note(self, text: str) -> None:
         if self.progress is not None:

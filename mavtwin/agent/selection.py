@@ -1,6 +1,8 @@
 """Snapshot selection: every ``select_every`` transitions the greedy policy flies episodes in
-the twin (the training K, delta and noise; never the physical truth), and the best snapshot is
-the one kept."""
+the twin's own model (the training K, delta and noise, the channel as calibrated so far; the
+physical UAVs' rates from that model too, never the truth), and the best snapshot is the one
+kept. So selection flies nothing and costs nothing to price: the twin scores what it can
+compute. Where the model is the truth (no world), that is the same as flying them."""
 
 from __future__ import annotations
 
@@ -18,7 +20,8 @@ from mavtwin.envs.batched import BatchedMixedFleet
 class SnapshotSelector:
     def __init__(self, cfg: DQNConfig, sc, steps: int, best: dict | None = None) -> None:
         self.every = cfg.select_every
-        self.twin = BatchedMixedFleet(sc, cfg.select_episodes, physical=cfg.physical, delta=cfg.delta, noise_model=cfg.noise_model)
+        self.twin = BatchedMixedFleet(sc, cfg.select_episodes, physical=cfg.physical, delta=cfg.delta, noise_model=cfg.noise_model,
+                                      model_only=True)
         self.seeds = 10**9 + cfg.seed * 1000 + np.arange(cfg.select_episodes)
         self.next = (steps // self.every + 1) * self.every if self.every else None
         self.best = best

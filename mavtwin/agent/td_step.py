@@ -125,3 +125,20 @@ def flush_denormals():
         yield
     finally:
         torch.set_flush_denormal(False)
+
+
+def bf16_is_fast() -> bool:
+    """Whether this CPU multiplies bfloat16 natively (AVX512-BF16 or AMX), where the bf16 step
+    pays (1.6x the fp32 one on a 2-core AMD EPYC with AVX512-BF16, docs/agent.md); elsewhere
+    it is slower than fp32."""
+    try:
+        with open("/proc/cpuinfo") as f:
+            flags = next((ln for ln in f if ln.startswith("flags")), "").split()
+    except OSError:
+        return False
+    return "avx512_bf16" in flags or "amx_bf16" in flags
+
+
+def resolve_precision(precision: str) -> str:
+    """'auto' -> 'bf16' where it is fast on this CPU, else 'fp32'; anything else as it is."""
+    return ("bf16" if bf16_is_fast() else "fp32") if precision == "auto" else precision

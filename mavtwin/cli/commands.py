@@ -209,7 +209,7 @@ def _reproduce(args) -> int:
 
     if args.seeds == 1:
         raise ConfigError("--seeds: at least 2 seeds are needed for an interval")
-    plan = Overrides(args.seeds, args.steps, args.preset, args.sparse_deltas).apply(QUICK if args.quick else FULL)
+    plan = Overrides(args.seeds, args.steps, args.preset, args.sparse_deltas, args.precision).apply(QUICK if args.quick else FULL)
     log = lambda s: print(s, file=sys.stderr, flush=True)  # noqa: E731
     if args.only in ("world", "world-main"):
         from mavtwin.experiments.world_value import world_experiment

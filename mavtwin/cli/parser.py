@@ -95,15 +95,17 @@ def build_parser() -> argparse.ArgumentParser:
     rr.add_argument("--quick", action="store_true", help="a smoke test (under 3 minutes, 2 seeds, no verdicts)")
     rr.add_argument("--seeds", type=positive(int), default=None, metavar="N", help="train every point under seeds 0..N-1 "
                     "(default: 10; 2 with --quick); at least 2")
-    rr.add_argument("--steps", type=positive(int), default=None, help="transitions per training run (default: 250000; 12800 with --quick)")
+    rr.add_argument("--steps", type=positive(int), default=None, help="transitions per training run (default: 300000; 12800 with --quick)")
     rr.add_argument("--out", default="runs/reproduce", help="output folder (default: runs/reproduce); runs already in its "
                     "runs.jsonl are kept, so a stopped reproduce goes on where it stopped")
     rr.add_argument("--scenario", default="paper", help="packaged name or path to a .toml file (default: paper)")
     rr.add_argument("--workers", type=positive(int), default=None, help="local process pool size (default: the cores)")
     rr.add_argument("--ray", default=None, metavar="ADDRESS", help="run the sweep on this Ray cluster instead")
-    rr.add_argument("--preset", default=None, metavar="NAME", help="every run starts from this DQN preset (default: the tuned "
-                    "defaults)")
-    rr.add_argument("--sparse-deltas", action="store_true", help="every other delta of the noise sweeps (6 per-pair, 5 "
+    rr.add_argument("--preset", default=None, metavar="NAME", help="every run starts from this DQN preset (default: best-m4; "
+                    "the tuned defaults with --quick)")
+    rr.add_argument("--precision", choices=("auto", "fp32", "bf16"), default=None, help="the runs' gradient steps: auto is bf16 "
+                    "where the CPU multiplies it natively (AVX512-BF16, AMX), else fp32 (default: auto; fp32 with --quick)")
+    rr.add_argument("--sparse-deltas", action="store_true", help="every other delta of the noise sweeps (4 per-pair, 3 "
                     "reward; the exact twin's and the paper's kept): about two thirds of the runs, every seed")
     rr.add_argument("--only", choices=("world", "world-main"), default=None, help="world: only the world experiment (K = 0..M "
                     "in the true world, calibration on and off; world.md), for a scenario whose UAVs report rates; "

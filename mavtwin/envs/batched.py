@@ -8,7 +8,9 @@ A slot has two phases, and the core makes no call out between them:
 twin's model, with its noise. The first K are physical and noiseless: under the paper's
 assumption (``twin.physical_rates = "model"``) their rates are the model's at their
 positions; where they report (``"reported"``), the rates they measured of the true world
-(MAVLink vehicles' reports, or for in-process worlds that world computed here). Env e with seed s gives exactly the numbers a
+(MAVLink vehicles' reports, or for in-process worlds that world computed here), unless
+the core is the twin's own view (``model_only``: snapshot selection), where they are the
+twin's model's too. Env e with seed s gives exactly the numbers a
 ``MixedFleetEnv`` with ``reset(seed=s)`` gives for the same actions: both use the same
 functions, and noise is a counter-based stream keyed by the seed.
 
@@ -50,7 +52,7 @@ class BatchedStep:
 
 class BatchedMixedFleet:
     def __init__(self, sc: Scenario, n_envs: int, physical: int = 0, delta: float | None = None, noise_model: str | None = None,
-                 marginal: bool = False) -> None:
+                 marginal: bool = False, model_only: bool = False) -> None:
         m = sc.uavs.count
         if not 0 <= physical <= m:
             raise ConfigError(f"physical must be in [0, {m}], got {physical}")
@@ -67,6 +69,8 @@ class BatchedMixedFleet:
             raise ConfigError(f"marginal gains need noise_model 'per_pair' (the {self.noise_model!r} model's noise is on the sum alone)")
         self.marginal = marginal
         self.reported = sc.twin.physical_rates == "reported"
+        self.model_only = model_only
+        """The twin's own view: physical UAVs' rates from its (calibrated) model, never the truth."""
         self.model = TwinChannel(sc.channel)
         """The twin's rate model for its virtual UAVs (calibration replaces its channel and map)."""
         self.measured: tuple[np.ndarray, np.ndarray] | None = None
@@ -139,6 +143,10 @@ class BatchedMixedFleet:
     def _physical_rates(self, measured: np.ndarray | None) -> np.ndarray:
         """(E, K, N): reported for the first W worlds, the truth's for the rest."""
         k = self.physical
+        if self.model_only:
+            phys = self.model.rates_by_uav(self.xy[:, :k], self.users, self.sc.uavs.height_m)
+            self.measured = (self.xy[:, :k].copy(), phys)
+            return phys
         phys = np.empty((self.n_envs, k, len(self.users)))
         w = 0 if measured is None else len(measured)
         if w:

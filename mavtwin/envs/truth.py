@@ -87,3 +87,13 @@ def bound_return(sc: Scenario) -> float:
     if sc.twin.physical_rates == "reported":
         return world_placement(sc).sum_rate * sc.episode.slots
     return best_placement(sc).sum_rate * sc.episode.slots
+
+
+def random_headings(sc: Scenario, episodes: int = 200, seed: int = 0) -> np.ndarray:
+    """Per-slot sum rate of uniformly random headings flown in the physical space (the true
+    world where there is one, else the model, which is then the truth), one value per
+    episode: the floor a policy that learned nothing would stay at."""
+    from mavtwin.model.baselines import random_returns
+
+    judge = truth_of(sc).rates if sc.twin.physical_rates == "reported" else None
+    return random_returns(sc, episodes, seed, judge) / sc.episode.slots

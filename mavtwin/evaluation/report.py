@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import csv
 import json
+import os
 from pathlib import Path
 
 import numpy as np
@@ -14,7 +15,7 @@ import numpy as np
 from mavtwin.envs.truth import world_baselines, world_placement
 from mavtwin.model.baselines import assign_targets, best_placement, named_baselines
 from mavtwin.model.scenario import load
-from mavtwin.plots import figure, save, user_map
+from mavtwin.plots import figure, legend_outside, save, user_map
 from mavtwin.run.dir import RunDir
 from mavtwin.twin.cost_phases import energy_gaps, split_table
 
@@ -80,20 +81,29 @@ def write_report(run: str | Path) -> Path:
     baselines = wb["measured"] if world else named_baselines(sc)
     heur = baselines["heuristic"]
 
-    steps = np.array([float(r["step"]) for r in rows])
-    ret = np.array([float(r["sum_rate_return"]) for r in rows])
-    fig, ax = figure(7, 4)
-    ax.plot(steps, ret, lw=0.8, alpha=0.5, label="each training episode's return (mean over the worlds, noiseless)")
-    if len(ret) >= 5:
-        k = max(5, len(ret) // 20)
-        ax.plot(steps[k - 1 :], np.convolve(ret, np.ones(k) / k, mode="valid"), lw=2, label=f"the same, averaged over {k} episodes")
+    curve_file = run / "curve.csv"
+    with curve_file.open() if curve_file.exists() else open(os.devnull) as f:
+        curve = list(csv.DictReader(f))
+    fig, (ax, bx) = figure(9, 6, rows=2)
+    if curve:
+        ax.plot([float(p["step"]) for p in curve], [float(p["physical_R"]) * sc.episode.slots for p in curve], "o-", ms=2.5,
+                lw=1.2, label="the greedy policy in the physical space (the learning curve)")
     ax.axhline(bound, color="k", ls="--", lw=1, label="upper bound: the static optimum held every slot")
     ax.axhline(heur, color="tab:red", ls=":", lw=1.5, label="fly-to-placement heuristic (the baseline to beat)")
-    ax.axhline(result["physical_return"], color="tab:green", lw=1.5, label="the trained policy, judged in the physical space")
-    ax.set_xlabel("transitions")
-    ax.set_ylabel("episode sum rate (bit/s/Hz, summed over slots)")
-    ax.legend(fontsize=7, loc="lower right")  # the curves climb from the lower left
+    ax.axhline(result["physical_return"], color="tab:green", lw=1.5, label="the kept policy, judged in the physical space")
+    ax.set_ylabel("episode sum rate, physical space\n(bit/s/Hz, summed over slots)")
+    legend_outside(ax)
     ax.set_title(f"Convergence: K={cfg['physical']} physical, delta={cfg['delta']:g}, seed {cfg['seed']}")
+    steps = np.array([float(r["step"]) for r in rows])
+    ret = np.array([float(r["train_basis_return"]) for r in rows])
+    bx.plot(steps, ret, lw=0.8, alpha=0.6, color="tab:gray", label="each training episode (mean over the worlds, noiseless)")
+    if len(ret) >= 5:
+        k = max(5, len(ret) // 20)
+        bx.plot(steps[k - 1 :], np.convolve(ret, np.ones(k) / k, mode="valid"), lw=2, color="tab:gray",
+                label=f"the same, averaged over {k} episodes")
+    bx.set_xlabel("transitions")
+    bx.set_ylabel("episode return, training basis\n(physical UAVs in the truth,\nvirtual in the twin's model)")
+    legend_outside(bx)
     save(fig, run / "convergence.png")
 
     if ev is not None:

@@ -7,8 +7,10 @@ depend on what the first measured:
    the twin's tolerance); K = 1 … M-1 at the paper's δ (fig 2 as the paper drew it).
 2. K = 1 … M-1 again at the first grid δ past the per-pair 1 % tolerance, where fig 2's
    claim can be decided (K = 0 there is already measured).
-3. G's choice for each cost weight of figs 5-6, snapped to a grid of a few δ per decade so
-   that neighbouring weights share a measured point.
+3. G's proposal for each cost weight of figs 5-6, snapped to a grid of a few δ per decade
+   so that neighbouring weights share a measured point;
+4. the grid points that the surrogate cannot tell apart from its best, a few at most
+   (``g_check``): G's choice is the best measured of its candidates.
 
 Every point is trained under every seed of the plan: the seeds are the unit of pairing.
 """
@@ -41,6 +43,15 @@ class Plan:
     """False for a smoke test: every verdict is "not resolved"."""
     preset: str = ""
     """The DQNConfig preset every run starts from ('': the config's defaults)."""
+    precision: str = "fp32"
+    """Every run's DQNConfig.precision, or 'auto': bf16 where the CPU multiplies it natively
+    (AVX512-BF16, AMX), else fp32."""
+    g_candidates: int = 2
+    """Per set of weights, the grid points beside G's proposal that the surrogate cannot tell
+    apart from its best, highest predicted first, that G compares by measurement."""
+    g_extra: int = 4
+    """At most this many of those candidates not yet measured are trained (stage 4), the
+    default weights' first; the rest compare only what was measured."""
 
     def __post_init__(self) -> None:
         if self.paper_delta not in self.per_pair_deltas:
@@ -51,9 +62,12 @@ class Plan:
             raise ValueError(f"Plan: at least 2 distinct seeds are needed for an interval, got {self.seeds}")
 
 
-FULL = Plan(steps=250_000, seeds=tuple(range(10)), n_envs=128,
-            per_pair_deltas=(0.1, 0.8, 8.0, 80.0, 800.0, 8e3, 8e4, 8e5, 8e6, 8e7),
-            reward_deltas=(0.1, 8.0, 800.0, 8e3, 8e4, 8e5, 8e6, 8e7, 8e8, 8e9))
+FULL = Plan(steps=300_000, seeds=tuple(range(10)), n_envs=128,
+            per_pair_deltas=(0.1, 0.8, 8.0, 80.0, 800.0, 8e4, 8e7),
+            reward_deltas=(0.1, 800.0, 8e4, 8e5, 8e6, 8e8), preset="best-m4", precision="auto")
+"""The default: the budget and preset at which all-physical beats the heuristic on every seed
+of paper, paper-shadowed and paper-urban (docs/experiments.md, "The default budget"), and
+δ grids with their points where R bends (flat stretches measured once at their ends)."""
 QUICK = Plan(steps=12_800, seeds=(0, 1), n_envs=64, per_pair_deltas=(0.1, 0.8, 800.0, 8e4), reward_deltas=(0.1, 8e4),
              factors=(1.0, 4.0), resolve=False)
 

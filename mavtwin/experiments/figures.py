@@ -9,13 +9,15 @@ from pathlib import Path
 import numpy as np
 from matplotlib.ticker import NullFormatter
 
+from mavtwin.experiments.break_even import choice_at
 from mavtwin.experiments.claims import Results
 from mavtwin.experiments.design import PER_PAIR, REWARD
 from mavtwin.experiments.stats import half_width, mean_ci
 from mavtwin.experiments.tolerance import relative_noise
 from mavtwin.plots import figure, legend_outside, save
 
-NAMES = ("fig2_virtual_uavs", "fig2_past_tolerance", "fig3_noise", "fig3_convergence", "fig4_utility", "fig5_alpha", "fig6_beta")
+NAMES = ("fig2_virtual_uavs", "fig2_past_tolerance", "fig3_noise", "fig3_convergence", "fig4_utility", "fig5_alpha", "fig6_beta",
+         "fig7_break_even")
 
 
 def _csv(path: Path, header: list[str], rows) -> Path:
@@ -43,23 +45,29 @@ def _refs(ax, res: Results) -> None:
 
 
 def curves(out: Path, name: str, title: str, res: Results, points) -> list[Path]:
-    """Convergence: physical-space sum rate per slot against transitions, one band per point."""
+    """Convergence in one basis: the greedy policy's R in the physical space against
+    transitions (each run's learning curve), the mean over seeds thin, its moving average
+    bold with a 95 % band; the random-headings floor, the heuristic and the bound beside it."""
     fig, ax = figure(8, 4.5)
     rows = []
+    k = 1
     for p in points:
         runs = res.by[p]
         n = min(len(r["curve"]) for r in runs)
         x = np.asarray(runs[0]["curve_steps"][:n])
-        k = max(1, n // 10)
-        smooth = [np.convolve(r["curve"][:n], np.ones(k) / k, mode="valid") for r in runs]
-        _band(ax, x[k - 1:], smooth, res.label(p), lw=1.6)
+        y = np.array([r["curve"][:n] for r in runs])
+        k = max(1, n // 8)
+        raw, = ax.plot(x, y.mean(axis=0), lw=0.6, alpha=0.45)
+        smooth = [np.convolve(c, np.ones(k) / k, mode="valid") for c in y]
+        _band(ax, x[k - 1:], smooth, res.label(p), lw=1.8, color=raw.get_color())
         rows += [[res.label(p), r["seed"], int(x[e]), r["curve"][e]] for r in runs for e in range(n)]
     _refs(ax, res)
+    ax.axhline(res.floor, ls="-.", lw=1, color="0.4", label="random headings (flown in the physical space)")
     ax.set_xlabel("transitions")
-    ax.set_ylabel("physical-space sum rate per slot (bit/s/Hz)")
-    ax.set_title(f"{title} ({len(res.plan.seeds)} seeds; moving average of {k} episodes, 95 % band)", fontsize=9)
+    ax.set_ylabel("greedy policy's R in the physical space\n(per-slot sum rate, bit/s/Hz)")
+    ax.set_title(f"{title} ({len(res.plan.seeds)} seeds; thin: mean, bold: moving average of {k} points, 95 % band)", fontsize=9)
     legend_outside(ax)
-    return [save(fig, out / f"{name}.png"), _csv(out / f"{name}.csv", ["series", "seed", "transitions", "sum_rate_per_slot"], rows)]
+    return [save(fig, out / f"{name}.png"), _csv(out / f"{name}.csv", ["series", "seed", "transitions", "physical_R_per_slot"], rows)]
 
 
 def noise(out: Path, res: Results) -> list[Path]:
@@ -124,7 +132,8 @@ def sweep(out: Path, res: Results, field: str) -> list[Path]:
     fig, ax = figure(8, 4.5)
     rows = []
     for key, label, color in (("g", "G's choice (measured)", "tab:green"), ("all-physical", "all-physical (measured)", "tab:gray"),
-                              ("fixed twin", f"fixed twin: {res.m} virtual, δ = {res.plan.paper_delta:g} (measured)", "tab:blue")):
+                              ("fixed twin", f"fixed twin: {res.m} virtual, δ = {res.plan.paper_delta:g} (measured)", "tab:blue"),
+                              ("best other measured", "the best measured point other than G's choice", "tab:purple")):
         per_seed = np.array([r[key] for r in s]).T
         _band(ax, xs, per_seed, label, color=color, marker="o", ms=3)
         rows += [[r["x"], key, seed, float(r[key][i])] for r in s for i, seed in enumerate(res.plan.seeds)]  # the weight itself
@@ -143,6 +152,32 @@ def sweep(out: Path, res: Results, field: str) -> list[Path]:
     return [save(fig, out / f"{name}.png"), _csv(out / f"{name}.csv", [field, "series", "seed", "utility"], rows)]
 
 
+def break_even(out: Path, res: Results) -> list[Path]:
+    """Fig 7: G's K against the price of a physical UAV-slot (a factor times the measured one),
+    with U of each K at its best measured δ on a second panel."""
+    be = res.break_even()
+    p0, t, a = be["price"], be["transitions"], be["a"]
+    f = np.geomspace(1e-3, 1e2, 400)
+    ks = [choice_at(a, t, p0 * x) for x in f]
+    fig, (ax, bx) = figure(8, 6, rows=2)
+    ax.step(f, ks, where="post", color="tab:green", lw=2, label="G's K (best measured δ at each K)")
+    ax.axvline(1.0, color="k", ls="--", lw=1, label="the measured price")
+    ax.set_xscale("log")
+    ax.set_yticks(range(res.m + 1))
+    ax.set_ylabel("physical UAVs K")
+    ax.set_title(f"Fig 7: the price at which a physical UAV pays ({res.sc.name}, {len(res.plan.seeds)} seeds)", fontsize=9)
+    legend_outside(ax)
+    rows = [[float(x), float(p0 * x), k] for x, k in zip(f, ks)]
+    for k in sorted(a):
+        bx.plot(f, a[k] - k * t * p0 * f, label=f"K = {k}")
+    bx.axvline(1.0, color="k", ls="--", lw=1)
+    bx.set_xscale("log")
+    bx.set_xlabel("price of a physical UAV-slot (× its measured traffic and energy at the scenario's weights)")
+    bx.set_ylabel("U (mean over seeds)")
+    legend_outside(bx)
+    return [save(fig, out / "fig7_break_even.png"), _csv(out / "fig7_break_even.csv", ["price_factor", "price_per_uav_slot", "g_k"], rows)]
+
+
 def draw_all(out: Path, res: Results) -> list[Path]:
     m, pp, d0 = res.m, PER_PAIR, res.plan.paper_delta
 
@@ -157,5 +192,5 @@ def draw_all(out: Path, res: Results) -> list[Path]:
                     [res.allp] + [(0, d, pp) for d in dict.fromkeys(g[::2] + g[-1:])])
     twins = [(0, d, pp) for d in g] + [(k, d, pp) for d in dict.fromkeys((d0, res.d2)) for k in range(1, m)]
     files += bars(out, res, list(dict.fromkeys([res.allp, res.default_point()] + twins)))
-    files += sweep(out, res, "alpha") + sweep(out, res, "beta")
+    files += sweep(out, res, "alpha") + sweep(out, res, "beta") + break_even(out, res)
     return files

@@ -11,8 +11,9 @@ import os
 from dataclasses import asdict
 from pathlib import Path
 
+from mavtwin.agent.td_step import resolve_precision
 from mavtwin.experiments.design import Plan, Point
-from mavtwin.experiments.sweep import RunSpec, run_all
+from mavtwin.experiments.sweep import CURVE_BASIS, RunSpec, run_all
 
 
 def spec_of(r: dict) -> RunSpec:
@@ -33,14 +34,24 @@ class Measurements:
         self.kept = 0
         """Runs found in runs.jsonl at the start, not trained by this invocation."""
         if self.file.exists():
-            torn = 0
+            torn, stale = 0, []
             for line in self.file.read_text().splitlines():
                 try:
                     r = json.loads(line)
-                    self.done[_key(spec_of(r))] = r
+                    key = _key(spec_of(r))
                 except (json.JSONDecodeError, TypeError, KeyError):
                     torn += 1  # torn by a crash mid-write, or not a run: retrained
-            if torn:  # rewrite without it, so that what is appended next starts on a line of its own
+                    continue
+                if r.get("curve_basis") != CURVE_BASIS:
+                    stale.append(line)  # its curve is the training basis: retrained, and the line set aside
+                    continue
+                self.done[key] = r
+            if stale:
+                with self.file.with_name("runs.stale.jsonl").open("a") as f:
+                    f.write("".join(ln + "\n" for ln in stale))
+                log(f"  {len(stale)} runs in {self.file} have no physical-space curve (made before it existed): set aside in "
+                    "runs.stale.jsonl and trained again")
+            if torn or stale:  # rewrite without them, so that what is appended next starts on a line of its own
                 tmp = self.file.with_suffix(".tmp")
                 tmp.write_text("".join(json.dumps(r) + "\n" for r in self.done.values()))
                 os.replace(tmp, self.file)
@@ -51,7 +62,8 @@ class Measurements:
     def spec(self, p: Point, seed: int) -> RunSpec:
         """A point is (K, δ, noise model), or with a fourth element whether the twin calibrates."""
         k, d, model, *cal = p
-        return RunSpec(k, d, seed, self.plan.steps, self.plan.n_envs, self.scenario, model, *cal, preset=self.plan.preset)
+        return RunSpec(k, d, seed, self.plan.steps, self.plan.n_envs, self.scenario, model, *cal, preset=self.plan.preset,
+                       precision=resolve_precision(self.plan.precision))
 
     def _append(self, r: dict) -> None:
         with self.file.open("a") as f:

@@ -14,6 +14,12 @@ from multiprocessing import get_context
 
 from mavtwin.errors import UserError
 
+CURVE_POINTS = 30
+"""A run's learning curve has about this many points: every budget / 30 transitions."""
+CURVE_BASIS = "physical"
+"""What a run's ``curve`` holds: the physical space. A kept run without it is from before
+the curves had one basis, and is trained again."""
+
 
 @dataclass(frozen=True)
 class RunSpec:
@@ -29,24 +35,33 @@ class RunSpec:
     """Where physical UAVs report rates: the twin refits its channel to them (DQNConfig.calibrate)."""
     preset: str = ""
     """A DQNConfig preset the run starts from ('': the config's defaults)."""
+    precision: str = "fp32"
+    """DQNConfig.precision: 'fp32' or 'bf16' (resolved before the spec is made, so that a run's
+    key says which it was)."""
 
 
 def run_one(spec: RunSpec) -> dict:
-    """Train one configuration; the physical-space figures it reached and its curve."""
+    """Train one configuration; the physical-space figures it reached and its learning curve.
+
+    ``curve``/``curve_steps``: the greedy policy's R in the physical space every
+    ``curve_every`` transitions (``curve_basis`` says so); ``train_curve``: the training
+    basis (physical UAVs in the truth, virtual ones in the twin's model), per episode, under
+    its own name."""
     from mavtwin.agent.dqn import DQNConfig, RunConfig, train
 
     kw = dict(scenario=spec.scenario, physical=spec.physical, delta=spec.delta, noise_model=spec.noise_model, seed=spec.seed,
               steps=spec.steps, n_envs=spec.n_envs, select_every=max(spec.steps // 4, spec.n_envs * 50), mavlink_worlds=0,
-              calibrate=spec.calibrate)
+              calibrate=spec.calibrate, precision=spec.precision, curve_every=max(spec.n_envs, spec.steps // CURVE_POINTS))
     cfg = DQNConfig.preset(spec.preset, **kw) if spec.preset else DQNConfig(**kw)
     r = train(cfg, RunConfig(threads=1))  # one process per core: a run's own pool would oversubscribe them
-    bias = [(h["train_return"] - h["sum_rate_return"]) / r.slots for h in r.history]
+    bias = [(h["train_return"] - h["train_basis_return"]) / r.slots for h in r.history]
     twin = {k: r.history[-1][k] for k in ("twin_residual_var", "twin_residual_mean", "twin_theta", "twin_g0_db")
             if r.history and k in r.history[-1]}
     return {**asdict(spec), "physical_return": r.physical_return, "sum_rate": r.physical_return / r.slots,
             "share_of_bound": r.share_of_bound, "seconds": r.seconds,
             "twin_bias_per_slot": sum(bias) / len(bias) if bias else 0.0, **twin,
-            "curve": [h["sum_rate_return"] / r.slots for h in r.history], "curve_steps": [h["step"] for h in r.history]}
+            "curve_basis": CURVE_BASIS, "curve": [p["physical_R"] for p in r.curve], "curve_steps": [p["step"] for p in r.curve],
+            "train_curve": [h["train_basis_return"] / r.slots for h in r.history], "train_curve_steps": [h["step"] for h in r.history]}
 
 
 def default_workers() -> int:

@@ -140,15 +140,22 @@ def episode_return(sc: Scenario, policy, judge=None) -> float:
     return total
 
 
-def random_return(sc: Scenario, episodes: int = 200, seed: int = 0) -> float:
-    """Mean noiseless return of uniformly random headings over ``episodes`` episodes."""
+def random_returns(sc: Scenario, episodes: int = 200, seed: int = 0, judge=None) -> np.ndarray:
+    """Noiseless return of uniformly random headings, one per episode, judged by ``judge(xy)``
+    -> rates (E, N, M) for UAVs at (E, M, 2) (default: the twin's model; an oracle passes the
+    true world's)."""
     rng, users = np.random.default_rng(seed), sc.user_xy()
     xy = np.tile(np.asarray(sc.uavs.hangar_xy_m, dtype=float), (episodes, sc.uavs.count, 1))
     total = np.zeros(episodes)
     for _ in range(sc.episode.slots):
         xy = motion.move(xy, rng.integers(0, 4, (episodes, sc.uavs.count)), sc.step_m, sc.size_m)
-        total += channel.sum_rate_noiseless(xy, users, sc.uavs.height_m, sc.channel)
-    return float(total.mean())
+        total += channel.sum_rate_noiseless(xy, users, sc.uavs.height_m, sc.channel) if judge is None else channel.sum_rate(judge(xy))
+    return total
+
+
+def random_return(sc: Scenario, episodes: int = 200, seed: int = 0) -> float:
+    """Mean noiseless return of uniformly random headings over ``episodes`` episodes."""
+    return float(random_returns(sc, episodes, seed).mean())
 
 
 def heuristic_return(sc: Scenario, placement: Placement | None = None) -> float:

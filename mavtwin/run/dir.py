@@ -1,8 +1,8 @@
 """A training run's folder: resolved config, per-episode CSV (flushed as written), checkpoint.
 
 Files: ``config.json`` (the DQNConfig), ``run_config.json`` (the RunConfig: where the
-physical UAVs were; a key file's path, never the key), ``episodes.csv``, ``checkpoint.pt``,
-``result.json`` at the end.
+physical UAVs were; a key file's path, never the key), ``episodes.csv`` (the training
+basis), ``curve.csv`` (the physical space), ``checkpoint.pt``, ``result.json`` at the end.
 """
 
 from __future__ import annotations
@@ -15,14 +15,18 @@ from pathlib import Path
 
 from mavtwin.errors import UserError
 
-COLUMNS = ["step", "train_return", "sum_rate_return", "epsilon", "traffic_bytes", "energy_j",
+COLUMNS = ["step", "train_return", "train_basis_return", "epsilon", "traffic_bytes", "energy_j",
            "twin_residual_var", "twin_residual_mean", "twin_theta", "twin_g0_db"]
-"""Per episode: transitions so far, mean twin and noiseless returns of the batch's episodes,
-epsilon, the MAVLink vehicles' traffic and energy so far (0 with no MAVLink worlds), and,
+"""Per episode, in the training basis (physical UAVs in the truth, virtual ones in the twin's
+model): transitions so far, the mean return of the batch's episodes as the twin rewarded
+them (noisy) and noiseless, epsilon, the MAVLink vehicles' traffic and energy so far (0 with no MAVLink worlds), and,
 where physical UAVs report rates, the twin's error over the episode (measured - predicted
 rates: variance, in delta's units, and mean) and the channel it predicted with (empty
 where nothing was measured)."""
 BLANK = {"twin_residual_var", "twin_residual_mean", "twin_theta", "twin_g0_db"}
+CURVE = ["step", "physical_R"]
+"""The learning curve: transitions so far, and the greedy policy's per-slot sum rate in the
+physical space (``agent/physical_curve.py``)."""
 
 
 class RunDir:
@@ -48,7 +52,7 @@ class RunDir:
             raise UserError(f"{self.path} already holds a run: give --resume to continue it, or another --out")
 
     def write_config(self, cfg, run=None) -> None:
-        """The configs, and episodes.csv with its header (a run that ends no episode still has one)."""
+        """The configs, and episodes.csv and curve.csv with their headers (a run that ends no episode still has them)."""
         try:
             self.path.mkdir(parents=True, exist_ok=True)
         except OSError as exc:
@@ -58,6 +62,8 @@ class RunDir:
             self._write_json("run_config.json", asdict(run))
         if not (self.path / "episodes.csv").exists():
             self.rewrite_episodes([])
+        if not (self.path / "curve.csv").exists():
+            self.rewrite_curve([])
 
     def read_config(self) -> dict:
         return self._read_json("config.json", "is not a run directory (no config.json)")
@@ -72,13 +78,27 @@ class RunDir:
         os.replace(tmp, self.path / "episodes.csv")
 
     def append_episode(self, row: dict) -> None:
-        f = self.path / "episodes.csv"
+        self._append("episodes.csv", COLUMNS, {k: row.get(k, "" if k in BLANK else 0) for k in COLUMNS})
+
+    def rewrite_curve(self, points: list[dict]) -> None:
+        tmp = self.path / ".curve.csv.tmp"
+        with tmp.open("w", newline="") as f:
+            w = csv.DictWriter(f, CURVE)
+            w.writeheader()
+            w.writerows({k: p[k] for k in CURVE} for p in points)
+        os.replace(tmp, self.path / "curve.csv")
+
+    def append_curve(self, point: dict) -> None:
+        self._append("curve.csv", CURVE, {k: point[k] for k in CURVE})
+
+    def _append(self, name: str, columns: list[str], row: dict) -> None:
+        f = self.path / name
         new = not f.exists()
         with f.open("a", newline="") as fh:
-            w = csv.DictWriter(fh, COLUMNS)
+            w = csv.DictWriter(fh, columns)
             if new:
                 w.writeheader()
-            w.writerow({k: row.get(k, "" if k in BLANK else 0) for k in COLUMNS})
+            w.writerow(row)
             fh.flush()
 
     def new_evaluation_dir(self) -> Path:
