@@ -36,3 +36,17 @@ def test_the_readme_is_a_front_door_whose_links_resolve():
     assert len(links) > 20
     missing = [link for link in links if not link.startswith("http") and not (ROOT / link).exists()]
     assert not missing, missing
+
+
+def test_the_readmes_result_figures_are_in_the_result_files_they_link():
+    """A headline row that links a generated result page quotes it: every number in the row's
+    figure cell appears in that page, so no figure is copied by hand and left to go stale."""
+    rows = [ln for ln in (ROOT / "README.md").read_text().splitlines() if ln.startswith("| ") and "(docs/results/" in ln]
+    assert rows, "no headline row links a generated result page"
+    for row in rows:
+        cells = [c.strip() for c in row.strip("|").split("|")]
+        page = ROOT / re.search(r"\((docs/results/[^)#\s]+)", cells[-1]).group(1)
+        text = page.read_text()
+        numbers = re.findall(r"[−+-]?\d[\d,]*(?:\.\d+)?", cells[1])
+        missing = [n for n in numbers if n.replace("−", "-").replace(",", "") not in text.replace(",", "")]
+        assert not missing, (row, missing)

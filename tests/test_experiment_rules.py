@@ -116,3 +116,13 @@ def test_kept_runs_without_a_physical_space_curve_are_set_aside_and_trained_agai
     assert runs.kept == 1 and any("1 runs in" in s and "runs.stale.jsonl" in s for s in said)
     assert json.loads((tmp_path / "runs.stale.jsonl").read_text()) == old  # set aside, not lost
     assert [json.loads(ln) for ln in (tmp_path / "runs.jsonl").read_text().splitlines()] == [good]
+
+
+def test_a_preset_that_credits_each_uav_runs_reward_noise_on_the_shared_sum():
+    """best-m4 learns from each UAV's marginal gain, which noise on the reward (eq. 5) does not
+    define: its reward-noise runs learn from the shared sum rate, and every other field stays."""
+    from mavtwin.experiments.sweep import RunSpec, run_one
+
+    r = run_one(RunSpec(0, 8e4, 0, 1280, 64, noise_model="reward", preset="best-m4"))
+    assert r["noise_model"] == "reward" and r["credit"] == "shared" and len(r["curve"]) >= 2 and r["curve_basis"] == "physical"
+    assert run_one(RunSpec(0, 0.8, 0, 1280, 64, preset="best-m4"))["credit"] == "marginal"

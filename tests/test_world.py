@@ -108,10 +108,11 @@ def test_a_mavlink_only_run_never_loads_the_worlds_truth():
         sc = load("paper-shadowed")
         assert sc.has_world and not hasattr(sc, "world")
         r = train(DQNConfig(scenario="paper-shadowed", physical=1, steps=100, n_envs=2, mavlink_worlds=2,
-                            learning_starts=32, batch_size=32, select_every=0))
+                            learning_starts=32, batch_size=32, select_every=0, curve_every=0))
         print(r.history[-1]["twin_residual_var"] > 0, sorted(m for m in sys.modules if m.startswith("sim_vehicles.world")))
     """)
-    # the physical-space score after training is in-process (the world's); cut it off here
+    # the physical-space score after training and the learning curve are the oracle's, in-process (the world's):
+    # cut them off here (curve_every=0 above), so what is left is training on the twin's side
     probe = probe.replace("from mavtwin.agent.dqn import", "import mavtwin.agent.dqn as d; d.physical_return = lambda *a, **k: 0.0\n"
                                                             "from mavtwin.agent.dqn import")
     probe = probe.replace("import sys\n", "import sys\nimport mavtwin.envs.truth as t; t.bound_return = lambda sc: 1.0\n")

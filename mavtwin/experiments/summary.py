@@ -41,6 +41,7 @@ def _pt(p) -> str:
 def header(res: Results, seconds: float, where: str, kept: int) -> list[str]:
     sc, plan = res.sc, res.plan
     runs = sum(len(v) for v in res.by.values())
+    cpu = sum(r.get("seconds", 0.0) for v in res.by.values() for r in v)
     out = [f"# mavtwin reproduce: scenario `{sc.name}`", "", made_by(), ""]
     if not plan.resolve:
         out += ["**A smoke test (`--quick`)**: too few seeds and transitions to decide anything, so every verdict is "
@@ -49,7 +50,9 @@ def header(res: Results, seconds: float, where: str, kept: int) -> list[str]:
             f"each over {plan.n_envs} batched worlds, preset `{plan.preset or 'tuned'}` in {resolve_precision(plan.precision)}, physical UAVs in-process (ideal backend). "
             f"Ran in {seconds:.0f} s on {where}"
             + (f", with {kept} runs kept from an earlier invocation (runs.jsonl), so the time is not a full run" if kept else "")
-            + ". R is the trained greedy policy's average per-slot sum rate in the physical space (every UAV real and noiseless"
+            + f". The runs took {cpu:.0f} s of CPU in all ({cpu / runs:.1f} s each, one core each): on a cluster of N one-CPU "
+            "workers the sweep takes about that over N, plus the serial part (the MAVLink calibration run, the fit, G, the "
+            "figures). R is the trained greedy policy's average per-slot sum rate in the physical space (every UAV real and noiseless"
             + (", in the true world" if res.world else "") + f"). Static bound {res.bound:.1f}, fly-to-placement heuristic "
             f"{res.heuristic:.1f}, random headings {res.floor:.1f} per slot, all three in the same space.", ""]
     return out

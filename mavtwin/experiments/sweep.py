@@ -8,7 +8,7 @@ the same spec gives the same result in this process, a pool worker or a Ray task
 from __future__ import annotations
 
 import os
-from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import asdict, dataclass
 from multiprocessing import get_context
 
@@ -47,17 +47,20 @@ def run_one(spec: RunSpec) -> dict:
     ``curve_every`` transitions (``curve_basis`` says so); ``train_curve``: the training
     basis (physical UAVs in the truth, virtual ones in the twin's model), per episode, under
     its own name."""
+    from mavtwin.agent.config import PRESETS
     from mavtwin.agent.dqn import DQNConfig, RunConfig, train
 
     kw = dict(scenario=spec.scenario, physical=spec.physical, delta=spec.delta, noise_model=spec.noise_model, seed=spec.seed,
               steps=spec.steps, n_envs=spec.n_envs, select_every=max(spec.steps // 4, spec.n_envs * 50), mavlink_worlds=0,
               calibrate=spec.calibrate, precision=spec.precision, curve_every=max(spec.n_envs, spec.steps // CURVE_POINTS))
+    if spec.preset and spec.noise_model != "per_pair" and PRESETS[spec.preset].get("credit") == "marginal":
+        kw["credit"] = "shared"  # noise on the reward is on the sum alone: there is no UAV's own gain to learn from
     cfg = DQNConfig.preset(spec.preset, **kw) if spec.preset else DQNConfig(**kw)
     r = train(cfg, RunConfig(threads=1))  # one process per core: a run's own pool would oversubscribe them
     bias = [(h["train_return"] - h["train_basis_return"]) / r.slots for h in r.history]
     twin = {k: r.history[-1][k] for k in ("twin_residual_var", "twin_residual_mean", "twin_theta", "twin_g0_db")
             if r.history and k in r.history[-1]}
-    return {**asdict(spec), "physical_return": r.physical_return, "sum_rate": r.physical_return / r.slots,
+    return {**asdict(spec), "credit": cfg.credit, "physical_return": r.physical_return, "sum_rate": r.physical_return / r.slots,
             "share_of_bound": r.share_of_bound, "seconds": r.seconds,
             "twin_bias_per_slot": sum(bias) / len(bias) if bias else 0.0, **twin,
             "curve_basis": CURVE_BASIS, "curve": [p["physical_R"] for p in r.curve], "curve_steps": [p["step"] for p in r.curve],
@@ -81,12 +84,19 @@ def run_all(specs: list[RunSpec], workers: int | None = None, ray_address: str |
                 progress(len(out), len(specs), out[-1])
         return out
     with ProcessPoolExecutor(workers, mp_context=get_context("spawn")) as pool:
-        futures = [pool.submit(run_one, s) for s in specs]
-        out = []
-        for f in futures:
-            out.append(f.result())
+        futures = {pool.submit(run_one, s): i for i, s in enumerate(specs)}
+        out: list[dict | None] = [None] * len(specs)
+        failed = None
+        for n, f in enumerate(as_completed(futures), 1):  # each kept as it finishes: a failure loses no other run
+            try:
+                out[futures[f]] = f.result()
+            except Exception as exc:  # noqa: BLE001 - raised below, once every other run is in
+                failed = failed or exc
+                continue
             if progress:
-                progress(len(out), len(specs), out[-1])
+                progress(n, len(specs), out[futures[f]])
+        if failed is not None:
+            raise failed
         return out
 
 
