@@ -44,12 +44,12 @@ nav:
   - Results:
       - Where each result comes from: results.md
       - Benchmarks: benchmarks.md
-      - The paper's experiments (reproduce --quick): reproduce/README.md
-      - Reproduce summary: reproduce/summary.md
-      - The world experiment: results/world.md
-      - World, best-m4 at 1M: results/world-best-m4/paper-shadowed/world.md
       - Reproduce on paper-urban: results/reproduce-paper-urban/summary.md
       - World experiment on paper-urban: results/reproduce-paper-urban/world.md
+      - "Earlier code: the paper's experiments": reproduce/README.md
+      - "Earlier code: reproduce on paper": reproduce/summary.md
+      - "Earlier code: the world experiment": results/world.md
+      - "Earlier code: world, best-m4 at 1M": results/world-best-m4/paper-shadowed/world.md
   - Reference:
       - Command line: cli.md
   - Design:

@@ -123,8 +123,13 @@ class Results:
             best = max(a, key=lambda p: a[p].mean())
             a_seeds[k], deltas[k] = a[best], best[1]
         price = self.ref.per_kbyte * self.mc.kbyte_per_uav_slot + self.ref.per_kjoule * self.mc.kjoule_per_uav_slot
-        return {"price": price, "transitions": self.mc.transitions,
-                "rows": break_even.table(a_seeds, deltas, self.mc.transitions, price), "a": {k: float(v.mean()) for k, v in a_seeds.items()}}
+        rows = break_even.table(a_seeds, deltas, self.mc.transitions, price)
+        # the whole price of a physical UAV over a run, zeta with it: what K must not cost for it to beat all-virtual
+        whole = break_even.tie_with_virtual({k: v + self.ref.zeta * k for k, v in a_seeds.items()}, 1) if 0 in a_seeds else {}
+        for r in rows:
+            r["tie_per_uav"] = whole.get(r["k"])
+        return {"price": price, "transitions": self.mc.transitions, "per_uav_now": self.ref.zeta + self.mc.transitions * price,
+                "rows": rows, "a": {k: float(v.mean()) for k, v in a_seeds.items()}}
 
     def claims(self) -> list[Claim]:
         m, allp, r = self.m, self.allp, self.plan.resolve

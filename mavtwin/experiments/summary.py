@@ -175,15 +175,21 @@ def price_section(res: Results) -> list[str]:
     out = ["## The price at which a physical UAV pays", "",
            f"A physical UAV-slot's measured traffic and energy, at the scenario's weights, cost {1000 * p0:.4g} of U per 1,000 "
            f"UAV-slots ({p0 * t:.1f} per physical UAV over a {t}-transition run, beside ζ = {res.ref.zeta:g}). Scaling that price "
-           "by one factor, G (at each K its best measured δ) would choose:", "",
+           "by one factor, with ζ as the scenario has it, G (at each K its best measured δ) would choose as below; the last "
+           "column prices ζ with the rest, as the whole cost of a physical UAV over the run, and gives the cost below which K "
+           "beats the best all-virtual twin.", "",
            "| K | best measured δ | U at the measured price | G chooses this K at prices (× the measured) | "
-           "beats the best all-virtual twin below (× the measured, 95 % interval) |", "| --- | --- | --- | --- | --- |"]
+           "beats the best all-virtual twin below (× the measured, 95 % interval) | ... or, ζ priced with it, when a physical "
+           f"UAV over the run costs below (now {be['per_uav_now']:.1f}) |", "| --- | --- | --- | --- | --- | --- |"]
     for r in be["rows"]:
         rng = "never" if not r["chosen"] else (f"{r['lo_factor']:.3g} to " + ("any" if math.isinf(r["hi_factor"]) else f"{r['hi_factor']:.3g}"))
         tie = r["tie_with_virtual"]
         tie = "—" if tie is None else (f"{tie[0] / p0:.3g} ({tie[1] / p0:.3g} to {tie[2] / p0:.3g})" if tie[0] > 0 else
                                        f"never: loses to all-virtual at any price ({tie[0] / p0:.3g})")
-        out.append(f"| {r['k']} | {r['delta']:g} | {r['u_at_price']:.1f} | {rng} | {tie} |")
+        whole = r.get("tie_per_uav")
+        whole = "—" if whole is None else (f"{whole[0]:.1f} ({whole[1]:.1f} to {whole[2]:.1f})" if whole[0] > 0 else
+                                           f"never: loses at any price ({whole[0]:.1f})")
+        out.append(f"| {r['k']} | {r['delta']:g} | {r['u_at_price']:.1f} | {rng} | {tie} | {whole} |")
     now = max(be["rows"], key=lambda r: r["u_at_price"])
     out += ["", f"At the measured price G's K is {now['k']}. The figure `fig7_break_even.png` draws G's K against the price.", ""]
     return out
