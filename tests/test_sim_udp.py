@@ -179,3 +179,29 @@ def test_port_in_use_is_a_clear_error():
     finally:
         s.close()
     assert r.returncode == 2 and "error" in r.stderr and len(r.stderr.strip().splitlines()) == 1
+
+
+def test_a_fleet_whose_free_ports_were_taken_meanwhile_launches_on_others(monkeypatch):
+    """free_udp_range checks ports, then lets them go: another process may take one before the
+    fleet binds it. The launch then tries fresh ports, instead of failing the run."""
+    import socket
+
+    import mavtwin.twin.launch as launch
+
+    found, hold = [], socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    real = launch.free_udp_range
+
+    def taken_at_first(n, host=launch.HOST):
+        p = real(n, host)
+        found.append(p)
+        if len(found) == 1:
+            hold.bind((host, p))  # taken between the check and the fleet's bind
+        return p
+
+    monkeypatch.setattr(launch, "free_udp_range", taken_at_first)
+    fleet = launch.FleetProcess(1)
+    try:
+        assert len(found) == 2 and fleet.base_port == found[1] != found[0]
+    finally:
+        fleet.stop()
+        hold.close()

@@ -44,22 +44,29 @@ def free_udp_range(n: int, host: str = HOST) -> int:
 class FleetProcess:
     """``with FleetProcess(4, "--lockstep") as fleet: ... fleet.url(1) ...``"""
 
+    TRIES = 3
+    """Launches on fresh free ports when the ports found free were taken before the fleet bound
+    them (another process's ephemeral port, between the check and the bind)."""
+
     def __init__(self, count: int, *extra: str, base_port: int | None = None, preexec_fn=None) -> None:
         self.count = count
-        self.base_port = base_port if base_port is not None else free_udp_range(count)
-        self.clock_port = self.base_port - 1
-        cmd = [sys.executable, "-m", "sim_vehicles", "--count", str(count), "--base-port", str(self.base_port),
-               "--stop-on-stdin-eof", *extra]
-        # stdin is a pipe only this process holds: if it dies, even by SIGKILL, the fleet stops
-        self.proc = subprocess.Popen(
-            cmd, stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, preexec_fn=preexec_fn
-        )
-        banner = self.proc.stdout.readline()
-        if not banner.startswith("sim-vehicles:"):
+        for attempt in range(1 if base_port is not None else self.TRIES):
+            self.base_port = base_port if base_port is not None else free_udp_range(count)
+            self.clock_port = self.base_port - 1
+            cmd = [sys.executable, "-m", "sim_vehicles", "--count", str(count), "--base-port", str(self.base_port),
+                   "--stop-on-stdin-eof", *extra]
+            # stdin is a pipe only this process holds: if it dies, even by SIGKILL, the fleet stops
+            self.proc = subprocess.Popen(
+                cmd, stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, preexec_fn=preexec_fn
+            )
+            banner = self.proc.stdout.readline()
+            if banner.startswith("sim-vehicles:"):
+                break
             err = self.proc.stderr.read().strip()
             self.proc.kill()
             self.proc.wait()
-            raise UserError(f"the simulated fleet did not start: {err or banner!r}")
+            if "Address already in use" not in err or base_port is not None or attempt == self.TRIES - 1:
+                raise UserError(f"the simulated fleet did not start: {err or banner!r}")
         self.banner = banner.strip()
         self.summary: dict = {}
 
