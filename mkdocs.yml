@@ -46,6 +46,8 @@ nav:
       - Benchmarks: benchmarks.md
       - Reproduce on paper-urban: results/reproduce-paper-urban/summary.md
       - World experiment on paper-urban: results/reproduce-paper-urban/world.md
+      - Reproduce on paper-shadowed: results/reproduce-paper-shadowed/summary.md
+      - World experiment on paper-shadowed: results/reproduce-paper-shadowed/world.md
       - "Earlier code: the paper's experiments": reproduce/README.md
       - "Earlier code: reproduce on paper": reproduce/summary.md
       - "Earlier code: the world experiment": results/world.md
