@@ -33,7 +33,8 @@ import torch
 
 from mavtwin.agent.dqn import DQNConfig, RunConfig, train
 from mavtwin.agent.learner import Agent
-from mavtwin.model.baselines import best_placement, named_baselines
+from mavtwin.model.baseline_table import named_baselines
+from mavtwin.model.baselines import best_placement
 from mavtwin.model.scenario import load
 from mavtwin.model.trajectory_plan import Trajectory
 

@@ -22,7 +22,8 @@ import statistics
 from concurrent.futures import ProcessPoolExecutor, as_completed
 
 from mavtwin.agent.dqn import DQNConfig, RunConfig, train
-from mavtwin.model.baselines import best_placement, named_baselines, random_return
+from mavtwin.model.baseline_table import named_baselines
+from mavtwin.model.baselines import best_placement, random_return
 from mavtwin.model.episode_bound import episode_bound
 from mavtwin.model.scenario import load
 from mavtwin.model.trajectory_plan import Trajectory

@@ -16,6 +16,13 @@ import numpy as np  # noqa: E402
 DPI = 120
 
 
+def moving_average(x, k: int) -> np.ndarray:
+    """The mean of each ``k`` consecutive points (``k`` clipped to [1, len(x)]): a curve's smoothing."""
+    x = np.asarray(x, dtype=float)
+    k = max(1, min(k, len(x)))
+    return np.convolve(x, np.ones(k) / k, mode="valid")
+
+
 def figure(width: float, height: float, rows: int = 1):
     """A new figure and its axes (a column of ``rows`` sharing x when more than one)."""
     if rows == 1:
@@ -45,7 +52,7 @@ def user_map(path: Path, sc, tracks: dict[str, np.ndarray], title: str, stars: n
     w, h = sc.area.width_m, sc.area.height_m
     fig, ax = figure(6.2, 5.5)
     ax.scatter(users[:, 0], users[:, 1], s=10, c="0.6", label="users", zorder=1)
-    hangar = np.asarray(sc.uavs.hangar_xy_m, dtype=float)
+    hangar = sc.hangar
     ax.scatter(*hangar, marker="s", s=90, facecolors="none", edgecolors="k", lw=1.5, label="hangar", zorder=4)
     for j, (label, xy) in enumerate(tracks.items()):
         colour = f"C{j % 10}"

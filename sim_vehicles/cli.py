@@ -10,11 +10,11 @@ import sys
 import threading
 
 from . import param_file
+from .fleet_config import FLEET_SIZE, FleetConfig
 from .geo import Home
 from .impair import Impairment
 from .modes import FLAVOURS
 from .params import ALL_NAMES
-from .fleet_config import FLEET_SIZE, FleetConfig
 from .server import Fleet
 from .wire.cli_args import OneLineParser, list_of, positive
 from .wire.errors import UserError

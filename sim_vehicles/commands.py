@@ -9,15 +9,14 @@ have it (MAVSDK sends NaN there).
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING, Callable
+from typing import Callable
 
 from .autopilot import ACCEPTED, DENIED, FAILED, FORCE_MAGIC
 from .streams import streamable
 from .telemetry import BUILDERS
+from .vehicle_api import VehicleHandle
+from .wire.dialect import MAX_INTERVAL_US
 from .wire.dialect import mavlink as m
-
-if TYPE_CHECKING:
-    from .vehicle import Vehicle
 
 Result = tuple[int, str | None]
 UNSUPPORTED = m.MAV_RESULT_UNSUPPORTED
@@ -32,7 +31,7 @@ def _or(x: float, default: float) -> float:
     return default if math.isnan(x) else x
 
 
-def arm_disarm(v: Vehicle, p: list[float]) -> Result:
+def arm_disarm(v: VehicleHandle, p: list[float]) -> Result:
     if not _finite(p[0]) or p[0] not in (0.0, 1.0):
         return DENIED, "Arm: param1 must be 0 or 1"
     force2 = _or(p[1], 0.0)
@@ -42,7 +41,7 @@ def arm_disarm(v: Vehicle, p: list[float]) -> Result:
     return v.autopilot.arm(v.now_us, force) if p[0] == 1.0 else v.autopilot.disarm(force)
 
 
-def do_set_mode(v: Vehicle, p: list[float]) -> Result:
+def do_set_mode(v: VehicleHandle, p: list[float]) -> Result:
     sub = _or(p[2], 0.0)  # PX4's sub mode; a main mode alone leaves it out
     if not _finite(p[0], p[1], sub if v.autopilot.px4 else 0.0):
         return DENIED, "Mode: parameters must be finite"
@@ -51,7 +50,7 @@ def do_set_mode(v: Vehicle, p: list[float]) -> Result:
     return v.autopilot.set_mode(v.autopilot.flavour.custom_from_command(p[1], sub), v.state, v.now_us)
 
 
-def nav_takeoff(v: Vehicle, p: list[float]) -> Result:
+def nav_takeoff(v: VehicleHandle, p: list[float]) -> Result:
     alt = p[6]
     if v.autopilot.px4:
         # PX4 reads param7 as AMSL, and NaN as "climb MIS_TAKEOFF_ALT above home"
@@ -61,15 +60,15 @@ def nav_takeoff(v: Vehicle, p: list[float]) -> Result:
     return v.autopilot.takeoff(alt, v.state, v.now_us)
 
 
-def nav_land(v: Vehicle, p: list[float]) -> Result:
+def nav_land(v: VehicleHandle, p: list[float]) -> Result:
     return v.autopilot.land(v.state)
 
 
-def nav_rtl(v: Vehicle, p: list[float]) -> Result:
+def nav_rtl(v: VehicleHandle, p: list[float]) -> Result:
     return v.autopilot.rtl(v.state)
 
 
-def set_message_interval(v: Vehicle, p: list[float]) -> Result:
+def set_message_interval(v: VehicleHandle, p: list[float]) -> Result:
     if not _finite(p[0], p[1]):
         return DENIED, "Interval: parameters must be finite"
     msg_id, interval = int(p[0]), p[1]
@@ -79,14 +78,14 @@ def set_message_interval(v: Vehicle, p: list[float]) -> Result:
         v.streams.set(msg_id, v.streams.defaults_us.get(msg_id), v.now_us)
     elif interval == -1:
         v.streams.set(msg_id, None, v.now_us)
-    elif 0 < interval <= 60e6:
+    elif 0 < interval <= MAX_INTERVAL_US:
         v.streams.set(msg_id, int(interval), v.now_us)
     else:
         return DENIED, "Interval: must be -1, 0 or (0, 60e6] us"
     return ACCEPTED, None
 
 
-def request_message(v: Vehicle, p: list[float]) -> Result:
+def request_message(v: VehicleHandle, p: list[float]) -> Result:
     if not _finite(p[0]):
         return DENIED, None
     msg_id = int(p[0])
@@ -95,15 +94,15 @@ def request_message(v: Vehicle, p: list[float]) -> Result:
     return v.emit_now(msg_id), None
 
 
-def get_home_position(v: Vehicle, p: list[float]) -> Result:
+def get_home_position(v: VehicleHandle, p: list[float]) -> Result:
     return v.emit_now(m.MAVLINK_MSG_ID_HOME_POSITION), None
 
 
-def request_autopilot_capabilities(v: Vehicle, p: list[float]) -> Result:
+def request_autopilot_capabilities(v: VehicleHandle, p: list[float]) -> Result:
     return v.emit_now(m.MAVLINK_MSG_ID_AUTOPILOT_VERSION), None
 
 
-HANDLERS: dict[int, Callable[[Vehicle, list[float]], Result]] = {
+HANDLERS: dict[int, Callable[[VehicleHandle, list[float]], Result]] = {
     m.MAV_CMD_COMPONENT_ARM_DISARM: arm_disarm,
     m.MAV_CMD_DO_SET_MODE: do_set_mode,
     m.MAV_CMD_NAV_TAKEOFF: nav_takeoff,
@@ -116,7 +115,7 @@ HANDLERS: dict[int, Callable[[Vehicle, list[float]], Result]] = {
 }
 
 
-def handle(v: Vehicle, command: int, params: list[float]) -> Result:
+def handle(v: VehicleHandle, command: int, params: list[float]) -> Result:
     fn = HANDLERS.get(command)
     if fn is None:
         return UNSUPPORTED, None

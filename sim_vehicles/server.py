@@ -18,7 +18,7 @@ from collections import OrderedDict
 from pathlib import Path
 
 from .clock import LockstepClock, RealTimeClock, parse_advance
-from .fleet_config import FLEET_SIZE, FleetConfig
+from .fleet_config import FleetConfig
 from .impair import ImpairedPath
 from .modes import FLAVOURS
 from .vehicle import COMPID, DEFAULT_LINK, Vehicle

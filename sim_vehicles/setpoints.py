@@ -3,16 +3,13 @@
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING
 
 from .autopilot import Setpoint
 from .geo import geodetic_to_ned
+from .vehicle_api import VehicleHandle
 from .wire.dialect import IGNORE_POSITION as IGNORE_POS
 from .wire.dialect import IGNORE_VELOCITY as IGNORE_VEL
 from .wire.dialect import mavlink as m
-
-if TYPE_CHECKING:
-    from .vehicle import Vehicle
 
 LOCAL_FRAMES = (m.MAV_FRAME_LOCAL_NED, m.MAV_FRAME_LOCAL_OFFSET_NED, m.MAV_FRAME_BODY_NED, m.MAV_FRAME_BODY_OFFSET_NED)
 GLOBAL_FRAMES = (
@@ -29,7 +26,7 @@ def _rotate(yaw: float, fwd: float, right: float) -> tuple[float, float]:
     return fwd * c - right * s, fwd * s + right * c
 
 
-def _check(v: Vehicle, vel, pos) -> str | None:
+def _check(v: VehicleHandle, vel, pos) -> str | None:
     vals = [x for t in (vel, pos) if t is not None for x in t]
     if not all(math.isfinite(x) for x in vals):
         return "set-point has NaN or infinite values"
@@ -42,7 +39,7 @@ def _check(v: Vehicle, vel, pos) -> str | None:
     return None
 
 
-def from_local(v: Vehicle, msg) -> tuple[Setpoint | None, str | None]:
+def from_local(v: VehicleHandle, msg) -> tuple[Setpoint | None, str | None]:
     if msg.coordinate_frame not in LOCAL_FRAMES:
         return None, f"frame {msg.coordinate_frame} not supported"
     s, tm = v.state, msg.type_mask
@@ -60,7 +57,7 @@ def from_local(v: Vehicle, msg) -> tuple[Setpoint | None, str | None]:
     return (None, why) if why else (Setpoint(vel if pos is None else None, pos, v.now_us), None)
 
 
-def from_global(v: Vehicle, msg) -> tuple[Setpoint | None, str | None]:
+def from_global(v: VehicleHandle, msg) -> tuple[Setpoint | None, str | None]:
     if msg.coordinate_frame not in GLOBAL_FRAMES:
         return None, f"frame {msg.coordinate_frame} not supported"
     tm = msg.type_mask

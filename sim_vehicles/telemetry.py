@@ -7,16 +7,13 @@ GLOBAL_POSITION_INT carries lat/lon 0 and LOCAL_POSITION_NED and HOME_POSITION a
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING
 
 from . import battery as bat
 from . import kinematics as kin
 from .geo import ned_to_geodetic
 from .telemetry_px4 import BUILDERS as PX4_BUILDERS
+from .vehicle_api import VehicleState
 from .wire.dialect import mavlink as m
-
-if TYPE_CHECKING:
-    from .vehicle import Vehicle
 
 _S = m.MAV_SYS_STATUS_SENSOR_3D_GYRO | m.MAV_SYS_STATUS_SENSOR_3D_ACCEL
 # What ArduCopter 4.x SITL (quad, default params, no fence configured) sets, as its log in
@@ -39,7 +36,7 @@ NO_XY_CONTROL = {"STABILIZE", "ALT_HOLD", "MANUAL", "STABILIZED", "ALTCTL"}
 NO_Z_CONTROL = {"STABILIZE", "MANUAL", "STABILIZED"}
 
 
-def sensor_bits(v: Vehicle) -> tuple[int, int, int]:
+def sensor_bits(v: VehicleState) -> tuple[int, int, int]:
     """SYS_STATUS (present, enabled, health), as ArduCopter sets them in this state."""
     ap, now = v.autopilot, v.now_us
     gps = _GPS if ap.position_ready(now) else 0
@@ -66,7 +63,7 @@ U16_MAX = 65535
 PX4_MANUAL_INPUT = {"MANUAL", "ALTCTL", "POSCTL", "STABILIZED"}
 
 
-def _base_mode(v: Vehicle) -> int:
+def _base_mode(v: VehicleState) -> int:
     """ArduCopter: manual input always, guided in GUIDED (81 / 89). PX4: stabilised but in
     MANUAL, manual input in the stick modes, auto and guided in AUTO.* (29 disarmed in
     AUTO.LOITER, 145 armed in OFFBOARD, as PX4 SITL sends)."""
@@ -81,7 +78,7 @@ def _base_mode(v: Vehicle) -> int:
     return base | (m.MAV_MODE_FLAG_AUTO_ENABLED | m.MAV_MODE_FLAG_GUIDED_ENABLED if name.startswith("AUTO.") else 0)
 
 
-def heartbeat(v: Vehicle) -> m.MAVLink_message:
+def heartbeat(v: VehicleState) -> m.MAVLink_message:
     ap = v.autopilot
     base = _base_mode(v)
     status = m.MAV_STATE_ACTIVE if ap.armed else m.MAV_STATE_STANDBY
@@ -92,7 +89,7 @@ def heartbeat(v: Vehicle) -> m.MAVLink_message:
     )
 
 
-def sys_status(v: Vehicle) -> m.MAVLink_message:
+def sys_status(v: VehicleState) -> m.MAVLink_message:
     present, enabled, health = sensor_bits(v)
     volts = bat.voltage_v(v.battery_params, v.battery)
     return m.MAVLink_sys_status_message(
@@ -101,7 +98,7 @@ def sys_status(v: Vehicle) -> m.MAVLink_message:
     )
 
 
-def battery_status(v: Vehicle) -> m.MAVLink_message:
+def battery_status(v: VehicleState) -> m.MAVLink_message:
     p, b = v.battery_params, v.battery
     volts = bat.voltage_v(p, b)
     cells = [U16_MAX] * 10
@@ -115,13 +112,13 @@ def battery_status(v: Vehicle) -> m.MAVLink_message:
     )
 
 
-def _geodetic(v: Vehicle) -> tuple[int, int, int]:
+def _geodetic(v: VehicleState) -> tuple[int, int, int]:
     s = v.state
     lat, lon, alt = ned_to_geodetic(v.home, s.x, s.y, s.z)
     return int(round(lat * 1e7)), int(round(lon * 1e7)), int(round(alt * 1000))
 
 
-def global_position_int(v: Vehicle) -> m.MAVLink_message | None:
+def global_position_int(v: VehicleState) -> m.MAVLink_message | None:
     if v.autopilot.px4 and not v.autopilot.position_ready(v.now_us):
         return None  # PX4 sends none before its estimate; ArduCopter sends lat/lon 0
     s, (nx, ny, nz) = v.state, v.velocity_noise()
@@ -133,21 +130,21 @@ def global_position_int(v: Vehicle) -> m.MAVLink_message | None:
     )
 
 
-def local_position_ned(v: Vehicle) -> m.MAVLink_message | None:
+def local_position_ned(v: VehicleState) -> m.MAVLink_message | None:
     if not v.autopilot.local_ready(v.now_us):
         return None
     s, (nx, ny, nz) = v.state, v.velocity_noise()
     return m.MAVLink_local_position_ned_message(v.now_us // 1000, s.x, s.y, s.z, s.vx + nx, s.vy + ny, s.vz + nz)
 
 
-def attitude(v: Vehicle) -> m.MAVLink_message | None:
+def attitude(v: VehicleState) -> m.MAVLink_message | None:
     if v.autopilot.px4 and not v.autopilot.position_ready(v.now_us):
         return None
     roll, pitch = kin.tilt(v.state, v.yaw, bat.G)
     return m.MAVLink_attitude_message(v.now_us // 1000, roll, pitch, v.yaw, 0.0, 0.0, 0.0)
 
 
-def gps_raw_int(v: Vehicle) -> m.MAVLink_message:
+def gps_raw_int(v: VehicleState) -> m.MAVLink_message:
     s = v.state
     if not v.autopilot.position_ready(v.now_us):
         return m.MAVLink_gps_raw_int_message(v.now_us, 1, 0, 0, 0, U16_MAX, U16_MAX, 0, 0, 0)
@@ -161,7 +158,7 @@ def gps_raw_int(v: Vehicle) -> m.MAVLink_message:
     )
 
 
-def home_position(v: Vehicle) -> m.MAVLink_message | None:
+def home_position(v: VehicleState) -> m.MAVLink_message | None:
     if not v.autopilot.position_ready(v.now_us):
         return None
     h = v.home
@@ -171,7 +168,7 @@ def home_position(v: Vehicle) -> m.MAVLink_message | None:
     )
 
 
-def gps_global_origin(v: Vehicle) -> m.MAVLink_message | None:
+def gps_global_origin(v: VehicleState) -> m.MAVLink_message | None:
     if not v.autopilot.position_ready(v.now_us):
         return None
     h = v.home
@@ -179,21 +176,21 @@ def gps_global_origin(v: Vehicle) -> m.MAVLink_message | None:
                                                v.now_us)
 
 
-def timesync(v: Vehicle) -> m.MAVLink_message:
+def timesync(v: VehicleState) -> m.MAVLink_message:
     """A time-synchronisation request (tc1 = 0): both autopilots start one themselves."""
     return m.MAVLink_timesync_message(0, v.now_us * 1000)
 
 
-def extended_sys_state(v: Vehicle) -> m.MAVLink_message:
+def extended_sys_state(v: VehicleState) -> m.MAVLink_message:
     return m.MAVLink_extended_sys_state_message(m.MAV_VTOL_STATE_UNDEFINED, v.autopilot.landed_state())
 
 
-def system_time(v: Vehicle) -> m.MAVLink_message:
+def system_time(v: VehicleState) -> m.MAVLink_message:
     unix = v.epoch_unix_us + v.now_us if v.epoch_unix_us else 0
     return m.MAVLink_system_time_message(unix, v.now_us // 1000)
 
 
-def vfr_hud(v: Vehicle) -> m.MAVLink_message:
+def vfr_hud(v: VehicleState) -> m.MAVLink_message:
     s = v.state
     spd = kin.speed_xy(s)
     hdg = int(math.degrees(v.yaw) % 360)
@@ -201,7 +198,7 @@ def vfr_hud(v: Vehicle) -> m.MAVLink_message:
     return m.MAVLink_vfr_hud_message(spd, spd, hdg, throttle, v.home.alt_m - s.z, -s.vz)
 
 
-def autopilot_version(v: Vehicle) -> m.MAVLink_message:
+def autopilot_version(v: VehicleState) -> m.MAVLink_message:
     caps = (
         m.MAV_PROTOCOL_CAPABILITY_MAVLINK2
         | m.MAV_PROTOCOL_CAPABILITY_COMMAND_INT
@@ -218,14 +215,14 @@ def autopilot_version(v: Vehicle) -> m.MAVLink_message:
 
 
 EKF_ATTITUDE_S = 0.5
-"""Vehicle seconds after boot until the EKF has an attitude (before: uninitialised)."""
+"""VehicleState seconds after boot until the EKF has an attitude (before: uninitialised)."""
 _EKF_NO_POSITION = (m.EKF_ATTITUDE | m.EKF_VELOCITY_HORIZ | m.EKF_VELOCITY_VERT | m.EKF_POS_VERT_ABS
                     | m.EKF_CONST_POS_MODE)  # 0x0a7: attitude, no GPS yet, holding a constant position
 _EKF_POSITION = (m.EKF_ATTITUDE | m.EKF_VELOCITY_HORIZ | m.EKF_VELOCITY_VERT | m.EKF_POS_HORIZ_REL | m.EKF_POS_HORIZ_ABS
                  | m.EKF_POS_VERT_ABS | m.EKF_PRED_POS_HORIZ_REL | m.EKF_PRED_POS_HORIZ_ABS)  # 0x33f: GPS in use
 
 
-def ekf_status_report(v: Vehicle) -> m.MAVLink_message:
+def ekf_status_report(v: VehicleState) -> m.MAVLink_message:
     """The flags ArduCopter's EKF reports (the fixture log: 0x400, then 0x0a7, then 0x33f),
     following the simulator's own estimate: uninitialised, attitude only, then the absolute
     position it needs to arm (SIM_PREARM_S)."""

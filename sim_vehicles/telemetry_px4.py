@@ -11,20 +11,17 @@ and the attitude from SIM_EKF_ORIGIN_S (34 s).
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING
 
 from . import battery as bat
 from . import kinematics as kin
 from .geo import ned_to_geodetic
+from .vehicle_api import VehicleState
 from .wire.dialect import mavlink as m
-
-if TYPE_CHECKING:
-    from .vehicle import Vehicle
 
 NAN = math.nan
 
 
-def _estimate(v: Vehicle) -> bool:
+def _estimate(v: VehicleState) -> bool:
     return v.autopilot.position_ready(v.now_us)
 
 
@@ -33,7 +30,7 @@ def _quaternion(roll: float, pitch: float, yaw: float) -> list[float]:
     return [cr * cp * cy + sr * sp * sy, sr * cp * cy - cr * sp * sy, cr * sp * cy + sr * cp * sy, cr * cp * sy - sr * sp * cy]
 
 
-def highres_imu(v: Vehicle) -> m.MAVLink_message:
+def highres_imu(v: VehicleState) -> m.MAVLink_message:
     s = v.state
     alt = v.home.alt_m - s.z
     pressure = 1013.25 * (1 - 2.25577e-5 * alt) ** 5.25588
@@ -41,21 +38,21 @@ def highres_imu(v: Vehicle) -> m.MAVLink_message:
                                          pressure, 0.0, alt, 25.0, 0x1FFF, 0)
 
 
-def attitude_quaternion(v: Vehicle) -> m.MAVLink_message | None:
+def attitude_quaternion(v: VehicleState) -> m.MAVLink_message | None:
     if not _estimate(v):
         return None
     roll, pitch = kin.tilt(v.state, v.yaw, bat.G)
     return m.MAVLink_attitude_quaternion_message(v.now_us // 1000, *_quaternion(roll, pitch, v.yaw), 0.0, 0.0, 0.0, [0.0] * 4)
 
 
-def altitude(v: Vehicle) -> m.MAVLink_message | None:
+def altitude(v: VehicleState) -> m.MAVLink_message | None:
     if not v.autopilot.local_ready(v.now_us):
         return None
     amsl = v.home.alt_m - v.state.z
     return m.MAVLink_altitude_message(v.now_us, amsl, amsl, -v.state.z, -v.state.z, NAN, NAN)
 
 
-def odometry(v: Vehicle) -> m.MAVLink_message | None:
+def odometry(v: VehicleState) -> m.MAVLink_message | None:
     if not v.autopilot.local_ready(v.now_us):
         return None
     s = v.state
@@ -65,7 +62,7 @@ def odometry(v: Vehicle) -> m.MAVLink_message | None:
                                       [NAN] * 21, [NAN] * 21, 0, m.MAV_ESTIMATOR_TYPE_GPS_INS, 100)
 
 
-def position_target_local_ned(v: Vehicle) -> m.MAVLink_message | None:
+def position_target_local_ned(v: VehicleState) -> m.MAVLink_message | None:
     if not v.autopilot.local_ready(v.now_us):
         return None
     sp = v.autopilot.setpoint
@@ -75,7 +72,7 @@ def position_target_local_ned(v: Vehicle) -> m.MAVLink_message | None:
                                                        0.0, 0.0, 0.0, v.yaw, 0.0)
 
 
-def position_target_global_int(v: Vehicle) -> m.MAVLink_message | None:
+def position_target_global_int(v: VehicleState) -> m.MAVLink_message | None:
     if not _estimate(v):
         return None
     s = v.state
@@ -84,29 +81,29 @@ def position_target_global_int(v: Vehicle) -> m.MAVLink_message | None:
                                                         int(round(lon * 1e7)), alt, s.vx, s.vy, s.vz, 0.0, 0.0, 0.0, v.yaw, 0.0)
 
 
-def attitude_target(v: Vehicle) -> m.MAVLink_message:
+def attitude_target(v: VehicleState) -> m.MAVLink_message:
     roll, pitch = kin.tilt(v.state, v.yaw, bat.G)
     thrust = min(1.0, 0.5 * v.power_w / max(v.battery_params.hover_w, 1.0)) if v.autopilot.armed else 0.0
     return m.MAVLink_attitude_target_message(v.now_us // 1000, 0, _quaternion(roll, pitch, v.yaw), 0.0, 0.0, 0.0, thrust)
 
 
-def estimator_status(v: Vehicle) -> m.MAVLink_message:
+def estimator_status(v: VehicleState) -> m.MAVLink_message:
     flags = (m.ESTIMATOR_ATTITUDE | m.ESTIMATOR_VELOCITY_HORIZ | m.ESTIMATOR_VELOCITY_VERT | m.ESTIMATOR_POS_HORIZ_REL
              | m.ESTIMATOR_POS_HORIZ_ABS | m.ESTIMATOR_POS_VERT_ABS) if _estimate(v) else 0
     return m.MAVLink_estimator_status_message(v.now_us, flags, 0.02, 0.01, 0.01, 0.02, 0.0, 0.0, 0.5, 0.8)
 
 
-def vibration(v: Vehicle) -> m.MAVLink_message:
+def vibration(v: VehicleState) -> m.MAVLink_message:
     return m.MAVLink_vibration_message(v.now_us, 0.01, 0.01, 0.01, 0, 0, 0)
 
 
-def servo_output_raw(v: Vehicle) -> m.MAVLink_message:
+def servo_output_raw(v: VehicleState) -> m.MAVLink_message:
     pwm = 1000 + int(min(1000, 500 * v.power_w / max(v.battery_params.hover_w, 1.0))) if v.autopilot.armed else 900
     # the outputs PX4 does not drive report its disarmed value, 900: all 16, as SITL sends them
     return m.MAVLink_servo_output_raw_message(v.now_us % 2**32, 0, *([pwm] * 4), *([900] * 12))
 
 
-def distance_sensor(v: Vehicle) -> m.MAVLink_message:
+def distance_sensor(v: VehicleState) -> m.MAVLink_message:
     """SIH's downward range finder (0.1 to 100 m, in cm)."""
     return m.MAVLink_distance_sensor_message(v.now_us // 1000, 10, 10000, max(10, int(round(-v.state.z * 100))),
                                              m.MAV_DISTANCE_SENSOR_LASER, 0, m.MAV_SENSOR_ROTATION_PITCH_270, 0)

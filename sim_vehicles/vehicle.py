@@ -19,12 +19,13 @@ from .autopilot import ACCEPTED, SUBSTEP_US, Autopilot
 from .geo import Home
 from .modes import ARDUPILOT, Flavour
 from .params import ParamTable
-from .rate_payload import RATES
 from .services import DISPATCH
 from .streams import HEARTBEAT, StreamSchedule
 from .telemetry_px4 import ONBOARD_HZ
 from .wire import rate_report, upstream_ids
 from .wire.dialect import mavlink as m
+from .wire.rate_component import RateComponent
+from .wire.rate_report import RATES
 
 COMPID = m.MAV_COMP_ID_AUTOPILOT1
 HEARTBEAT_US = 1_000_000
@@ -32,6 +33,24 @@ DEFAULT_LINK = "default"
 """The link of an in-process caller that never names one (the server names each peer)."""
 kin_ground_m = 0.05
 """A landed vehicle this close to the ground is on it (the shaped descent eases in, not out)."""
+
+
+def _link_template(flavour: Flavour, p: ParamTable) -> StreamSchedule:
+    defaults = {HEARTBEAT: HEARTBEAT_US}
+    if flavour.name == "px4":  # PX4 streams on its own; ArduPilot sends only heartbeats until asked
+        defaults |= {k: int(1e6 / hz) for k, hz in ONBOARD_HZ.items()}
+    template = StreamSchedule(defaults)
+    if flavour.name == "px4":  # PX4's MAVLink instance starts 1.76 s after boot, its heartbeat about 1 s later
+        template.start_at(int(p["SIM_MAVLINK_S"] * 1e6), {HEARTBEAT: int((p["SIM_MAVLINK_S"] + 1.0) * 1e6)})
+    return template
+
+
+def _unasked_schedule(flavour: Flavour, p: ParamTable) -> unasked.Schedule:
+    """What the autopilot says unasked, and when (boot, EKF origin, GPS lock; periodic news)."""
+    if flavour.name == "ardupilot":
+        return unasked.Schedule(unasked.ARDUPILOT, {unasked.BOOT: 0.0, unasked.ORIGIN: p["SIM_EKF_ORIGIN_S"],
+                                                    unasked.GPS: p["SIM_PREARM_S"]}, unasked.ARDUPILOT_PERIODIC)
+    return unasked.Schedule(unasked.PX4, {unasked.BOOT: 0.0}, unasked.PX4_PERIODIC)
 
 
 class Vehicle:
@@ -69,19 +88,13 @@ class Vehicle:
         self.noise = estimate_noise.EstimateNoise(self._seed)
         """The estimate's error process: stepped by vehicle time, so no link's questions change
         what another link is told."""
-        defaults = {HEARTBEAT: HEARTBEAT_US}
-        if flavour.name == "px4":  # PX4 streams on its own; ArduPilot sends only heartbeats until asked
-            defaults |= {k: int(1e6 / hz) for k, hz in ONBOARD_HZ.items()}
-        self._template = StreamSchedule(defaults)
+        self._template = _link_template(flavour, self.params)
         """The streams a new link starts with (PX4's unasked ones; ArduPilot's heartbeat), on the
         phase they have had since boot; never popped itself."""
-        p = self.params
-        self.unasked = (unasked.Schedule(unasked.ARDUPILOT, {unasked.BOOT: 0.0, unasked.ORIGIN: p["SIM_EKF_ORIGIN_S"],
-                                                             unasked.GPS: p["SIM_PREARM_S"]}, unasked.ARDUPILOT_PERIODIC)
-                        if flavour.name == "ardupilot" else unasked.Schedule(unasked.PX4, {unasked.BOOT: 0.0}, unasked.PX4_PERIODIC))
+        self.unasked = _unasked_schedule(flavour, self.params)
+        self.rates = RateComponent()
+        """The payload component's protocol state (with a world)."""
         self._event_seq = 0
-        if flavour.name == "px4":  # PX4's MAVLink instance starts 1.76 s after boot, its heartbeat about 1 s later
-            self._template.start_at(int(p["SIM_MAVLINK_S"] * 1e6), {HEARTBEAT: int((p["SIM_MAVLINK_S"] + 1.0) * 1e6)})
         self._lifted = True
         """Airborne once since arming (ArduCopter's in-flight yaw alignment is said then)."""
         self.flown_us = 0
@@ -136,7 +149,7 @@ class Vehicle:
         tgt = getattr(msg, "target_system", 0)
         comp = getattr(msg, "target_component", 0)
         if comp == rate_report.RATE_COMPID and tgt == self.sysid and self.world is not None:
-            rate_payload.command(self, msg)
+            rate_payload.command(self, self.rates, msg)
             return
         if tgt not in (0, self.sysid) or comp not in (0, COMPID):
             self.ignored["foreign_target"] += 1

@@ -8,6 +8,7 @@ from mavtwin.agent.dqn import DQNConfig, train
 from mavtwin.agent.qnet import QNet
 from mavtwin.agent.replay import NStep, Replay
 from mavtwin.agent.rollout import physical_return
+from mavtwin.envs.physical_space import PhysicalSpace
 from mavtwin.model.baselines import random_return
 from mavtwin.model.scenario import load
 
@@ -83,7 +84,7 @@ def test_short_training_beats_random_by_a_margin(seed):
     res = train(DQNConfig(steps=100_000, n_envs=128, seed=seed, physical=2, delta=0.8, mavlink_worlds=0))
     assert res.physical_return >= rand + 0.03 * res.bound_return, (seed, res.share_of_bound, rand / res.bound_return)
     assert res.history and res.history[-1]["step"] <= 100_000 + 128
-    assert physical_return(res.qnet, sc) == res.physical_return  # greedy and noiseless: repeatable
+    assert physical_return(res.qnet, PhysicalSpace(sc)) == res.physical_return  # greedy and noiseless: repeatable
 
 
 def test_same_seed_same_result():

@@ -60,11 +60,10 @@ def modules():
             yield p, ".".join(parts)
 
 
-def test_every_import_is_one_the_layer_table_allows():
-    table = rules()
-    assert {"sim_vehicles.wire", "sim_vehicles", "mavtwin.model", "mavtwin.agent", "mavtwin.cli"} <= set(table)
+def violations(table: dict, files) -> list[str]:
+    """Every import of ``files`` ((path, module) pairs) that the layer table does not allow."""
     bad = []
-    for path, mod in modules():
+    for path, mod in files:
         me = owner(mod, table)
         assert me is not None, f"{mod} belongs to no package of docs/ARCHITECTURE.md's layer table"
         for dep in imports(path, mod):
@@ -73,7 +72,101 @@ def test_every_import_is_one_the_layer_table_allows():
                 continue
             if them not in table[me]:
                 bad.append(f"{mod} imports {dep} ({me} may not import {them})")
+    return bad
+
+
+def test_every_import_is_one_the_layer_table_allows():
+    table = rules()
+    assert {"sim_vehicles.wire", "sim_vehicles", "mavtwin.model", "mavtwin.agent", "mavtwin.cli"} <= set(table)
+    bad = violations(table, modules())
     assert not bad, "\n".join(bad)
+
+
+def test_the_layer_test_refuses_an_agent_that_imports_the_truth(tmp_path):
+    """The truth is its own layer: only the in-process stand-in (envs), evaluation and
+    experiments may import it; the agent is judged through ``envs.physical_space``."""
+    table = rules()
+    allowed = {pkg for pkg, deps in table.items() if "mavtwin.oracle" in deps}
+    assert allowed == {"mavtwin.envs", "mavtwin.evaluation", "mavtwin.experiments"}, allowed
+    f = tmp_path / "probe.py"
+    f.write_text("from mavtwin.oracle.truth import truth_of\n")
+    assert sorted(violations(table, [(f, "mavtwin.agent.probe")])) == [
+        "mavtwin.agent.probe imports mavtwin.oracle.truth (mavtwin.agent may not import mavtwin.oracle)",
+        "mavtwin.agent.probe imports mavtwin.oracle.truth.truth_of (mavtwin.agent may not import mavtwin.oracle)"]
+    assert violations(table, [(f, "mavtwin.evaluation.probe")]) == []
+
+
+def import_circles(files) -> list[list[str]]:
+    """The strongly connected groups of two or more modules in the graph of ``files``' imports
+    (TYPE_CHECKING and function-level imports included): each is an import circle."""
+    files = list(files)
+    names = {mod for _, mod in files}
+    edges = {mod: {d for d in imports(p, mod) if d in names and d != mod} for p, mod in files}
+    index, low, stack, on, out, counter = {}, {}, [], set(), [], [0]
+
+    def visit(v):
+        index[v] = low[v] = counter[0]
+        counter[0] += 1
+        stack.append(v)
+        on.add(v)
+        for w in edges[v]:
+            if w not in index:
+                visit(w)
+                low[v] = min(low[v], low[w])
+            elif w in on:
+                low[v] = min(low[v], index[w])
+        if low[v] == index[v]:
+            group = []
+            while True:
+                w = stack.pop()
+                on.discard(w)
+                group.append(w)
+                if w == v:
+                    break
+            if len(group) > 1:
+                out.append(sorted(group))
+
+    for v in sorted(edges):
+        if v not in index:
+            visit(v)
+    return out
+
+
+def test_no_module_is_in_an_import_circle():
+    circles = import_circles(modules())
+    assert not circles, circles
+
+
+def test_the_circle_check_finds_one(tmp_path):
+    a, b = tmp_path / "a.py", tmp_path / "b.py"
+    a.write_text("from typing import TYPE_CHECKING\nif TYPE_CHECKING:\n    from mavtwin.probe.b import X\n")
+    b.write_text("def f():\n    from mavtwin.probe.a import Y\n")
+    assert import_circles([(a, "mavtwin.probe.a"), (b, "mavtwin.probe.b")]) == [["mavtwin.probe.a", "mavtwin.probe.b"]]
+
+
+LONGEST = 60
+
+
+def long_functions(files) -> list[str]:
+    out = []
+    for path, mod in files:
+        for node in ast.walk(ast.parse(path.read_text())):
+            if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)) and node.end_lineno - node.lineno + 1 > LONGEST:
+                out.append(f"{mod}.{node.name}: {node.end_lineno - node.lineno + 1} lines")
+    return out
+
+
+def test_no_function_is_longer_than_60_lines():
+    """The house rule: a function reads in one screen, counted from its def to its last line,
+    docstring included."""
+    long = long_functions(modules())
+    assert not long, long
+
+
+def test_the_length_check_counts_from_def_to_the_last_line(tmp_path):
+    f = tmp_path / "f.py"
+    f.write_text("def short():\n" + "    x = 1\n" * 59 + "\n\ndef long():\n" + "    x = 1\n" * 60)
+    assert long_functions([(f, "m")]) == ["m.long: 61 lines"]
 
 
 def test_the_check_catches_a_forbidden_import(tmp_path):

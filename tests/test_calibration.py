@@ -51,7 +51,7 @@ def test_the_physical_space_is_the_true_world():
 
     r = train(DQNConfig(scenario="paper-shadowed", physical=2, steps=800, n_envs=16, mavlink_worlds=0,
                                 learning_starts=256, batch_size=64, select_every=0))
-    from mavtwin.envs.truth import world_placement
+    from mavtwin.oracle.truth import world_placement
 
     assert r.bound_return == world_placement(sc).sum_rate * sc.episode.slots
     assert r.history[-1]["twin_residual_var"] > 0

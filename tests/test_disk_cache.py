@@ -8,7 +8,7 @@ import sys
 from pathlib import Path
 
 from mavtwin.evaluation.reference import reference_figures
-from mavtwin.model import baselines, disk_cache, episode_bound, trajectory_plan
+from mavtwin.model import baseline_table, baselines, disk_cache, episode_bound, trajectory_plan
 from mavtwin.model.scenario import load
 
 TINY = 'base = "paper"\n[users]\ncount = 6\n[area]\nwidth_m = 40.0\nheight_m = 40.0\n[episode]\nslots = 12\n'
@@ -17,7 +17,7 @@ TINY = 'base = "paper"\n[users]\ncount = 6\n[area]\nwidth_m = 40.0\nheight_m = 4
 
 def forget():
     """Empty the in-process caches, so the next ask goes to the disk."""
-    for fn in (baselines.best_placement, baselines.named_baselines, episode_bound.episode_bound, trajectory_plan.plan):
+    for fn in (baselines.best_placement, baseline_table.named_baselines, episode_bound.episode_bound, trajectory_plan.plan):
         fn.cache_clear()
 
 

@@ -20,7 +20,7 @@ def _tiny():
 
 def test_reach_is_every_position_some_headings_lead_to():
     sc = _tiny()
-    start = np.asarray(sc.uavs.hangar_xy_m, dtype=float)
+    start = sc.hangar
     for t, pts in enumerate(reach(sc, 5), 1):
         brute = set()
         for seq in itertools.product(range(4), repeat=t):
@@ -76,7 +76,7 @@ def test_no_rollout_beats_the_bound_in_any_slot():
     rng = np.random.default_rng(0)
     policies = [FlyToPlacement(sc), Greedy(sc), None]
     for pol in policies:
-        xy = np.tile(np.asarray(sc.uavs.hangar_xy_m, dtype=float), (64 if pol is None else 1, sc.uavs.count, 1))
+        xy = sc.hangar_tiles(64 if pol is None else 1)
         for t in range(sc.episode.slots):
             hs = rng.integers(0, 4, xy.shape[:2]) if pol is None else pol.headings(xy[0], sc.episode.slots - t)[None]
             xy = motion.move(xy, hs, sc.step_m, sc.size_m)

@@ -32,9 +32,11 @@ class SyntheticRuns:
     def run(self, p, seed: int) -> dict:
         k, d, model = p
         v = (4 - k) / 4
-        rng = np.random.default_rng(hash((k, d, model, seed)) % 2**32)
+        # seeded by the point itself (hash() of a str differs between processes), so the runs are the same every time
+        rng = np.random.default_rng([k, round(d * 1000), int(model == PER_PAIR), seed])
         r = HEURISTIC + self.sign * (8.0 - 12.0 * v * math.log10(1 + d / 0.1)) + rng.normal(0, 0.5)
-        bias = self.sign * 3.0 * math.sqrt(d) if model == PER_PAIR else rng.normal(0, 0.01)
+        # reward noise without bias: +-0.01 by seed parity, mean 0 over an even number of seeds
+        bias = self.sign * 3.0 * math.sqrt(d) if model == PER_PAIR else 0.01 * (1 - 2 * (seed % 2))
         return {"physical": k, "delta": d, "noise_model": model, "seed": seed, "sum_rate": r, "twin_bias_per_slot": bias,
                 "curve": [r - 50, r], "curve_steps": [0, 6400]}
 

@@ -6,7 +6,7 @@ import numpy as np
 
 from mavtwin.agent.dqn import DQNConfig, RunConfig, train
 from mavtwin.envs.batched import BatchedMixedFleet
-from mavtwin.envs.truth import random_headings, truth_of
+from mavtwin.oracle.truth import random_headings, truth_of
 from mavtwin.model.calibration import TwinChannel
 from mavtwin.model.scenario import load
 

@@ -5,7 +5,8 @@ import pytest
 
 from mavtwin.errors import ConfigError
 from mavtwin.model import channel, motion
-from mavtwin.model.baselines import episode_return, named_baselines
+from mavtwin.model.baseline_table import named_baselines
+from mavtwin.model.baselines import episode_return
 from mavtwin.model.planners import Beam, Greedy, _Model
 from mavtwin.model.scenario import load
 

@@ -21,7 +21,7 @@ def _tiny(m: int, slots: int = 6):
 def _cells_of(sc, heads):
     """The cells a heading sequence (T, M) visits from the hangar, by the env's move rule."""
     _, _, index = lattice(sc)
-    xy = np.tile(np.asarray(sc.uavs.hangar_xy_m, dtype=float), (heads.shape[1], 1))
+    xy = np.tile(sc.hangar, (heads.shape[1], 1))
     out = []
     for h in heads:
         xy = motion.move(xy, h, sc.step_m, sc.size_m)
@@ -61,7 +61,7 @@ def test_one_uav_gets_the_episode_optimum():
     sc = _tiny(1, slots=5)
     users, best = sc.user_xy(), -np.inf
     for seq in itertools.product(range(4), repeat=sc.episode.slots):
-        xy, s = np.asarray(sc.uavs.hangar_xy_m, dtype=float)[None], 0.0
+        xy, s = sc.hangar[None], 0.0
         for h in seq:
             xy = motion.move(xy, np.array([h]), sc.step_m, sc.size_m)
             s += float(channel.sum_rate_noiseless(xy, users, sc.uavs.height_m, sc.channel))

@@ -10,10 +10,10 @@ import numpy as np
 import pytest
 from conftest import write_world
 
-from mavtwin.envs.truth import truth_of
 from mavtwin.errors import ConfigError
 from mavtwin.model import channel
 from mavtwin.model.scenario import ScenarioError, load, packaged_dir
+from mavtwin.oracle.truth import truth_of
 from mavtwin.twin.launch import free_udp_range
 from sim_vehicles.world import WorldError, load_world
 from sim_vehicles.world.maps import Grid, crosses, shadowing
@@ -97,7 +97,7 @@ def test_the_twins_model_side_may_not_import_the_world():
     table = rules()
     for pkg in ("mavtwin.model", "mavtwin.link", "mavtwin.twin", "mavtwin.planner", "mavtwin.agent"):
         assert "sim_vehicles.world" not in table[pkg], pkg
-    assert "sim_vehicles.world" in table["mavtwin.envs"]  # the in-process stand-in for the vehicles
+    assert "sim_vehicles.world" in table["mavtwin.oracle"] and "mavtwin.oracle" in table["mavtwin.envs"]  # the in-process stand-in
 
 
 def test_a_mavlink_only_run_never_loads_the_worlds_truth():
@@ -113,9 +113,9 @@ def test_a_mavlink_only_run_never_loads_the_worlds_truth():
     """)
     # the physical-space score after training and the learning curve are the oracle's, in-process (the world's):
     # cut them off here (curve_every=0 above), so what is left is training on the twin's side
-    probe = probe.replace("from mavtwin.agent.dqn import", "import mavtwin.agent.dqn as d; d.physical_return = lambda *a, **k: 0.0\n"
+    probe = probe.replace("from mavtwin.agent.dqn import", "import mavtwin.agent.trainer as d; d.physical_return = lambda *a, **k: 0.0\n"
                                                             "from mavtwin.agent.dqn import")
-    probe = probe.replace("import sys\n", "import sys\nimport mavtwin.envs.truth as t; t.bound_return = lambda sc: 1.0\n")
+    probe = probe.replace("import sys\n", "import sys\nimport mavtwin.oracle.truth as t; t.bound_return = lambda sc: 1.0\n")
     out = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, timeout=300, cwd=ROOT)
     assert out.returncode == 0, out.stderr[-3000:]
     assert out.stdout.strip().splitlines()[-1] == "True []"
@@ -140,8 +140,9 @@ def test_the_oracle_judges_every_planner_in_the_world_and_bounds_them(tmp_path):
                  '[episode]\nslots = 12\n[twin]\nphysical_rates = "reported"\n[world]\nshadowing_db = 8.0\ncorrelation_m = 10.0\n'
                  'theta = 2.4\n[[world.blockers]]\nxy_m = [10.0, 10.0, 20.0, 20.0]\nloss_db = 20.0\n')
     sc = load(f)
-    from mavtwin.envs.truth import world_baselines, world_placement
-    from mavtwin.model.baselines import FlyToPlacement, episode_return, named_baselines
+    from mavtwin.model.baseline_table import named_baselines
+    from mavtwin.model.baselines import FlyToPlacement, episode_return
+    from mavtwin.oracle.truth import world_baselines, world_placement
 
     wb = world_baselines(sc)
     assert wb["planned"] == named_baselines(sc)

@@ -10,7 +10,7 @@ import pytest
 from conftest import QUICK_BOOT_PARAMS
 from sim_in_thread import ThreadFleet
 
-from mavtwin.envs.truth import truth_of
+from mavtwin.oracle.truth import truth_of
 from mavtwin.envs.worlds import MixedWorlds
 from mavtwin.link.session import VehicleSession
 from mavtwin.model import channel

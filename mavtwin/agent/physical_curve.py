@@ -16,7 +16,7 @@ import numpy as np
 
 from mavtwin.agent.qnet import QNet
 from mavtwin.agent.rollout import rollout
-from mavtwin.envs.batched import BatchedMixedFleet
+from mavtwin.envs.physical_space import PhysicalSpace
 
 
 class PhysicalCurve:
@@ -24,9 +24,9 @@ class PhysicalCurve:
     policy over ``episodes`` fixed episodes, batched, and keeps {"step", "physical_R"}
     (per-slot sum rate)."""
 
-    def __init__(self, sc, every: int, episodes: int, points: list[dict] | None = None) -> None:
-        self.sc, self.every = sc, every
-        self.env = BatchedMixedFleet(sc, episodes, physical=sc.uavs.count, delta=0.0)
+    def __init__(self, space: PhysicalSpace, every: int, episodes: int, points: list[dict] | None = None) -> None:
+        self.sc, self.every = space.sc, every
+        self.env = space.worlds(episodes)
         self.seeds = np.arange(episodes)
         self.points: list[dict] = list(points or [])
         self.t0 = time.perf_counter()

@@ -13,7 +13,7 @@ import numpy as np
 import torch
 
 from mavtwin.agent.qnet import QNet
-from mavtwin.envs.batched import BatchedMixedFleet
+from mavtwin.envs.physical_space import PhysicalSpace
 
 
 @dataclass
@@ -44,6 +44,6 @@ def rollout(qnet: QNet, env, seeds, track: bool = False) -> Rollout:
     return out
 
 
-def physical_return(qnet: QNet, sc, episodes: int = 1) -> float:
+def physical_return(qnet: QNet, space: PhysicalSpace, episodes: int = 1) -> float:
     """Mean return of the greedy policy in the physical space (in-process, noiseless)."""
-    return rollout(qnet, BatchedMixedFleet(sc, episodes, physical=sc.uavs.count, delta=0.0), np.arange(episodes)).physical
+    return rollout(qnet, space.worlds(episodes), np.arange(episodes)).physical

@@ -14,14 +14,13 @@ import numpy as np
 from mavtwin.agent.config import DQNConfig
 from mavtwin.agent.qnet import QNet
 from mavtwin.agent.rollout import rollout
-from mavtwin.envs.batched import BatchedMixedFleet
 
 
 class SnapshotSelector:
-    def __init__(self, cfg: DQNConfig, sc, steps: int, best: dict | None = None) -> None:
+    def __init__(self, cfg: DQNConfig, twin, steps: int, best: dict | None = None) -> None:
+        """``twin``: the batched worlds it scores in, as the twin models them (``MixedWorlds.twin_view``)."""
         self.every = cfg.select_every
-        self.twin = BatchedMixedFleet(sc, cfg.select_episodes, physical=cfg.physical, delta=cfg.delta, noise_model=cfg.noise_model,
-                                      model_only=True)
+        self.twin = twin
         self.seeds = 10**9 + cfg.seed * 1000 + np.arange(cfg.select_episodes)
         self.next = (steps // self.every + 1) * self.every if self.every else None
         self.best = best

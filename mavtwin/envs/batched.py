@@ -25,13 +25,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from mavtwin.envs.truth import truth_of
 from mavtwin.errors import ConfigError
 from mavtwin.model import motion, noise
 from mavtwin.model.calibration import TwinChannel
 from mavtwin.model.plane import observe
 from mavtwin.model.rewards import measured_rewards, slot_rewards
 from mavtwin.model.scenario import Scenario
+from mavtwin.oracle.truth import truth_of
 
 EPISODE_STRIDE = np.uint64(1 << 24)  # counters: episode * stride + slot, slot < 2^24
 
@@ -78,8 +78,8 @@ class BatchedMixedFleet:
         self.virtual = np.arange(m) >= physical
         self.users = sc.user_xy()
         self.size = sc.size_m
-        self.hangar = np.asarray(sc.uavs.hangar_xy_m, dtype=float)
-        self.xy = np.tile(self.hangar, (n_envs, m, 1))
+        self.hangar = sc.hangar
+        self.xy = sc.hangar_tiles(n_envs)
         self.keys = np.zeros(n_envs, dtype=np.uint64)
         self.episode = np.zeros(n_envs, dtype=np.uint64)
         self.slot = np.zeros(n_envs, dtype=np.int64)

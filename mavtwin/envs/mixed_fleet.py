@@ -49,12 +49,12 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
-from mavtwin.envs.fleet_options import action_mode, make_worlds, scenario_of, start_episodes, world_seed
+from mavtwin.envs.episode import OneWorld
+from mavtwin.envs.fleet_options import action_mode, scenario_of
 from mavtwin.errors import ConfigError
-from mavtwin.link.session import LinkError
 from mavtwin.model import motion
 from mavtwin.model.scenario import Scenario
-
+from mavtwin.twin.physical import PhysicalUAVs
 
 
 class MixedFleetEnv(gym.Env[np.ndarray, np.int64]):
@@ -80,20 +80,17 @@ class MixedFleetEnv(gym.Env[np.ndarray, np.int64]):
         self.sc = scenario_of(scenario)
         mm = self.sc.uavs.count
         self.actions = action_mode(actions, mm)
-        self.worlds = make_worlds(self.sc, 1, physical=physical, delta=delta, noise_model=noise_model, credit=credit,
-                                  vehicles=vehicles, clock=clock, launch=launch, physical_space=physical_space, backend=backend,
-                                  mavlink_worlds=1 if vehicles is not None else None, log_dir=log_dir,
-                                  signing_key_file=signing_key_file)
+        self.episode = OneWorld(self.sc, physical=physical, delta=delta, noise_model=noise_model, credit=credit,
+                                vehicles=vehicles, clock=clock, launch=launch, physical_space=physical_space, backend=backend,
+                                log_dir=log_dir, signing_key_file=signing_key_file)
+        self.worlds = self.episode.worlds
         self.physical = self.worlds.physical
         self.physical_space = physical_space
         self.credit = credit
         self.delta = self.worlds.delta
-        self.action_space = gym.spaces.Discrete(4**mm) if self.actions == "joint" else gym.spaces.MultiDiscrete([4] * mm)
+        self.action_space = gym.spaces.Discrete(motion.HEADINGS**mm) if self.actions == "joint" else gym.spaces.MultiDiscrete([motion.HEADINGS] * mm)
         self.observation_space = gym.spaces.Box(0.0, 1.0, (2 * mm,), np.float32)
         self.render_mode = render_mode
-        self._lost: str | None = None
-        self._seed: int | None = None
-        self._restarted = False
 
     @property
     def fleet(self) -> PhysicalUAVs | None:
@@ -113,41 +110,30 @@ class MixedFleetEnv(gym.Env[np.ndarray, np.int64]):
     # -- Gymnasium API -------------------------------------------------------------------------
     def reset(self, *, seed: int | None = None, options: dict | None = None) -> tuple[np.ndarray, dict]:
         super().reset(seed=seed)
-        self._seed, seeds = world_seed(seed, self._seed, self.np_random)
-        self._lost = start_episodes(self.worlds, seeds, self._restarted)
-        self._restarted = False
-        return self.worlds.observe()[0], self._info(None)
+        self.episode.reset(seed, self.np_random)
+        return self.episode.observe(), self._info(None)
 
     def step(self, action) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
-        headings = self._headings(action)
-        if self._lost is not None:
-            raise RuntimeError(f"the episode ended with a lost vehicle ({self._lost}); call reset()")
-        try:
-            out = self.worlds.step(headings)
-        except LinkError as exc:  # a lost vehicle, or a lockstep clock that stopped answering
-            self._lost = str(exc)
-            return self.worlds.observe()[0], 0.0, False, True, self._info(None)
-        truncated = bool(out.truncated[0])
-        self._restarted = truncated  # the core auto-resets; reset() must not do it twice
-        info = self._info(out)
-        if truncated:  # where physical UAVs report rates: the twin's error over the episode, and its refit
-            info.update(self.worlds.episode_end())
-        return out.final_obs[0], float(out.reward[0]), False, truncated, info
+        slot = self.episode.step(self._headings(action))
+        out = slot.out
+        if out is None:  # a lost vehicle: nothing moved, the episode ends here
+            return self.episode.observe(), 0.0, False, True, self._info(None)
+        return out.final_obs[0], float(out.reward[0]), False, slot.truncated, {**self._info(out), **slot.episode_end}
 
     def _info(self, out) -> dict[str, Any]:
         traffic, energy = self.worlds.totals()
         info: dict[str, Any] = {
             "sum_rate": float(out.sum_rate[0]) if out is not None else float("nan"),
             "uav_rates": out.per_uav[0].copy() if out is not None else np.zeros(self.sc.uavs.count),
-            "slot": int(self.worlds.core.slot[0]) if out is None or not out.truncated[0] else self.sc.episode.slots,
+            "slot": self.episode.slot_index(out),
             "physical": self.physical,
             "traffic_bytes": traffic,
             "energy_j": energy,
         }
         if self.credit == "marginal":
             info["credit"] = out.marginal[0].copy() if out is not None else np.zeros(self.sc.uavs.count)
-        if self._lost is not None:
-            info["lost"] = self._lost
+        if self.episode.lost is not None:
+            info["lost"] = self.episode.lost
         return info
 
     def traffic(self) -> list[dict]:
@@ -155,4 +141,4 @@ class MixedFleetEnv(gym.Env[np.ndarray, np.int64]):
         return self.fleet.traffic() if self.fleet else []
 
     def close(self) -> None:
-        self.worlds.close()
+        self.episode.close()

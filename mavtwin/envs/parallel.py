@@ -38,9 +38,10 @@ import gymnasium as gym
 import numpy as np
 from pettingzoo import ParallelEnv
 
-from mavtwin.envs.fleet_options import make_worlds, scenario_of, start_episodes, world_seed
+from mavtwin.envs.episode import OneWorld
+from mavtwin.envs.fleet_options import scenario_of
 from mavtwin.errors import ConfigError
-from mavtwin.link.session import LinkError
+from mavtwin.model import motion
 from mavtwin.model.scenario import Scenario
 
 
@@ -53,10 +54,10 @@ class MixedFleetParallelEnv(ParallelEnv):
                  signing_key_file: str | None = None, render_mode: str | None = None) -> None:
         self.sc = scenario_of(scenario)
         m = self.sc.uavs.count
-        self.worlds = make_worlds(self.sc, 1, physical=physical, delta=delta, noise_model=noise_model, credit=credit,
-                                  vehicles=vehicles, clock=clock, launch=launch, physical_space=physical_space, backend=backend,
-                                  mavlink_worlds=1 if vehicles is not None else None, log_dir=log_dir,
-                                  signing_key_file=signing_key_file)
+        self.episode = OneWorld(self.sc, physical=physical, delta=delta, noise_model=noise_model, credit=credit,
+                                vehicles=vehicles, clock=clock, launch=launch, physical_space=physical_space, backend=backend,
+                                log_dir=log_dir, signing_key_file=signing_key_file)
+        self.worlds = self.episode.worlds
         self.credit, self.physical, self.render_mode = credit, self.worlds.physical, render_mode
         self.possible_agents = [f"uav_{j}" for j in range(m)]
         self.agents: list[str] = []
@@ -65,10 +66,7 @@ class MixedFleetParallelEnv(ParallelEnv):
         self._order = np.array([[j, *(i for i in range(m) if i != j)] for j in range(m)])
         self.state_space = gym.spaces.Box(0.0, 1.0, (2 * m,), np.float32)
         self.observation_spaces = {a: gym.spaces.Box(0.0, 1.0, (2 * m,), np.float32) for a in self.possible_agents}
-        self.action_spaces = {a: gym.spaces.Discrete(4) for a in self.possible_agents}
-        self._seed: int | None = None
-        self._restarted = False
-        self._lost: str | None = None
+        self.action_spaces = {a: gym.spaces.Discrete(motion.HEADINGS) for a in self.possible_agents}
         self._rng = np.random.default_rng()
 
     def observation_space(self, agent: str) -> gym.spaces.Box:
@@ -92,23 +90,15 @@ class MixedFleetParallelEnv(ParallelEnv):
     def reset(self, seed: int | None = None, options: dict | None = None) -> tuple[dict, dict]:
         if seed is not None:
             self._rng = np.random.default_rng(seed)
-        self._seed, seeds = world_seed(seed, self._seed, self._rng)
-        self._lost = start_episodes(self.worlds, seeds, self._restarted)
-        self._restarted = False
+        self.episode.reset(seed, self._rng)
         self.agents = list(self.possible_agents)
         return self._observations(), self._infos(None)
 
     def step(self, actions: dict[str, Any]) -> tuple[dict, dict, dict, dict, dict]:
-        headings = self._headings(actions)
-        if self._lost is not None:
-            raise RuntimeError(f"the episode ended with a lost vehicle ({self._lost}); call reset()")
-        try:
-            out = self.worlds.step(headings)
-        except LinkError as exc:  # nothing moved: the episode ends here
-            self._lost = str(exc)
+        slot = self.episode.step(self._headings(actions))
+        out = slot.out
+        if out is None:  # a lost vehicle: nothing moved, the episode ends here
             return self._end(self._observations(), dict.fromkeys(self.agents, 0.0), self._infos(None))
-        truncated = bool(out.truncated[0])
-        self._restarted = truncated  # the core auto-resets; reset() must not do it twice
         m = self.sc.uavs.count
         if self.credit == "marginal":
             rewards = {a: float(out.marginal[0, j]) for j, a in enumerate(self.possible_agents)}
@@ -117,11 +107,10 @@ class MixedFleetParallelEnv(ParallelEnv):
         pos = (out.final_obs[0]).reshape(m, 2)
         obs = {a: pos[self._order[j]].ravel() for j, a in enumerate(self.possible_agents)}
         infos = self._infos(out)
-        if not truncated:
+        if not slot.truncated:
             return obs, rewards, dict.fromkeys(self.agents, False), dict.fromkeys(self.agents, False), infos
-        extra = self.worlds.episode_end()
         for info in infos.values():
-            info.update(extra)
+            info.update(slot.episode_end)
         return self._end(obs, rewards, infos)
 
     def _end(self, obs, rewards, infos) -> tuple[dict, dict, dict, dict, dict]:
@@ -144,7 +133,7 @@ class MixedFleetParallelEnv(ParallelEnv):
         h = np.zeros((1, len(self.possible_agents)), dtype=np.int64)
         for a, v in actions.items():
             if isinstance(v, (bool, np.bool_)) or not isinstance(v, (int, np.integer)) and not (
-                    isinstance(v, np.ndarray) and v.shape == () and np.issubdtype(v.dtype, np.integer)) or not 0 <= int(v) < 4:
+                    isinstance(v, np.ndarray) and v.shape == () and np.issubdtype(v.dtype, np.integer)) or not 0 <= int(v) < motion.HEADINGS:
                 raise ConfigError(f"{a}: a heading is an integer in 0..3 (0 north, 1 east, 2 south, 3 west), got {v!r}")
             h[0, self._index[a]] = int(v)
         return h
@@ -153,8 +142,9 @@ class MixedFleetParallelEnv(ParallelEnv):
         """Per agent; before any slot is flown (a reset, a lost vehicle) there is no rate to give
         (no NaN either: PettingZoo's seed test compares infos for equality)."""
         traffic, energy = self.worlds.totals()
-        slot = self.sc.episode.slots if out is not None and out.truncated[0] else int(self.worlds.core.slot[0])
-        common = {"slot": slot, "traffic_bytes": traffic, "energy_j": energy, **({"lost": self._lost} if self._lost is not None else {})}
+        lost = self.episode.lost
+        common = {"slot": self.episode.slot_index(out), "traffic_bytes": traffic, "energy_j": energy,
+                  **({"lost": lost} if lost is not None else {})}
         if out is None:
             return {a: dict(common) for a in self.possible_agents}
         return {a: {**common, "sum_rate": float(out.sum_rate[0]), "uav_rate": float(out.per_uav[0, j])}
@@ -164,7 +154,7 @@ class MixedFleetParallelEnv(ParallelEnv):
         return None
 
     def close(self) -> None:
-        self.worlds.close()
+        self.episode.close()
 
 
 def parallel_env(**kwargs: Any) -> MixedFleetParallelEnv:

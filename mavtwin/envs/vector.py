@@ -71,7 +71,8 @@ class MixedFleetVectorEnv(gym.vector.VectorEnv):
                                   vehicles=vehicles, clock=clock, launch=launch, physical_space=physical_space, backend=backend,
                                   mavlink_worlds=mavlink_worlds, log_dir=log_dir, signing_key_file=signing_key_file)
         self.num_envs, self.physical, self.credit, self.delta = num_envs, self.worlds.physical, credit, self.worlds.delta
-        self.single_action_space = gym.spaces.Discrete(4**m) if self.actions == "joint" else gym.spaces.MultiDiscrete([4] * m)
+        self.single_action_space = (gym.spaces.Discrete(motion.HEADINGS**m) if self.actions == "joint"
+                                    else gym.spaces.MultiDiscrete([motion.HEADINGS] * m))
         self.single_observation_space = gym.spaces.Box(0.0, 1.0, (2 * m,), np.float32)
         self.action_space = batch_space(self.single_action_space, num_envs)
         self.observation_space = batch_space(self.single_observation_space, num_envs)
@@ -138,10 +139,10 @@ class MixedFleetVectorEnv(gym.vector.VectorEnv):
         n, m = self.num_envs, self.sc.uavs.count
         a = np.asarray(actions)
         if self.actions == "joint":
-            want, top = (n,), 4**m
+            want, top = (n,), motion.HEADINGS**m
             what = f"one joint action per world: integers in [0, {top}), shape ({n},)"
         else:
-            want, top = (n, m), 4
+            want, top = (n, m), motion.HEADINGS
             what = f"one heading per UAV and world: integers in 0..3, shape ({n}, {m})"
         if a.shape != want or not np.issubdtype(a.dtype, np.integer) or a.dtype == np.bool_ or (a.size and (a.min() < 0 or a.max() >= top)):
             got = f"shape {a.shape}, dtype {a.dtype}" + (f", range [{a.min()}, {a.max()}]" if a.size and np.issubdtype(a.dtype, np.number) else "")

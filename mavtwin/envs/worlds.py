@@ -8,7 +8,7 @@ like physical UAVs, but free of the vehicles' limits on acceleration, with no tr
 energy to measure. With no ``PhysicalUAVs`` every world is in-process.
 
 Where the scenario's physical UAVs report their rates, the MAVLink worlds' come from the
-vehicles' reports and the in-process worlds' from the true world (``envs.truth``), and a
+vehicles' reports and the in-process worlds' from the true world (``oracle.truth``), and a
 ``Calibrator`` scores the twin's model against them every slot and refits it at episode ends.
 """
 
@@ -17,6 +17,7 @@ from __future__ import annotations
 import numpy as np
 
 from mavtwin.envs.batched import BatchedMixedFleet, BatchedStep
+from mavtwin.envs.physical_space import PhysicalSpace
 from mavtwin.model.plane import observe
 from mavtwin.model.scenario import Scenario
 from mavtwin.twin.calibrator import Calibrator
@@ -32,6 +33,17 @@ class MixedWorlds:
         self.uavs = uavs
         self.calibrator = Calibrator(sc, calibrate, calibrate_every) if self.core.reported and physical else None
         """Where physical UAVs report rates: the twin scores (and with ``calibrate`` refits) its model."""
+
+    @property
+    def physical_space(self) -> PhysicalSpace:
+        """Where the trained policy is judged (every UAV physical)."""
+        return PhysicalSpace(self.sc)
+
+    def twin_view(self, episodes: int) -> BatchedMixedFleet:
+        """``episodes`` worlds as the twin models them (the training K, delta and noise; the
+        physical UAVs' rates from its model too, never the truth): snapshot selection's."""
+        return BatchedMixedFleet(self.sc, episodes, physical=self.physical, delta=self.core.delta,
+                                 noise_model=self.core.noise_model, model_only=True)
 
     @property
     def delta(self) -> float:

@@ -4,17 +4,16 @@ scenario's UAVs report a true world, the oracle's figures in it."""
 
 from __future__ import annotations
 
-import numpy as np
-
 from mavtwin.model import channel
-from mavtwin.model.baselines import best_placement, named_baselines
+from mavtwin.model.baseline_table import named_baselines
+from mavtwin.model.baselines import best_placement
 from mavtwin.model.episode_bound import episode_bound
 from mavtwin.model.scenario import Scenario
 
 
 def reference_figures(sc: Scenario, horizon: int = 3, beam: int = 16) -> dict:
     users = sc.user_xy()
-    start = np.tile(np.asarray(sc.uavs.hangar_xy_m, dtype=float), (sc.uavs.count, 1))
+    start = sc.hangar_tiles()
     placement = best_placement(sc)
     baselines = named_baselines(sc, horizon, beam)
     bound = placement.sum_rate * sc.episode.slots
@@ -30,7 +29,7 @@ def reference_figures(sc: Scenario, horizon: int = 3, beam: int = 16) -> dict:
         "episode_upper_bound_share": ceiling / bound,
     }
     if sc.twin.physical_rates == "reported":  # an oracle's figures: the true world behind the wire
-        from mavtwin.envs.truth import world_baselines
+        from mavtwin.oracle.truth import world_baselines
 
         world = world_baselines(sc, horizon, beam)
         figures["true_world"] = {k: world[k] for k in ("measured", "trajectory_on_truth", "bound_return", "episode_upper_bound",

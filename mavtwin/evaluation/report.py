@@ -8,14 +8,16 @@ from __future__ import annotations
 import csv
 import json
 import os
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
-from mavtwin.envs.truth import world_baselines, world_placement
-from mavtwin.model.baselines import assign_targets, best_placement, named_baselines
+from mavtwin.model.baseline_table import named_baselines
+from mavtwin.model.baselines import assign_targets, best_placement
 from mavtwin.model.scenario import load
-from mavtwin.plots import figure, legend_outside, save, user_map
+from mavtwin.oracle.truth import world_baselines, world_placement
+from mavtwin.plots import figure, legend_outside, moving_average, save, user_map
 from mavtwin.run.dir import RunDir
 from mavtwin.twin.cost_phases import energy_gaps, split_table
 
@@ -64,7 +66,34 @@ def _world_lines(result: dict, wb: dict) -> str:
     return text
 
 
-def write_report(run: str | Path) -> Path:
+@dataclass
+class ReportData:
+    """Everything the report shows, read and computed before anything is drawn."""
+
+    run: Path
+    cfg: dict
+    result: dict
+    ev: dict | None
+    sc: object
+    world: bool
+    placement: object
+    bound: float
+    wb: dict | None
+    baselines: dict
+    curve_steps: np.ndarray
+    curve_return: np.ndarray
+    """The physical-space learning curve, as an episode's return."""
+    train_steps: np.ndarray
+    train_return: np.ndarray
+    smooth_k: int
+    """Episodes per point of the training return's moving average (0: too few to smooth)."""
+
+    @property
+    def heuristic(self) -> float:
+        return self.baselines["heuristic"]
+
+
+def gather(run: str | Path) -> ReportData:
     run = Path(run)
     rd = RunDir(run)
     cfg = rd.read_config()  # a folder that is no run: one line, not a traceback
@@ -73,56 +102,53 @@ def write_report(run: str | Path) -> Path:
     ev = json.loads(ev_file.read_text()) if ev_file.exists() else None
     with (run / "episodes.csv").open() as f:
         rows = list(csv.DictReader(f))
-    sc = load(cfg["scenario"])
-    world = sc.twin.physical_rates == "reported"
-    placement = world_placement(sc) if world else best_placement(sc)
-    bound = placement.sum_rate * sc.episode.slots
-    wb = world_baselines(sc) if world else None
-    baselines = wb["measured"] if world else named_baselines(sc)
-    heur = baselines["heuristic"]
-
     curve_file = run / "curve.csv"
     with curve_file.open() if curve_file.exists() else open(os.devnull) as f:
         curve = list(csv.DictReader(f))
+    sc = load(cfg["scenario"])
+    world = sc.twin.physical_rates == "reported"
+    placement = world_placement(sc) if world else best_placement(sc)
+    wb = world_baselines(sc) if world else None
+    ret = np.array([float(r["train_basis_return"]) for r in rows])
+    return ReportData(run, cfg, result, ev, sc, world, placement, placement.sum_rate * sc.episode.slots, wb,
+                      wb["measured"] if world else named_baselines(sc),
+                      np.array([float(p["step"]) for p in curve]),
+                      np.array([float(p["physical_R"]) * sc.episode.slots for p in curve]),
+                      np.array([float(r["step"]) for r in rows]), ret, max(5, len(ret) // 20) if len(ret) >= 5 else 0)
+
+
+def _draw_convergence(d: ReportData) -> None:
+    cfg = d.cfg
     fig, (ax, bx) = figure(9, 6, rows=2)
-    if curve:
-        ax.plot([float(p["step"]) for p in curve], [float(p["physical_R"]) * sc.episode.slots for p in curve], "o-", ms=2.5,
-                lw=1.2, label="the greedy policy in the physical space (the learning curve)")
-    ax.axhline(bound, color="k", ls="--", lw=1, label="upper bound: the static optimum held every slot")
-    ax.axhline(heur, color="tab:red", ls=":", lw=1.5, label="fly-to-placement heuristic (the baseline to beat)")
-    ax.axhline(result["physical_return"], color="tab:green", lw=1.5, label="the kept policy, judged in the physical space")
+    if len(d.curve_steps):
+        ax.plot(d.curve_steps, d.curve_return, "o-", ms=2.5, lw=1.2, label="the greedy policy in the physical space (the learning curve)")
+    ax.axhline(d.bound, color="k", ls="--", lw=1, label="upper bound: the static optimum held every slot")
+    ax.axhline(d.heuristic, color="tab:red", ls=":", lw=1.5, label="fly-to-placement heuristic (the baseline to beat)")
+    ax.axhline(d.result["physical_return"], color="tab:green", lw=1.5, label="the kept policy, judged in the physical space")
     ax.set_ylabel("episode sum rate, physical space\n(bit/s/Hz, summed over slots)")
     legend_outside(ax)
     ax.set_title(f"Convergence: K={cfg['physical']} physical, delta={cfg['delta']:g}, seed {cfg['seed']}")
-    steps = np.array([float(r["step"]) for r in rows])
-    ret = np.array([float(r["train_basis_return"]) for r in rows])
-    bx.plot(steps, ret, lw=0.8, alpha=0.6, color="tab:gray", label="each training episode (mean over the worlds, noiseless)")
-    if len(ret) >= 5:
-        k = max(5, len(ret) // 20)
-        bx.plot(steps[k - 1 :], np.convolve(ret, np.ones(k) / k, mode="valid"), lw=2, color="tab:gray",
+    bx.plot(d.train_steps, d.train_return, lw=0.8, alpha=0.6, color="tab:gray", label="each training episode (mean over the worlds, noiseless)")
+    if k := d.smooth_k:
+        bx.plot(d.train_steps[k - 1 :], moving_average(d.train_return, k), lw=2, color="tab:gray",
                 label=f"the same, averaged over {k} episodes")
     bx.set_xlabel("transitions")
     bx.set_ylabel("episode return, training basis\n(physical UAVs in the truth,\nvirtual in the twin's model)")
     legend_outside(bx)
-    save(fig, run / "convergence.png")
+    save(fig, d.run / "convergence.png")
 
-    if ev is not None:
-        track = np.array(ev["trajectory_xy_m"])  # (slots + 1, M, 2)
-        hangar = np.tile(np.asarray(sc.uavs.hangar_xy_m, dtype=float), (sc.uavs.count, 1))
-        stars = placement.xy[assign_targets(hangar, placement.xy)]  # each UAV's slot, as the heuristic assigns them
-        user_map(run / "trajectory.png", sc, {f"UAV {j + 1}": track[:, j] for j in range(track.shape[1])},
-                 "Physical-space flight (MAVLink vehicles)", stars=stars, style="-o")
 
+def _draw_trajectory(d: ReportData) -> None:
+    sc = d.sc
+    track = np.array(d.ev["trajectory_xy_m"])  # (slots + 1, M, 2)
+    stars = d.placement.xy[assign_targets(sc.hangar_tiles(), d.placement.xy)]  # each UAV's slot, as the heuristic assigns them
+    user_map(d.run / "trajectory.png", sc, {f"UAV {j + 1}": track[:, j] for j in range(track.shape[1])},
+             "Physical-space flight (MAVLink vehicles)", stars=stars, style="-o")
+
+
+def _policy_table(d: ReportData) -> list[str]:
+    bound, result, ev, wb = d.bound, d.result, d.ev, d.wb
     lines = [
-        f"# mavtwin run report: {run.name}",
-        "",
-        f"Scenario `{sc.name}`: N={sc.users.count}, M={sc.uavs.count}, {sc.episode.slots} slots. Trained with K={cfg['physical']} "
-        f"noiseless and {sc.uavs.count - cfg['physical']} virtual UAVs at delta={cfg['delta']:g} ({cfg['noise_model']} noise), "
-        f"{result['steps']} transitions, seed {cfg['seed']}, head `{cfg['head']}`, {result['seconds']:.1f} s.",
-        "",
-        _physical_line(cfg, result),
-        "",
-        *_verdict(result["physical_return"], heur, result["steps"]),
         "| policy | episode return | share of bound |",
         "| --- | --- | --- |",
         f"| static-placement bound x slots | {bound:.0f} | 100.0 % |",
@@ -131,19 +157,25 @@ def write_report(run: str | Path) -> Path:
     if ev is not None:
         lines.append(f"| trained, greedy, physical space over MAVLink | {ev['return']:.0f} | {100 * ev['return'] / bound:.1f} % |")
     labels = {"heuristic": "fly-to-placement heuristic", "greedy": "one-step greedy planner (noiseless model)"}
+
     def named(name: str) -> str:
-        if world:  # every planner planned on the twin's model, and flew in the world
+        if d.world:  # every planner planned on the twin's model, and flew in the world
             return f"{labels.get(name, name + ' planner').split(' (noiseless')[0]}, planned on the twin's model ({wb['planned'][name]:.0f} there)"
         return labels.get(name, name + " planner (noiseless model)")
 
-    lines += [f"| {named(name)} | {v:.0f} | {100 * v / bound:.1f} % |" for name, v in baselines.items()]
-    if world:
+    lines += [f"| {named(name)} | {v:.0f} | {100 * v / bound:.1f} % |" for name, v in d.baselines.items()]
+    if d.world:
         lines.append(f"| trajectory planner on the true world (an oracle) | {wb['trajectory_on_truth']:.0f} | "
                      f"{100 * wb['trajectory_on_truth'] / bound:.1f} % |")
         lines.append(f"| episode upper bound in the true world (any policy) | {wb['episode_upper_bound']:.0f} | "
                      f"{100 * wb['episode_upper_bound'] / bound:.1f} % |")
         lines += ["", _world_lines(result, wb)]
-    lines += ["", "![convergence](convergence.png)", ""]
+    return lines
+
+
+def _cost_sections(d: ReportData) -> list[str]:
+    ev, result = d.ev, d.result
+    lines = []
     if ev is not None:
         lines += ["## Cost report", "", "R is measured in the physical-space evaluation; traffic and energy are those of "
                   "the physical UAVs during training, priced per physical UAV-slot (above).", "", "```", ev["report"], "```", "",
@@ -158,7 +190,30 @@ def write_report(run: str | Path) -> Path:
                   "home; slots are the flown slots; homing is the flights back over the hangar between episodes; "
                   "landing is the closing exchange (the descent after the NAV_LAND ACK is the vehicle's own, not "
                   "priced). Each boundary is a battery sample asked for there.", "", *split, ""]
-    if ev is not None:
+    return lines
+
+
+def write_report(run: str | Path) -> Path:
+    d = gather(run)
+    cfg, result, sc = d.cfg, d.result, d.sc
+    _draw_convergence(d)
+    if d.ev is not None:
+        _draw_trajectory(d)
+    lines = [
+        f"# mavtwin run report: {d.run.name}",
+        "",
+        f"Scenario `{sc.name}`: N={sc.users.count}, M={sc.uavs.count}, {sc.episode.slots} slots. Trained with K={cfg['physical']} "
+        f"noiseless and {sc.uavs.count - cfg['physical']} virtual UAVs at delta={cfg['delta']:g} ({cfg['noise_model']} noise), "
+        f"{result['steps']} transitions, seed {cfg['seed']}, head `{cfg['head']}`, {result['seconds']:.1f} s.",
+        "",
+        _physical_line(cfg, result),
+        "",
+        *_verdict(result["physical_return"], d.heuristic, result["steps"]),
+        *_policy_table(d),
+        "", "![convergence](convergence.png)", "",
+        *_cost_sections(d),
+    ]
+    if d.ev is not None:
         lines += ["![trajectory](trajectory.png)", ""]
-    (run / "report.md").write_text("\n".join(lines))
-    return run / "report.md"
+    (d.run / "report.md").write_text("\n".join(lines))
+    return d.run / "report.md"

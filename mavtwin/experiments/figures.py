@@ -14,7 +14,7 @@ from mavtwin.experiments.claims import Results
 from mavtwin.experiments.design import PER_PAIR, REWARD
 from mavtwin.experiments.stats import half_width, mean_ci
 from mavtwin.experiments.tolerance import relative_noise
-from mavtwin.plots import figure, legend_outside, save
+from mavtwin.plots import figure, legend_outside, moving_average, save
 
 NAMES = ("fig2_virtual_uavs", "fig2_past_tolerance", "fig3_noise", "fig3_convergence", "fig4_utility", "fig5_alpha", "fig6_beta",
          "fig7_break_even")
@@ -58,7 +58,7 @@ def curves(out: Path, name: str, title: str, res: Results, points) -> list[Path]
         y = np.array([r["curve"][:n] for r in runs])
         k = max(1, n // 8)
         raw, = ax.plot(x, y.mean(axis=0), lw=0.6, alpha=0.45)
-        smooth = [np.convolve(c, np.ones(k) / k, mode="valid") for c in y]
+        smooth = [moving_average(c, k) for c in y]
         _band(ax, x[k - 1:], smooth, res.label(p), lw=1.8, color=raw.get_color())
         rows += [[res.label(p), r["seed"], int(x[e]), r["curve"][e]] for r in runs for e in range(n)]
     _refs(ax, res)

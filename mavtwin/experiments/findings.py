@@ -6,12 +6,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from mavtwin.experiments.stats import AGREES, DISAGREES, mean_ci, paired
-
-
-def _ci(x) -> str:
-    m, h = mean_ci(x)
-    return f"{m:+.1f} ± {h:.1f}" if np.isfinite(h) else f"{m:+.1f}"
+from mavtwin.experiments.stats import AGREES, DISAGREES, fmt_ci, mean_ci, paired
 
 
 def sign_of(x) -> int:
@@ -28,7 +23,7 @@ def bias(model: str, deltas, per_seed) -> str:
     signs = [sign_of(b) for b in per_seed]
     up = [d for d, s in zip(deltas, signs) if s > 0]
     down = [d for d, s in zip(deltas, signs) if s < 0]
-    cells = ", ".join(f"{_ci(b)} at δ = {d:g}" for d, b in zip(deltas, per_seed))
+    cells = ", ".join(f"{fmt_ci(b, signed=True)} at δ = {d:g}" for d, b in zip(deltas, per_seed))
     if up and not down and len(up) == len(deltas):
         return (f"**{model}** noise biases the twin's reward upward at every δ of the sweep ({cells} per slot): "
                 "a user takes the best of noisy rates, so a noisy twin makes virtual UAVs look better than they are.")
@@ -44,7 +39,7 @@ def floor(random_R, top, far_R, far_delta: float, model: str) -> str:
     R keeps at the sweep's largest δ; said only where all-physical clears the floor."""
     f, t, r = float(np.mean(random_R)), np.asarray(top, dtype=float), np.asarray(far_R, dtype=float)
     if sign_of(t - f) <= 0:
-        return (f"**{model}**: all-physical ({_ci(t)[1:]}) does not clear random headings ({f:.1f}) at this budget, "
+        return (f"**{model}**: all-physical ({fmt_ci(t, signed=True)[1:]}) does not clear random headings ({f:.1f}) at this budget, "
                 "so no share of the way between them is given.")
     kept = (r.mean() - f) / (t.mean() - f)
     above = sign_of(r - f)
@@ -68,7 +63,7 @@ def past_heuristic(R, heuristic: float, seeds, who: str = "All-physical") -> tup
         head = f"{who} stays below the heuristic ({heuristic:.1f})"
     else:
         head = f"{who} cannot be told apart from the heuristic ({heuristic:.1f})"
-    return every and verdict == AGREES, f"{head}: R − heuristic {_ci(d)} per slot; per seed {list(seeds)}: {margins}."
+    return every and verdict == AGREES, f"{head}: R − heuristic {fmt_ci(d, signed=True)} per slot; per seed {list(seeds)}: {margins}."
 
 
 def corner(k: int, delta: float, m: int, delta_range: tuple[float, float]) -> bool:

@@ -86,6 +86,3 @@ class Measurements:
         for s, r in zip(todo, run_all(todo, self.workers, self.ray_address, progress=got)):
             self.done[_key(s)] = r
         return {p: [self.done[_key(self.spec(p, s))] for s in self.plan.seeds] for p in points}
-
-    def all_runs(self) -> list[dict]:
-        return list(self.done.values())

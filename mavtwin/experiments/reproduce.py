@@ -21,7 +21,6 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from mavtwin.envs.truth import bound_return, random_headings, world_baselines
 from mavtwin.experiments import design, figures, g_check
 from mavtwin.experiments.claims import Results
 from mavtwin.experiments.design import FULL, PER_PAIR, QUICK, REWARD, Plan
@@ -31,6 +30,7 @@ from mavtwin.experiments.tolerance import tolerance
 from mavtwin.model.baselines import heuristic_return
 from mavtwin.model.costs import MeasuredCosts, Weights, planned_utility
 from mavtwin.model.scenario import load
+from mavtwin.oracle.truth import bound_return, random_headings, world_baselines
 from mavtwin.planner.g_net import train_g
 from mavtwin.planner.oracle import grid_best
 from mavtwin.planner.surrogate import fit

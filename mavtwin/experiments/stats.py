@@ -108,7 +108,8 @@ def half_width(x, axis: int = 0):
     return t95(n - 1) * x.std(axis=axis, ddof=1) / math.sqrt(n) if n > 1 else np.full(np.delete(x.shape, axis), math.nan)
 
 
-def moving_average(x, k: int) -> np.ndarray:
-    x = np.asarray(x, dtype=float)
-    k = max(1, min(k, len(x)))
-    return np.convolve(x, np.ones(k) / k, mode="valid")
+def fmt_ci(x, signed: bool = False) -> str:
+    """"mean ± half-width" over seeds, one decimal (the mean alone for one seed)."""
+    m, h = mean_ci(np.asarray(x))
+    mean = f"{m:+.1f}" if signed else f"{m:.1f}"
+    return f"{mean} ± {h:.1f}" if np.isfinite(h) else mean

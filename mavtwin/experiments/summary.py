@@ -8,22 +8,15 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
-import numpy as np
-
 from mavtwin.agent.td_step import resolve_precision
 from mavtwin.experiments import findings
 from mavtwin.experiments.claims import Results
 from mavtwin.experiments.design import PER_PAIR, REWARD
 from mavtwin.experiments.figures import NAMES
-from mavtwin.experiments.stats import DISAGREES, UNRESOLVED, mean_ci, paired
+from mavtwin.experiments.stats import DISAGREES, UNRESOLVED, fmt_ci, paired
 from mavtwin.experiments.tolerance import relative_noise
 from mavtwin.planner.oracle import indistinct
 from mavtwin.run.provenance import line as made_by
-
-
-def _ci(x) -> str:
-    m, h = mean_ci(x)
-    return f"{m:.1f} ± {h:.1f}" if np.isfinite(h) else f"{m:.1f}"
 
 
 def _delta(t: dict) -> str:
@@ -85,7 +78,7 @@ def claims(res: Results) -> list[str]:
 def tolerance(res: Results) -> list[str]:
     m = res.m
     out = ["## The twin's tolerance", "",
-           f"The δ at which the physical-space R falls 1 % and 5 % below all-physical ({_ci(res.R(res.allp))}), all UAVs virtual; "
+           f"The δ at which the physical-space R falls 1 % and 5 % below all-physical ({fmt_ci(res.R(res.allp))}), all UAVs virtual; "
            "log-linear between grid points, 95 % interval from a bootstrap over seeds. δ as relative noise: per pair, σ = √δ over "
            f"a user's mean rate from its serving UAV ({res.mean_pair_rate:.2f} bit/s/Hz); on the reward, √(Mδ) over the slot's "
            f"sum rate ({res.bound:.0f}).", ""]
@@ -101,7 +94,7 @@ def tolerance(res: Results) -> list[str]:
             p = (0, d, model)
             rel = relative_noise(d, res.mean_pair_rate) if model == PER_PAIR else relative_noise(d, res.bound, m)
             diff = paired(res.R(p), res.R(res.allp), resolve=False)
-            out.append(f"| {model} | {d:g} | {float(rel):.3g} | {_ci(res.R(p))} | {diff.mean:+.1f} ± {diff.half:.1f} | {_ci(res.bias(p))} |")
+            out.append(f"| {model} | {d:g} | {float(rel):.3g} | {fmt_ci(res.R(p))} | {diff.mean:+.1f} ± {diff.half:.1f} | {fmt_ci(res.bias(p))} |")
     out += ["", "The twin's reward bias (twin reward − true sum rate over training, per slot):", ""]
     out += [f"- {findings.bias(model, res.grid(model), [res.bias((0, d, model)) for d in res.grid(model)])}" for model in (PER_PAIR, REWARD)]
     return out + [""]
@@ -112,7 +105,7 @@ def fig2(res: Results) -> list[str]:
     out = ["## Fig 2: R against the number of virtual UAVs", "", "| K physical | " + " | ".join(f"δ = {d:g}" for d in ds) + " |",
            "| --- |" + " --- |" * len(ds)]
     for k in range(res.m, -1, -1):
-        out.append(f"| {k} | " + " | ".join(_ci(res.R((k, 0.0 if k == res.m else d, PER_PAIR))) for d in ds) + " |")
+        out.append(f"| {k} | " + " | ".join(fmt_ci(res.R((k, 0.0 if k == res.m else d, PER_PAIR))) for d in ds) + " |")
     return out + [""]
 
 
@@ -158,9 +151,9 @@ def g_section(res: Results) -> list[str]:
             o = row["oracle"]
             if row["check"].verdict == DISAGREES:
                 worse.append(f"{field} = {row['x']:g}")
-            out.append(f"| {row['x']:g} | {_pt(row['g_point'])} | {_ci(row['g'])} | {_pt(row['proposal'])} | {_ci(row['g_proposal'])} | "
-                       f"{_pt(row['best_point'])} | {_ci(row['best'])} | {_check_words(row['check'])} | "
-                       f"{_check_words(row['proposal_check'])} | {_ci(row['all-physical'])} | {_ci(row['fixed twin'])} | "
+            out.append(f"| {row['x']:g} | {_pt(row['g_point'])} | {fmt_ci(row['g'])} | {_pt(row['proposal'])} | {fmt_ci(row['g_proposal'])} | "
+                       f"{_pt(row['best_point'])} | {fmt_ci(row['best'])} | {_check_words(row['check'])} | "
+                       f"{_check_words(row['proposal_check'])} | {fmt_ci(row['all-physical'])} | {fmt_ci(row['fixed twin'])} | "
                        f"K = {o['k']}, δ = {o['delta']:.3g}: {o['utility']:.1f} |")
         out.append("")
     n = 2 * len(plan.factors)

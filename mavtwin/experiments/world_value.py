@@ -22,13 +22,13 @@ from pathlib import Path
 
 import numpy as np
 
-from mavtwin.envs.truth import random_headings, world_baselines
 from mavtwin.experiments import findings
 from mavtwin.experiments.design import PER_PAIR, Plan
 from mavtwin.experiments.measurements import Measurements
-from mavtwin.experiments.stats import AGREES, mean_ci, paired
+from mavtwin.experiments.stats import AGREES, fmt_ci, mean_ci, paired
 from mavtwin.model.scenario import load
 from mavtwin.model.trajectory_plan import Trajectory
+from mavtwin.oracle.truth import random_headings, world_baselines
 from mavtwin.plots import figure, legend_outside, save
 from mavtwin.run.provenance import line as made_by
 
@@ -50,10 +50,6 @@ def at_step(run: dict, step: int) -> tuple[int, float]:
     i = next((i for i, s in enumerate(run["curve_steps"]) if s >= step), len(run["curve_steps"]) - 1)
     return int(run["curve_steps"][i]), float(run["curve"][i])
 
-
-def _ci(x) -> str:
-    mu, h = mean_ci(np.asarray(x))
-    return f"{mu:.1f} ± {h:.1f}" if np.isfinite(h) else f"{mu:.1f}"
 
 
 def _pair(a, b, resolve: bool = True) -> str:
@@ -96,8 +92,8 @@ def _worth_table(by, pts, m, plan, heur, planner, early) -> list[str]:
         res = [r.get("twin_residual_var") for r in by[p]]
         res = f"{np.mean(res):.2f}" if res and all(v is not None for v in res) else "—"
         vs = " | ".join("{:+.1f} ± {:.1f}".format(*mean_ci(R[p] - ref)) for ref in (heur, planner))
-        out.append(f"| {k} | {_ci(R[p])} | {_pair(R[p], R0, plan.resolve) if k else '—'} | "
-                   f"{f'{(R[p] - R0).mean() / k:+.1f}' if k else '—'} | {_ci(E[p])} | {_pair(E[p], E0, plan.resolve) if k else '—'} | "
+        out.append(f"| {k} | {fmt_ci(R[p])} | {_pair(R[p], R0, plan.resolve) if k else '—'} | "
+                   f"{f'{(R[p] - R0).mean() / k:+.1f}' if k else '—'} | {fmt_ci(E[p])} | {_pair(E[p], E0, plan.resolve) if k else '—'} | "
                    f"{vs} | {res} |")
     return out
 
@@ -110,7 +106,7 @@ def _calibration_table(by, m, plan, main_only: bool) -> list[str]:
         on, off = (k, plan.paper_delta, PER_PAIR, True), (k, plan.paper_delta, PER_PAIR, False)
         R_on, R_off = (np.array([r["sum_rate"] for r in by[p]]) for p in (on, off))
         v_on, v_off = (np.mean([r.get("twin_residual_var", np.nan) for r in by[p]]) for p in (on, off))
-        out.append(f"| {k} | {_ci(R_on)} | {_ci(R_off)} | {_pair(R_on, R_off, plan.resolve)} | {v_on:.2f} | {v_off:.2f} |")
+        out.append(f"| {k} | {fmt_ci(R_on)} | {fmt_ci(R_off)} | {_pair(R_on, R_off, plan.resolve)} | {v_on:.2f} | {v_off:.2f} |")
     return out
 
 

@@ -22,21 +22,29 @@ from mavtwin.link.autopilots import ARDUPILOT, Control, for_autopilot, setpoint_
 from mavtwin.link.mirror import Mirror, update_mirror
 from mavtwin.link.traffic import Traffic
 from sim_vehicles.wire.codec import FrameCodec
-from sim_vehicles.wire.dialect import TYPEMASK_POSITION, TYPEMASK_VELOCITY, command_long
+from sim_vehicles.wire.dialect import (
+    MSG_ID_CURRENT_EVENT_SEQUENCE,
+    MSG_ID_EVENT,
+    MSG_ID_REQUEST_EVENT,
+    MSG_ID_RESPONSE_EVENT_ERROR,
+    TYPEMASK_POSITION,
+    TYPEMASK_VELOCITY,
+    command_long,
+)
 from sim_vehicles.wire.dialect import mavlink as m
 from sim_vehicles.wire.errors import UserError
-from sim_vehicles.wire.rate_report import RATE_COMPID, ReportAssembler
+from sim_vehicles.wire.rate_report import RATE_COMPID, RATES, ReportAssembler
 from sim_vehicles.wire.signing import Signing
 
 #: Never switched off: the protocol's own messages, not telemetry streams.
-EVENTS = frozenset({410, 411, 412, 413})
+EVENTS = frozenset({MSG_ID_EVENT, MSG_ID_CURRENT_EVENT_SEQUENCE, MSG_ID_REQUEST_EVENT, MSG_ID_RESPONSE_EVENT_ERROR})
 """The events protocol (EVENT, CURRENT_EVENT_SEQUENCE, ...): PX4 sends them as news, not as
 streams, so they cannot be switched off; they are counted, never argued with."""
 NEVER_QUIET = frozenset({"HEARTBEAT", "COMMAND_ACK", "STATUSTEXT", "PARAM_VALUE", "AUTOPILOT_VERSION", "MISSION_COUNT",
                          "FILE_TRANSFER_PROTOCOL", "PROTOCOL_VERSION", "MISSION_ACK"})
 
 
-RATES = m.MAVLINK_MSG_ID_DEBUG_FLOAT_ARRAY
+AUTOPILOT = m.MAV_COMP_ID_AUTOPILOT1
 
 
 class Phase(Enum):
@@ -84,6 +92,20 @@ class SessionConfig:
     report_users: int = 0
     """Users in each rate report (``wire.rate_report``) that the payload component streams at the
     position's rate; 0: no rate reports are asked for."""
+    backoff_start_s: float = 0.5
+    """The first wait after a refused arm; it doubles up to ``backoff_max_s``."""
+    disarmed_after_s: float = 2.0
+    """Climbing, but disarmed on the ground for this long: arm again."""
+    airborne_m: float = 0.5
+    """A refused takeoff above this height is "already flying" (the first ACK was lost)."""
+    silent_intervals: float = 3.0
+    """Ask for a stream again only after this many of its intervals without it (a new request
+    restarts the stream's phase)."""
+
+    @property
+    def position_hz(self) -> float | None:
+        """The rate of LOCAL_POSITION_NED, the stream the twin mirrors (None: not asked for)."""
+        return dict(self.streams_hz).get(m.MAVLINK_MSG_ID_LOCAL_POSITION_NED)
 
 
 def settled(mir: Mirror, alt_m: float, cfg: SessionConfig) -> bool:
@@ -103,7 +125,7 @@ class VehicleSession:
         self._out: list[bytes] = []
         self._next_hb = -math.inf
         self._next_try = -math.inf
-        self._backoff = 0.5
+        self._backoff = cfg.backoff_start_s
         self._phase_since = 0.0
         self._requested: dict[int, float] = {}
         self.arm_attempts = 0
@@ -155,8 +177,7 @@ class VehicleSession:
         """The streams to ask for: the config's, and with rate reports, theirs at the position's rate."""
         if not self.cfg.report_users:
             return self.cfg.streams_hz
-        hz = dict(self.cfg.streams_hz).get(m.MAVLINK_MSG_ID_LOCAL_POSITION_NED, 1.0)
-        return (*self.cfg.streams_hz, (RATES, hz))
+        return (*self.cfg.streams_hz, (RATES, self.cfg.position_hz or 1.0))
 
     @property
     def ready(self) -> bool:
@@ -171,11 +192,11 @@ class VehicleSession:
         if not all(math.isfinite(v) for v in (vn, ve, vd)):
             raise ValueError(f"{self.name}: velocity set-point must be finite, got {(vn, ve, vd)}")
         self._setpoint(m.MAVLink_set_position_target_local_ned_message(
-            0, self._sysid, 1, m.MAV_FRAME_LOCAL_NED, TYPEMASK_VELOCITY, 0, 0, 0, vn, ve, vd, 0, 0, 0, 0, 0))
+            0, self._sysid, AUTOPILOT, m.MAV_FRAME_LOCAL_NED, TYPEMASK_VELOCITY, 0, 0, 0, vn, ve, vd, 0, 0, 0, 0, 0))
 
     def send_position(self, n: float, e: float, d: float) -> None:
         self._setpoint(m.MAVLink_set_position_target_local_ned_message(
-            0, self._sysid, 1, m.MAV_FRAME_LOCAL_NED, TYPEMASK_POSITION, n, e, d, 0, 0, 0, 0, 0, 0, 0, 0))
+            0, self._sysid, AUTOPILOT, m.MAV_FRAME_LOCAL_NED, TYPEMASK_POSITION, n, e, d, 0, 0, 0, 0, 0, 0, 0, 0))
 
     def _setpoint(self, msg) -> None:
         self._sp = msg
@@ -219,7 +240,7 @@ class VehicleSession:
             return f"{self.phase.value}, none yet of {', '.join(missing)}" if missing else self.phase.value
         return self.phase.value
 
-    def command(self, cmd: int, *p: float, component: int = 1) -> None:
+    def command(self, cmd: int, *p: float, component: int = AUTOPILOT) -> None:
         self.sent[cmd] += 1
         self.send(command_long(self._sysid, cmd, *p, target_component=component))
 
@@ -295,7 +316,7 @@ class VehicleSession:
                 self._next_try = now + self._backoff
                 self._backoff = min(self._backoff * 2, self.cfg.backoff_max_s)
         elif ack.command == m.MAV_CMD_NAV_TAKEOFF and self.phase is Phase.TAKEOFF:
-            if ok or (self.mirror.armed and -self.mirror.ned[2] > 0.5):
+            if ok or (self.mirror.armed and -self.mirror.ned[2] > self.cfg.airborne_m):
                 # a refusal while airborne is ArduCopter's "already flying": the first
                 # takeoff's ACK was lost on the way, and the vehicle is climbing or up
                 self._enter(Phase.CLIMB, now)
@@ -318,13 +339,13 @@ class VehicleSession:
             self.command(m.MAV_CMD_REQUEST_MESSAGE, m.MAVLINK_MSG_ID_BATTERY_STATUS)
             for name in (ctl.loss_param, ctl.capacity_param):  # how often set-points must come; the battery's size
                 if name:
-                    self.send(m.MAVLink_param_request_read_message(self._sysid, 1, name.encode(), -1))
+                    self.send(m.MAVLink_param_request_read_message(self._sysid, AUTOPILOT, name.encode(), -1))
         if self.phase is Phase.STREAMS and all(m.mavlink_map[i].msgname in mir.seen and i in self._requested
                                                for i, _ in self._streams):
             self._enter(Phase.MODE if ctl.mode_before_arm else Phase.ARM, now)
         if self.phase is Phase.MODE and mir.mode == ctl.guided_mode:
             self._enter(Phase.ARM if ctl.mode_before_arm else Phase.READY, now)
-        if self.phase is Phase.CLIMB and not mir.armed and mir.mode is not None and now - self._phase_since > 2.0:
+        if self.phase is Phase.CLIMB and not mir.armed and mir.mode is not None and now - self._phase_since > self.cfg.disarmed_after_s:
             self._enter(Phase.ARM, now)  # it disarmed on the ground: start again
         if self.phase is Phase.CLIMB and settled(mir, self.cfg.takeoff_alt_m, self.cfg):
             if ctl.mode_before_arm:
@@ -340,7 +361,7 @@ class VehicleSession:
         if now >= self._next_hb:
             p = self.cfg.heartbeat_period_s  # on a grid: checks between messages do not stretch it
             self._next_hb = self._next_hb + p if now - self._next_hb < p else now + p
-            self.send(m.MAVLink_heartbeat_message(m.MAV_TYPE_GCS, m.MAV_AUTOPILOT_INVALID, 0, 0, 0, 3))
+            self.send(m.MAVLink_heartbeat_message(m.MAV_TYPE_GCS, m.MAV_AUTOPILOT_INVALID, 0, 0, 0, m.MAV_STATE_STANDBY))
         if self.phase in (Phase.READY, Phase.FAILED, Phase.HEARTBEAT, Phase.CLIMB) or now < self._next_try:
             return
         if self.phase is Phase.ARM and now - self._phase_since > self.cfg.arm_timeout_s and self._arm_tries >= self.cfg.arm_tries_to_fail:
@@ -353,8 +374,7 @@ class VehicleSession:
             for msg_id, hz in self._streams:
                 if m.mavlink_map[msg_id].msgname in self.mirror.seen and msg_id in self._requested:
                     continue  # asked for once even when it comes unasked (PX4): at the twin's rate
-                # A new request restarts the stream's phase: re-ask only after 3 silent intervals.
-                if now - self._requested.get(msg_id, -math.inf) < max(self.cfg.retry_s, 3.0 / hz):
+                if now - self._requested.get(msg_id, -math.inf) < max(self.cfg.retry_s, self.cfg.silent_intervals / hz):
                     continue
                 self._requested[msg_id] = now
                 if msg_id == RATES:  # the payload component's, not the autopilot's
@@ -362,7 +382,7 @@ class VehicleSession:
                     continue
                 self.command(m.MAV_CMD_SET_MESSAGE_INTERVAL, msg_id, 1e6 / hz)
                 if self._fallback:
-                    self.send(m.MAVLink_request_data_stream_message(self._sysid, 1, _GROUP.get(msg_id, 0), max(1, round(hz)), 1))
+                    self.send(m.MAVLink_request_data_stream_message(self._sysid, AUTOPILOT, _GROUP.get(msg_id, 0), max(1, round(hz)), 1))
         elif self.phase is Phase.MODE:
             self.command(m.MAV_CMD_DO_SET_MODE, *self.control.set_mode_params)
         elif self.phase is Phase.ARM:

@@ -119,8 +119,8 @@ def heading_toward(xy: np.ndarray, target: np.ndarray) -> np.ndarray:
     """Heading per UAV that most reduces its distance to its target (largest-error axis)."""
     d = target - xy
     along_x = np.abs(d[..., 0]) >= np.abs(d[..., 1])
-    hx = np.where(d[..., 0] >= 0, 1, 3)
-    hy = np.where(d[..., 1] >= 0, 0, 2)
+    hx = np.where(d[..., 0] >= 0, motion.EAST, motion.WEST)
+    hy = np.where(d[..., 1] >= 0, motion.NORTH, motion.SOUTH)
     return np.where(along_x, hx, hy)
 
 
@@ -129,7 +129,7 @@ def episode_return(sc: Scenario, policy, judge=None) -> float:
     judged by ``judge(xy)`` -> rates (N, M) (default: the twin's model; an oracle passes the
     true world's, so a policy planned on the model is scored where it really flies)."""
     users = sc.user_xy()
-    xy = np.tile(np.asarray(sc.uavs.hangar_xy_m, dtype=float), (sc.uavs.count, 1))
+    xy = sc.hangar_tiles()
     total = 0.0
     for t in range(sc.episode.slots):
         xy = motion.move(xy, policy.headings(xy, sc.episode.slots - t), sc.step_m, sc.size_m)
@@ -145,10 +145,10 @@ def random_returns(sc: Scenario, episodes: int = 200, seed: int = 0, judge=None)
     -> rates (E, N, M) for UAVs at (E, M, 2) (default: the twin's model; an oracle passes the
     true world's)."""
     rng, users = np.random.default_rng(seed), sc.user_xy()
-    xy = np.tile(np.asarray(sc.uavs.hangar_xy_m, dtype=float), (episodes, sc.uavs.count, 1))
+    xy = sc.hangar_tiles(episodes)
     total = np.zeros(episodes)
     for _ in range(sc.episode.slots):
-        xy = motion.move(xy, rng.integers(0, 4, (episodes, sc.uavs.count)), sc.step_m, sc.size_m)
+        xy = motion.move(xy, rng.integers(0, motion.HEADINGS, (episodes, sc.uavs.count)), sc.step_m, sc.size_m)
         total += channel.sum_rate_noiseless(xy, users, sc.uavs.height_m, sc.channel) if judge is None else channel.sum_rate(judge(xy))
     return total
 
@@ -163,28 +163,13 @@ def heuristic_return(sc: Scenario, placement: Placement | None = None) -> float:
     return episode_return(sc, FlyToPlacement(sc, placement))
 
 
-@functools.lru_cache(maxsize=64)
-@disk_cached
-def named_baselines(sc: Scenario, horizon: int = 3, beam: int = 16) -> dict[str, float]:
-    """Every model-based baseline's noiseless episode return, by name: the heuristic, the
-    one-step greedy planner, the receding-horizon beam planner and the whole-episode
-    trajectory planner. The one table the bench, the report and ``mavtwin scenario`` print
-    (cached: the beam costs seconds)."""
-    from mavtwin.model.planners import Beam, Greedy
-    from mavtwin.model.trajectory_plan import Trajectory
-
-    beam_pol = Beam(sc, horizon, beam)
-    return {"heuristic": heuristic_return(sc), "greedy": episode_return(sc, Greedy(sc)), beam_pol.name: episode_return(sc, beam_pol),
-            Trajectory.name: episode_return(sc, Trajectory(sc))}
-
-
 class FlyToPlacement:
     """Heuristic policy: fly each UAV straight to its slot of the optimised placement."""
 
     def __init__(self, sc: Scenario, placement: Placement | None = None) -> None:
         self.sc = sc
         self.placement = placement or best_placement(sc)
-        hangar = np.tile(np.asarray(sc.uavs.hangar_xy_m, dtype=float), (sc.uavs.count, 1))
+        hangar = sc.hangar_tiles()
         self.targets = self.placement.xy[assign_targets(hangar, self.placement.xy)]
 
     def headings(self, xy: np.ndarray, slots_left: int = 0) -> np.ndarray:

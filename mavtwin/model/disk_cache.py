@@ -22,7 +22,7 @@ from dataclasses import fields, is_dataclass
 from pathlib import Path
 
 _ROOT = Path(__file__).resolve().parents[2]
-SOURCES = ("mavtwin/model", "mavtwin/envs/truth.py", "sim_vehicles/world")
+SOURCES = ("mavtwin/model", "mavtwin/oracle/truth.py", "sim_vehicles/world")
 """Where the cached figures' code lives: any change there is a new key."""
 
 

@@ -52,7 +52,7 @@ class EpisodeBound:
 def reach(sc: Scenario, slots: int) -> list[np.ndarray]:
     """Positions (P_t, 2) one UAV can occupy after exactly t = 1..slots moves from the hangar,
     by the env's move rule (a move into a wall is clipped, so the UAV stays)."""
-    cur = np.asarray(sc.uavs.hangar_xy_m, dtype=float)[None]
+    cur = sc.hangar[None]
     out = []
     for _ in range(slots):
         nxt = motion.move(np.repeat(cur, motion.HEADINGS, axis=0), np.tile(np.arange(motion.HEADINGS), len(cur)), sc.step_m, sc.size_m)

@@ -9,9 +9,11 @@ from __future__ import annotations
 
 import numpy as np
 
+NORTH, EAST, SOUTH, WEST = 0, 1, 2, 3
 HEADINGS = 4
 #: unit vectors (dx east, dy north) per heading: the one heading table
 HEADING_XY = np.array([[0.0, 1.0], [1.0, 0.0], [0.0, -1.0], [-1.0, 0.0]])
+assert all(HEADING_XY[h].tolist() == xy for h, xy in ((NORTH, [0, 1]), (EAST, [1, 0]), (SOUTH, [0, -1]), (WEST, [-1, 0])))
 
 
 def joint_weights(m: int) -> np.ndarray:

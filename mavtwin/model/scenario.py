@@ -117,6 +117,15 @@ class Scenario:
         return uniform_users(self.users.count, self.users.seed, self.size_m)
 
     @property
+    def hangar(self) -> np.ndarray:
+        """The hangar, (2,) metres in the plane: where every UAV starts an episode."""
+        return np.asarray(self.uavs.hangar_xy_m, dtype=float)
+
+    def hangar_tiles(self, *lead: int) -> np.ndarray:
+        """Every UAV at the hangar: (*lead, M, 2)."""
+        return np.tile(self.hangar, (*lead, self.uavs.count, 1))
+
+    @property
     def size_m(self) -> tuple[float, float]:
         """The area's (width, height): x spans [0, width], y [0, height]."""
         return (self.area.width_m, self.area.height_m)

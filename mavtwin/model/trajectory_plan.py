@@ -21,6 +21,7 @@ import functools
 import numpy as np
 
 from mavtwin.model import channel, motion
+from mavtwin.model.baselines import FlyToPlacement
 from mavtwin.model.disk_cache import disk_cached
 from mavtwin.model.scenario import Scenario
 
@@ -31,7 +32,7 @@ ROUNDS = 50
 def lattice(sc: Scenario) -> tuple[np.ndarray, np.ndarray, dict]:
     """Every reachable position (P, 2), the move table (P, 4) of cell indices, and each
     position's cell index by its (x, y)."""
-    cells = np.asarray(sc.uavs.hangar_xy_m, dtype=float)[None]
+    cells = sc.hangar[None]
     while True:  # closed under moves, so every cell's four moves have a cell (more than T slots reach)
         moved = motion.move(cells[:, None, :], np.arange(motion.HEADINGS)[None, :], sc.step_m, sc.size_m)
         grown = np.unique(np.concatenate([cells, moved.reshape(-1, 2)]), axis=0)
@@ -71,10 +72,8 @@ def plan(sc: Scenario) -> np.ndarray:
 def plan_on(sc: Scenario, r: np.ndarray) -> np.ndarray:
     """``plan`` over any rate table ``r`` (P, N): each lattice cell's rate to each user, as a
     UAV there would have it (the twin's model, or an oracle's truth)."""
-    from mavtwin.model.baselines import FlyToPlacement
-
     cells, nxt, index = lattice(sc)
-    start = index[tuple(np.asarray(sc.uavs.hangar_xy_m, dtype=float))]
+    start = index[tuple(sc.hangar)]
     t_max, m = sc.episode.slots, sc.uavs.count
     heuristic, xy, paths = FlyToPlacement(sc), np.repeat(cells[start][None], m, axis=0), np.zeros((t_max, m), dtype=np.int64)
     for t in range(t_max):

@@ -144,7 +144,7 @@ def write_outputs(s: dict, fl: Flight, g: SlotGrid | None, sc: Scenario, out: Pa
 
 
 def _plots(fl: Flight, g: SlotGrid | None, sc: Scenario, out: Path) -> list[Path]:
-    hangar = np.asarray(sc.uavs.hangar_xy_m, dtype=float)
+    hangar = sc.hangar
     user_map(out / "trajectories.png", sc,
              {f"vehicle {v.sysid}": ned_to_plane(np.array([r[2:4] for r in v.pos]).reshape(-1, 2), hangar) for v in fl.vehicles.values()},
              "Logged trajectories over the user map (home = hangar)")

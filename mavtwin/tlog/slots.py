@@ -68,7 +68,7 @@ def grid(fl: Flight, sc: Scenario) -> SlotGrid | None:
     tau = sc.episode.tau_s
     n = int(np.floor((min(ends) - start) / tau + 1e-9))
     t = start + tau * np.arange(max(n, 0) + 1)
-    hangar = np.asarray(sc.uavs.hangar_xy_m, dtype=float)
+    hangar = sc.hangar
     xy = np.zeros((len(t), len(vs), 2))
     alt = np.zeros((len(t), len(vs)))
     boots = []

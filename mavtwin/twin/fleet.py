@@ -31,11 +31,20 @@ from mavtwin.twin.setpoint_stream import SetpointStream
 from mavtwin.twin.slot_sync import SlotSync
 from sim_vehicles.wire.datagram import CallbackDatagrams
 from sim_vehicles.wire.dialect import mavlink as m
-from sim_vehicles.wire.rate_report import RATE_COMPID
+from sim_vehicles.wire.rate_report import RATE_COMPID, RATES
 from sim_vehicles.wire.signing import Signing
 from sim_vehicles.wire.spin_wait import default_spin_us
 from sim_vehicles.wire.tlog_write import TlogWriter
 from sim_vehicles.wire.urls import parse
+
+
+def _check_urls(urls: list[str], clock_url: str | None) -> None:
+    if not urls:
+        raise ConfigError("a physical fleet needs at least one vehicle URL")
+    for u in urls:
+        parse(u)
+    if clock_url:
+        parse(clock_url, ("udpout",), "clock URL")
 
 
 class PhysicalFleet(LostVehicles):
@@ -57,30 +66,21 @@ class PhysicalFleet(LostVehicles):
         frame (vehicles and lockstep clock) and accept only frames signed with it.
         ``spin_us``: in lockstep, how long the loop polls before it sleeps (None:
         ``MAVTWIN_SPIN_US``, else 1000; 0: off)."""
-        if not urls:
-            raise ConfigError("a physical fleet needs at least one vehicle URL")
-        for u in urls:
-            parse(u)
-        if clock_url:
-            parse(clock_url, ("udpout",), "clock URL")
+        _check_urls(urls, clock_url)
+        if cfg.position_hz is None:
+            raise ConfigError("a physical fleet mirrors LOCAL_POSITION_NED: SessionConfig.streams_hz must ask for it")
         self.urls = list(urls)
         self.tau_s = tau_s
         self.slot_timeout_s = slot_timeout_s
         self.sample_grace_s = 0.05
         """How long past a slot's end (wall time) to wait for its position sample."""
-        pos_hz = dict(cfg.streams_hz).get(m.MAVLINK_MSG_ID_LOCAL_POSITION_NED, 1.0 / tau_s)
-        self.sync = SlotSync(len(urls), round(tau_s * 1000), sample_ms=round(1000 / pos_hz), reports=bool(cfg.report_users))
+        self.sync = SlotSync(len(urls), round(tau_s * 1000), sample_ms=round(1000 / cfg.position_hz), reports=bool(cfg.report_users))
         self.lockstep = clock_url is not None
-        self.clock: LockstepClock | None = None  # set below, once signing() can read it
-        epoch_us = int(time.time() * 1e6)  # the session clock starts at 0 in lockstep
+        self._epoch_us = int(time.time() * 1e6)  # the session clock starts at 0 in lockstep
         if not self.lockstep:
-            epoch_us -= int(time.monotonic() * 1e6)
-
-        def signing():
-            return Signing(signing_key, lambda: epoch_us + int(self.now() * 1e6)) if signing_key else None
-
-        self.clock = LockstepClock(signing=signing()) if self.lockstep else None
-        self.sessions = [VehicleSession(cfg, name=f"vehicle at {u}", signing=signing()) for u in urls]
+            self._epoch_us -= int(time.monotonic() * 1e6)
+        self.clock = LockstepClock(signing=self._signing(signing_key)) if self.lockstep else None
+        self.sessions = [VehicleSession(cfg, name=f"vehicle at {u}", signing=self._signing(signing_key)) for u in urls]
         for s in self.sessions:
             s.on_note = lambda text: print(f"mavtwin: {text}", file=sys.stderr, flush=True)
         self.clocks = [None if self.lockstep else VehicleClock(time.monotonic()) for _ in urls]
@@ -88,17 +88,27 @@ class PhysicalFleet(LostVehicles):
         self.stream = SetpointStream(len(urls))
         self._energy_before = [0.0] * len(urls)
         """Energy that earlier sessions of each vehicle measured (before a restart)."""
-        self.logs: list[TlogWriter] = []
-        if log_dir is not None:
-            for k, s in enumerate(self.sessions, 1):
-                w = TlogWriter(Path(log_dir) / f"{log_prefix}-{k:02d}.tlog")
-                s.on_frame = lambda out, now, buf, w=w: w.write(epoch_us + int(self.now() * 1e6), buf)
-                self.logs.append(w)
+        self.logs: list[TlogWriter] = self._open_logs(log_dir, log_prefix) if log_dir is not None else []
         self._host = LoopHost(threaded=not self.lockstep, spin_us=default_spin_us() if spin_us is None else spin_us)
         self._loop, self._call, self._poke, self._until = self._host.loop, self._host.call, self._host.poke, self._host.until
         self._links: list[Link] = []
         self._clock_send = None
         self._closed = False
+        self._connect(clock_url)
+
+    def _signing(self, key: bytes | None) -> Signing | None:
+        """One signer per link, stamped in the fleet's clock."""
+        return Signing(key, lambda: self._epoch_us + int(self.now() * 1e6)) if key else None
+
+    def _open_logs(self, log_dir: str | Path, prefix: str) -> list[TlogWriter]:
+        logs = []
+        for k, s in enumerate(self.sessions, 1):
+            w = TlogWriter(Path(log_dir) / f"{prefix}-{k:02d}.tlog")
+            s.on_frame = lambda out, now, buf, w=w: w.write(self._epoch_us + int(self.now() * 1e6), buf)
+            logs.append(w)
+        return logs
+
+    def _connect(self, clock_url: str | None) -> None:
         try:
             self._call(self._open(clock_url), timeout=10)
         except OSError as exc:  # a udpin port already taken, a tcp peer not listening
@@ -227,6 +237,22 @@ class PhysicalFleet(LostVehicles):
             for s in self.sessions:
                 s.forget_unanswered()  # an ACK lost on the way: the retry timers take over
 
+    async def _ask_all(self, ask, counters, done, wait_s: float, sessions=None) -> bool:
+        """Snapshot each vehicle's ``counters(s)``, ``ask(s)`` (its commands), flush, and wait
+        until ``done(s, before)`` holds for every one; on a timeout the unanswered ACKs are
+        forgotten (lost on the way), so they hold up no later wait. True if all answered."""
+        sessions = self.sessions if sessions is None else sessions
+        before = [counters(s) for s in sessions]
+        for s, link in zip(self.sessions, self._links):
+            if s in sessions:
+                ask(s)
+                link.flush()
+        if await self._until(lambda: all(done(s, b) for s, b in zip(sessions, before)), wait_s):
+            return True
+        for s in sessions:
+            s.forget_unanswered()
+        return False
+
     # -- costs by phase ----------------------------------------------------------------------
     def readings(self) -> list[tuple[float, float]]:
         """Per vehicle: (sync bytes both ways, battery energy since first contact), cumulative."""
@@ -234,17 +260,11 @@ class PhysicalFleet(LostVehicles):
 
     async def _mark(self, phase: str, fresh: bool = True) -> None:
         """A phase boundary: ask every vehicle for its battery now and book the phase that ends."""
-        if fresh:
-            before = [s.traffic.by_type_in["BATTERY_STATUS"] for s in self.sessions]
-            for s, link in zip(self.sessions, self._links):
-                s.command(m.MAV_CMD_REQUEST_MESSAGE, m.MAVLINK_MSG_ID_BATTERY_STATUS)
-                link.flush()
-            # lockstep vehicles answer at this instant of their time: past a few graces it was lost
-            wait = 4 * self.sample_grace_s if self.lockstep else 1.0
-            if not await self._until(lambda: all(s.traffic.by_type_in["BATTERY_STATUS"] > b and not s.unanswered
-                                                 for s, b in zip(self.sessions, before)), wait):
-                for s in self.sessions:
-                    s.forget_unanswered()  # a lost ACK must not make every later boundary wait too
+        if fresh:  # lockstep vehicles answer at this instant of their time: past a few graces it was lost
+            await self._ask_all(lambda s: s.command(m.MAV_CMD_REQUEST_MESSAGE, m.MAVLINK_MSG_ID_BATTERY_STATUS),
+                                lambda s: s.traffic.by_type_in["BATTERY_STATUS"],
+                                lambda s, b: s.traffic.by_type_in["BATTERY_STATUS"] > b and not s.unanswered,
+                                4 * self.sample_grace_s if self.lockstep else 1.0)
         self.ledger.switch(phase, self.readings())
 
     def go_home(self, alt_m: float, tol_m: float = 0.5, timeout_s: float = 120.0) -> None:
@@ -295,21 +315,17 @@ class PhysicalFleet(LostVehicles):
         barrier sees only datagrams already at its sockets, not ones a router or relay still holds."""
         if not self.lockstep:
             return
-        hz = dict(self.sessions[0].cfg.streams_hz).get(m.MAVLINK_MSG_ID_LOCAL_POSITION_NED, 1.0 / self.tau_s)
+        hz = self.sessions[0].cfg.position_hz
         cmd = m.MAV_CMD_SET_MESSAGE_INTERVAL
 
         reports = bool(self.sessions[0].cfg.report_users)
 
-        async def go():
-            before = [s.acks[cmd] for s in self.sessions]
-            for s, link in zip(self.sessions, self._links):
-                s.command(cmd, m.MAVLINK_MSG_ID_LOCAL_POSITION_NED, 1e6 / hz)
-                if reports:  # the rate reports ride with the position samples: restarted with them
-                    s.command(cmd, m.MAVLINK_MSG_ID_DEBUG_FLOAT_ARRAY, 1e6 / hz, component=RATE_COMPID)
-                link.flush()
-            await self._until(lambda: all(s.acks[cmd] >= b + 1 + reports for s, b in zip(self.sessions, before)), timeout_s)
+        def ask(s) -> None:
+            s.command(cmd, m.MAVLINK_MSG_ID_LOCAL_POSITION_NED, 1e6 / hz)
+            if reports:  # the rate reports ride with the position samples: restarted with them
+                s.command(cmd, RATES, 1e6 / hz, component=RATE_COMPID)
 
-        self._call(go())
+        self._call(self._ask_all(ask, lambda s: s.acks[cmd], lambda s, b: s.acks[cmd] >= b + 1 + reports, timeout_s))
 
     # -- the slot ------------------------------------------------------------------------------
     def step(self, velocities_ned: list[tuple[float, float, float]]) -> None:
@@ -355,21 +371,16 @@ class PhysicalFleet(LostVehicles):
 
         async def shut():
             if land:
-                landing = [s for s in self.sessions if s.mirror.sysid is not None]
-                before = [(s.acks[m.MAV_CMD_NAV_LAND], s.traffic.by_type_in["BATTERY_STATUS"]) for s in landing]
                 bytes_before = [b for b, _ in self.readings()]
-                for s, link in zip(self.sessions, self._links):
-                    if s in landing:
-                        s.stop_setpoints()
-                        s.command(m.MAV_CMD_REQUEST_MESSAGE, m.MAVLINK_MSG_ID_BATTERY_STATUS)
-                        s.command(m.MAV_CMD_NAV_LAND)
-                        link.flush()
 
-                def ended() -> bool:
-                    return all(s.acks[m.MAV_CMD_NAV_LAND] > a and s.traffic.by_type_in["BATTERY_STATUS"] > b
-                               for s, (a, b) in zip(landing, before))
+                def ask(s) -> None:
+                    s.stop_setpoints()
+                    s.command(m.MAV_CMD_REQUEST_MESSAGE, m.MAVLINK_MSG_ID_BATTERY_STATUS)
+                    s.command(m.MAV_CMD_NAV_LAND)
 
-                await self._until(ended, ack_timeout_s)
+                await self._ask_all(ask, lambda s: (s.acks[m.MAV_CMD_NAV_LAND], s.traffic.by_type_in["BATTERY_STATUS"]),
+                                    lambda s, b: s.acks[m.MAV_CMD_NAV_LAND] > b[0] and s.traffic.by_type_in["BATTERY_STATUS"] > b[1],
+                                    ack_timeout_s, [s for s in self.sessions if s.mirror.sysid is not None])
                 # the phase that was flying ends on the closing battery sample; landing is the exchange
                 self.ledger.switch("landing", [(b, e) for b, (_, e) in zip(bytes_before, self.readings())])
             for task in (getattr(self, "_ticker", None), getattr(self, "_streamer", None)):

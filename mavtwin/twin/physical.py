@@ -56,7 +56,7 @@ class PhysicalUAVs:
         if worlds < 1 or k < 1:
             raise ConfigError(f"MAVLink worlds need worlds >= 1 and K >= 1, got worlds={worlds}, K={k}")
         self.sc, self.worlds, self.k = sc, worlds, k
-        self.hangar = np.asarray(sc.uavs.hangar_xy_m, dtype=float)
+        self.hangar = sc.hangar
         self.process = None
         self._launch_args = ["--lockstep", *(["--signing-key", signing_key_file] if signing_key_file else []), *world_args(sc)]
         if vehicles is None:

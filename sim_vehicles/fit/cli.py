@@ -6,7 +6,6 @@ from __future__ import annotations
 import json
 import sys
 from dataclasses import asdict
-from pathlib import Path
 
 from .. import param_file, response
 from ..params import FLAVOUR_SPECS, ParamTable

@@ -25,6 +25,8 @@ import numpy as np
 from .dialect import mavlink as m
 
 RATE_COMPID = m.MAV_COMP_ID_ONBOARD_COMPUTER
+RATES = m.MAVLINK_MSG_ID_DEBUG_FLOAT_ARRAY
+"""The report's message id (what a ground station asks the payload component to stream)."""
 NAME = b"rates"
 FORMAT = 1
 SLOTS = 58
@@ -38,6 +40,8 @@ def encode(time_us: int, rates) -> list[m.MAVLink_debug_float_array_message]:
     """One report as its DEBUG_FLOAT_ARRAY chunks."""
     r = np.asarray(rates, dtype=float)
     n = len(r)
+    if n > MAX_USERS:
+        raise ValueError(f"a rate report holds at most {MAX_USERS} users (indices travel as float32), got {n}")
     out = []
     for first in range(0, n, PER_CHUNK):
         part = r[first:first + PER_CHUNK].tolist()
@@ -71,6 +75,8 @@ def chunk(msg, n_users: int) -> tuple[int, int, list[float]]:
     n, first = d[0], d[1]
     if not (math.isfinite(n) and math.isfinite(first)):
         raise BadReport("user count or index not finite", f"{n!r}, {first!r}")
+    if n > MAX_USERS:
+        raise BadReport("user count over the limit", f"{n:g} > {MAX_USERS}")
     if n != n_users:
         raise BadReport("wrong user count", f"reports {n:g} users, the scenario has {n_users}")
     if first != int(first) or not 0 <= first < n_users or int(first) % PER_CHUNK:

@@ -1,6 +1,7 @@
 """The world behind the wire, for the in-process worlds: they stand in for the physical
 vehicles, so, as the simulator does, they measure the true world of the scenario's file
-(``sim_vehicles.world``). Only the env layer loads it; the twin's model side never does."""
+(``sim_vehicles.world``); and the oracle that judges in it (the world's bound and baselines,
+random headings' floor). The twin's model side and the agent never load it."""
 
 from __future__ import annotations
 
@@ -60,7 +61,8 @@ def world_baselines(sc: Scenario, horizon: int = 3, beam: int = 16) -> dict:
     planner once more on the truth itself (an oracle), and the world's static bound and
     episode upper bound. The
     value of knowing the truth is the oracle's trajectory over the model's, both measured."""
-    from mavtwin.model.baselines import FlyToPlacement, episode_return, named_baselines
+    from mavtwin.model.baseline_table import named_baselines
+    from mavtwin.model.baselines import FlyToPlacement, episode_return
     from mavtwin.model.episode_bound import episode_bound_on
     from mavtwin.model.planners import Beam, Greedy
     from mavtwin.model.trajectory_plan import Trajectory, lattice, plan_on
