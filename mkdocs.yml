@@ -29,6 +29,7 @@ nav:
       - The two commands: getting-started.md
       - Simulated vehicles, then the trainer: guides/train-over-mavlink.md
       - Replay a telemetry log: guides/replay.md
+      - A K that changes during training: guides/k-schedule.md
       - The tests: guides/tests.md
       - Your own RL library: rl-libraries.md
   - The parts:

@@ -10,6 +10,7 @@ import math
 from dataclasses import dataclass
 from pathlib import Path
 
+from mavtwin.agent.k_schedule import KSchedule
 from mavtwin.agent.state import STATES
 from mavtwin.agent.threads import DEFAULT_THREADS
 from mavtwin.errors import ConfigError, FieldError
@@ -45,6 +46,10 @@ class DQNConfig:
     """Packaged scenario name or path to a .toml file."""
     physical: int = 0
     """K: UAVs without twin noise during training (the rest are virtual)."""
+    physical_schedule: str = ""
+    """K over the run: 'K0@0,K1@STEP,...' (a STEP may be a share of the run, '10%'), K never
+    rising; each change at the first episode end from its STEP on, the physical UAVs then
+    virtual on the calibrated model. '' keeps ``physical`` for the whole run."""
     delta: float = 0.8
     """Variance of the twin's rate noise on virtual UAVs."""
     noise_model: str = "per_pair"
@@ -147,6 +152,7 @@ class DQNConfig:
     """Episodes between refits of the twin's channel."""
 
     def __post_init__(self) -> None:
+        self._check_schedule()
         if self.physical == 0:
             object.__setattr__(self, "mavlink_worlds", 0)  # no physical UAV to fly
         checks = {
@@ -194,6 +200,22 @@ class DQNConfig:
         if self.imitate and self.precision != "fp32":
             raise ConfigError("bad DQNConfig value: imitate needs precision 'fp32' (the bf16 step's gradient is derived by "
                               "hand for the TD loss alone)")
+
+    def _check_schedule(self) -> None:
+        """A schedule sets K's start; a ``physical`` that disagrees with it is an error."""
+        if not self.physical_schedule:
+            return
+        sched = KSchedule.parse(self.physical_schedule)
+        sched.starts(self.steps)
+        if self.physical not in (0, sched.first):
+            raise ConfigError(f"bad DQNConfig value: physical={self.physical} but physical_schedule "
+                              f"{self.physical_schedule!r} starts at K = {sched.first}")
+        object.__setattr__(self, "physical", sched.first)
+        object.__setattr__(self, "physical_schedule", "" if sched.constant else sched.text())
+
+    @property
+    def schedule(self) -> KSchedule:
+        return KSchedule.parse(self.physical_schedule or self.physical)
 
     def epsilon(self, steps: int) -> float:
         """Exploration at ``steps`` transitions: linear from eps_start to eps_end."""

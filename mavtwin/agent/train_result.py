@@ -33,6 +33,8 @@ class TrainResult:
     curve: list[dict] = field(default_factory=list)
     """The learning curve in the physical space: {"step", "physical_R"} every ``curve_every``
     transitions (the online network, before the snapshot selection)."""
+    physical_uav_slots: int = 0
+    """Physical UAV-slots of the training data: K per transition at each K the schedule flew."""
 
     @property
     def share_of_bound(self) -> float:
@@ -51,21 +53,24 @@ def twin_error(env: MixedWorlds, cfg: DQNConfig) -> dict:
                                  "delta_given": cfg.delta}}
 
 
-def training_pricing(cfg: DQNConfig, steps: int, measured: dict) -> dict:
+def training_pricing(cfg: DQNConfig, k_transitions: dict, measured: dict) -> dict:
     """The measured costs' UAV-slots, and the cost of all the training data's physical flying:
-    K UAV-slots per transition, priced at the MAVLink worlds' measured rate per UAV-slot."""
-    flown = cfg.mavlink_worlds * cfg.physical * (steps // cfg.n_envs)
-    out = {"training_measured_uav_slots": flown, "training_physical_uav_slots": cfg.physical * steps,
-           "priced_traffic_bytes": None, "priced_energy_j": None}
+    K UAV-slots per transition at each K the schedule flew, priced at the MAVLink worlds'
+    measured rate per UAV-slot."""
+    physical = sum(k * t for k, t in k_transitions.items())
+    flown = cfg.mavlink_worlds * physical // cfg.n_envs
+    out = {"training_measured_uav_slots": flown, "training_physical_uav_slots": physical,
+           "training_physical_by_k": {str(k): k * t for k, t in sorted(k_transitions.items(), reverse=True)},
+           "physical_schedule": cfg.schedule.text(), "priced_traffic_bytes": None, "priced_energy_j": None}
     if flown:
-        out["priced_traffic_bytes"] = priced(measured["traffic_bytes"], flown, cfg.physical * steps)
-        out["priced_energy_j"] = priced(measured["energy_j"], flown, cfg.physical * steps)
+        out["priced_traffic_bytes"] = priced(measured["traffic_bytes"], flown, physical)
+        out["priced_energy_j"] = priced(measured["energy_j"], flown, physical)
     return out
 
 
-def cost_record(cfg: DQNConfig, steps: int, final: dict) -> dict:
+def cost_record(cfg: DQNConfig, k_transitions: dict, final: dict) -> dict:
     """result.json's training-cost fields from the run's final measurements."""
     return {"training_traffic_bytes": final["traffic_bytes"], "training_energy_j": final["energy_j"],
-            **training_pricing(cfg, steps, final), "training_cost_phases": final["phases"],
+            **training_pricing(cfg, k_transitions, final), "training_cost_phases": final["phases"],
             "training_staleness": final["staleness"], "training_energy_unreported": final["unreported"],
             "training_energy_estimated": final["estimated"]}

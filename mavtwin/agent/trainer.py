@@ -45,6 +45,8 @@ class Loop:
     ep_phys: np.ndarray
     steps: int = 0
     history: list = field(default_factory=list)
+    k_transitions: dict = field(default_factory=dict)
+    """Transitions collected at each K ({K: transitions}): the schedule as it was flown."""
 
     @classmethod
     def start(cls, obs: np.ndarray) -> Loop:
@@ -104,6 +106,8 @@ class Trainer:
         self.warm = 0
         if run.warm_start and not resume:
             self.warm = load_warm_start(self.agent.replay, run.warm_start, sc, self.scale, cfg.gamma, self.agent.qnet.inputs)
+        self.retired: dict | None = None
+        """The measured costs of the last fleet a K schedule landed (its staleness, its gaps)."""
         if resume:
             self._restore(saved)
         if self.rd is not None:
@@ -115,17 +119,19 @@ class Trainer:
         self.curve = PhysicalCurve(self.space, cfg.curve_every, cfg.eval_episodes, saved.get("curve"))
         self.ckpt = checkpoint.Checkpointer(self.rd.path, cfg.checkpoint_every, self.loop.steps) if self.rd is not None else None
         self.supervisor = FleetSupervisor(self.env, run.rejoin_s, self.log.note)
-        if cfg.mavlink_worlds:
-            self.env.uavs = PhysicalUAVs(sc, cfg.mavlink_worlds, cfg.physical, list(run.vehicles) or None, run.clock,
-                                         log_dir=self.rd.path / "tlog" / "train" if self.rd is not None else None,
-                                         signing_key_file=run.signing_key)
+        if cfg.mavlink_worlds and self.env.physical:
+            self._open_fleet(self.env.physical)
         self.losses: list[float] = []
 
     def _restore(self, st: dict) -> None:
         """The agent, the env and the loop as the checkpoint left them."""
         self.agent.load_state(st["agent"])
         self.env.load_state(st["env"])
-        self.loop = Loop(st["obs"], st["ep_train"], st["ep_phys"], st["steps"], st["history"])
+        k_now = st.get("k_now", self.cfg.physical)
+        self.loop = Loop(st["obs"], st["ep_train"], st["ep_phys"], st["steps"], st["history"],
+                         st.get("k_transitions", {self.cfg.physical: st["steps"]}))
+        if k_now != self.env.physical:  # a K schedule had moved on
+            self.env.set_physical(k_now)
         self.measured0, self.warm = st["measured"], st["warm"]
         if st["aborted"]:  # stopped mid-episode by a lost vehicle: start the next episode
             self.loop.new_episodes(self.env.next_episode())
@@ -171,6 +177,7 @@ class Trainer:
             self._lost(exc)
             return None
         loop.steps += cfg.n_envs
+        loop.k_transitions[self.env.physical] = loop.k_transitions.get(self.env.physical, 0) + cfg.n_envs
         loop.ep_train += out.reward
         loop.ep_phys += out.sum_rate
         reward = (out.reward if out.marginal is None else out.marginal) * self.scale
@@ -197,12 +204,44 @@ class Trainer:
         if self.curve.due(steps):
             self.log.curve(self.curve.record(self.agent.qnet, steps))
         if out.truncated.any():
+            self._follow_schedule(steps)
             self.select.twin.model = self.env.core.model  # its virtual UAVs as the twin now models them (calibrated)
             self.select.offer(self.agent.qnet, steps)
             if self.ckpt is not None and self.ckpt.due(steps):
                 self._save()
 
     # -- vehicles, costs, checkpoints -----------------------------------------------------
+
+    def _open_fleet(self, k: int) -> None:
+        """The MAVLink vehicles of K = ``k``: of the given URLs, each world's first ``k``."""
+        cfg, run, steps = self.cfg, self.run, self.loop.steps
+        urls = list(run.vehicles)
+        if urls and k != cfg.physical:
+            urls = [urls[w * cfg.physical + j] for w in range(cfg.mavlink_worlds) for j in range(k)]
+        logs = None
+        if self.rd is not None:
+            logs = self.rd.path / "tlog" / ("train" if k == cfg.physical and not steps else f"train-K{k}-from-{steps}")
+        self.env.uavs = PhysicalUAVs(self.sc, cfg.mavlink_worlds, k, urls or None, run.clock, log_dir=logs,
+                                     signing_key_file=run.signing_key)
+
+    def _follow_schedule(self, steps: int) -> None:
+        """At an episode end: where the K schedule has moved on, land the vehicles of the
+        UAVs that become virtual (their costs kept) and fly the rest on."""
+        k = self.cfg.schedule.k_at(steps, self.cfg.steps)
+        if k == self.env.physical:
+            return
+        self.log.note(f"step {steps}: K {self.env.physical} -> {k}: the other UAVs are virtual from here, "
+                      "on the twin's model as calibrated so far")
+        if self.env.uavs is not None:
+            self.env.uavs.close()  # lands them; the priced period ends with each NAV_LAND's ACK
+            self.retired = self.env.measured()
+            self.measured0 = {**self._measured(), "phases": self._phases()}
+            self.env.uavs = None
+        self.env.set_physical(k)
+        if k and self.cfg.mavlink_worlds:
+            self._open_fleet(k)
+            self._home()
+        self.select.twin = self.env.twin_view(self.cfg.select_episodes)
 
     def _home(self) -> None:
         try:
@@ -236,14 +275,15 @@ class Trainer:
         self.ckpt.save({"config": asdict(self.cfg), "agent": self.agent.state(), "env": self.env.state(), "obs": loop.obs,
                         "steps": loop.steps, "history": loop.history, "ep_train": loop.ep_train, "ep_phys": loop.ep_phys,
                         "best": self.select.best, "measured": {**self._measured(), "phases": self._phases()},
-                        "aborted": aborted, "warm": self.warm, "curve": self.curve.points}, loop.steps)
+                        "aborted": aborted, "warm": self.warm, "curve": self.curve.points, "k_now": self.env.physical,
+                        "k_transitions": loop.k_transitions}, loop.steps)
 
     # -- the end --------------------------------------------------------------------------
 
     def finish(self) -> TrainResult:
         """Select the snapshot, judge it in the physical space, write policy and result."""
         cfg, sc, steps = self.cfg, self.sc, self.loop.steps
-        last = self.env.measured()
+        last = self.env.measured() if self.env.uavs is not None or self.retired is None else self.retired
         final = {**self._measured(), "phases": self._phases(), "staleness": last["staleness"],
                  "unreported": last.get("energy_unreported", []),
                  "estimated": last.get("energy_estimated", {})}  # after the closing NAV_LAND and its ACK
@@ -253,7 +293,7 @@ class Trainer:
         result = TrainResult(self.agent.qnet, phys, self.space.bound_return(), self.loop.history, time.perf_counter() - t0,
                              sc.episode.slots, steps,
                              [{"step": s["step"], "score": s["score"], "seconds": s["clock"] - t0} for s in self.select.scores],
-                             self.curve.points)
+                             self.curve.points, sum(k * t for k, t in self.loop.k_transitions.items()))
         if self.rd is not None:
             torch.save({"qnet": self.agent.qnet.state_dict(), "obs_dim": 2 * sc.uavs.count, "config": asdict(cfg)},
                        self.rd.path / "policy.pt")
@@ -261,5 +301,5 @@ class Trainer:
                                   "selected_step": selected, "share_of_bound": result.share_of_bound, "seconds": result.seconds,
                                   "curve_every": cfg.curve_every, "curve": self.curve.points, "curve_seconds": self.curve.seconds,
                                   "mavlink_worlds": cfg.mavlink_worlds, "warm_start_transitions": self.warm,
-                                  **cost_record(cfg, steps, final), "rejoins": self.supervisor.rejoins, **twin_error(self.env, cfg)})
+                                  **cost_record(cfg, self.loop.k_transitions, final), "rejoins": self.supervisor.rejoins, **twin_error(self.env, cfg)})
         return result

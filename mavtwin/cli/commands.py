@@ -75,6 +75,10 @@ def train_configs(args, defaults: dict | None = None):
     from mavtwin.agent.config import DQNConfig, RunConfig
 
     over = {**(defaults or {}), **given(args, DQNConfig)}
+    if isinstance(over.get("physical"), str):  # a K schedule: K at its start is the most it flies at once
+        from mavtwin.agent.k_schedule import KSchedule
+
+        over["physical_schedule"], over["physical"] = over["physical"], KSchedule.parse(over["physical"]).first
     run = RunConfig(**given(args, RunConfig))
     if over.get("mavlink_worlds") == ALL_WORLDS:  # every world's physical UAVs: as many fleets as they need
         over["mavlink_worlds"] = over.get("n_envs", DQNConfig.n_envs)
@@ -211,7 +215,13 @@ def _reproduce(args) -> int:
         raise ConfigError("--seeds: at least 2 seeds are needed for an interval")
     plan = Overrides(args.seeds, args.steps, args.preset, args.sparse_deltas, args.precision).apply(QUICK if args.quick else FULL)
     log = lambda s: print(s, file=sys.stderr, flush=True)  # noqa: E731
-    if args.only in ("world", "world-main"):
+    if args.only == "schedules":
+        from mavtwin.experiments.reproduce import calibrate
+        from mavtwin.experiments.schedules import schedule_experiment
+
+        mc, _ = calibrate(args.scenario, plan, Path(args.out))  # the price of a UAV-slot, measured on MAVLink (kept)
+        path = schedule_experiment(args.out, args.scenario, plan, mc, workers=args.workers, ray_address=args.ray, log=log)
+    elif args.only in ("world", "world-main"):
         from mavtwin.experiments.world_value import world_experiment
 
         path = world_experiment(args.out, args.scenario, plan, workers=args.workers, ray_address=args.ray, log=log,

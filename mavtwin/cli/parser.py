@@ -8,6 +8,7 @@ import argparse
 from importlib.metadata import version
 
 from mavtwin.cli.commands import ALL_WORLDS, MAIN_DEFAULTS
+from mavtwin.errors import ConfigError
 from mavtwin.flags import add_fields
 from sim_vehicles.wire.cli_args import OneLineParser, checked, positive
 from sim_vehicles.wire.urls import parse as parse_url
@@ -32,6 +33,24 @@ def _worlds_flag(parser) -> None:
 
     parser.add_argument("--mavlink-worlds", type=worlds, default=None, metavar="W|all",
                         help=f"{field_docs(DQNConfig)['mavlink_worlds']} 'all': every world (default: {DQNConfig.mavlink_worlds})")
+
+
+def _physical_flag(parser) -> None:
+    """--physical: K, or a K schedule (``agent/k_schedule.py``), checked as it is read."""
+    from mavtwin.agent.k_schedule import KSchedule
+
+    def physical(text: str):
+        try:
+            sched = KSchedule.parse(text)
+        except ConfigError as exc:
+            raise argparse.ArgumentTypeError(str(exc)) from None
+        return sched.first if sched.constant else sched.text()
+
+    parser.add_argument("--physical", type=physical, default=None, metavar="K|SCHEDULE",
+                        help="K: UAVs without twin noise during training (the rest are virtual); or a schedule "
+                        "K0@0,K1@STEP,... (a STEP may be a share of the run, 10%%), K never rising: e.g. 4@0,0@10%% flies 4 "
+                        "physical UAVs for the first tenth of the run, then trains on the calibrated twin alone. Without it, "
+                        "K is the number of --vehicles URLs, else 0")
 
 
 def _about(text: str, example: str) -> str:
@@ -65,7 +84,8 @@ def _train_command(sub) -> None:
     t = sub.add_parser("train", help="train the DQN over the mixed fleet (physical UAVs over MAVLink)",
                        description=_about("Trains the DQN over the mixed fleet: K physical UAVs (MAVLink vehicles in the first worlds; a lockstep fleet is launched when --vehicles is left out) and M-K virtual ones with the twin's noise. Without --physical, K is the number of --vehicles URLs.", 'mavtwin train --physical 2 --vehicles udpout:127.0.0.1:14560,udpout:127.0.0.1:14561 --clock udpout:127.0.0.1:14559 --out runs/try'))
     t.add_argument("--preset", choices=sorted(PRESETS), default=None, help="'quality': more gradient steps per transition; 'fleet': quality with per-UAV credit and guided exploration (M >= 8); 'best-m4': fleet with shorter exploration and 6 gradient steps (M <= 4); 'fleet-imitate': fleet with a weak pull toward the heuristic's headings (M = 16); 'paper': the paper's plain DQN; flags given override it (default: tuned)")
-    add_fields(t, DQNConfig, skip=("mavlink_worlds",))
+    add_fields(t, DQNConfig, skip=("mavlink_worlds", "physical", "physical_schedule"))
+    _physical_flag(t)
     _worlds_flag(t)
     add_fields(t, RunConfig)
     t.add_argument("--out", default=None, help="run directory (default: runs/<time>-K<k>-d<delta>-s<seed>)")
@@ -125,10 +145,11 @@ def _reproduce_command(sub) -> None:
                     "where the CPU multiplies it natively (AVX512-BF16, AMX), else fp32 (default: auto; fp32 with --quick)")
     rr.add_argument("--sparse-deltas", action="store_true", help="every other delta of the noise sweeps (4 per-pair, 3 "
                     "reward; the exact twin's and the paper's kept): about two thirds of the runs, every seed")
-    rr.add_argument("--only", choices=("world", "world-main"), default=None, help="world: only the world experiment (K = 0..M "
-                    "in the true world, calibration on and off; world.md), for a scenario whose UAVs report rates; "
-                    "world-main: only its all-virtual and all-physical runs (default: the paper's experiments, then the "
-                    "world experiment where there is a world)")
+    rr.add_argument("--only", choices=("world", "world-main", "schedules"), default=None, help="world: only the world experiment "
+                    "(K = 0..M in the true world, calibration on and off; world.md), for a scenario whose UAVs report rates; "
+                    "world-main: only its all-virtual and all-physical runs; schedules: K schedules that fly every UAV "
+                    "physical for 5, 10, 25 or 50 %% of the run, then none, calibration on and off, against constant K "
+                    "(schedules.md) (default: the paper's experiments, then the world experiment where there is a world)")
 
 
 def _plan_command(sub) -> None:

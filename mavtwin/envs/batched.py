@@ -85,6 +85,14 @@ class BatchedMixedFleet:
         self.slot = np.zeros(n_envs, dtype=np.int64)
         self._intended: np.ndarray | None = None
 
+    def set_physical(self, k: int) -> None:
+        """From the next slot on, K = ``k`` physical UAVs (0..k-1); the rest are virtual, on the
+        twin's model as calibrated so far (a K schedule's step)."""
+        if not 0 <= k <= self.sc.uavs.count:
+            raise ConfigError(f"physical must be in [0, {self.sc.uavs.count}], got {k}")
+        self.physical = k
+        self.virtual = np.arange(self.sc.uavs.count) >= k
+
     def reset(self, seeds) -> np.ndarray:
         seeds = np.broadcast_to(np.asarray(seeds, dtype=np.int64), (self.n_envs,))
         self.keys = np.array([noise.stream_key(int(s)) for s in seeds], dtype=np.uint64)

@@ -45,6 +45,13 @@ class MixedWorlds:
         return BatchedMixedFleet(self.sc, episodes, physical=self.physical, delta=self.core.delta,
                                  noise_model=self.core.noise_model, model_only=True)
 
+    def set_physical(self, k: int) -> None:
+        """A K schedule's step, at an episode end: K = ``k`` from the next slot, the others
+        virtual on the calibrated model (the calibration is kept). The caller has landed or
+        replaced the MAVLink vehicles of the UAVs that became virtual."""
+        self.core.set_physical(k)
+        self.physical = k
+
     @property
     def delta(self) -> float:
         return self.core.delta

@@ -36,20 +36,20 @@ def choice_at(a: dict[int, float], transitions: int, price: float) -> int:
     return max(sorted(a), key=lambda k: (a[k] - k * transitions * price, -k))
 
 
+def tie_price(a: np.ndarray, a_virtual: np.ndarray, uav_slots: float, n_boot: int = 2000, rng_seed: int = 0) -> tuple:
+    """(price, lo, hi): the price per physical UAV-slot below which a point that flies
+    ``uav_slots`` beats all-virtual, from per-seed ``a`` (same seed order), with its 95 %
+    bootstrap interval over the seeds."""
+    diff = (np.asarray(a, dtype=float) - np.asarray(a_virtual, dtype=float)) / uav_slots
+    picks = np.random.default_rng(rng_seed).integers(0, len(diff), (n_boot, len(diff)))
+    lo, hi = np.quantile(diff[picks].mean(axis=1), [0.025, 0.975])
+    return float(diff.mean()), float(lo), float(hi)
+
+
 def tie_with_virtual(a_seeds: dict[int, np.ndarray], transitions: int, n_boot: int = 2000, rng_seed: int = 0) -> dict:
     """K >= 1 -> (price, lo, hi): the price per UAV-slot below which K beats all-virtual (K = 0),
     and its 95 % bootstrap interval over seeds; ``a_seeds`` K -> per-seed a_K (same seed order)."""
-    rng = np.random.default_rng(rng_seed)
-    s = len(next(iter(a_seeds.values())))
-    picks = rng.integers(0, s, (n_boot, s))
-    out = {}
-    for k, ak in a_seeds.items():
-        if k == 0:
-            continue
-        diff = (np.asarray(ak, dtype=float) - np.asarray(a_seeds[0], dtype=float)) / (k * transitions)
-        lo, hi = np.quantile(diff[picks].mean(axis=1), [0.025, 0.975])
-        out[k] = (float(diff.mean()), float(lo), float(hi))
-    return out
+    return {k: tie_price(ak, a_seeds[0], k * transitions, n_boot, rng_seed) for k, ak in a_seeds.items() if k != 0}
 
 
 def table(a_seeds: dict[int, np.ndarray], deltas: dict[int, float], transitions: int, price: float) -> list[dict]:

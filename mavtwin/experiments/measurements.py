@@ -60,10 +60,11 @@ class Measurements:
                 log(f"  {len(self.done)} runs already in {self.file}: kept" + (f"; {torn} unreadable line(s) dropped" if torn else ""))
 
     def spec(self, p: Point, seed: int) -> RunSpec:
-        """A point is (K, δ, noise model), or with a fourth element whether the twin calibrates."""
-        k, d, model, *cal = p
-        return RunSpec(k, d, seed, self.plan.steps, self.plan.n_envs, self.scenario, model, *cal, preset=self.plan.preset,
-                       precision=resolve_precision(self.plan.precision))
+        """A point is (K, δ, noise model), with a fourth element whether the twin calibrates, and a
+        fifth the K schedule (K is then its first K)."""
+        k, d, model, *more = p
+        return RunSpec(k, d, seed, self.plan.steps, self.plan.n_envs, self.scenario, model, *more[:1], preset=self.plan.preset,
+                       precision=resolve_precision(self.plan.precision), schedule=more[1] if len(more) > 1 else "")
 
     def _append(self, r: dict) -> None:
         with self.file.open("a") as f:

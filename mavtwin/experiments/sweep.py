@@ -38,6 +38,8 @@ class RunSpec:
     precision: str = "fp32"
     """DQNConfig.precision: 'fp32' or 'bf16' (resolved before the spec is made, so that a run's
     key says which it was)."""
+    schedule: str = ""
+    """DQNConfig.physical_schedule: K over the run ('' keeps ``physical`` throughout)."""
 
 
 def run_one(spec: RunSpec) -> dict:
@@ -52,7 +54,8 @@ def run_one(spec: RunSpec) -> dict:
 
     kw = dict(scenario=spec.scenario, physical=spec.physical, delta=spec.delta, noise_model=spec.noise_model, seed=spec.seed,
               steps=spec.steps, n_envs=spec.n_envs, select_every=max(spec.steps // 4, spec.n_envs * 50), mavlink_worlds=0,
-              calibrate=spec.calibrate, precision=spec.precision, curve_every=max(spec.n_envs, spec.steps // CURVE_POINTS))
+              calibrate=spec.calibrate, precision=spec.precision, curve_every=max(spec.n_envs, spec.steps // CURVE_POINTS),
+              physical_schedule=spec.schedule)
     if spec.preset and spec.noise_model != "per_pair" and PRESETS[spec.preset].get("credit") == "marginal":
         kw["credit"] = "shared"  # noise on the reward is on the sum alone: there is no UAV's own gain to learn from
     cfg = DQNConfig.preset(spec.preset, **kw) if spec.preset else DQNConfig(**kw)
@@ -61,7 +64,7 @@ def run_one(spec: RunSpec) -> dict:
     twin = {k: r.history[-1][k] for k in ("twin_residual_var", "twin_residual_mean", "twin_theta", "twin_g0_db")
             if r.history and k in r.history[-1]}
     return {**asdict(spec), "credit": cfg.credit, "physical_return": r.physical_return, "sum_rate": r.physical_return / r.slots,
-            "share_of_bound": r.share_of_bound, "seconds": r.seconds,
+            "share_of_bound": r.share_of_bound, "seconds": r.seconds, "physical_uav_slots": r.physical_uav_slots,
             "twin_bias_per_slot": sum(bias) / len(bias) if bias else 0.0, **twin,
             "curve_basis": CURVE_BASIS, "curve": [p["physical_R"] for p in r.curve], "curve_steps": [p["step"] for p in r.curve],
             "train_curve": [h["train_basis_return"] / r.slots for h in r.history], "train_curve_steps": [h["step"] for h in r.history]}
