@@ -118,6 +118,8 @@ def test_the_schedules_experiment_trains_each_point_and_says_what_it_measured(tm
     assert "The 10 % schedule was not trained" in text  # the hypothesis is not claimed from runs that do not test it
     smoke = schedule_experiment(tmp_path / "t", "paper-shadowed", plan, mc, workers=1, log=lambda s: None, fractions=(0.1,))
     assert "A smoke test: no verdict" in smoke.read_text() and "nan" not in smoke.read_text()
+    # G over both spaces: the second page's folder holds the constant points and one schedule pair, every seed
+    assert "Without schedules G's best measured point is K = " in smoke.read_text() and "of 2 constant points" in smoke.read_text()
     runs = [json.loads(line) for line in (tmp_path / "runs.jsonl").read_text().splitlines()]
     assert len(runs) == len(points(4, 0.8, (0.5,))) * 2
     half = [r for r in runs if r["schedule"] == "4@0,0@50%"]

@@ -66,6 +66,17 @@ class Measurements:
         return RunSpec(k, d, seed, self.plan.steps, self.plan.n_envs, self.scenario, model, *more[:1], preset=self.plan.preset,
                        precision=resolve_precision(self.plan.precision), schedule=more[1] if len(more) > 1 else "")
 
+    def complete(self) -> list[Point]:
+        """Every point kept under every seed of the plan (its budget, worlds, preset and
+        precision): what can be compared without training anything."""
+        seeds: dict[Point, set] = {}
+        for r in self.done.values():
+            spec = spec_of(r)
+            p = (spec.physical, spec.delta, spec.noise_model, spec.calibrate) + ((spec.schedule,) if spec.schedule else ())
+            if spec == self.spec(p, spec.seed):
+                seeds.setdefault(p, set()).add(spec.seed)
+        return [p for p, s in seeds.items() if s >= set(self.plan.seeds)]
+
     def _append(self, r: dict) -> None:
         with self.file.open("a") as f:
             f.write(json.dumps(r) + "\n")

@@ -106,6 +106,31 @@ def _hypothesis(rows, pts, m, plan: Plan) -> str:
             + ("." if most else " (it needs a share above 50 % and a gain over all-virtual whose interval excludes 0)."))
 
 
+def g_choice(runs: Measurements, m: int, w: np.ndarray, mc: MeasuredCosts, plan: Plan) -> list[str]:
+    """G's measured-and-checked rule over two spaces, at the scenario's weights: the best
+    measured U among the constant-K points (per-pair noise) every seed of the plan has, and
+    among those and the schedules; the second checked against the first, paired."""
+    price = w[4] * mc.kbyte_per_uav_slot + w[5] * mc.kjoule_per_uav_slot
+    done = runs.complete()
+    pts = [p for p in done if p[2] == PER_PAIR]
+    by = runs.measure(pts, "G's spaces: every complete point, nothing to train")
+    U = {p: a_terms(w, np.array([r["sum_rate"] for r in by[p]]), p, m) - np.mean([uav_slots(r) for r in by[p]]) * price
+         for p in pts}
+    const = [p for p in pts if len(p) < 5]
+    if not const:
+        return ["No constant-K point is measured under every seed: G's choice is not compared."]
+    best_c = max(const, key=lambda p: U[p].mean())
+    best = max(pts, key=lambda p: U[p].mean())
+    name = lambda p: f"`{p[4]}`" + ("" if p[3] else " (calibration off)") if len(p) >= 5 else f"K = {p[0]}, δ = {p[1]:g}"  # noqa: E731
+    out = [f"Without schedules G's best measured point is {name(best_c)} (U {fmt_ci(U[best_c])}, of {len(const)} constant points "
+           f"measured under every seed)."]
+    if best == best_c:
+        return out + [f"With the {len(pts) - len(const)} schedules it stays there: no schedule measures a higher U."]
+    d = paired(U[best], U[best_c], +1, plan.resolve)
+    return out + [f"With schedules it is {name(best)} (U {fmt_ci(U[best])}): {d.mean:+.1f} [{d.lo:+.1f}, {d.hi:+.1f}] over it, "
+                  f"paired, {d.verdict}."]
+
+
 def _calibration_lines(rows, pts, by, plan) -> list[str]:
     out = []
     for p in (q for q in pts if len(q) >= 5 and q[3]):
@@ -152,7 +177,8 @@ def schedule_experiment(out: str | Path, scenario: str, plan: Plan, mc: Measured
              f"measured on MAVLink ({price:.4g}); a schedule pays the twin's cost and ζ for its {m} airframes. Ran in "
              f"{time.perf_counter() - t0:.0f} s" + (f" ({runs.kept} runs kept)" if runs.kept else "") + ".", "",
              _hypothesis(rows, pts, m, plan), "", *table, "", "![learning curves](schedules_convergence.png)", "",
-             "## Is the gain the calibration's?", "", *(_calibration_lines(rows, pts, by, plan) or ["Not measured."]), ""]
+             "## Is the gain the calibration's?", "", *(_calibration_lines(rows, pts, by, plan) or ["Not measured."]), "",
+             "## G's choice, with schedules and without", "", *g_choice(runs, m, w.array(), mc, plan), ""]
     _figure(out, by, pts, m, f"{sc.name}: learning curves in the physical space, mean over {len(plan.seeds)} seeds")
     path = out / "schedules.md"
     path.write_text("\n".join(lines))
