@@ -148,3 +148,11 @@ def test_the_hypothesis_sentence_turns_with_what_the_runs_show(kept, holds):
     text = schedules._hypothesis(rows, pts, 4, plan)
     assert f"kept {round(100 * kept)} % of all-physical's gain" in text and "at 10.0 % of its physical UAV-slots" in text
     assert ("the hypothesis (most of the gain at about a tenth of the price) holds" in text) == holds
+
+
+def test_vehicle_urls_that_do_not_fit_the_schedules_first_k_get_one_line(tmp_path):
+    urls = ",".join(f"udpout:127.0.0.1:{p}" for p in (14601, 14602, 14603))
+    bad = subprocess.run([sys.executable, "-m", "mavtwin", "train", "--physical", "2@0,0@50%", "--vehicles", urls,
+                          "--out", str(tmp_path / "x")], capture_output=True, text=True, timeout=120)
+    assert bad.returncode != 0 and "not a multiple of --physical 2" in bad.stderr
+    assert len(bad.stderr.strip().splitlines()) == 1 and not (tmp_path / "x").exists()

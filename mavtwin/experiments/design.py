@@ -65,9 +65,10 @@ class Plan:
 FULL = Plan(steps=300_000, seeds=tuple(range(10)), n_envs=128,
             per_pair_deltas=(0.1, 0.8, 8.0, 80.0, 800.0, 8e4, 8e7),
             reward_deltas=(0.1, 800.0, 8e4, 8e5, 8e6, 8e8), preset="best-m4", precision="auto")
-"""The default: the budget and preset at which all-physical beats the heuristic on every seed
-of paper, paper-shadowed and paper-urban (docs/experiments.md, "The default budget"), and
-δ grids with their points where R bends (flat stretches measured once at their ends)."""
+"""The default: the budget and preset at which all-physical beat the heuristic on every seed
+of the pilots on paper, paper-shadowed and paper-urban, and in the reproduces of the two
+worlds; on paper, in bf16, one seed of ten stays below it (docs/experiments.md, "The default
+budget"). The δ grids keep their points where R bends (flat stretches measured once at their ends)."""
 QUICK = Plan(steps=12_800, seeds=(0, 1), n_envs=64, per_pair_deltas=(0.1, 0.8, 800.0, 8e4), reward_deltas=(0.1, 8e4),
              factors=(1.0, 4.0), resolve=False)
 

@@ -9,17 +9,20 @@ import subprocess
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[2]
+CODE = ("mavtwin", "sim_vehicles", "scripts", "pyproject.toml")
+"""What makes a result: a change here is a change to the code that made it."""
 
 
 @functools.lru_cache(maxsize=1)
 def commit() -> str:
-    """The checkout's commit, with "+changes" where the work tree differs from it; "unknown"
-    outside a git checkout (an installed package)."""
+    """The checkout's commit, with "+changes" where the code differs from it (``CODE``: a
+    result file being written, runs.jsonl among them, is no change to what made it);
+    "unknown" outside a git checkout (an installed package)."""
     try:
         head = subprocess.run(["git", "-C", str(ROOT), "rev-parse", "--short=12", "HEAD"], capture_output=True, text=True,
                               timeout=10).stdout.strip()
-        dirty = subprocess.run(["git", "-C", str(ROOT), "status", "--porcelain", "--untracked-files=no"], capture_output=True,
-                               text=True, timeout=10).stdout.strip()
+        dirty = subprocess.run(["git", "-C", str(ROOT), "status", "--porcelain", "--untracked-files=no", "--", *CODE],
+                               capture_output=True, text=True, timeout=10).stdout.strip()
     except (OSError, subprocess.SubprocessError):
         return "unknown"
     return (head + ("+changes" if dirty else "")) if head else "unknown"
