@@ -148,6 +148,9 @@ def test_the_hypothesis_sentence_turns_with_what_the_runs_show(kept, holds):
     text = schedules._hypothesis(rows, pts, 4, plan)
     assert f"kept {round(100 * kept)} % of all-physical's gain" in text and "at 10.0 % of its physical UAV-slots" in text
     assert ("the hypothesis (most of the gain at about a tenth of the price) holds" in text) == holds
+    shortest = schedules._shortest(rows, pts, plan)
+    assert ("The shortest schedule that keeps most of it is `4@0,0@10%`" in shortest) == holds
+    assert ("No schedule of the sweep keeps most of the gain" in shortest) == (not holds)
 
 
 def test_vehicle_urls_that_do_not_fit_the_schedules_first_k_get_one_line(tmp_path):

@@ -63,6 +63,16 @@ def a_terms(w: np.ndarray, R: np.ndarray, p: tuple, m: int) -> np.ndarray:
     return np.asarray(perf - twin - phys, dtype=float)
 
 
+def _tie(tie: tuple | None, price: float) -> str:
+    """A break-even price per UAV-slot as a factor of the measured one, with its interval."""
+    if tie is None:
+        return "—"
+    f = [v / price for v in tie] if price else [float("nan")] * 3
+    if tie[2] < 0:
+        return f"never: loses to all-virtual at any price ({f[0]:.3g}×)"
+    return f"{f[0]:.3g}× the measured ({f[1]:.3g}× to {f[2]:.3g}×)"
+
+
 def _table(by, pts, m, plan, w, price) -> tuple[list[str], dict]:
     R = {p: np.array([r["sum_rate"] for r in by[p]]) for p in pts}
     S = {p: float(np.mean([uav_slots(r) for r in by[p]])) for p in pts}
@@ -70,20 +80,22 @@ def _table(by, pts, m, plan, w, price) -> tuple[list[str], dict]:
     virt, allp = pts[0], pts[1]
     gain = R[allp].mean() - R[virt].mean()
     out = ["| training | R | vs all-virtual (paired) | vs all-physical (paired) | share of all-physical's gain | "
-           "physical UAV-slots | of all-physical's | U at the measured price | beats all-virtual below (per UAV-slot) |",
-           "| --- |" + " --- |" * 8]
+           "physical UAV-slots | of all-physical's | U at the measured price | beats all-virtual below (× the measured price per UAV-slot, 95 % interval) | "
+           "... or, ζ priced with it, when a physical UAV over the run costs below |",
+           "| --- |" + " --- |" * 9]
     rows = {}
     for p in pts:
         u = a[p] - S[p] * price
         tie = tie_price(a[p], a[virt], S[p]) if S[p] else None
+        whole = tie_price(a[p] + w[3] * p[0], a[virt], p[0]) if p[0] else None  # ζ priced with the flight: per physical UAV
         share = (R[p].mean() - R[virt].mean()) / gain if gain > 0 else float("nan")  # no gain: none to keep
         rows[p] = {"share": share, "slots": S[p] / S[allp], "vs_allp": paired(R[p], R[allp], +1, plan.resolve),
                    "vs_virt": paired(R[p], R[virt], +1, plan.resolve), "tie": tie}
         pair = lambda q: f"{q.mean:+.1f} [{q.lo:+.1f}, {q.hi:+.1f}] {q.verdict}"  # noqa: E731
         out.append(f"| {label(p, m)} | {fmt_ci(R[p])} | {pair(rows[p]['vs_virt']) if p != virt else '—'} | "
                    f"{pair(rows[p]['vs_allp']) if p != allp else '—'} | {f'{100 * share:.0f} %' if np.isfinite(share) else '—'} | {S[p]:.0f} | "
-                   f"{100 * S[p] / S[allp]:.1f} % | {fmt_ci(u)} | "
-                   + (f"{tie[0]:.4g} [{tie[1]:.4g}, {tie[2]:.4g}] |" if tie else "— |"))
+                   f"{100 * S[p] / S[allp]:.1f} % | {fmt_ci(u)} | {_tie(tie, price)} | "
+                   + (f"{whole[0]:.1f} ({whole[1]:.1f} to {whole[2]:.1f}) |" if whole else "— |"))
     return out, rows
 
 
@@ -131,6 +143,18 @@ def g_choice(runs: Measurements, m: int, w: np.ndarray, mc: MeasuredCosts, plan:
                   f"paired, {d.verdict}."]
 
 
+def _shortest(rows, pts, plan: Plan) -> str:
+    """The shortest calibrating schedule that keeps most (over half) of the gain, measurably over all-virtual."""
+    if not plan.resolve:
+        return ""
+    keep = [p for p in pts if len(p) >= 5 and p[3] and rows[p]["share"] > 0.5 and rows[p]["vs_virt"].verdict == AGREES]
+    if not keep:
+        return "No schedule of the sweep keeps most of the gain (over half, measurably above all-virtual)."
+    p = min(keep, key=lambda q: rows[q]["slots"])
+    return (f"The shortest schedule that keeps most of it is `{p[4]}`: {100 * rows[p]['share']:.0f} % of the gain at "
+            f"{100 * rows[p]['slots']:.1f} % of all-physical's UAV-slots.")
+
+
 def _calibration_lines(rows, pts, by, plan) -> list[str]:
     out = []
     for p in (q for q in pts if len(q) >= 5 and q[3]):
@@ -174,9 +198,11 @@ def schedule_experiment(out: str | Path, scenario: str, plan: Plan, mc: Measured
              f"A schedule `{m}@0,0@f` flies all {m} UAVs physical for the first share f of the run, then trains on the twin "
              f"alone. R is judged in the physical space; each difference is paired over the seeds: mean [95 % interval] and "
              f"verdict for the claim that it is positive. U is at the scenario's weights with a physical UAV-slot priced as "
-             f"measured on MAVLink ({price:.4g}); a schedule pays the twin's cost and ζ for its {m} airframes. Ran in "
+             f"measured on MAVLink ({price:.4g}); a schedule pays the twin's cost and ζ for its {m} airframes. The last column "
+             f"prices ζ with the flight, as the whole cost of a physical UAV over the run (now ζ = {w.zeta:g} plus its share of "
+             f"the flight). Ran in "
              f"{time.perf_counter() - t0:.0f} s" + (f" ({runs.kept} runs kept)" if runs.kept else "") + ".", "",
-             _hypothesis(rows, pts, m, plan), "", *table, "", "![learning curves](schedules_convergence.png)", "",
+             " ".join(x for x in (_hypothesis(rows, pts, m, plan), _shortest(rows, pts, plan)) if x), "", *table, "", "![learning curves](schedules_convergence.png)", "",
              "## Is the gain the calibration's?", "", *(_calibration_lines(rows, pts, by, plan) or ["Not measured."]), "",
              "## G's choice, with schedules and without", "", *g_choice(runs, m, w.array(), mc, plan), ""]
     _figure(out, by, pts, m, f"{sc.name}: learning curves in the physical space, mean over {len(plan.seeds)} seeds")
