@@ -49,6 +49,7 @@ nav:
       - World experiment on paper-urban: results/reproduce-paper-urban/world.md
       - Reproduce on paper-shadowed: results/reproduce-paper-shadowed/summary.md
       - World experiment on paper-shadowed: results/reproduce-paper-shadowed/world.md
+      - K schedules on paper-shadowed: results/reproduce-paper-shadowed/schedules.md
       - Reproduce on paper: results/reproduce-paper/summary.md
       - "Earlier code: world, best-m4 at 1M": results/world-best-m4/paper-shadowed/world.md
   - Reference:

@@ -44,7 +44,7 @@ def add_fields(parser: argparse.ArgumentParser, cls, only: tuple[str, ...] | Non
         ann = f.type if isinstance(f.type, str) else getattr(f.type, "__name__", str(f.type))
         default = defaults.get(f.name, f.default if f.default is not MISSING else None)
         shown = ",".join(default) if isinstance(default, tuple) else default
-        help_ = f"{docs.get(f.name, f.name)} (default: {shown if shown not in ('', None) else unset})"
+        help_ = f"{docs.get(f.name, f.name)} (default: {shown if shown not in ('', None) else unset})".replace("%", "%%")  # argparse formats help with %
         if ann == "bool":
             parser.add_argument(flag(f.name), action=argparse.BooleanOptionalAction, default=None, help=help_)
         elif ann.startswith("tuple[str"):

@@ -78,7 +78,13 @@ def train_configs(args, defaults: dict | None = None):
     if isinstance(over.get("physical"), str):  # a K schedule: K at its start is the most it flies at once
         from mavtwin.agent.k_schedule import KSchedule
 
+        if "physical_schedule" in over:
+            raise ConfigError("--physical SCHEDULE and --physical-schedule say the same thing: give the schedule once")
         over["physical_schedule"], over["physical"] = over["physical"], KSchedule.parse(over["physical"]).first
+    elif "physical_schedule" in over and "physical" not in over:
+        from mavtwin.agent.k_schedule import KSchedule
+
+        over["physical"] = KSchedule.parse(over["physical_schedule"]).first
     run = RunConfig(**given(args, RunConfig))
     if over.get("mavlink_worlds") == ALL_WORLDS:  # every world's physical UAVs: as many fleets as they need
         over["mavlink_worlds"] = over.get("n_envs", DQNConfig.n_envs)

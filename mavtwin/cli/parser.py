@@ -84,7 +84,7 @@ def _train_command(sub) -> None:
     t = sub.add_parser("train", help="train the DQN over the mixed fleet (physical UAVs over MAVLink)",
                        description=_about("Trains the DQN over the mixed fleet: K physical UAVs (MAVLink vehicles in the first worlds; a lockstep fleet is launched when --vehicles is left out) and M-K virtual ones with the twin's noise. Without --physical, K is the number of --vehicles URLs.", 'mavtwin train --physical 2 --vehicles udpout:127.0.0.1:14560,udpout:127.0.0.1:14561 --clock udpout:127.0.0.1:14559 --out runs/try'))
     t.add_argument("--preset", choices=sorted(PRESETS), default=None, help="'quality': more gradient steps per transition; 'fleet': quality with per-UAV credit and guided exploration (M >= 8); 'best-m4': fleet with shorter exploration and 6 gradient steps (M <= 4); 'fleet-imitate': fleet with a weak pull toward the heuristic's headings (M = 16); 'paper': the paper's plain DQN; flags given override it (default: tuned)")
-    add_fields(t, DQNConfig, skip=("mavlink_worlds", "physical", "physical_schedule"))
+    add_fields(t, DQNConfig, skip=("mavlink_worlds", "physical"))
     _physical_flag(t)
     _worlds_flag(t)
     add_fields(t, RunConfig)
