@@ -47,6 +47,7 @@ nav:
       - Benchmarks: benchmarks.md
       - Reproduce on paper-urban: results/reproduce-paper-urban/summary.md
       - World experiment on paper-urban: results/reproduce-paper-urban/world.md
+      - K schedules on paper-urban: results/reproduce-paper-urban/schedules.md
       - Reproduce on paper-shadowed: results/reproduce-paper-shadowed/summary.md
       - World experiment on paper-shadowed: results/reproduce-paper-shadowed/world.md
       - K schedules on paper-shadowed: results/reproduce-paper-shadowed/schedules.md
