@@ -97,6 +97,7 @@ class Trainer:
         self.cfg, self.run = cfg, run
         self.rd, saved = _checked(cfg, run, run_dir, resume)
         self.sc = sc = load(cfg.scenario)
+        self.k_starts = cfg.schedule.starts(cfg.steps)  # (K, first transition) per phase, resolved once
         self.scale = 1.0 / best_placement(sc).sum_rate  # rewards learned in about [0, 1]
         self.agent = Agent(cfg, sc)
         self.env = MixedWorlds(sc, cfg.n_envs, physical=cfg.physical, delta=cfg.delta, noise_model=cfg.noise_model,
@@ -227,7 +228,7 @@ class Trainer:
     def _follow_schedule(self, steps: int) -> None:
         """At an episode end: where the K schedule has moved on, land the vehicles of the
         UAVs that become virtual (their costs kept) and fly the rest on."""
-        k = self.cfg.schedule.k_at(steps, self.cfg.steps)
+        k = [k for k, start in self.k_starts if start <= steps][-1]
         if k == self.env.physical:
             return
         self.log.note(f"step {steps}: K {self.env.physical} -> {k}: the other UAVs are virtual from here, "

@@ -73,6 +73,10 @@ def _tie(tie: tuple | None, price: float) -> str:
     return f"{f[0]:.3g}× the measured ({f[1]:.3g}× to {f[2]:.3g}×)"
 
 
+def pair(q) -> str:
+    return f"{q.mean:+.1f} [{q.lo:+.1f}, {q.hi:+.1f}] {q.verdict}"
+
+
 def _table(by, pts, m, plan, w, price) -> tuple[list[str], dict]:
     R = {p: np.array([r["sum_rate"] for r in by[p]]) for p in pts}
     S = {p: float(np.mean([uav_slots(r) for r in by[p]])) for p in pts}
@@ -91,7 +95,6 @@ def _table(by, pts, m, plan, w, price) -> tuple[list[str], dict]:
         share = (R[p].mean() - R[virt].mean()) / gain if gain > 0 else float("nan")  # no gain: none to keep
         rows[p] = {"share": share, "slots": S[p] / S[allp], "vs_allp": paired(R[p], R[allp], +1, plan.resolve),
                    "vs_virt": paired(R[p], R[virt], +1, plan.resolve), "tie": tie}
-        pair = lambda q: f"{q.mean:+.1f} [{q.lo:+.1f}, {q.hi:+.1f}] {q.verdict}"  # noqa: E731
         out.append(f"| {label(p, m)} | {fmt_ci(R[p])} | {pair(rows[p]['vs_virt']) if p != virt else '—'} | "
                    f"{pair(rows[p]['vs_allp']) if p != allp else '—'} | {f'{100 * share:.0f} %' if np.isfinite(share) else '—'} | {S[p]:.0f} | "
                    f"{100 * S[p] / S[allp]:.1f} % | {fmt_ci(u)} | {_tie(tie, price)} | "
