@@ -2,6 +2,7 @@
 twin's tolerance, the staged design and its snapping, and common random numbers."""
 
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -126,3 +127,11 @@ def test_a_preset_that_credits_each_uav_runs_reward_noise_on_the_shared_sum():
     r = run_one(RunSpec(0, 8e4, 0, 1280, 64, noise_model="reward", preset="best-m4"))
     assert r["noise_model"] == "reward" and r["credit"] == "shared" and len(r["curve"]) >= 2 and r["curve_basis"] == "physical"
     assert run_one(RunSpec(0, 0.8, 0, 1280, 64, preset="best-m4"))["credit"] == "marginal"
+
+
+def test_the_default_plan_is_fp32_on_paper_alone_and_a_flag_still_overrides_it():
+    from mavtwin.experiments.reproduce import Overrides
+
+    assert design.full_plan("paper") == replace(design.FULL, precision="fp32")
+    assert design.full_plan("paper-urban") is design.FULL and design.FULL.precision == "auto"
+    assert Overrides(precision="bf16").apply(design.full_plan("paper")).precision == "bf16"

@@ -85,9 +85,9 @@ def test_reproduce_quick_writes_every_figure_the_summary_and_goes_on_where_it_st
 @pytest.mark.slow
 @pytest.mark.timeout(6000)
 def test_the_full_reproduce_decides_with_ten_seeds(tmp_path):
-    """The full run (about an hour on 2 cores). MAVTWIN_REPRODUCE_OUT keeps its output."""
+    """The full run (under two hours on 2 cores). MAVTWIN_REPRODUCE_OUT keeps its output."""
     out = Path(os.environ.get("MAVTWIN_REPRODUCE_OUT") or tmp_path / "full")
-    r = _reproduce(out, timeout=5900)
+    r = _reproduce(out, timeout=7200)
     assert r.returncode == 0, r.stderr[-3000:]
     summary, m = _check_outputs(out, 10)
     assert "A smoke test" not in summary and m["plan"]["steps"] >= 300_000 and m["plan"]["preset"] == "best-m4"

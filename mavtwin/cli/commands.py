@@ -214,12 +214,12 @@ def _keygen(args) -> int:
 
 
 def _reproduce(args) -> int:
-    from mavtwin.experiments.design import FULL, QUICK
+    from mavtwin.experiments.design import QUICK, full_plan
     from mavtwin.experiments.reproduce import Overrides, reproduce
 
     if args.seeds == 1:
         raise ConfigError("--seeds: at least 2 seeds are needed for an interval")
-    plan = Overrides(args.seeds, args.steps, args.preset, args.sparse_deltas, args.precision).apply(QUICK if args.quick else FULL)
+    plan = Overrides(args.seeds, args.steps, args.preset, args.sparse_deltas, args.precision).apply(QUICK if args.quick else full_plan(args.scenario))
     log = lambda s: print(s, file=sys.stderr, flush=True)  # noqa: E731
     if args.only == "schedules":
         from mavtwin.experiments.reproduce import calibrate

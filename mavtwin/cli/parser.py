@@ -142,7 +142,8 @@ def _reproduce_command(sub) -> None:
     rr.add_argument("--preset", default=None, metavar="NAME", help="every run starts from this DQN preset (default: best-m4; "
                     "the tuned defaults with --quick)")
     rr.add_argument("--precision", choices=("auto", "fp32", "bf16"), default=None, help="the runs' gradient steps: auto is bf16 "
-                    "where the CPU multiplies it natively (AVX512-BF16, AMX), else fp32 (default: auto; fp32 with --quick)")
+                    "where the CPU multiplies it natively (AVX512-BF16, AMX), else fp32 (default: auto; fp32 on the paper scenario, "
+                    "whose margin over the heuristic bf16 did not keep on every seed, and with --quick)")
     rr.add_argument("--sparse-deltas", action="store_true", help="every other delta of the noise sweeps (4 per-pair, 3 "
                     "reward; the exact twin's and the paper's kept): about two thirds of the runs, every seed")
     rr.add_argument("--only", choices=("world", "world-main", "schedules"), default=None, help="world: only the world experiment "

@@ -18,7 +18,7 @@ Every point is trained under every seed of the plan: the seeds are the unit of p
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 PER_PAIR, REWARD = "per_pair", "reward"
 Point = tuple[int, float, str]
@@ -67,10 +67,21 @@ FULL = Plan(steps=300_000, seeds=tuple(range(10)), n_envs=128,
             reward_deltas=(0.1, 800.0, 8e4, 8e5, 8e6, 8e8), preset="best-m4", precision="auto")
 """The default: the budget and preset at which all-physical beat the heuristic on every seed
 of the pilots on paper, paper-shadowed and paper-urban, and in the reproduces of the two
-worlds; on paper, in bf16, one seed of ten stays below it (docs/experiments.md, "The default
-budget"). The δ grids keep their points where R bends (flat stretches measured once at their ends)."""
+worlds (docs/experiments.md, "The default budget"). The δ grids keep their points where R
+bends (flat stretches measured once at their ends). ``full_plan`` gives it per scenario."""
+FP32_SCENARIOS = frozenset({"paper"})
+"""Packaged scenarios whose default reproduce trains in fp32 where ``auto`` would take bf16.
+On ``paper`` all-physical clears the heuristic by about 5 per slot (0.25 % of R): in bf16 one
+seed of ten stayed below it (-1.8), in fp32 none did (+2.3 to +8.9), so the default pays fp32's
+time there. The worlds clear it by 30 to 70 per slot and keep bf16."""
 QUICK = Plan(steps=12_800, seeds=(0, 1), n_envs=64, per_pair_deltas=(0.1, 0.8, 800.0, 8e4), reward_deltas=(0.1, 8e4),
              factors=(1.0, 4.0), resolve=False)
+
+
+def full_plan(scenario: str) -> Plan:
+    """The default plan for ``scenario`` (a packaged name or a path): FULL, in fp32 where
+    ``FP32_SCENARIOS`` says the margin over the heuristic needs it."""
+    return replace(FULL, precision="fp32") if scenario in FP32_SCENARIOS else FULL
 
 
 def first_stage(m: int, plan: Plan) -> list[Point]:

@@ -23,7 +23,7 @@ import torch
 
 from mavtwin.experiments import design, figures, g_check
 from mavtwin.experiments.claims import Results
-from mavtwin.experiments.design import FULL, PER_PAIR, QUICK, REWARD, Plan
+from mavtwin.experiments.design import PER_PAIR, QUICK, REWARD, Plan, full_plan
 from mavtwin.experiments.measurements import Measurements
 from mavtwin.experiments.summary import write_summary
 from mavtwin.experiments.tolerance import tolerance
@@ -152,7 +152,7 @@ def reproduce(out: str | Path, quick: bool = False, workers: int | None = None, 
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     sc = load(scenario)
-    plan = plan or (QUICK if quick else FULL)
+    plan = plan or (QUICK if quick else full_plan(scenario))
     log(f"reproduce: {plan.steps} transitions a run, seeds {list(plan.seeds)}{' (smoke test: no verdicts)' if not plan.resolve else ''}")
     mc, calib = calibrate(scenario, plan, out)
     log(f"measured per physical UAV-slot on MAVLink ({mc.measured_uav_slots} UAV-slots): {mc.kbyte_per_uav_slot:.4f} kB, "
