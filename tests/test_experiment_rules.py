@@ -10,6 +10,7 @@ import torch
 
 from mavtwin.agent.config import DQNConfig
 from mavtwin.agent.learner import Agent
+from mavtwin.agent.seeds import run_seeds
 from mavtwin.envs.worlds import MixedWorlds
 from mavtwin.experiments import design
 from mavtwin.experiments.stats import AGREES, DISAGREES, UNRESOLVED, paired
@@ -82,7 +83,7 @@ def test_configurations_under_one_seed_share_their_random_numbers():
     assert np.array_equal(qa.act(obs, 1.0), qb.act(obs, 1.0))  # the same exploration stream
     wa = MixedWorlds(sc, 8, physical=0, delta=800.0)
     wb = MixedWorlds(sc, 8, physical=4, delta=0.0)
-    seeds = 3 * 100_003 + np.arange(8)  # what train() resets with
+    seeds = run_seeds(3, 8).worlds  # what train() resets with
     wa.reset(seeds)
     wb.reset(seeds)
     assert np.array_equal(wa.core.keys, wb.core.keys)  # the same noise key
@@ -104,18 +105,23 @@ def test_a_sparse_grid_keeps_the_ends_and_the_papers_delta_and_every_seed():
 def test_kept_runs_without_a_physical_space_curve_are_set_aside_and_trained_again(tmp_path):
     import json
 
+    from mavtwin.agent.seeds import SEED_STREAM
     from mavtwin.experiments.measurements import Measurements
     from mavtwin.experiments.sweep import CURVE_BASIS
 
     plan = design.QUICK
-    good = {"physical": 4, "delta": 0.0, "seed": 0, "steps": plan.steps, "n_envs": plan.n_envs, "curve_basis": CURVE_BASIS}
+    good = {"physical": 4, "delta": 0.0, "seed": 0, "steps": plan.steps, "n_envs": plan.n_envs, "curve_basis": CURVE_BASIS,
+            "seed_stream": SEED_STREAM}
     old = {**good, "seed": 1}
     del old["curve_basis"]  # a run from before the curves had one basis: its curve is the training return
-    (tmp_path / "runs.jsonl").write_text(json.dumps(good) + "\n" + json.dumps(old) + "\n")
+    arithmetic = {**good, "seed": 2}
+    del arithmetic["seed_stream"]  # a run whose seed drew its numbers by the arithmetic rule of before
+    (tmp_path / "runs.jsonl").write_text("".join(json.dumps(r) + "\n" for r in (good, old, arithmetic)))
     said = []
     runs = Measurements(tmp_path, plan, "paper", 1, None, said.append)
-    assert runs.kept == 1 and any("1 runs in" in s and "runs.stale.jsonl" in s for s in said)
-    assert json.loads((tmp_path / "runs.stale.jsonl").read_text()) == old  # set aside, not lost
+    assert runs.kept == 1 and any("2 runs in" in s and "runs.stale.jsonl" in s for s in said)
+    stale = [json.loads(ln) for ln in (tmp_path / "runs.stale.jsonl").read_text().splitlines()]
+    assert stale == [old, arithmetic]  # set aside, not lost
     assert [json.loads(ln) for ln in (tmp_path / "runs.jsonl").read_text().splitlines()] == [good]
 
 

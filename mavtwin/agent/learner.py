@@ -15,6 +15,7 @@ import torch
 from mavtwin.agent.config import DQNConfig
 from mavtwin.agent.qnet import QNet, build
 from mavtwin.agent.replay import NStep, Replay
+from mavtwin.agent.seeds import run_seeds
 from mavtwin.agent.td_step import LowPrecisionTarget, flush_denormals, taken_columns, td_grads
 from mavtwin.model.baselines import FlyToPlacement, heading_toward
 from mavtwin.model.scenario import Scenario
@@ -44,9 +45,10 @@ def _clip_grad_norm(params: list[torch.Tensor], max_norm: float) -> None:
 class Agent:
     def __init__(self, cfg: DQNConfig, sc: Scenario) -> None:
         self.cfg = cfg
-        torch.manual_seed(cfg.seed)
-        self.gen = torch.Generator().manual_seed(cfg.seed)
-        self.rng = np.random.default_rng(cfg.seed)
+        seeds = run_seeds(cfg.seed)
+        torch.manual_seed(seeds.network)  # the network's initialisation below
+        self.gen = torch.Generator().manual_seed(seeds.replay)
+        self.rng = np.random.default_rng(seeds.exploration)
         self.qnet = build(cfg, sc)
         obs_dim, n_uavs = self.qnet.net[0].in_features, sc.uavs.count  # the replay keeps the network's inputs
         self.target = copy.deepcopy(self.qnet)

@@ -9,11 +9,10 @@ from __future__ import annotations
 import copy
 import time
 
-import numpy as np
-
 from mavtwin.agent.config import DQNConfig
 from mavtwin.agent.qnet import QNet
 from mavtwin.agent.rollout import rollout
+from mavtwin.agent.seeds import run_seeds
 
 
 class SnapshotSelector:
@@ -21,7 +20,7 @@ class SnapshotSelector:
         """``twin``: the batched worlds it scores in, as the twin models them (``MixedWorlds.twin_view``)."""
         self.every = cfg.select_every
         self.twin = twin
-        self.seeds = 10**9 + cfg.seed * 1000 + np.arange(cfg.select_episodes)
+        self.seeds = run_seeds(cfg.seed, select_episodes=cfg.select_episodes).selection
         self.next = (steps // self.every + 1) * self.every if self.every else None
         self.best = best
         """{"score", "step", "qnet"} of the best snapshot so far (checkpointed)."""

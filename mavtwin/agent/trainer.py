@@ -3,9 +3,8 @@
 ``learn`` (gradient steps, then what is due: the learning curve, snapshot selection,
 checkpoints), the episode's log row, and ``finish`` (close, select, judge, write).
 
-``run()`` is the loop and reads top to bottom. The order of the calls that draw random
-numbers (network init, env reset, acting, learning, the curve's and selection's rollouts)
-is the order it always had, so a seed gives the run it always gave."""
+``run()`` is the loop and reads top to bottom. Each random stream has its own child of the
+run's seed (``seeds.py``), so a seed gives the same run whatever order the parts draw in."""
 
 from __future__ import annotations
 
@@ -22,6 +21,7 @@ from mavtwin.agent.learner import Agent
 from mavtwin.agent.physical_curve import PhysicalCurve
 from mavtwin.agent.rollout import physical_return
 from mavtwin.agent.run_log import RunLog
+from mavtwin.agent.seeds import run_seeds
 from mavtwin.agent.selection import SnapshotSelector
 from mavtwin.agent.supervisor import FleetSupervisor
 from mavtwin.agent.train_result import TrainResult, cost_record, twin_error
@@ -102,7 +102,7 @@ class Trainer:
         self.agent = Agent(cfg, sc)
         self.env = MixedWorlds(sc, cfg.n_envs, physical=cfg.physical, delta=cfg.delta, noise_model=cfg.noise_model,
                                marginal=cfg.credit == "marginal", calibrate=cfg.calibrate, calibrate_every=cfg.calibrate_every)
-        self.loop = Loop.start(self.env.reset(cfg.seed * 100_003 + np.arange(cfg.n_envs)))
+        self.loop = Loop.start(self.env.reset(run_seeds(cfg.seed, cfg.n_envs).worlds))
         self.measured0 = {"traffic_bytes": 0, "energy_j": 0.0, "phases": None}  # by earlier sessions of this run
         self.warm = 0
         if run.warm_start and not resume:

@@ -11,6 +11,7 @@ import os
 from dataclasses import asdict
 from pathlib import Path
 
+from mavtwin.agent.seeds import SEED_STREAM
 from mavtwin.agent.td_step import resolve_precision
 from mavtwin.experiments.design import Plan, Point
 from mavtwin.experiments.sweep import CURVE_BASIS, RunSpec, run_all
@@ -42,15 +43,15 @@ class Measurements:
                 except (json.JSONDecodeError, TypeError, KeyError):
                     torn += 1  # torn by a crash mid-write, or not a run: retrained
                     continue
-                if r.get("curve_basis") != CURVE_BASIS:
-                    stale.append(line)  # its curve is the training basis: retrained, and the line set aside
+                if r.get("curve_basis") != CURVE_BASIS or r.get("seed_stream") != SEED_STREAM:
+                    stale.append(line)  # its curve is the training basis, or its seed drew other numbers: retrained, set aside
                     continue
                 self.done[key] = r
             if stale:
                 with self.file.with_name("runs.stale.jsonl").open("a") as f:
                     f.write("".join(ln + "\n" for ln in stale))
-                log(f"  {len(stale)} runs in {self.file} have no physical-space curve (made before it existed): set aside in "
-                    "runs.stale.jsonl and trained again")
+                log(f"  {len(stale)} runs in {self.file} were made before the physical-space curve or under another seed rule "
+                    f"than {SEED_STREAM}: set aside in runs.stale.jsonl and trained again")
             if torn or stale:  # rewrite without them, so that what is appended next starts on a line of its own
                 tmp = self.file.with_suffix(".tmp")
                 tmp.write_text("".join(json.dumps(r) + "\n" for r in self.done.values()))

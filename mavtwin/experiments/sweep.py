@@ -51,6 +51,7 @@ def run_one(spec: RunSpec) -> dict:
     its own name."""
     from mavtwin.agent.config import PRESETS
     from mavtwin.agent.dqn import DQNConfig, RunConfig, train
+    from mavtwin.agent.seeds import SEED_STREAM
 
     kw = dict(scenario=spec.scenario, physical=spec.physical, delta=spec.delta, noise_model=spec.noise_model, seed=spec.seed,
               steps=spec.steps, n_envs=spec.n_envs, select_every=max(spec.steps // 4, spec.n_envs * 50), mavlink_worlds=0,
@@ -66,7 +67,7 @@ def run_one(spec: RunSpec) -> dict:
     return {**asdict(spec), "credit": cfg.credit, "physical_return": r.physical_return, "sum_rate": r.physical_return / r.slots,
             "share_of_bound": r.share_of_bound, "seconds": r.seconds, "physical_uav_slots": r.physical_uav_slots,
             "twin_bias_per_slot": sum(bias) / len(bias) if bias else 0.0, **twin,
-            "curve_basis": CURVE_BASIS, "curve": [p["physical_R"] for p in r.curve], "curve_steps": [p["step"] for p in r.curve],
+            "seed_stream": SEED_STREAM, "curve_basis": CURVE_BASIS, "curve": [p["physical_R"] for p in r.curve], "curve_steps": [p["step"] for p in r.curve],
             "train_curve": [h["train_basis_return"] / r.slots for h in r.history], "train_curve_steps": [h["step"] for h in r.history]}
 
 
