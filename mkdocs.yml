@@ -30,6 +30,7 @@ nav:
       - Simulated vehicles, then the trainer: guides/train-over-mavlink.md
       - Replay a telemetry log: guides/replay.md
       - A K that changes during training: guides/k-schedule.md
+      - "Seeds: what one number fixes": guides/seeds.md
       - The tests: guides/tests.md
       - Your own RL library: rl-libraries.md
   - The parts:

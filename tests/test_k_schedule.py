@@ -153,6 +153,25 @@ def test_the_hypothesis_sentence_turns_with_what_the_runs_show(kept, holds):
     assert ("No schedule of the sweep keeps most of the gain" in shortest) == (not holds)
 
 
+@pytest.mark.parametrize("shift", [0.0, 25.0])
+def test_in_a_world_without_one_the_page_says_from_the_runs_whether_schedules_moved_r(shift):
+    from mavtwin.experiments import schedules
+    from mavtwin.experiments.design import Plan
+    from mavtwin.model.costs import Weights
+    from mavtwin.model.scenario import load
+
+    plan = Plan(steps=100_000, seeds=tuple(range(8)), n_envs=8, per_pair_deltas=(0.8,), reward_deltas=(0.8,))
+    pts = schedules.points(4, 0.8, (0.10,))
+    # per point j, seed s: +-1 alternating, so every difference has mean 0 but a spread (j odd: the other phase)
+    by = {p: [{"sum_rate": 1980.0 + (shift if len(p) >= 5 and p[3] else 0.0) + 2.0 * ((s + j) % 2) - 1.0,
+               "physical": p[0], "steps": plan.steps} for s in plan.seeds] for j, p in enumerate(pts)}
+    _, rows = schedules._table(by, pts, 4, plan, Weights.of(load("paper").costs).array(), 1e-4)
+    text = schedules._no_world(rows, pts, 4, plan)
+    assert "nothing to calibrate" in text
+    assert ("no schedule's R differs from all-virtual's or all-physical's" in text) == (shift == 0.0)
+    assert ("`4@0,0@10%` vs all-virtual +25.0" in text) == (shift > 0.0)
+
+
 def test_vehicle_urls_that_do_not_fit_the_schedules_first_k_get_one_line(tmp_path):
     urls = ",".join(f"udpout:127.0.0.1:{p}" for p in (14601, 14602, 14603))
     bad = subprocess.run([sys.executable, "-m", "mavtwin", "train", "--physical", "2@0,0@50%", "--vehicles", urls,

@@ -146,6 +146,23 @@ def g_choice(runs: Measurements, m: int, w: np.ndarray, mc: MeasuredCosts, plan:
                   f"paired, {d.verdict}."]
 
 
+def _no_world(rows, pts, m, plan: Plan) -> str:
+    """Where the physical UAVs report nothing the twin does not know (no ``[world]``), a schedule
+    has nothing to teach the twin: whether its R moved, said from the paired intervals."""
+    if not plan.resolve:
+        return "A smoke test: no verdict on whether the schedules change R here."
+    moved = [(label(p, m), k, rows[p][k]) for p in pts if len(p) >= 5 for k in ("vs_virt", "vs_allp")
+             if not rows[p][k].lo <= 0.0 <= rows[p][k].hi]
+    head = ("This scenario's physical UAVs report nothing the twin does not know (no `[world]`): there is nothing to "
+            "calibrate, so a schedule should change nothing.")
+    if not moved:
+        big = max((abs(rows[p][k].mean), rows[p][k].mde) for p in pts if len(p) >= 5 for k in ("vs_virt", "vs_allp"))
+        return (f"{head} Measured: no schedule's R differs from all-virtual's or all-physical's (every paired interval "
+                f"includes 0; the largest difference is {big[0]:.1f} per slot, where these seeds detect {big[1]:.1f}).")
+    said = "; ".join(f"`{n}` {'vs all-virtual' if k == 'vs_virt' else 'vs all-physical'} {pair(q)}" for n, k, q in moved)
+    return f"{head} Measured: {len(moved)} paired difference(s) exclude 0: {said}."
+
+
 def _shortest(rows, pts, plan: Plan) -> str:
     """The shortest calibrating schedule that keeps most (over half) of the gain, measurably over all-virtual."""
     if not plan.resolve:
@@ -205,7 +222,8 @@ def schedule_experiment(out: str | Path, scenario: str, plan: Plan, mc: Measured
              f"prices ζ with the flight, as the whole cost of a physical UAV over the run (now ζ = {w.zeta:g} plus its share of "
              f"the flight). Ran in "
              f"{time.perf_counter() - t0:.0f} s" + (f" ({runs.kept} runs kept)" if runs.kept else "") + ".", "",
-             " ".join(x for x in (_hypothesis(rows, pts, m, plan), _shortest(rows, pts, plan)) if x), "", *table, "", "![learning curves](schedules_convergence.png)", "",
+             " ".join(x for x in (_hypothesis(rows, pts, m, plan), _shortest(rows, pts, plan)) if x), "",
+             *([_no_world(rows, pts, m, plan), ""] if sc.twin.physical_rates != "reported" else []), *table, "", "![learning curves](schedules_convergence.png)", "",
              "## Is the gain the calibration's?", "", *(_calibration_lines(rows, pts, by, plan) or ["Not measured."]), "",
              "## G's choice, with schedules and without", "", *g_choice(runs, m, w.array(), mc, plan), ""]
     _figure(out, by, pts, m, f"{sc.name}: learning curves in the physical space, mean over {len(plan.seeds)} seeds")
