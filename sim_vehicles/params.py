@@ -76,6 +76,12 @@ ARDUPILOT_DYNAMICS: tuple[ParamSpec, ...] = (
     ParamSpec("PSC_VELZ_P", 5, 1, 8, REAL32, "Vertical velocity loop gain, 1/s: the vertical lag is its inverse"),
     ParamSpec("MOT_SPOOL_TIME", 0.5, 0, 2, REAL32, "Takeoff: the motors spool up to hover thrust over the last this of SIM_TKOFF_DELAY_S, s"),
 )
+# a pilot's flight-mode switch (``rc_switch.py``): ArduCopter's names, defaults and ranges
+ARDUPILOT_RC: tuple[ParamSpec, ...] = (
+    ParamSpec("FLTMODE_CH", 5, 0, 16, INT32, "RC channel of the flight-mode switch (0: none)"),
+    *(ParamSpec(f"FLTMODE{i}", 0, 0, 30, INT32, f"Flight mode at switch position {i} (custom mode number)") for i in range(1, 7)),
+    ParamSpec("RC_OVERRIDE_TIME", 3, -1, 120, REAL32, "An RC override holds its channel this long after its last refresh, s"),
+)
 _RO = "as ArduCopter SITL reports it; not modelled"
 # parameters ArduCopter saves, and so sends, unasked (``unasked.py``): values as SITL shows them
 ARDUPILOT_REPORTED: tuple[ParamSpec, ...] = (
@@ -119,7 +125,7 @@ PX4_SPECS: tuple[ParamSpec, ...] = (
     ParamSpec("BAT1_CAPACITY", -1, -1, 100000, REAL32, "Battery capacity, mAh (-1: unset, as PX4 SITL leaves it)"),
     ParamSpec("SIM_BATT_CURRENT", 0, 0, 1, INT32, "BATTERY_STATUS carries current and energy (PX4 SITL's SIH: 0, volts and % only)"),
 )
-FLAVOUR_SPECS = {"ardupilot": SPECS + ARDUPILOT_DYNAMICS + ARDUPILOT_REPORTED,
+FLAVOUR_SPECS = {"ardupilot": SPECS + ARDUPILOT_DYNAMICS + ARDUPILOT_REPORTED + ARDUPILOT_RC,
                  "px4": SPECS + PX4_DYNAMICS + PX4_SPECS}
 FLAVOUR_DEFAULTS: dict[str, dict[str, float]] = {
     # the response fitted (`sim-vehicles fit`) to two flights at once: a 24-slot step flight of

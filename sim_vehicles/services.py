@@ -3,6 +3,7 @@ missions, MAVFTP and TIMESYNC. Each takes (vehicle, msg) and queues its replies.
 
 from __future__ import annotations
 
+import math
 from typing import Callable
 
 from . import commands, setpoints
@@ -122,6 +123,19 @@ def timesync(v: VehicleHandle, msg) -> None:
         v.send(m.MAVLink_timesync_message(v.now_us * 1000, msg.ts1))
 
 
+def rc_channels_override(v: VehicleHandle, msg) -> None:
+    """The pilot's transmitter: only the flight-mode channel is read (``rc_switch.py``)."""
+    ch = int(v.params["FLTMODE_CH"]) if not v.autopilot.px4 else 0
+    if not ch:
+        v.ignored["rc_override:no_mode_channel"] += 1  # (the px4 flavour reads no mode switch from it)
+        return
+    pwm = getattr(msg, f"chan{ch}_raw", None)  # chan9-18 are MAVLink 2 extensions: absent in a v1 frame
+    if pwm is None:
+        return
+    hold = v.params["RC_OVERRIDE_TIME"]
+    v.mode_switch.override(int(pwm), v.now_us, math.inf if hold < 0 else hold)  # < 0: held until released, as ArduCopter
+
+
 def heartbeat(v: VehicleHandle, msg) -> None:
     pass  # peers are an I/O matter; the adapter tracks who talks to the vehicle
 
@@ -140,4 +154,5 @@ DISPATCH: dict[int, Callable[[VehicleHandle, object], None]] = {
     m.MAVLINK_MSG_ID_MISSION_REQUEST_LIST: mission_request_list,
     m.MAVLINK_MSG_ID_FILE_TRANSFER_PROTOCOL: file_transfer_protocol,
     m.MAVLINK_MSG_ID_TIMESYNC: timesync,
+    m.MAVLINK_MSG_ID_RC_CHANNELS_OVERRIDE: rc_channels_override,
 }

@@ -19,6 +19,7 @@ from .autopilot import ACCEPTED, SUBSTEP_US, Autopilot
 from .geo import Home
 from .modes import ARDUPILOT, Flavour
 from .params import ParamTable
+from .rc_switch import ModeSwitch
 from .services import DISPATCH
 from .streams import HEARTBEAT, StreamSchedule
 from .telemetry_px4 import ONBOARD_HZ
@@ -94,6 +95,8 @@ class Vehicle:
         self.unasked = _unasked_schedule(flavour, self.params)
         self.rates = RateComponent()
         """The payload component's protocol state (with a world)."""
+        self.mode_switch = ModeSwitch()
+        """The pilot's flight-mode switch (RC_CHANNELS_OVERRIDE on FLTMODE_CH)."""
         self._event_seq = 0
         self._lifted = True
         """Airborne once since arming (ArduCopter's in-flight yaw alignment is said then)."""
@@ -188,7 +191,10 @@ class Vehicle:
 
     def next_event_us(self) -> float:
         """When ``tick`` next has something to say, absent new input."""
-        return min(self._streams_next_us(), self.autopilot.next_event_us(self.now_us), self.unasked.next_us())
+        return min(self._streams_next_us(), self._flight_event_us(), self.unasked.next_us())
+
+    def _flight_event_us(self) -> float:
+        return min(self.autopilot.next_event_us(self.now_us), self.mode_switch.next_event_us())
 
     # -- time ------------------------------------------------------------------------------
     def _advance(self, now_us: int) -> None:
@@ -201,7 +207,7 @@ class Vehicle:
             self._emit_due()
             if self.now_us >= now_us:
                 return
-            t_next = min(now_us, self.autopilot.next_event_us(self.now_us))
+            t_next = min(now_us, self._flight_event_us())
             v_target, substeps = self.autopilot.target(self.now_us, self.state)
             if substeps:
                 t_next = min(t_next, self.now_us + SUBSTEP_US)
@@ -213,6 +219,7 @@ class Vehicle:
             mode = self.autopilot.mode
             for text in self.autopilot.update(self.now_us, self.state):  # a failsafe is a warning, as both autopilots say it
                 self.statustext(text, m.MAV_SEVERITY_WARNING if "Failsafe" in text else m.MAV_SEVERITY_INFO)
+            self._read_mode_switch()
             self._mode_heartbeat(mode)
             s = self.state
             if (self.autopilot.landed and self.autopilot.takeoff_alt is None and s.vz >= 0.0 and s.z != 0.0
@@ -223,6 +230,15 @@ class Vehicle:
                 self.unasked.fire(unasked.AIRBORNE, self.now_us)
                 if self.autopilot.px4:  # PX4's land detector says so (ArduCopter says nothing)
                     self.statustext("Takeoff detected\t", m.MAV_SEVERITY_INFO)
+
+    def _read_mode_switch(self) -> None:
+        """The pilot moved the flight-mode switch: the mode of that position, as ArduCopter's."""
+        pos = self.mode_switch.due(self.now_us)
+        if pos is None:
+            return
+        result, _ = self.autopilot.set_mode(int(self.params[f"FLTMODE{pos}"]), self.state, self.now_us)
+        if result != ACCEPTED:
+            self.statustext("Flight mode change failed", m.MAV_SEVERITY_WARNING)
 
     def _emit_due(self) -> None:
         for link, schedule in self.links.items():

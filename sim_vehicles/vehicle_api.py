@@ -13,6 +13,7 @@ from . import kinematics as kin
 from .autopilot import Autopilot
 from .geo import Home
 from .params import ParamTable
+from .rc_switch import ModeSwitch
 from .wire.dialect import mavlink as m
 
 
@@ -51,6 +52,8 @@ class VehicleHandle(VehicleState, Protocol):
     """What a message handler may do: read the state, set streams, answer."""
 
     ignored: Counter
+    mode_switch: ModeSwitch
+    """The pilot's flight-mode switch, which RC_CHANNELS_OVERRIDE moves."""
 
     @property
     def streams(self) -> StreamControl: ...

@@ -128,3 +128,53 @@ def test_every_world_on_mavlink_spans_two_fleets_and_measures_every_uav(tmp_path
     st = res["training_staleness"]
     assert len(st["lost_frames"]) == 260 and sum(st["lost_frames"]) == 0 and sum(st["stale_slots"]) == 0
     assert len(list((run / "tlog" / "train").glob("*.tlog"))) == 260
+
+
+def test_a_pilot_who_takes_two_vehicles_keeps_them_until_the_operator_hands_them_back(tmp_path, fleet_factory):
+    """Another station flips both vehicles' flight-mode switch to LOITER mid-training: the run
+    says who holds them, sends them nothing that steers, and waits; ``mavtwin hand-back`` gives
+    them back, and the run finishes."""
+    import threading
+
+    from conftest import connect, wait_msg
+
+    run = tmp_path / "taken"
+    fleet = fleet_factory(2, "--lockstep", "--param", "FLTMODE3=5")
+    proc = subprocess.Popen(_train(run, "--vehicles", ",".join(fleet.urls), "--clock", fleet.clock_url, "--rejoin-s", "120"),
+                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    said: list[str] = []
+    reader = threading.Thread(target=lambda: said.extend(proc.stderr), daemon=True)
+    reader.start()
+    assert _wait(lambda: _rows(run) >= 2, 120), "training never got going"
+    pilots = [connect(url, source_system=77) for url in fleet.urls]
+    sysids = [wait_msg(p, "HEARTBEAT", 5, lambda h: h.get_srcComponent() == 1).get_srcSystem() for p in pilots]
+    try:
+        for _ in range(10):  # the pilot's switch to position 3, refreshed as a transmitter does
+            for p, sysid in zip(pilots, sysids):
+                p.mav.rc_channels_override_send(sysid, 1, 65535, 65535, 65535, 65535, 1400, 65535, 65535, 65535)
+            time.sleep(0.1)
+        def named() -> set[str]:  # the vehicles the run said were taken
+            return {u for u in fleet.urls for s in said if "taken out of GUIDED" in s and "now in LOITER" in s and u in s}
+
+        assert _wait(lambda: named() == set(fleet.urls), 30), "".join(said)[-2000:]  # both, each named
+        rows = _rows(run)
+        for p in pilots:  # held: every heartbeat for 3 s of wall time says LOITER, and the run waits
+            p.recv_match(type="HEARTBEAT", blocking=False)
+        t_end, modes = time.monotonic() + 3.0, []
+        while time.monotonic() < t_end:
+            for p in pilots:
+                hb = p.recv_match(type="HEARTBEAT", blocking=True, timeout=0.1)
+                if hb is not None and hb.get_srcComponent() == 1:
+                    modes.append(hb.custom_mode)
+        assert len(modes) >= 4 and set(modes) == {5} and _rows(run) == rows
+    finally:
+        for p in pilots:
+            p.close()
+    back = subprocess.run([sys.executable, "-m", "mavtwin", "hand-back", str(run)], capture_output=True, text=True, timeout=60)
+    assert back.returncode == 0 and "handed back" in back.stdout, back.stderr
+    proc.wait(timeout=240)
+    reader.join(timeout=10)
+    assert proc.returncode == 0, "".join(said)[-2000:]
+    assert any("the vehicles are back" in s for s in said)
+    res = json.loads((run / "result.json").read_text())
+    assert res["rejoins"] >= 1 and res["steps"] == 25600 and not (run / "hand-back").exists()

@@ -3,6 +3,10 @@
 It waits for the vehicles, up to ``rejoin_s`` (a launched fleet that died is relaunched on
 the same ports), and flies them home again. If they come back the caller drops the
 interrupted episode and goes on; if not, it stops with a checkpoint (``TrainingStopped``).
+A vehicle that a pilot took is never switched back: it is waited for until it is in the
+guided mode again or the operator hands it back (``handed_back``, from ``mavtwin hand-back``).
+While it waits every world waits: the batched worlds step together, so the virtual UAVs and
+the other worlds cannot train on without it.
 """
 
 from __future__ import annotations
@@ -20,8 +24,9 @@ class TrainingStopped(UserError, RuntimeError):
 
 
 class FleetSupervisor:
-    def __init__(self, env: MixedWorlds, rejoin_s: float, say: Callable[[str], None]) -> None:
-        self.env, self.rejoin_s, self.say = env, rejoin_s, say
+    def __init__(self, env: MixedWorlds, rejoin_s: float, say: Callable[[str], None],
+                 handed_back: Callable[[], bool] | None = None) -> None:
+        self.env, self.rejoin_s, self.say, self.handed_back = env, rejoin_s, say, handed_back
         self.rejoins = 0
 
     def recover(self, exc: LinkError, steps: int) -> bool:
@@ -32,7 +37,8 @@ class FleetSupervisor:
         deadline = time.monotonic() + self.rejoin_s
         while True:  # on a lossy link the homing flight can lose them again: keep trying
             try:
-                self.env.uavs.rejoin(max(1.0, deadline - time.monotonic()))
+                self.env.uavs.rejoin(max(1.0, deadline - time.monotonic()), self.handed_back,
+                                     lambda line: self.say(f"step {steps}: {line}"))
                 self.env.home()
                 break
             except LinkError:

@@ -119,7 +119,8 @@ class Trainer:
         self.select = SnapshotSelector(cfg, self.env.twin_view(cfg.select_episodes), self.loop.steps, saved.get("best"))
         self.curve = PhysicalCurve(self.space, cfg.curve_every, cfg.eval_episodes, saved.get("curve"))
         self.ckpt = checkpoint.Checkpointer(self.rd.path, cfg.checkpoint_every, self.loop.steps) if self.rd is not None else None
-        self.supervisor = FleetSupervisor(self.env, run.rejoin_s, self.log.note)
+        self.supervisor = FleetSupervisor(self.env, run.rejoin_s, self.log.note,
+                                          self.rd.take_hand_back if self.rd is not None else None)
         if cfg.mavlink_worlds and self.env.physical:
             self._open_fleet(self.env.physical)
         self.losses: list[float] = []

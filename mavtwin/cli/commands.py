@@ -213,6 +213,14 @@ def _keygen(args) -> int:
     return 0
 
 
+def _hand_back(args) -> int:
+    from mavtwin.run.dir import RunDir
+
+    RunDir(args.run_dir).hand_back()
+    print(f"{args.run_dir}: the taken vehicles are handed back; the run brings them up at its next check")
+    return 0
+
+
 def _reproduce(args) -> int:
     from mavtwin.experiments.design import QUICK, full_plan
     from mavtwin.experiments.reproduce import Overrides, reproduce
@@ -296,4 +304,4 @@ def _main_job(args) -> int:
 
 
 HANDLERS = {"demo": _demo, "scenario": _scenario, "train": _train, "evaluate": _evaluate, "report": _report,
-            "replay": _replay, "keygen": _keygen, "reproduce": _reproduce, "plan": _plan, "main": _main_job}
+            "replay": _replay, "keygen": _keygen, "hand-back": _hand_back, "reproduce": _reproduce, "plan": _plan, "main": _main_job}

@@ -127,6 +127,15 @@ def _keygen_command(sub) -> None:
     kg.add_argument("file", help="the new key file (never overwritten)")
 
 
+def _hand_back_command(sub) -> None:
+    hb = sub.add_parser("hand-back", help="give the vehicles a pilot took back to a training run that waits for them",
+                       description=_about("Tells the training run in RUN_DIR that the vehicles taken out of their guided mode (by a pilot, "
+                                          "another station or a failsafe) are its again: it brings them up from where they are, "
+                                          "commanding the guided mode, at its next check (the run never does so on its own).",
+                                          'mavtwin hand-back runs/main'))
+    hb.add_argument("run_dir", help="the training run's --out folder")
+
+
 def _reproduce_command(sub) -> None:
     rr = sub.add_parser("reproduce", help="run the paper's five experiments: figures 2-6, CSVs, surrogate, G, summary.md",
                        description=_about("Runs the paper's five experiments (figures 2-6, their CSVs, the surrogate, G and summary.md), decided over paired seeds; on a world scenario the world experiment follows.", 'mavtwin reproduce --quick --out runs/reproduce-quick'))
@@ -188,6 +197,7 @@ def build_parser() -> argparse.ArgumentParser:
     _report_command(sub)
     _replay_command(sub)
     _keygen_command(sub)
+    _hand_back_command(sub)
     _reproduce_command(sub)
     _plan_command(sub)
     _main_command(sub)

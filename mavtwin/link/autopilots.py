@@ -17,6 +17,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from pymavlink import mavutil
+
 from sim_vehicles.wire.dialect import CopterMode, Px4Mode
 from sim_vehicles.wire.dialect import mavlink as m
 
@@ -54,6 +56,17 @@ PX4 = Control("PX4", "OFFBOARD", Px4Mode.OFFBOARD, (m.MAV_MODE_FLAG_CUSTOM_MODE_
 
 PX4_LOSS_DEFAULT_S = 1.0
 """COM_OF_LOSS_T's default, used until the vehicle says otherwise."""
+
+
+def mode_name(control: Control, custom_mode: int | None) -> str:
+    """A HEARTBEAT custom mode by the autopilot's own name (its number where it has none)."""
+    if custom_mode is None:
+        return "an unknown mode"
+    if control is PX4:
+        name = mavutil.interpret_px4_mode(m.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, custom_mode)
+    else:
+        name = mavutil.mode_mapping_acm.get(custom_mode)  # (number -> name, despite its name)
+    return name if name and name != "UNKNOWN" else f"custom mode {custom_mode}"
 
 
 def for_autopilot(autopilot: int | None) -> Control:

@@ -55,11 +55,15 @@ class Mirror:
     last_heard: float = -math.inf
     last_text: str = ""
     """The newest warning or worse the vehicle said (an arming refusal, a failsafe)."""
+    last_text_at: float = -math.inf
+    """When it was said (the session's clock)."""
     seen: set = field(default_factory=set)
     reports: ReportAssembler | None = None
     """The payload's rate reports (only where the twin asked for them): the newest whole one."""
     report_dropped: str = ""
     """Why the newest rate-report chunk that made no sense was dropped ('' while none was)."""
+    rebooted: bool = False
+    """Its boot clock went back (``REBOOT_BACK_MS``): the vehicle restarted since first contact."""
 
     @property
     def report_ms(self) -> int:
@@ -103,11 +107,17 @@ def _model_energy(mir: Mirror, t_ms: int, vd: float) -> None:
     mir._model_ms = max(mir._model_ms, t_ms)
 
 
+REBOOT_BACK_MS = 2000
+"""A boot clock that goes back this far is a restart, not a late datagram."""
+
+
 def update_mirror(mir: Mirror, msg, now: float) -> None:
     """Take one message from the vehicle into its mirror (``now``: the session's clock)."""
     mir.last_heard = now
     kind = msg.get_type()
     mir.seen.add(kind)
+    if kind in ("LOCAL_POSITION_NED", "SYSTEM_TIME") and msg.time_boot_ms < mir.time_boot_ms - REBOOT_BACK_MS:
+        mir.rebooted = True
     if kind == "LOCAL_POSITION_NED":
         if mir.energy_source == "model":  # the power of the motion up to this sample
             _model_energy(mir, msg.time_boot_ms, msg.vz)
@@ -132,6 +142,7 @@ def update_mirror(mir: Mirror, msg, now: float) -> None:
         # of one id (PX4's "Arming denied: ..."), the later ones appended
         chunked = getattr(msg, "id", 0) and getattr(msg, "chunk_seq", 0) and msg.id == mir._text_id
         mir.last_text = (mir.last_text + msg.text if chunked else msg.text).strip()
+        mir.last_text_at = now
         mir._text_id = getattr(msg, "id", 0)
     elif kind == "DEBUG_FLOAT_ARRAY" and mir.reports is not None and is_report(msg):
         mir.report_dropped = mir.reports.add(msg, mir.time_boot_ms) or ""

@@ -17,7 +17,7 @@ from collections import Counter
 from enum import Enum
 from typing import Callable
 
-from mavtwin.link.autopilots import ARDUPILOT, Control, for_autopilot, setpoint_period_s, takeoff_params
+from mavtwin.link.autopilots import ARDUPILOT, Control, for_autopilot, mode_name, setpoint_period_s, takeoff_params
 from mavtwin.link.mirror import Mirror, update_mirror
 from mavtwin.link.session_config import SessionConfig, settled
 from mavtwin.link.traffic import Traffic
@@ -55,7 +55,18 @@ class Phase(Enum):
     TAKEOFF = "taking off"
     CLIMB = "climbing"
     READY = "ready"
+    TAKEN = "taken"
+    """Out of the guided mode by someone else's hand (a pilot, another station, a failsafe):
+    sent no set-point and no command that steers, until it is back in the guided mode or
+    handed back (``hand_back``)."""
     FAILED = "failed"
+
+
+STEERING = frozenset({m.MAV_CMD_DO_SET_MODE, m.MAV_CMD_COMPONENT_ARM_DISARM, m.MAV_CMD_NAV_TAKEOFF, m.MAV_CMD_NAV_LAND,
+                      m.MAV_CMD_NAV_RETURN_TO_LAUNCH, m.MAV_CMD_DO_REPOSITION})
+"""Commands that move or mode a vehicle: never sent to one that is taken."""
+TAKEN_TEXT_S = 10.0
+"""A vehicle's warning this recent may say who took it (a failsafe's name); an older one is not named."""
 
 
 class LinkError(UserError, RuntimeError):
@@ -93,6 +104,11 @@ class VehicleSession:
         """COMMAND_LONGs sent, by command."""
         self._given_up: Counter = Counter()
         self._fallback = False
+        self.taken_by = ""
+        """Who took it, as far as the vehicle says: the mode it is in, and its last text."""
+        self.withheld = 0
+        """Set-points and steering commands not sent because the vehicle was taken."""
+        self._handed = False
         self.on_frame: Callable[[bool, float, bytes], None] | None = None
         """Called with (outbound, now, raw frame) for every frame either way: the tlog hook."""
         self.on_note: Callable[[str], None] | None = None
@@ -148,6 +164,9 @@ class VehicleSession:
             0, self._sysid, AUTOPILOT, m.MAV_FRAME_LOCAL_NED, TYPEMASK_POSITION, n, e, d, 0, 0, 0, 0, 0, 0, 0, 0))
 
     def _setpoint(self, msg) -> None:
+        if self.phase is Phase.TAKEN:
+            self.withheld += 1
+            return
         self._sp = msg
         self.send(msg)
 
@@ -172,14 +191,25 @@ class VehicleSession:
 
     @property
     def left_guided(self) -> bool:
-        """Flying, but no longer in the guided mode (a failsafe, another station): its set-points are not flown."""
-        return self.ready and self.mirror.mode is not None and self.mirror.mode != self.control.guided_mode
+        """Taken out of the guided mode by someone else (a pilot, another station, a failsafe)."""
+        return self.phase is Phase.TAKEN
+
+    def hand_back(self, now: float) -> None:
+        """The operator's word that a taken vehicle is the twin's again: bring it up from where
+        it is (the guided mode is then commanded, as at a first bring-up)."""
+        if self.phase is Phase.TAKEN:
+            self._handed = True
+            self._enter(Phase.STREAMS, now)
+            self._advance(now)
 
     @property
     def status(self) -> str:
         """The phase in words, with this vehicle's guided mode named, and the streams still missing."""
         if self.phase is Phase.MODE:
             return f"switching to {self.control.guided_name}"
+        if self.phase is Phase.TAKEN:
+            return (f"taken: in {self.taken_by}; sent nothing that steers until it is back in {self.control.guided_name} "
+                    "or handed back")
         if self.phase is Phase.STREAMS:
             missing = [m.mavlink_map[i].msgname for i, _ in self._streams if m.mavlink_map[i].msgname not in self.mirror.seen]
             if RATES in dict(self._streams) and "DEBUG_FLOAT_ARRAY" in missing:
@@ -190,6 +220,9 @@ class VehicleSession:
         return self.phase.value
 
     def command(self, cmd: int, *p: float, component: int = AUTOPILOT) -> None:
+        if self.phase is Phase.TAKEN and cmd in STEERING:
+            self.withheld += 1
+            return
         self.sent[cmd] += 1
         self.send(command_long(self._sysid, cmd, *p, target_component=component))
 
@@ -291,7 +324,14 @@ class VehicleSession:
                     self.send(m.MAVLink_param_request_read_message(self._sysid, AUTOPILOT, name.encode(), -1))
         if self.phase is Phase.STREAMS and all(m.mavlink_map[i].msgname in mir.seen and i in self._requested
                                                for i, _ in self._streams):
+            if mir.armed and mir.mode != ctl.guided_mode and not self._handed:  # flown by someone else: not ours to take
+                self._take(now)
+                return
             self._enter(Phase.MODE if ctl.mode_before_arm else Phase.ARM, now)
+        if self.phase is Phase.READY and mir.mode is not None and mir.mode != ctl.guided_mode:
+            self._take(now)
+        if self.phase is Phase.TAKEN and mir.mode == ctl.guided_mode:
+            self._enter(Phase.READY, now)  # put back in the guided mode by whoever holds it: handed back
         if self.phase is Phase.MODE and mir.mode == ctl.guided_mode:
             self._enter(Phase.ARM if ctl.mode_before_arm else Phase.READY, now)
         if self.phase is Phase.CLIMB and not mir.armed and mir.mode is not None and now - self._phase_since > self.cfg.disarmed_after_s:
@@ -303,6 +343,13 @@ class VehicleSession:
                 self._enter(Phase.MODE, now)
                 self.send_position(mir.ned[0], mir.ned[1], -self.cfg.takeoff_alt_m)
 
+    def _take(self, now: float) -> None:
+        self._enter(Phase.TAKEN, now)
+        self._sp = None  # PX4's stream ends here too: nothing is sent that could fight the pilot
+        recent = self.mirror.last_text and now - self.mirror.last_text_at <= TAKEN_TEXT_S
+        text = f", last text {self.mirror.last_text!r}" if recent else ""
+        self.taken_by = f"{mode_name(self.control, self.mirror.mode)}{text}"
+
     def _takeoff(self) -> None:
         self.command(m.MAV_CMD_NAV_TAKEOFF, *takeoff_params(self.control, self.cfg.takeoff_alt_m, self.mirror.home_alt_m))
 
@@ -311,7 +358,7 @@ class VehicleSession:
             p = self.cfg.heartbeat_period_s  # on a grid: checks between messages do not stretch it
             self._next_hb = self._next_hb + p if now - self._next_hb < p else now + p
             self.send(m.MAVLink_heartbeat_message(m.MAV_TYPE_GCS, m.MAV_AUTOPILOT_INVALID, 0, 0, 0, m.MAV_STATE_STANDBY))
-        if self.phase in (Phase.READY, Phase.FAILED, Phase.HEARTBEAT, Phase.CLIMB) or now < self._next_try:
+        if self.phase in (Phase.READY, Phase.FAILED, Phase.HEARTBEAT, Phase.CLIMB, Phase.TAKEN) or now < self._next_try:
             return
         if self.phase is Phase.ARM and now - self._phase_since > self.cfg.arm_timeout_s and self._arm_tries >= self.cfg.arm_tries_to_fail:
             self.phase = Phase.FAILED

@@ -44,6 +44,25 @@ class RunDir:
             raise UserError(f"{self.path} {missing}")
         return json.loads(f.read_text())
 
+    HAND_BACK = "hand-back"
+    """The operator's word (``mavtwin hand-back RUN_DIR``) that the taken vehicles are the run's again."""
+
+    def hand_back(self) -> Path:
+        """Leave the operator's word for the run that trains here; its path."""
+        if not (self.path / "config.json").exists():
+            raise UserError(f"{self.path} holds no run (no config.json): name the --out folder of the training run")
+        f = self.path / self.HAND_BACK
+        f.touch()
+        return f
+
+    def take_hand_back(self) -> bool:
+        """True once per ``hand_back``: the word is taken (removed) as it is read."""
+        try:
+            (self.path / self.HAND_BACK).unlink()
+        except FileNotFoundError:
+            return False
+        return True
+
     def check_new(self) -> None:
         """A fresh run must not train into another run's folder (``--resume`` continues one)."""
         if self.path.is_file():

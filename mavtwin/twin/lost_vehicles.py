@@ -7,13 +7,14 @@ from __future__ import annotations
 
 import asyncio
 import time
+from typing import Callable
 
 from mavtwin.link.session import LinkError, VehicleSession
 from sim_vehicles.wire.signing import Signing
 
 
 class VehicleLost(LinkError):
-    """A physical vehicle went silent for 3 heartbeat periods, or left its guided mode."""
+    """A physical vehicle went silent for 3 heartbeat periods, or was taken out of its guided mode."""
 
 
 class LostVehicles:
@@ -25,18 +26,24 @@ class LostVehicles:
         if lost:
             raise VehicleLost(f"{', '.join(lost)} silent for {self.sessions[0].cfg.lost_after_periods:g} heartbeat periods: flagged lost")
         left = [s for s in self.sessions if s.left_guided]
-        if left:  # a failsafe or another station took it: its set-points are no longer flown
-            raise VehicleLost("; ".join(f"{s.name} left {s.control.guided_name} (now custom mode {s.mirror.mode}, "
-                                        f"last text {s.mirror.last_text!r})" for s in left))
+        if left:  # a pilot, another station or a failsafe took it: it is theirs until handed back
+            raise VehicleLost("; ".join(f"{s.name} was taken out of {s.control.guided_name}: now in {s.taken_by}" for s in left)
+                              + ". The twin sends it nothing that steers until it is back in the guided mode (the pilot's "
+                              "switch or a ground station) or handed back (mavtwin hand-back RUN_DIR)")
 
-    def rejoin(self, timeout_s: float = 60.0) -> None:
+    def rejoin(self, timeout_s: float = 60.0, handed_back: Callable[[], bool] | None = None,
+               say: Callable[[str], None] | None = None) -> None:
         """After ``VehicleLost``: wait until every vehicle is heard again and flying. One that
         came back from a restart (disarmed, or its clock went back) gets a fresh session and
-        the whole bring-up; its traffic counters carry on. ``LinkError`` on timeout."""
-        self._call(self._rejoin(timeout_s))
+        the whole bring-up; its traffic counters carry on. A taken vehicle is waited for, never
+        switched back: it rejoins when it is in the guided mode again, or when ``handed_back()``
+        says the operator gave it back (then it is brought up from where it is); ``say`` hears
+        of each vehicle taken while it waits. ``LinkError`` on timeout."""
+        self._call(self._rejoin(timeout_s, handed_back, say))
 
-    async def _rejoin(self, timeout_s: float) -> None:
+    async def _rejoin(self, timeout_s: float, handed_back=None, say=None) -> None:
         t0 = time.monotonic()
+        told = {s.name for s in self.sessions if s.left_guided}
         await self._mark("bring_up", fresh=False)  # a vehicle is silent: book what is known
         last_ms = self.clock.time_ms if self.lockstep else None
         while True:
@@ -57,10 +64,18 @@ class LostVehicles:
                 last_ms = self.clock.time_ms
             else:
                 await asyncio.sleep(0.1)
+            for sess in self.sessions:
+                if sess.left_guided and sess.name not in told and say is not None:
+                    say(f"{sess.name} was taken out of {sess.control.guided_name} too: now in {sess.taken_by}")
+                told |= {sess.name} if sess.left_guided else set()
+            if handed_back is not None and any(s.left_guided for s in self.sessions) and handed_back():
+                for i, sess in enumerate(self.sessions):
+                    sess.hand_back(self.session_now(i))
             for i, sess in enumerate(self.sessions):
-                if sess.ready and sess.mirror.mode is not None and (not sess.mirror.armed or sess.left_guided) \
-                        and not sess.lost(self.session_now(i)):
-                    self._renew(i)  # answering, but on the ground (it restarted) or out of guided: bring it up again
+                if sess.lost(self.session_now(i)) or sess.mirror.mode is None:
+                    continue
+                if sess.mirror.rebooted or (sess.ready and not sess.mirror.armed):
+                    self._renew(i)  # answering, but it restarted or is on the ground: bring it up again
             if all(sess.ready for sess in self.sessions) and not any(self._lost()):
                 self.sync.realign()
                 await self._mark("slots")

@@ -116,13 +116,14 @@ class PhysicalUAVs:
         self.fleet.align_streams()  # before homing, which then advances whole slots
         self.fleet.go_home(self.sc.uavs.height_m)
 
-    def rejoin(self, timeout_s: float) -> None:
-        """After a loss: relaunch a fleet of ours that died (same ports), then wait for all."""
+    def rejoin(self, timeout_s: float, handed_back=None, say=None) -> None:
+        """After a loss: relaunch a fleet of ours that died (same ports), then wait for all
+        (``handed_back``: the operator's word for taken vehicles, ``LostVehicles.rejoin``)."""
         if self.process is not None and not self.process.alive():
             port = self.process.base_port
             self.process.stop()
             self.process = self._launch(base_port=port)
-        self.fleet.rejoin(timeout_s)
+        self.fleet.rejoin(timeout_s, handed_back, say)
 
     # -- what they cost --------------------------------------------------------------------------
     def totals(self) -> tuple[int, float]:
