@@ -178,3 +178,19 @@ def test_vehicle_urls_that_do_not_fit_the_schedules_first_k_get_one_line(tmp_pat
                           "--out", str(tmp_path / "x")], capture_output=True, text=True, timeout=120)
     assert bad.returncode != 0 and "not a multiple of --physical 2" in bad.stderr
     assert len(bad.stderr.strip().splitlines()) == 1 and not (tmp_path / "x").exists()
+
+
+def test_where_there_is_no_world_calibration_off_would_repeat_the_run_to_the_bit_so_it_is_not_trained(tmp_path):
+    from mavtwin.experiments.design import Plan
+    from mavtwin.experiments.schedules import schedule_experiment
+    from mavtwin.experiments.sweep import RunSpec, run_one
+    from mavtwin.model.costs import MeasuredCosts
+
+    on, off = (run_one(RunSpec(4, 0.8, 0, 8 * SLOTS * 2, n_envs=8, calibrate=c, schedule="4@0,0@50%")) for c in (True, False))
+    assert (on["physical_return"], on["curve"]) == (off["physical_return"], off["curve"])
+    plan = Plan(steps=8 * SLOTS * 2, seeds=(0, 1), n_envs=8, per_pair_deltas=(0.8,), reward_deltas=(0.8,), resolve=False)
+    page = schedule_experiment(tmp_path, "paper", plan, MeasuredCosts(0.25, 0.5, plan.steps, 1000), workers=1, log=lambda s: None,
+                               fractions=(0.5,)).read_text()
+    assert "calibration off" not in page.split("## Is the gain")[0] and "Nothing to calibrate here" in page
+    runs = [json.loads(line) for line in (tmp_path / "runs.jsonl").read_text().splitlines()]
+    assert len(runs) == 3 * 2 and all(r["calibrate"] for r in runs)

@@ -35,11 +35,11 @@ def schedule_text(m: int, f: float) -> str:
     return f"{m}@0,0@{100 * f:g}%"
 
 
-def points(m: int, delta: float, fractions=FRACTIONS) -> list[tuple]:
+def points(m: int, delta: float, fractions=FRACTIONS, calibrates=(True, False)) -> list[tuple]:
     """All-virtual and all-physical (the world experiment's points), then each schedule
     calibrating, then not."""
     return [(0, delta, PER_PAIR, True), (m, 0.0, PER_PAIR, True)] + [
-        (m, delta, PER_PAIR, cal, schedule_text(m, f)) for cal in (True, False) for f in fractions]
+        (m, delta, PER_PAIR, cal, schedule_text(m, f)) for cal in calibrates for f in fractions]
 
 
 def label(p: tuple, m: int) -> str:
@@ -203,12 +203,14 @@ def schedule_experiment(out: str | Path, scenario: str, plan: Plan, mc: Measured
     t0 = time.perf_counter()
     out, sc = Path(out), load(scenario)
     out.mkdir(parents=True, exist_ok=True)
-    if sc.twin.physical_rates != "reported":
-        log(f"scenario {sc.name}: its physical UAVs report nothing the twin does not know; schedules are trained all the same")
+    reported = sc.twin.physical_rates == "reported"
+    if not reported:  # no calibrator runs, so calibration off would repeat every run to the bit
+        log(f"scenario {sc.name}: its physical UAVs report nothing the twin does not know; schedules are trained all the same, "
+            "calibration off is not (it would be the same runs)")
     m = sc.uavs.count
-    pts = points(m, plan.paper_delta, fractions)
+    pts = points(m, plan.paper_delta, fractions, (True, False) if reported else (True,))
     runs = Measurements(out, plan, scenario, workers, ray_address, log)
-    by = runs.measure(pts, f"schedules: all-virtual, all-physical and {2 * len(fractions)} schedules, {plan.steps} transitions")
+    by = runs.measure(pts, f"schedules: all-virtual, all-physical and {len(pts) - 2} schedules, {plan.steps} transitions")
     w = Weights.of(sc.costs)
     price = w.per_kbyte * mc.kbyte_per_uav_slot + w.per_kjoule * mc.kjoule_per_uav_slot
     table, rows = _table(by, pts, m, plan, w.array(), price)
@@ -224,7 +226,9 @@ def schedule_experiment(out: str | Path, scenario: str, plan: Plan, mc: Measured
              f"{time.perf_counter() - t0:.0f} s" + (f" ({runs.kept} runs kept)" if runs.kept else "") + ".", "",
              " ".join(x for x in (_hypothesis(rows, pts, m, plan), _shortest(rows, pts, plan)) if x), "",
              *([_no_world(rows, pts, m, plan), ""] if sc.twin.physical_rates != "reported" else []), *table, "", "![learning curves](schedules_convergence.png)", "",
-             "## Is the gain the calibration's?", "", *(_calibration_lines(rows, pts, by, plan) or ["Not measured."]), "",
+             "## Is the gain the calibration's?", "", *(_calibration_lines(rows, pts, by, plan) or [
+                 "Not measured." if reported else "Nothing to calibrate here: the twin runs no calibration where the physical UAVs "
+                 "report nothing it does not know, so the runs with calibration off would be these runs again."]), "",
              "## G's choice, with schedules and without", "", *g_choice(runs, m, w.array(), mc, plan), ""]
     _figure(out, by, pts, m, f"{sc.name}: learning curves in the physical space, mean over {len(plan.seeds)} seeds")
     path = out / "schedules.md"
