@@ -11,8 +11,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from . import fence, response
 from . import kinematics as kin
-from . import response
 from .modes import GUIDED, LAND, RTL, TAKEOFF, Flavour, Mode
 from .params import ParamTable
 from .wire.dialect import mavlink as m
@@ -78,6 +78,8 @@ class Autopilot:
         """Last GCS heartbeat; the GCS failsafe watches it once one has been heard."""
         self.failsafe_since_us: int | None = None
         """When the GCS failsafe started hovering; None when it is not active."""
+        self.fence_breach: str | None = None
+        """The fence breached ("circle", "altitude"), acted on once; None while inside."""
 
     def heard_gcs(self, now_us: int) -> None:
         self.gcs_heard_us = now_us
@@ -291,6 +293,7 @@ class Autopilot:
             self.gcs_heard_us = None  # RTL now owns the flight; it lands and disarms
             self._enter(self.flavour.by_name(self.flavour.rtl), s)
             said.append("GCS Failsafe: RTL")
+        said += self._check_fence(s)
         if self.px4 and self.armed and self.mode.behaviour == GUIDED and not self._offboard_fresh(now_us):
             said.append(self._offboard_lost(s))
         sp = self.setpoint
@@ -362,6 +365,18 @@ class Autopilot:
         if self.failsafe_since_us is not None:
             times.append(self.failsafe_since_us + self.params["SIM_FS_HOVER_S"] * 1e6)
         return min((math.ceil(t) for t in times if t > now_us), default=math.inf)
+
+    def _check_fence(self, s: kin.State) -> list[str]:
+        """A breach of the autopilot's own fence: said, and acted on once (``fence.py``)."""
+        kind = fence.breached(self.params, self.px4, s) if self.armed and not self.landed else None
+        if kind is None or self.fence_breach is not None:
+            self.fence_breach = kind
+            return []
+        self.fence_breach = kind
+        act = fence.action(self.params, self.px4)
+        if act is not None and self.mode.behaviour not in (RTL, LAND):
+            self._enter(self.flavour.by_name({"rtl": self.flavour.rtl, "land": self.flavour.land, "hold": self.flavour.hold}[act]), s)
+        return [fence.text(kind, self.px4)]
 
     def landed_state(self) -> int:
         if self.takeoff_alt is not None:

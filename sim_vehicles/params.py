@@ -82,6 +82,15 @@ ARDUPILOT_RC: tuple[ParamSpec, ...] = (
     *(ParamSpec(f"FLTMODE{i}", 0, 0, 30, INT32, f"Flight mode at switch position {i} (custom mode number)") for i in range(1, 7)),
     ParamSpec("RC_OVERRIDE_TIME", 3, -1, 120, REAL32, "An RC override holds its channel this long after its last refresh, s"),
 )
+# the autopilot's own fence (``fence.py``): ArduCopter's names, defaults and ranges
+ARDUPILOT_FENCE: tuple[ParamSpec, ...] = (
+    ParamSpec("FENCE_ENABLE", 0, 0, 1, INT32, "Fence on"),
+    ParamSpec("FENCE_TYPE", 7, 0, 15, INT32, "Fence kinds: 1 ceiling, 2 circle about home (4 polygon: not modelled)"),
+    ParamSpec("FENCE_ACTION", 1, 0, 5, INT32, "On a breach: 0 report, 1 RTL, 2 land, 3 SmartRTL (RTL), 4 brake (land), 5 land"),
+    ParamSpec("FENCE_ALT_MAX", 100, 10, 1000, REAL32, "Fence ceiling above home, m"),
+    ParamSpec("FENCE_RADIUS", 300, 30, 10000, REAL32, "Fence circle's radius about home, m"),
+    ParamSpec("FENCE_MARGIN", 2, 1, 10, REAL32, "Distance inside the fence the autopilot keeps, m (reported, not modelled)"),
+)
 _RO = "as ArduCopter SITL reports it; not modelled"
 # parameters ArduCopter saves, and so sends, unasked (``unasked.py``): values as SITL shows them
 ARDUPILOT_REPORTED: tuple[ParamSpec, ...] = (
@@ -124,8 +133,11 @@ PX4_SPECS: tuple[ParamSpec, ...] = (
     ParamSpec("SIM_LAND_DET_S", 10, 0, 60, REAL32, "Touchdown until the land detector says landed, s (PX4 SITL SIH)"),
     ParamSpec("BAT1_CAPACITY", -1, -1, 100000, REAL32, "Battery capacity, mAh (-1: unset, as PX4 SITL leaves it)"),
     ParamSpec("SIM_BATT_CURRENT", 0, 0, 1, INT32, "BATTERY_STATUS carries current and energy (PX4 SITL's SIH: 0, volts and % only)"),
+    ParamSpec("GF_ACTION", 2, 0, 5, INT32, "Geofence breach: 0 none, 1 warning, 2 hold, 3 return, 4 terminate (land here), 5 land"),
+    ParamSpec("GF_MAX_HOR_DIST", 0, 0, 10000, REAL32, "Geofence: largest horizontal distance from home, m (0: off)"),
+    ParamSpec("GF_MAX_VER_DIST", 0, 0, 10000, REAL32, "Geofence: largest height above home, m (0: off)"),
 )
-FLAVOUR_SPECS = {"ardupilot": SPECS + ARDUPILOT_DYNAMICS + ARDUPILOT_REPORTED + ARDUPILOT_RC,
+FLAVOUR_SPECS = {"ardupilot": SPECS + ARDUPILOT_DYNAMICS + ARDUPILOT_REPORTED + ARDUPILOT_RC + ARDUPILOT_FENCE,
                  "px4": SPECS + PX4_DYNAMICS + PX4_SPECS}
 FLAVOUR_DEFAULTS: dict[str, dict[str, float]] = {
     # the response fitted (`sim-vehicles fit`) to two flights at once: a 24-slot step flight of

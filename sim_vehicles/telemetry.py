@@ -9,6 +9,7 @@ from __future__ import annotations
 import math
 
 from . import battery as bat
+from . import fence
 from . import kinematics as kin
 from .geo import ned_to_geodetic
 from .telemetry_px4 import BUILDERS as PX4_BUILDERS
@@ -54,6 +55,10 @@ def sensor_bits(v: VehicleState) -> tuple[int, int, int]:
         health &= ~_PREARM  # PX4 sets it when its checks pass (MAVSDK's health_all_ok follows)
     if not ap.position_ready(now):
         health &= ~m.MAV_SYS_STATUS_AHRS
+    if not math.isinf(min(fence.limits(v.params, ap.px4))):  # a fence in force: enabled, unhealthy while breached
+        enabled |= m.MAV_SYS_STATUS_GEOFENCE
+        if ap.fence_breach is not None:
+            health &= ~m.MAV_SYS_STATUS_GEOFENCE
     return present, enabled, health
 
 

@@ -217,8 +217,9 @@ class Vehicle:
             self._integrate(t_next - self.now_us, v_target)
             self.now_us = t_next
             mode = self.autopilot.mode
-            for text in self.autopilot.update(self.now_us, self.state):  # a failsafe is a warning, as both autopilots say it
-                self.statustext(text, m.MAV_SEVERITY_WARNING if "Failsafe" in text else m.MAV_SEVERITY_INFO)
+            for text in self.autopilot.update(self.now_us, self.state):  # a failsafe or a breach is a warning, as both say it
+                warn = any(w in text for w in ("Failsafe", "Fence Breach", "Geofence"))
+                self.statustext(text, m.MAV_SEVERITY_WARNING if warn else m.MAV_SEVERITY_INFO)
             self._read_mode_switch()
             self._mode_heartbeat(mode)
             s = self.state

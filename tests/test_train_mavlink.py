@@ -158,15 +158,15 @@ def test_a_pilot_who_takes_two_vehicles_keeps_them_until_the_operator_hands_them
 
         assert _wait(lambda: named() == set(fleet.urls), 30), "".join(said)[-2000:]  # both, each named
         rows = _rows(run)
-        for p in pilots:  # held: every heartbeat for 3 s of wall time says LOITER, and the run waits
-            p.recv_match(type="HEARTBEAT", blocking=False)
-        t_end, modes = time.monotonic() + 3.0, []
-        while time.monotonic() < t_end:
-            for p in pilots:
+        t_end, modes = time.monotonic() + 3.0, {i: [] for i in range(len(pilots))}
+        while time.monotonic() < t_end:  # every heartbeat since the pilot's switch, in the order sent
+            for i, p in enumerate(pilots):
                 hb = p.recv_match(type="HEARTBEAT", blocking=True, timeout=0.1)
                 if hb is not None and hb.get_srcComponent() == 1:
-                    modes.append(hb.custom_mode)
-        assert len(modes) >= 4 and set(modes) == {5} and _rows(run) == rows
+                    modes[i].append(hb.custom_mode)
+        for seq in modes.values():  # GUIDED until the switch; from the first LOITER on, LOITER only: never switched back
+            assert 5 in seq and set(seq[seq.index(5):]) == {5}, seq
+        assert _rows(run) == rows  # and the run waits
     finally:
         for p in pilots:
             p.close()

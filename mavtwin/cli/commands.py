@@ -213,6 +213,18 @@ def _keygen(args) -> int:
     return 0
 
 
+def _preflight(args) -> int:
+    from mavtwin.model.scenario import load
+    from mavtwin.twin.preflight import preflight, table
+
+    urls = [u for u in args.vehicles.split(",") if u]
+    results = preflight(urls, load(args.scenario), args.signing_key, args.timeout_s)
+    print(table(results))
+    nogo = [(url, c.name) for url, checks in results for c in checks if not c.go]
+    print(f"{'NO-GO' if nogo else 'GO'}: {len(urls)} vehicle(s), {len(nogo)} no-go row(s)")
+    return 1 if nogo else 0
+
+
 def _hand_back(args) -> int:
     from mavtwin.run.dir import RunDir
 
@@ -304,4 +316,4 @@ def _main_job(args) -> int:
 
 
 HANDLERS = {"demo": _demo, "scenario": _scenario, "train": _train, "evaluate": _evaluate, "report": _report,
-            "replay": _replay, "keygen": _keygen, "hand-back": _hand_back, "reproduce": _reproduce, "plan": _plan, "main": _main_job}
+            "replay": _replay, "keygen": _keygen, "hand-back": _hand_back, "preflight": _preflight, "reproduce": _reproduce, "plan": _plan, "main": _main_job}

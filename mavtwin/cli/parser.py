@@ -127,6 +127,20 @@ def _keygen_command(sub) -> None:
     kg.add_argument("file", help="the new key file (never overwritten)")
 
 
+def _preflight_command(sub) -> None:
+    pf = sub.add_parser("preflight", help="go / no-go per vehicle before a training run: heartbeat, GPS and EKF, battery, fence, "
+                        "signing, parameters", description=_about(
+                            "Asks each vehicle (never commanding it) for what a training run needs, and prints a go / no-go table: "
+                            "heartbeat (autopilot, mode, disarmed), GPS and EKF, battery against the reserve to fly home from the "
+                            "area's far corner, the fence parameters the twin sets, signing, and the parameters the twin reads. "
+                            "Exits 1 on any no-go.", "mavtwin preflight --vehicles udpout:127.0.0.1:14560,udpout:127.0.0.1:14561"))
+    pf.add_argument("--vehicles", required=True, metavar="URL[,URL...]", help="the vehicles, as train --vehicles takes them")
+    pf.add_argument("--scenario", default="paper", help="packaged name or path to a .toml file: its area and height set the reserve "
+                    "(default: paper)")
+    pf.add_argument("--signing-key", default=None, metavar="FILE", help="MAVLink 2 signing key file: the vehicles must sign with it")
+    pf.add_argument("--timeout-s", type=positive(float), default=10.0, help="wait this long for the answers (default: 10)")
+
+
 def _hand_back_command(sub) -> None:
     hb = sub.add_parser("hand-back", help="give the vehicles a pilot took back to a training run that waits for them",
                        description=_about("Tells the training run in RUN_DIR that the vehicles taken out of their guided mode (by a pilot, "
@@ -198,6 +212,7 @@ def build_parser() -> argparse.ArgumentParser:
     _replay_command(sub)
     _keygen_command(sub)
     _hand_back_command(sub)
+    _preflight_command(sub)
     _reproduce_command(sub)
     _plan_command(sub)
     _main_command(sub)

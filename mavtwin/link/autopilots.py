@@ -69,6 +69,17 @@ def mode_name(control: Control, custom_mode: int | None) -> str:
     return name if name and name != "UNKNOWN" else f"custom mode {custom_mode}"
 
 
+def fence_params(control: Control, radius_m: float, ceiling_m: float) -> tuple[tuple[str, float], ...]:
+    """The parameters that set the autopilot's own fence to a circle of ``radius_m`` about home
+    and a ceiling ``ceiling_m`` above it, returning home on a breach; in the order set (the
+    switch last, so the fence is never on with another's limits)."""
+    if control is PX4:  # GF_ACTION 3: Return
+        return (("GF_MAX_HOR_DIST", radius_m), ("GF_MAX_VER_DIST", ceiling_m), ("GF_ACTION", 3.0))
+    # FENCE_TYPE 3: the ceiling and the circle; FENCE_ACTION 1: RTL (or land)
+    return (("FENCE_RADIUS", radius_m), ("FENCE_ALT_MAX", ceiling_m), ("FENCE_TYPE", 3.0), ("FENCE_ACTION", 1.0),
+            ("FENCE_ENABLE", 1.0))
+
+
 def for_autopilot(autopilot: int | None) -> Control:
     """The way to fly a vehicle whose heartbeat names this autopilot (anything else: ArduPilot's)."""
     return PX4 if autopilot == m.MAV_AUTOPILOT_PX4 else ARDUPILOT

@@ -17,7 +17,8 @@ from collections import Counter
 from enum import Enum
 from typing import Callable
 
-from mavtwin.link.autopilots import ARDUPILOT, Control, for_autopilot, mode_name, setpoint_period_s, takeoff_params
+from mavtwin.link.autopilots import ARDUPILOT, Control, fence_params, for_autopilot, mode_name, setpoint_period_s, takeoff_params
+from mavtwin.link.fence_setup import FenceSetup
 from mavtwin.link.mirror import Mirror, update_mirror
 from mavtwin.link.session_config import SessionConfig, settled
 from mavtwin.link.traffic import Traffic
@@ -50,6 +51,7 @@ AUTOPILOT = m.MAV_COMP_ID_AUTOPILOT1
 class Phase(Enum):
     HEARTBEAT = "waiting for heartbeat"
     STREAMS = "requesting streams"
+    FENCE = "setting the fence"
     MODE = "switching to the guided mode"
     ARM = "arming"
     TAKEOFF = "taking off"
@@ -104,6 +106,8 @@ class VehicleSession:
         """COMMAND_LONGs sent, by command."""
         self._given_up: Counter = Counter()
         self._fallback = False
+        self.fence: FenceSetup | None = None
+        """The fence being set, then set (``fence.read_back()``); None: none asked for."""
         self.taken_by = ""
         """Who took it, as far as the vehicle says: the mode it is in, and its last text."""
         self.withheld = 0
@@ -274,6 +278,8 @@ class VehicleSession:
             self._loss_s = msg.param_value
         elif kind == "PARAM_VALUE" and msg.param_id == self.control.capacity_param:
             self.mirror.capacity_mah = msg.param_value if msg.param_value > 0 else math.nan  # PX4: -1 is unset
+        elif kind == "PARAM_VALUE" and self.phase is Phase.FENCE:
+            self.fence.answer(msg.param_id, msg.param_value)
         msg_id = msg.msg_id if kind.startswith("UNKNOWN_") else msg.get_msgId()  # an id the dialect lacks: still a stream
         if (self.control.quiet_unasked and kind not in self._wanted and kind not in NEVER_QUIET and kind not in self._quieted
                 and msg_id not in EVENTS):
@@ -327,6 +333,12 @@ class VehicleSession:
             if mir.armed and mir.mode != ctl.guided_mode and not self._handed:  # flown by someone else: not ours to take
                 self._take(now)
                 return
+            if self.cfg.fence is not None and self.fence is None:
+                self.fence = FenceSetup(fence_params(ctl, *self.cfg.fence))
+                self._enter(Phase.FENCE, now)
+            else:
+                self._enter(Phase.MODE if ctl.mode_before_arm else Phase.ARM, now)
+        if self.phase is Phase.FENCE and self.fence.done:
             self._enter(Phase.MODE if ctl.mode_before_arm else Phase.ARM, now)
         if self.phase is Phase.READY and mir.mode is not None and mir.mode != ctl.guided_mode:
             self._take(now)
@@ -379,6 +391,11 @@ class VehicleSession:
                 self.command(m.MAV_CMD_SET_MESSAGE_INTERVAL, msg_id, 1e6 / hz)
                 if self._fallback:
                     self.send(m.MAVLink_request_data_stream_message(self._sysid, AUTOPILOT, _GROUP.get(msg_id, 0), max(1, round(hz)), 1))
+        elif self.phase is Phase.FENCE:
+            for msg in self.fence.messages(self._sysid, AUTOPILOT):
+                self.send(msg)
+            if self.fence.error:
+                self.phase, self.error = Phase.FAILED, f"{self.name}: {self.fence.error}"
         elif self.phase is Phase.MODE:
             self.command(m.MAV_CMD_DO_SET_MODE, *self.control.set_mode_params)
         elif self.phase is Phase.ARM:

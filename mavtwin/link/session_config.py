@@ -45,6 +45,9 @@ class SessionConfig:
     """Climbing, but disarmed on the ground for this long: arm again."""
     airborne_m: float = 0.5
     """A refused takeoff above this height is "already flying" (the first ACK was lost)."""
+    fence: tuple[float, float] | None = None
+    """The vehicle's own fence to set at bring-up: (radius m about home, ceiling m above home);
+    None sets none (``twin.fence.fence_for`` makes it from the scenario)."""
     silent_intervals: float = 3.0
     """Ask for a stream again only after this many of its intervals without it (a new request
     restarts the stream's phase)."""

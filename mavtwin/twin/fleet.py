@@ -25,6 +25,7 @@ from mavtwin.link.session import LinkError, Phase, SessionConfig, VehicleSession
 from mavtwin.link.udp import Link, open_link
 from mavtwin.link.vehicle_clock import VehicleClock
 from mavtwin.twin.cost_phases import CostLedger
+from mavtwin.twin.fence import guard
 from mavtwin.twin.loop_host import LoopHost
 from mavtwin.twin.lost_vehicles import LostVehicles
 from mavtwin.twin.setpoint_stream import SetpointStream
@@ -71,6 +72,8 @@ class PhysicalFleet(LostVehicles):
             raise ConfigError("a physical fleet mirrors LOCAL_POSITION_NED: SessionConfig.streams_hz must ask for it")
         self.urls = list(urls)
         self.tau_s = tau_s
+        self.fence_guarded = 0
+        """Velocity set-points scaled down so that the slot ends inside the vehicle's fence."""
         self.slot_timeout_s = slot_timeout_s
         self.sample_grace_s = 0.05
         """How long past a slot's end (wall time) to wait for its position sample."""
@@ -334,8 +337,11 @@ class PhysicalFleet(LostVehicles):
 
     async def _step(self, velocities_ned) -> None:
         # one datagram per vehicle: the set-point, plus the GCS heartbeat when it is due
-        for s, link, (vn, ve, vd) in zip(self.sessions, self._links, velocities_ned):
-            s.send_velocity(vn, ve, vd)
+        for s, link, v in zip(self.sessions, self._links, velocities_ned):
+            if s.cfg.fence is not None:  # never a set-point that leaves the vehicle's own fence
+                v, scaled = guard(s.mirror.ned, v, self.tau_s, s.cfg.fence[0])
+                self.fence_guarded += scaled
+            s.send_velocity(*v)
             link.flush()
         self._stream(fresh=True)
         sync = self.sync

@@ -16,6 +16,7 @@ from mavtwin.errors import ConfigError
 from mavtwin.link.session import SessionConfig
 from mavtwin.model.plane import ned_to_plane, plane_to_ne
 from mavtwin.model.scenario import Scenario
+from mavtwin.twin.fence import fence_for
 from mavtwin.twin.fleet import PhysicalFleet
 from sim_vehicles.wire.dialect import mavlink as m
 from sim_vehicles.wire.signing import read_key
@@ -28,6 +29,7 @@ def session_config(sc: Scenario) -> SessionConfig:
     tau = sc.episode.tau_s
     return SessionConfig(
         takeoff_alt_m=sc.uavs.height_m,
+        fence=fence_for(sc),
         report_users=sc.users.count if sc.twin.physical_rates == "reported" else 0,
         streams_hz=(
             (m.MAVLINK_MSG_ID_LOCAL_POSITION_NED, 1.0 / tau),
