@@ -131,6 +131,13 @@ class Scenario:
         return (self.area.width_m, self.area.height_m)
 
     @property
+    def far_corner_m(self) -> float:
+        """The distance from the hangar to the area's farthest corner: the farthest a UAV is from home."""
+        w, h = self.size_m
+        corners = np.array([(0.0, 0.0), (w, 0.0), (0.0, h), (w, h)]) - self.hangar
+        return float(np.hypot(corners[:, 0], corners[:, 1]).max())
+
+    @property
     def step_m(self) -> float:
         return self.uavs.speed_mps * self.episode.tau_s
 

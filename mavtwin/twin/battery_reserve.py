@@ -4,8 +4,6 @@ model, times a safety factor. Pure."""
 
 from __future__ import annotations
 
-import numpy as np
-
 from mavtwin.link.energy_estimate import PowerModel, model_power_w
 from mavtwin.model.scenario import Scenario
 
@@ -16,9 +14,7 @@ FACTOR = 1.5
 
 
 def home_reserve_j(sc: Scenario, power: PowerModel = PowerModel(), factor: float = FACTOR) -> float:
-    w, h = sc.size_m
-    corners = np.array([(0.0, 0.0), (w, 0.0), (0.0, h), (w, h)]) - sc.hangar
-    far = float(np.hypot(corners[:, 0], corners[:, 1]).max())
+    far = sc.far_corner_m
     cruise = model_power_w(power, True, (sc.uavs.speed_mps, 0.0, 0.0)) * far / sc.uavs.speed_mps
     descent = model_power_w(power, True, (0.0, 0.0, DESCENT_MPS)) * sc.uavs.height_m / DESCENT_MPS
     return factor * (cruise + descent)

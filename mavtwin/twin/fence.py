@@ -13,8 +13,6 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
-
 from mavtwin.model.scenario import Scenario
 
 MARGIN_M = 20.0
@@ -26,10 +24,7 @@ ARDUPILOT_MIN = (30.0, 10.0)
 
 def fence_for(sc: Scenario, margin_m: float = MARGIN_M) -> tuple[float, float]:
     """(radius m about the hangar, ceiling m above it) for the scenario's area and height."""
-    w, h = sc.size_m
-    corners = np.array([(0.0, 0.0), (w, 0.0), (0.0, h), (w, h)]) - sc.hangar
-    radius = float(np.hypot(corners[:, 0], corners[:, 1]).max()) + margin_m
-    return max(radius, ARDUPILOT_MIN[0]), max(sc.uavs.height_m + CEILING_MARGIN_M, ARDUPILOT_MIN[1])
+    return max(sc.far_corner_m + margin_m, ARDUPILOT_MIN[0]), max(sc.uavs.height_m + CEILING_MARGIN_M, ARDUPILOT_MIN[1])
 
 
 def guard(ned: tuple[float, float, float], v: tuple[float, float, float], tau_s: float, radius_m: float,
