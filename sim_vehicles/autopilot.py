@@ -373,10 +373,15 @@ class Autopilot:
             self.fence_breach = kind
             return []
         self.fence_breach = kind
-        act = fence.action(self.params, self.px4)
-        if act is not None and self.mode.behaviour not in (RTL, LAND):
-            self._enter(self.flavour.by_name({"rtl": self.flavour.rtl, "land": self.flavour.land, "hold": self.flavour.hold}[act]), s)
+        self.failsafe(fence.action(self.params, self.px4), s)
         return [fence.text(kind, self.px4)]
+
+    def failsafe(self, act: str | None, s: kin.State) -> None:
+        """A failsafe's behaviour ("rtl", "land", "hold"), while flying; a landing is never undone,
+        and a return only gives way to a landing."""
+        if act is None or not self.armed or self.landed or self.mode.behaviour == LAND or (act != "land" and self.mode.behaviour == RTL):
+            return
+        self._enter(self.flavour.by_name({"rtl": self.flavour.rtl, "land": self.flavour.land, "hold": self.flavour.hold}[act]), s)
 
     def landed_state(self) -> int:
         if self.takeoff_alt is not None:

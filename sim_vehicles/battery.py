@@ -76,9 +76,23 @@ def remaining_fraction(p: BatteryParams, b: BatteryState) -> float:
     return max(0.0, 1.0 - b.charge_mah / p.capacity_mah)
 
 
+OVERDRAW_V_PER_CELL = 10.0
+"""Past the capacity the voltage falls fast: 0.5 V a cell over the next 5 % of it, as a LiPo
+falls off its knee..."""
+FLOOR_V_PER_CELL = 3.0
+"""...to where it stays (the pack is spent; what thrust remains is not modelled)."""
+
+
 def voltage_v(p: BatteryParams, b: BatteryState) -> float:
-    """Open-circuit pack voltage: linear from 4.2 V/cell full to 3.5 V/cell empty."""
-    return p.cells * (3.5 + 0.7 * remaining_fraction(p, b))
+    """Open-circuit pack voltage: linear from 4.2 V/cell full to 3.5 V/cell empty, then falling
+    fast past the capacity to 3.0 V/cell."""
+    over = max(0.0, b.charge_mah / p.capacity_mah - 1.0)
+    return p.cells * max(FLOOR_V_PER_CELL, 3.5 + 0.7 * remaining_fraction(p, b) - OVERDRAW_V_PER_CELL * over)
+
+
+def fresh_pack(p: BatteryParams, b: BatteryState, share: float = 1.0) -> BatteryState:
+    """A new pack at ``share`` of its capacity; the energy counter goes on (it meters the flight, not the pack)."""
+    return BatteryState(b.energy_j, (1.0 - share) * p.capacity_mah)
 
 
 def drain(p: BatteryParams, b: BatteryState, power: float, dt: float) -> BatteryState:

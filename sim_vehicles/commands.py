@@ -11,7 +11,7 @@ from __future__ import annotations
 import math
 from typing import Callable
 
-from .autopilot import ACCEPTED, DENIED, FAILED, FORCE_MAGIC
+from .autopilot import ACCEPTED, DENIED, FAILED, FORCE_MAGIC, TEMPORARILY_REJECTED
 from .streams import streamable
 from .telemetry import BUILDERS
 from .vehicle_api import VehicleHandle
@@ -102,6 +102,18 @@ def request_autopilot_capabilities(v: VehicleHandle, p: list[float]) -> Result:
     return v.emit_now(m.MAVLINK_MSG_ID_AUTOPILOT_VERSION), None
 
 
+def battery_reset(v: VehicleHandle, p: list[float]) -> Result:
+    """A new pack, as ArduPilot takes MAV_CMD_BATTERY_RESET: param2 its charge in percent (the
+    simulator's way to swap packs; only on the ground, disarmed)."""
+    if v.autopilot.armed:
+        return TEMPORARILY_REJECTED, "Battery reset: disarm first"
+    share = _or(p[1], 100.0)
+    if not (_finite(share) and 0 < share <= 100):
+        return DENIED, "Battery reset: percentage must be in (0, 100]"
+    v.swap_pack(share / 100.0)
+    return ACCEPTED, None
+
+
 HANDLERS: dict[int, Callable[[VehicleHandle, list[float]], Result]] = {
     m.MAV_CMD_COMPONENT_ARM_DISARM: arm_disarm,
     m.MAV_CMD_DO_SET_MODE: do_set_mode,
@@ -112,6 +124,7 @@ HANDLERS: dict[int, Callable[[VehicleHandle, list[float]], Result]] = {
     m.MAV_CMD_REQUEST_MESSAGE: request_message,
     m.MAV_CMD_GET_HOME_POSITION: get_home_position,
     m.MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES: request_autopilot_capabilities,
+    m.MAV_CMD_BATTERY_RESET: battery_reset,
 }
 
 

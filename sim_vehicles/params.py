@@ -82,6 +82,16 @@ ARDUPILOT_RC: tuple[ParamSpec, ...] = (
     *(ParamSpec(f"FLTMODE{i}", 0, 0, 30, INT32, f"Flight mode at switch position {i} (custom mode number)") for i in range(1, 7)),
     ParamSpec("RC_OVERRIDE_TIME", 3, -1, 120, REAL32, "An RC override holds its channel this long after its last refresh, s"),
 )
+# the battery failsafe (``battery_failsafe.py``): ArduCopter's names, defaults and ranges
+ARDUPILOT_BATTERY: tuple[ParamSpec, ...] = (
+    ParamSpec("BATT_LOW_VOLT", 10.5, 0, 100, REAL32, "Low-battery voltage, V (0: off)"),
+    ParamSpec("BATT_LOW_MAH", 0, 0, 100000, REAL32, "Low-battery remaining charge, mAh (0: off)"),
+    ParamSpec("BATT_CRT_VOLT", 0, 0, 100, REAL32, "Critical-battery voltage, V (0: off)"),
+    ParamSpec("BATT_CRT_MAH", 0, 0, 100000, REAL32, "Critical-battery remaining charge, mAh (0: off)"),
+    ParamSpec("BATT_LOW_TIMER", 10, 0, 120, REAL32, "Voltage below a threshold this long before the failsafe, s"),
+    ParamSpec("BATT_FS_LOW_ACT", 0, 0, 6, INT32, "Low battery: 0 none, 1 land, 2 RTL, 3 SmartRTL/RTL, 4 SmartRTL/land, 5 terminate, 6 RTL"),
+    ParamSpec("BATT_FS_CRT_ACT", 0, 0, 6, INT32, "Critical battery: as BATT_FS_LOW_ACT"),
+)
 # the autopilot's own fence (``fence.py``): ArduCopter's names, defaults and ranges
 ARDUPILOT_FENCE: tuple[ParamSpec, ...] = (
     ParamSpec("FENCE_ENABLE", 0, 0, 1, INT32, "Fence on"),
@@ -133,11 +143,15 @@ PX4_SPECS: tuple[ParamSpec, ...] = (
     ParamSpec("SIM_LAND_DET_S", 10, 0, 60, REAL32, "Touchdown until the land detector says landed, s (PX4 SITL SIH)"),
     ParamSpec("BAT1_CAPACITY", -1, -1, 100000, REAL32, "Battery capacity, mAh (-1: unset, as PX4 SITL leaves it)"),
     ParamSpec("SIM_BATT_CURRENT", 0, 0, 1, INT32, "BATTERY_STATUS carries current and energy (PX4 SITL's SIH: 0, volts and % only)"),
+    ParamSpec("BAT_LOW_THR", 0.15, 0.12, 0.5, REAL32, "Low battery at this remaining share"),
+    ParamSpec("BAT_CRIT_THR", 0.07, 0.05, 0.5, REAL32, "Critical battery at this remaining share"),
+    ParamSpec("BAT_EMERGEN_THR", 0.05, 0.03, 0.5, REAL32, "Emergency battery at this remaining share"),
+    ParamSpec("COM_LOW_BAT_ACT", 0, 0, 3, INT32, "Battery failsafe: 0 warn, 2 land at critical, 3 return at critical and land at emergency"),
     ParamSpec("GF_ACTION", 2, 0, 5, INT32, "Geofence breach: 0 none, 1 warning, 2 hold, 3 return, 4 terminate (land here), 5 land"),
     ParamSpec("GF_MAX_HOR_DIST", 0, 0, 10000, REAL32, "Geofence: largest horizontal distance from home, m (0: off)"),
     ParamSpec("GF_MAX_VER_DIST", 0, 0, 10000, REAL32, "Geofence: largest height above home, m (0: off)"),
 )
-FLAVOUR_SPECS = {"ardupilot": SPECS + ARDUPILOT_DYNAMICS + ARDUPILOT_REPORTED + ARDUPILOT_RC + ARDUPILOT_FENCE,
+FLAVOUR_SPECS = {"ardupilot": SPECS + ARDUPILOT_DYNAMICS + ARDUPILOT_REPORTED + ARDUPILOT_RC + ARDUPILOT_FENCE + ARDUPILOT_BATTERY,
                  "px4": SPECS + PX4_DYNAMICS + PX4_SPECS}
 FLAVOUR_DEFAULTS: dict[str, dict[str, float]] = {
     # the response fitted (`sim-vehicles fit`) to two flights at once: a 24-slot step flight of

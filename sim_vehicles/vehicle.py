@@ -12,7 +12,7 @@ import math
 from collections import Counter
 
 from . import battery as bat
-from . import commands, estimate_noise, rate_payload, response, services, telemetry, unasked
+from . import battery_failsafe, commands, estimate_noise, rate_payload, response, services, telemetry, unasked
 from . import kinematics as kin
 from .authority import may_control, needs_control
 from .autopilot import ACCEPTED, SUBSTEP_US, Autopilot
@@ -97,6 +97,8 @@ class Vehicle:
         """The payload component's protocol state (with a world)."""
         self.mode_switch = ModeSwitch()
         """The pilot's flight-mode switch (RC_CHANNELS_OVERRIDE on FLTMODE_CH)."""
+        self.battery_watch = battery_failsafe.BatteryWatch()
+        """The battery failsafe's level and voltage timers."""
         self._event_seq = 0
         self._lifted = True
         """Airborne once since arming (ArduCopter's in-flight yaw alignment is said then)."""
@@ -194,7 +196,8 @@ class Vehicle:
         return min(self._streams_next_us(), self._flight_event_us(), self.unasked.next_us())
 
     def _flight_event_us(self) -> float:
-        return min(self.autopilot.next_event_us(self.now_us), self.mode_switch.next_event_us())
+        return min(self.autopilot.next_event_us(self.now_us), self.mode_switch.next_event_us(),
+                   battery_failsafe.next_us(self.battery_watch, self.params, self.autopilot.px4, self.now_us))
 
     # -- time ------------------------------------------------------------------------------
     def _advance(self, now_us: int) -> None:
@@ -221,6 +224,7 @@ class Vehicle:
                 warn = any(w in text for w in ("Failsafe", "Fence Breach", "Geofence"))
                 self.statustext(text, m.MAV_SEVERITY_WARNING if warn else m.MAV_SEVERITY_INFO)
             self._read_mode_switch()
+            self._watch_battery()
             self._mode_heartbeat(mode)
             s = self.state
             if (self.autopilot.landed and self.autopilot.takeoff_alt is None and s.vz >= 0.0 and s.z != 0.0
@@ -231,6 +235,24 @@ class Vehicle:
                 self.unasked.fire(unasked.AIRBORNE, self.now_us)
                 if self.autopilot.px4:  # PX4's land detector says so (ArduCopter says nothing)
                     self.statustext("Takeoff detected\t", m.MAV_SEVERITY_INFO)
+
+    def _watch_battery(self) -> None:
+        """The battery failsafe: each level said once, and acted on while flying (``battery_failsafe.py``)."""
+        bp, b, ap = self.battery_params, self.battery, self.autopilot
+        volts = bat.voltage_v(bp, b)
+        lv = battery_failsafe.level(self.battery_watch, self.params, ap.px4, volts, bp.capacity_mah - b.charge_mah,
+                                    bat.remaining_fraction(bp, b), self.now_us)
+        if lv <= self.battery_watch.level:
+            return
+        self.battery_watch.level = lv
+        severity = m.MAV_SEVERITY_CRITICAL if lv >= battery_failsafe.CRITICAL else m.MAV_SEVERITY_WARNING
+        self.statustext(battery_failsafe.text(lv, ap.px4, volts, b.charge_mah), severity)
+        ap.failsafe(battery_failsafe.action(self.params, ap.px4, lv), self.state)
+
+    def swap_pack(self, share: float = 1.0) -> None:
+        """A new pack (MAV_CMD_BATTERY_RESET on the ground): charge and failsafe levels afresh."""
+        self.battery = bat.fresh_pack(self.battery_params, self.battery, share)
+        self.battery_watch.reset()
 
     def _read_mode_switch(self) -> None:
         """The pilot moved the flight-mode switch: the mode of that position, as ArduCopter's."""
