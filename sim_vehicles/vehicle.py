@@ -95,10 +95,8 @@ class Vehicle:
         self.unasked = _unasked_schedule(flavour, self.params)
         self.rates = RateComponent()
         """The payload component's protocol state (with a world)."""
-        self.mode_switch = ModeSwitch()
-        """The pilot's flight-mode switch (RC_CHANNELS_OVERRIDE on FLTMODE_CH)."""
-        self.battery_watch = battery_failsafe.BatteryWatch()
-        """The battery failsafe's level and voltage timers."""
+        self.mode_switch = ModeSwitch()  # the pilot's flight-mode switch (RC_CHANNELS_OVERRIDE on FLTMODE_CH)
+        self.battery_watch = battery_failsafe.BatteryWatch()  # the battery failsafe's level and voltage timers
         self._event_seq = 0
         self._lifted = True
         """Airborne once since arming (ArduCopter's in-flight yaw alignment is said then)."""
