@@ -101,3 +101,18 @@ def test_hand_back_names_a_run_or_says_in_one_line_why_not(tmp_path):
     assert not rd.take_hand_back()
     rd.hand_back()
     assert rd.take_hand_back() and not rd.take_hand_back()  # the word is taken once
+
+
+def test_a_vehicle_handed_back_on_the_ground_is_brought_up_not_counted_ready():
+    s, v = _taken()
+    _switch(v, 1300)  # (position 2: STABILIZE by default) the pilot lands it...
+    v.params.set("FLTMODE2", 9)  # ...in LAND
+    _switch(v, 1200)
+    _switch(v, 1300)
+    run(s, v, 30)
+    assert not v.autopilot.armed and s.phase is Phase.TAKEN
+    _switch(v, 1900)  # then hands it back in GUIDED, disarmed on the ground
+    run(s, v, 0.5)
+    assert s.phase is not Phase.READY  # not ready on the ground: brought up again
+    run(s, v, 15)
+    assert s.phase is Phase.READY and v.autopilot.armed and -v.state.z > 4.5

@@ -342,8 +342,12 @@ class VehicleSession:
             self._enter(Phase.MODE if ctl.mode_before_arm else Phase.ARM, now)
         if self.phase is Phase.READY and mir.mode is not None and mir.mode != ctl.guided_mode:
             self._take(now)
-        if self.phase is Phase.TAKEN and mir.mode == ctl.guided_mode:
-            self._enter(Phase.READY, now)  # put back in the guided mode by whoever holds it: handed back
+        if self.phase is Phase.TAKEN and mir.mode == ctl.guided_mode:  # put back in the guided mode: handed back
+            if mir.armed and -mir.ned[2] > self.cfg.airborne_m:
+                self._enter(Phase.READY, now)
+            else:  # on the ground: brought up from there, as by the operator's word
+                self.hand_back(now)
+                return
         if self.phase is Phase.MODE and mir.mode == ctl.guided_mode:
             self._enter(Phase.ARM if ctl.mode_before_arm else Phase.READY, now)
         if self.phase is Phase.CLIMB and not mir.armed and mir.mode is not None and now - self._phase_since > self.cfg.disarmed_after_s:
