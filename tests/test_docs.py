@@ -50,3 +50,18 @@ def test_the_readmes_result_figures_are_in_the_result_files_they_link():
         numbers = re.findall(r"[−+-]?\d[\d,]*(?:\.\d+)?", cells[1])
         missing = [n for n in numbers if n.replace("−", "-").replace(",", "") not in text.replace(",", "")]
         assert not missing, (row, missing)
+
+
+def test_the_licence_matches_pyproject_and_the_citation_names_the_paper():
+    import tomllib
+
+    import yaml
+
+    assert tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]["license"] == "MIT"
+    assert (ROOT / "LICENSE").read_text().startswith("MIT License")
+    cff = yaml.safe_load((ROOT / "CITATION.cff").read_text())
+    assert cff["license"] == "MIT" and cff["version"] == tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]["version"]
+    paper = cff["references"][0]
+    assert paper["title"].startswith("Imperfect Digital Twin Assisted") and paper["year"] == 2023
+    for page in (ROOT / "README.md", ROOT / "docs" / "index.md"):  # the paper is named on the front doors
+        assert "Imperfect Digital Twin Assisted Low" in page.read_text().replace("\n", " ")
