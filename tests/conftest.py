@@ -27,6 +27,18 @@ def quick_vehicle(*args, params=None, **kw):
     return Vehicle(*args, params={**QUICK_BOOT_PARAMS, **(params or {})}, **kw)
 
 
+def namespaces_refused() -> str | None:
+    """Why this machine refuses a private network namespace (``unshare -rn``), or None. Docker
+    and Ubuntu 24.04's default refuse user namespaces; the tests that need one then skip."""
+    import shutil
+    import subprocess
+
+    if shutil.which("unshare") is None or shutil.which("ip") is None:
+        return "needs unshare and ip (util-linux, iproute2)"
+    r = subprocess.run(["unshare", "-rn", "ip", "link", "set", "lo", "up"], capture_output=True, text=True)
+    return None if r.returncode == 0 else f"unshare -rn: {r.stderr.strip() or f'exit {r.returncode}'}"
+
+
 def free_port() -> int:
     return free_udp_range(1)
 

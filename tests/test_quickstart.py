@@ -4,12 +4,12 @@ their fixed ports (14550, 14559-14561) collide with nothing, from a folder that 
 links to the checkout's `.venv` and `tests`."""
 
 import os
-import shutil
 import subprocess
 import sys
 from pathlib import Path
 
 import pytest
+from conftest import namespaces_refused
 
 ROOT = Path(__file__).resolve().parents[1]
 VENV = Path(sys.executable).parent.parent
@@ -62,8 +62,10 @@ print(repr(out))
 '''
 
 
-@pytest.mark.skipif(shutil.which("unshare") is None or shutil.which("ip") is None, reason="needs unshare and ip (util-linux, iproute2)")
 def test_the_readmes_quickstarts_run_as_written(tmp_path):
+    refused = namespaces_refused()
+    if refused:
+        pytest.skip(f"the quickstarts' fixed ports need a private network namespace, which this machine refuses ({refused})")
     (tmp_path / ".venv").symlink_to(VENV)
     (tmp_path / "tests").symlink_to(ROOT / "tests")
     args = repr((block("quickstart-a:fleet"), block("quickstart-a:watch"), block("quickstart-a:train"), block("quickstart-b")))

@@ -8,6 +8,7 @@ import sys
 from pathlib import Path
 
 import pytest
+from conftest import namespaces_refused
 
 pytest.importorskip("ray", reason="Ray is not installed: scripts/test.sh -m slow installs mavtwin[ray] (MAVTWIN_EXTRAS=test,ray scripts/setup_env.sh)")
 
@@ -15,16 +16,11 @@ BIN = Path(sys.executable).parent
 SMALL = ["--quick", "--steps", "6400"]
 
 
-def _namespaces_refused() -> str | None:
-    r = subprocess.run(["unshare", "-rn", "ip", "link", "set", "lo", "up"], capture_output=True, text=True)
-    return None if r.returncode == 0 else (r.stderr.strip() or f"exit {r.returncode}")
-
-
 @pytest.mark.slow
 def test_reproduce_on_a_ray_cluster_gives_the_process_pools_numbers(tmp_path):
-    refused = _namespaces_refused()
+    refused = namespaces_refused()
     if refused:
-        pytest.skip(f"this machine refuses user namespaces (unshare -rn: {refused}), so a Ray head cannot be kept private")
+        pytest.skip(f"this machine refuses user namespaces ({refused}), so a Ray head cannot be kept private")
     (tmp_path / "home").mkdir()  # Ray writes ~/.ray (its auth token): not the user's
     script = tmp_path / "in_namespace.sh"
     script.write_text(f"""set -euo pipefail
