@@ -66,7 +66,7 @@ def user_map(path: Path, sc, tracks: dict[str, np.ndarray], title: str, stars: n
     ax.plot([], [], "o", ms=6, mfc="white", mec="k", label="start")
     ax.plot([], [], "s", ms=6, color="k", label="end")
     if stars is not None:
-        ax.scatter([], [], marker="*", s=160, color="w", edgecolors="k", label="its static optimum (dotted: how far off)")
+        ax.scatter([], [], marker="*", s=160, color="w", edgecolors="k", label="its matched static optimum (dotted: how far off)")
     pad = 0.04 * max(w, h)
     ax.set_xlim(-pad, w + pad)
     ax.set_ylim(-pad, h + pad)

@@ -69,6 +69,13 @@ def test_main_job_trains_evaluates_over_mavlink_and_reports(tmp_path):
     assert "over MAVLink" in report and "utility U" in report and "fly-to-placement heuristic" in report
     assert "one-step greedy planner" in report and "beam (horizon 3, beam 16) planner" in report
     assert "trajectory (best response) planner" in report
+    # each UAV's end against the optimum matched to the ends (least total distance), as the picture draws it
+    from mavtwin.evaluation.report import gather
+
+    stars, dist = gather(out).matched_optima()
+    ends = [f"UAV {j + 1} {x:.1f} m" for j, x in enumerate(dist)]
+    assert "assignment of least total distance" in report and ", ".join(ends) in report
+    assert sorted(map(tuple, stars.round(6))) == sorted(map(tuple, gather(out).placement.xy.round(6)))  # each optimum once
     assert (out / "convergence.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     ea = pytest.importorskip("tensorboard.backend.event_processing.event_accumulator").EventAccumulator(str(out))
     ea.Reload()

@@ -92,6 +92,15 @@ class ReportData:
     def heuristic(self) -> float:
         return self.baselines["heuristic"]
 
+    def matched_optima(self) -> tuple[np.ndarray, np.ndarray]:
+        """The evaluation flight's ends, each matched to a static optimum by the assignment of
+        least total distance (the UAVs are interchangeable; exact up to 8 UAVs, nearest pair
+        first past that: ``assign_targets``): (the optima in the ends' order, each UAV's
+        distance to its own)."""
+        ends = np.array(self.ev["trajectory_xy_m"])[-1]
+        stars = self.placement.xy[assign_targets(ends, self.placement.xy)]
+        return stars, np.linalg.norm(ends - stars, axis=1)
+
 
 def gather(run: str | Path) -> ReportData:
     run = Path(run)
@@ -141,7 +150,7 @@ def _draw_convergence(d: ReportData) -> None:
 def _draw_trajectory(d: ReportData) -> None:
     sc = d.sc
     track = np.array(d.ev["trajectory_xy_m"])  # (slots + 1, M, 2)
-    stars = d.placement.xy[assign_targets(sc.hangar_tiles(), d.placement.xy)]  # each UAV's slot, as the heuristic assigns them
+    stars, _ = d.matched_optima()
     user_map(d.run / "trajectory.png", sc, {f"UAV {j + 1}": track[:, j] for j in range(track.shape[1])},
              "Physical-space flight (MAVLink vehicles)", stars=stars, style="-o")
 
@@ -214,6 +223,9 @@ def write_report(run: str | Path) -> Path:
         *_cost_sections(d),
     ]
     if d.ev is not None:
-        lines += ["![trajectory](trajectory.png)", ""]
+        _, dist = d.matched_optima()
+        lines += ["![trajectory](trajectory.png)", "",
+                  "Where the flight ended, against the static optima matched to the ends by the assignment of least total "
+                  "distance (the UAVs are interchangeable): " + ", ".join(f"UAV {j + 1} {x:.1f} m" for j, x in enumerate(dist)) + ".", ""]
     (d.run / "report.md").write_text("\n".join(lines))
     return d.run / "report.md"
