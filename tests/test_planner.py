@@ -87,3 +87,10 @@ def test_bad_weights_name_the_field():
         Weights(1.0, 100.0, 0.5, 30.0, 0.0, 0.0)
     with pytest.raises(ValueError, match="zeta"):
         Weights(1.0, 100.0, -1.0, float("nan"), 0.0, 0.0)
+
+
+def test_the_oracle_is_the_surrogates_best_between_grid_points_too():
+    k, d, u = known_optimum()  # brute force, 200,000 points a K
+    coarse = grid_best(SUR, W, MC, points=9)  # a coarse grid, each K's best cell refined
+    assert coarse["k"] == k and coarse["utility"] >= u - 1e-6 and coarse["delta"] == pytest.approx(d, rel=1e-3)
+    assert grid_best(SUR, W, MC)["utility"] >= u - 1e-6  # so no δ between its points beats it (G's continuous one neither)

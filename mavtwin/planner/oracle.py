@@ -15,11 +15,40 @@ def _grid(sur: Surrogate, points: int) -> tuple[np.ndarray, np.ndarray]:
     return np.meshgrid(np.arange(sur.m + 1, dtype=float), deltas, indexing="ij")
 
 
+def _refine(f, lo: float, hi: float, iters: int = 80) -> float:
+    """The log δ in [lo, hi] where ``f`` (of log δ) is largest, by golden-section search: the
+    grid's best cell refined, so a δ between grid points cannot beat the oracle."""
+    g = (np.sqrt(5.0) - 1.0) / 2.0
+    a, b = lo, hi
+    c, d = b - g * (b - a), a + g * (b - a)
+    fc, fd = f(c), f(d)
+    for _ in range(iters):
+        if fc >= fd:
+            b, d, fd = d, c, fc
+            c = b - g * (b - a)
+            fc = f(c)
+        else:
+            a, c, fc = c, d, fd
+            d = a + g * (b - a)
+            fd = f(d)
+    return c if fc >= fd else d
+
+
 def grid_best(sur: Surrogate, w: Weights, mc: MeasuredCosts, points: int = 400) -> dict:
+    """The best (K, δ) of the surrogate's utility: a log grid, each K's best cell then refined
+    between its neighbours (``_refine``)."""
     kk, dd = _grid(sur, points)
     u = planned_utility(w.array(), sur.predict(kk, dd), kk, dd, mc, sur.m)
-    i, j = np.unravel_index(np.argmax(u), u.shape)
-    return {"k": int(kk[i, j]), "delta": float(dd[i, j]), "utility": float(u[i, j]), "performance": float(sur.predict(kk[i, j], dd[i, j]))}
+    best = None
+    for i, k in enumerate(kk[:, 0]):
+        j = int(np.argmax(u[i]))
+        lo, hi = np.log(dd[i, max(j - 1, 0)]), np.log(dd[i, min(j + 1, points - 1)])
+        f = lambda x, k=k: float(planned_utility(w.array(), sur.predict(k, np.exp(x)), k, np.exp(x), mc, sur.m))  # noqa: E731
+        x = _refine(f, lo, hi)
+        d, ud = (float(np.exp(x)), f(x)) if f(x) >= u[i, j] else (float(dd[i, j]), float(u[i, j]))
+        if best is None or ud > best["utility"]:
+            best = {"k": int(k), "delta": d, "utility": ud, "performance": float(sur.predict(k, d))}
+    return best
 
 
 def indistinct(sur: Surrogate, w: Weights, mc: MeasuredCosts, points: int = 120) -> list[dict]:
