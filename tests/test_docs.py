@@ -65,3 +65,16 @@ def test_the_licence_matches_pyproject_and_the_citation_names_the_paper():
     assert paper["title"].startswith("Imperfect Digital Twin Assisted") and paper["year"] == 2023
     for page in (ROOT / "README.md", ROOT / "docs" / "index.md"):  # the paper is named on the front doors
         assert "Imperfect Digital Twin Assisted Low" in page.read_text().replace("\n", " ")
+
+
+def test_every_repository_path_the_docs_name_exists():
+    """A backticked path from the repository's top (`mavtwin/...`, `tests/...`, `scripts/...`,
+    ...) names a file or folder that is there (a glob matches at least one)."""
+    import re
+
+    top = r"(?:mavtwin|sim_vehicles|tests|scripts|benchmarks|docs|\.ci)"
+    pat = re.compile(rf"`({top}/[A-Za-z0-9_./*-]*)`")
+    pages = [ROOT / "README.md", *(p for p in (ROOT / "docs").rglob("*.md") if "results" not in p.relative_to(ROOT / "docs").parts)]
+    missing = [(str(page.relative_to(ROOT)), path) for page in pages for path in pat.findall(page.read_text())
+               if not (list(ROOT.glob(path)) if "*" in path else (ROOT / path).exists())]
+    assert not missing, missing
