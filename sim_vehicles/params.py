@@ -2,7 +2,8 @@
 
 Names follow ArduCopter where the meaning matches; SIM_* are the simulator's own. The px4
 flavour serves these and, on top, PX4's own names for what only it does (``PX4_SPECS``), with
-PX4 SITL's boot timing (``FLAVOUR_DEFAULTS``). Values travel as float (C-cast encoding, as ArduPilot does); each has a valid range and a
+PX4 SITL's boot timing (``FLAVOUR_DEFAULTS``). Values travel as float: cast in the ardupilot flavour, an
+integer's bytes in the px4 flavour (``wire.param_encoding``), as each autopilot sends them; each has a valid range and a
 PARAM_SET outside it is refused by echoing the unchanged value.
 """
 
@@ -98,7 +99,7 @@ ARDUPILOT_FENCE: tuple[ParamSpec, ...] = (
     ParamSpec("FENCE_TYPE", 7, 0, 15, INT32, "Fence kinds: 1 ceiling, 2 circle about home (4 polygon: not modelled)"),
     ParamSpec("FENCE_ACTION", 1, 0, 5, INT32, "On a breach: 0 report, 1 RTL, 2 land, 3 SmartRTL (RTL), 4 brake (land), 5 land"),
     ParamSpec("FENCE_ALT_MAX", 100, 10, 1000, REAL32, "Fence ceiling above home, m"),
-    ParamSpec("FENCE_RADIUS", 300, 30, 10000, REAL32, "Fence circle's radius about home, m"),
+    ParamSpec("FENCE_RADIUS", 150, 30, 10000, REAL32, "Fence circle's radius about home, m (ArduCopter 4.5.2 SITL: 150)"),
     ParamSpec("FENCE_MARGIN", 2, 1, 10, REAL32, "Distance inside the fence the autopilot keeps, m (reported, not modelled)"),
 )
 _RO = "as ArduCopter SITL reports it; not modelled"

@@ -10,6 +10,7 @@ from . import commands, setpoints
 from .autopilot import ACCEPTED, DENIED
 from .streams import GROUPS, streamable
 from .vehicle_api import VehicleHandle
+from .wire import param_encoding
 from .wire.dialect import mavlink as m
 
 FTP_NAK = 129
@@ -41,7 +42,8 @@ def set_mode(v: VehicleHandle, msg) -> None:
 
 def _param_value(v: VehicleHandle, i: int) -> m.MAVLink_param_value_message:
     spec = v.params.specs[i]
-    return m.MAVLink_param_value_message(spec.name.encode(), v.params.values[i], spec.kind, len(v.params), i)
+    value = param_encoding.encode(v.params.values[i], spec.kind, bytewise=v.autopilot.px4)  # PX4: an integer's bytes
+    return m.MAVLink_param_value_message(spec.name.encode(), value, spec.kind, len(v.params), i)
 
 
 def send_param(v: VehicleHandle, name: str) -> None:
@@ -69,7 +71,11 @@ def param_set(v: VehicleHandle, msg) -> None:
     i = v.params.index.get(name)
     if i is None:
         return  # as ArduPilot: an unknown name gets no answer
-    why = v.params.set(name, msg.param_value)
+    kind = v.params.specs[i].kind
+    if v.autopilot.px4 and msg.param_type != kind:  # PX4 takes a value only in the parameter's own type
+        v.statustext(f"[pm] param types mismatch param: {name}", m.MAV_SEVERITY_WARNING)
+        return
+    why = v.params.set(name, param_encoding.decode(msg.param_value, kind, bytewise=v.autopilot.px4))
     if why:
         v.statustext(f"Param refused: {why}", m.MAV_SEVERITY_WARNING)  # (chunked past 50 bytes by the vehicle)
     v.send(_param_value(v, i), to_all=True)  # the value now in force, on every link (as ArduPilot's PARAM_SET)

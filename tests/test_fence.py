@@ -77,16 +77,17 @@ def test_bring_up_sets_the_autopilots_own_fence_and_reads_it_back(flavour, names
     fly(s, v, 25)  # the set-point streamed between pieces, as PX4 needs
     assert s.phase is Phase.READY and tuple(s.fence.read_back()) == names
     radius, ceiling = (v.params[n] for n in names[:2])
-    assert (radius, ceiling) == (120.0, 15.0) and (flavour or v.params["FENCE_ENABLE"] == 1)
+    assert (radius, ceiling) == (120.0, 15.0)
+    assert v.params["GF_ACTION"] == 3 if flavour else v.params["FENCE_ENABLE"] == 1  # PX4's integer set in its own type
 
 
 def test_a_fence_refused_or_missing_stops_the_bring_up_with_one_line(monkeypatch):
     v = Vehicle(1)
     s = VehicleSession(SessionConfig(fence=(20.0, 15.0)), name="uav0")  # ArduCopter's smallest radius is 30 m
     run(s, v, 10)
-    assert s.phase is Phase.FAILED and "kept FENCE_RADIUS at 300 where 20 was set (refused)" in s.error
+    assert s.phase is Phase.FAILED and "kept FENCE_RADIUS at 150 where 20 was set (refused)" in s.error
     assert not v.autopilot.armed  # never armed, never flown
-    monkeypatch.setattr(session_mod, "fence_params", lambda control, r, c: (("FENCE_NONE", r),))
+    monkeypatch.setattr(session_mod, "fence_params", lambda control, r, c: (("FENCE_NONE", r, m.MAV_PARAM_TYPE_REAL32),))
     v2, s2 = Vehicle(1), VehicleSession(SessionConfig(fence=(120.0, 15.0)), name="uav1")
     run(s2, v2, 20)
     assert s2.phase is Phase.FAILED and "no answer to PARAM_SET FENCE_NONE after 10 tries" in s2.error
@@ -129,3 +130,20 @@ def test_over_mavlink_the_twin_flies_its_vehicles_into_their_fence_and_never_thr
     finally:
         fleet.close(land=False)
         sim.close()
+
+
+def test_px4_sends_an_integer_parameters_bytes_and_refuses_one_set_in_another_type():
+    from sim_vehicles.wire.param_encoding import decode, encode
+
+    i32, real = m.MAV_PARAM_TYPE_INT32, m.MAV_PARAM_TYPE_REAL32
+    assert decode(encode(3, i32, True), i32, True) == 3 and encode(3, i32, True) < 1e-40 and encode(3, i32, False) == 3.0
+    assert decode(2.5, real, True) == 2.5
+    v = Vehicle(1, flavour=PX4)
+    cmd(v, S, m.MAV_CMD_DO_SET_MODE, 1, 0)  # (any first frame opens the link)
+    v.receive(from_gcs(m.MAVLink_param_request_read_message(1, 1, b"GF_ACTION", -1)), S)
+    (pv,) = [o for o in v.tick(S) if o.get_type() == "PARAM_VALUE"]
+    assert pv.param_type == i32 and decode(pv.param_value, i32, True) == 2 and pv.param_value != 2.0
+    v.receive(from_gcs(m.MAVLink_param_set_message(1, 1, b"GF_ACTION", 3.0, real)), S)  # a cast float, the wrong type
+    out = v.tick(S)
+    assert v.params["GF_ACTION"] == 2 and not [o for o in out if o.get_type() == "PARAM_VALUE"]
+    assert any(o.get_type() == "STATUSTEXT" and "param types mismatch" in o.text for o in out)

@@ -46,13 +46,16 @@ class Control:
     capacity_param: str | None = None
     """The battery capacity parameter (mAh), asked for where energy may have to be estimated
     from the remaining percentage (PX4 SITL reports no current and no energy)."""
+    bytewise: bool = False
+    """An integer parameter's value travels as its bytes in the float (PX4), not cast (ArduPilot);
+    and PX4 takes a PARAM_SET only in the parameter's own type (``wire.param_encoding``)."""
 
 
 ARDUPILOT = Control("ArduPilot", "GUIDED", CopterMode.GUIDED, (m.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, CopterMode.GUIDED),
                     mode_before_arm=True, takeoff_amsl=False, stream_setpoints=False, quiet_unasked=False)
 PX4 = Control("PX4", "OFFBOARD", Px4Mode.OFFBOARD, (m.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, Px4Mode.OFFBOARD >> 16, 0),
               mode_before_arm=False, takeoff_amsl=True, stream_setpoints=True, quiet_unasked=True, loss_param="COM_OF_LOSS_T",
-              capacity_param="BAT1_CAPACITY")
+              capacity_param="BAT1_CAPACITY", bytewise=True)
 
 PX4_LOSS_DEFAULT_S = 1.0
 """COM_OF_LOSS_T's default, used until the vehicle says otherwise."""
@@ -69,15 +72,16 @@ def mode_name(control: Control, custom_mode: int | None) -> str:
     return name if name and name != "UNKNOWN" else f"custom mode {custom_mode}"
 
 
-def fence_params(control: Control, radius_m: float, ceiling_m: float) -> tuple[tuple[str, float], ...]:
-    """The parameters that set the autopilot's own fence to a circle of ``radius_m`` about home
-    and a ceiling ``ceiling_m`` above it, returning home on a breach; in the order set (the
-    switch last, so the fence is never on with another's limits)."""
+def fence_params(control: Control, radius_m: float, ceiling_m: float) -> tuple[tuple[str, float, int], ...]:
+    """The parameters, with their types, that set the autopilot's own fence to a circle of
+    ``radius_m`` about home and a ceiling ``ceiling_m`` above it, returning home on a breach;
+    in the order set (the switch last, so the fence is never on with another's limits)."""
+    real, i32, i8 = m.MAV_PARAM_TYPE_REAL32, m.MAV_PARAM_TYPE_INT32, m.MAV_PARAM_TYPE_INT8
     if control is PX4:  # GF_ACTION 3: Return
-        return (("GF_MAX_HOR_DIST", radius_m), ("GF_MAX_VER_DIST", ceiling_m), ("GF_ACTION", 3.0))
+        return (("GF_MAX_HOR_DIST", radius_m, real), ("GF_MAX_VER_DIST", ceiling_m, real), ("GF_ACTION", 3.0, i32))
     # FENCE_TYPE 3: the ceiling and the circle; FENCE_ACTION 1: RTL (or land)
-    return (("FENCE_RADIUS", radius_m), ("FENCE_ALT_MAX", ceiling_m), ("FENCE_TYPE", 3.0), ("FENCE_ACTION", 1.0),
-            ("FENCE_ENABLE", 1.0))
+    return (("FENCE_RADIUS", radius_m, real), ("FENCE_ALT_MAX", ceiling_m, real), ("FENCE_TYPE", 3.0, i8), ("FENCE_ACTION", 1.0, i8),
+            ("FENCE_ENABLE", 1.0, i8))
 
 
 def for_autopilot(autopilot: int | None) -> Control:

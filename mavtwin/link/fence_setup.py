@@ -10,12 +10,16 @@ from __future__ import annotations
 import math
 
 from sim_vehicles.wire.dialect import mavlink as m
+from sim_vehicles.wire.param_encoding import decode, encode
 
 
 class FenceSetup:
-    def __init__(self, params: tuple[tuple[str, float], ...], tries: int = 10) -> None:
-        self.want = dict(params)
-        self.pending = dict(params)
+    def __init__(self, params: tuple[tuple[str, float, int], ...], bytewise: bool = False, tries: int = 10) -> None:
+        """``params``: (name, value, MAV_PARAM_TYPE); ``bytewise``: the autopilot's encoding (PX4)."""
+        self.want = {n: v for n, v, _ in params}
+        self.kinds = {n: k for n, _, k in params}
+        self.bytewise = bytewise
+        self.pending = dict(self.want)
         self.tries, self.rounds = tries, 0
         self.error = ""
         """Why the fence could not be set ('' while it may yet be)."""
@@ -34,14 +38,14 @@ class FenceSetup:
                           "parameter (a build without a fence?), so the twin will not fly it")
             return []
         self.rounds += 1
-        kind = m.MAV_PARAM_TYPE_REAL32
-        return [m.MAVLink_param_set_message(sysid, compid, name.encode(), float(v), kind) for name, v in self.pending.items()]
+        return [m.MAVLink_param_set_message(sysid, compid, name.encode(), encode(v, self.kinds[name], self.bytewise), self.kinds[name])
+                for name, v in self.pending.items()]
 
-    def answer(self, name: str, value: float) -> None:
-        """A PARAM_VALUE for ``name``: the value the autopilot keeps."""
+    def answer(self, name: str, raw: float, kind: int) -> None:
+        """A PARAM_VALUE for ``name``: the value the autopilot keeps, as it encodes it."""
         if name not in self.pending:
             return
-        want = self.want[name]
+        value, want = decode(raw, kind, self.bytewise), self.want[name]
         if math.isclose(value, want, rel_tol=1e-6, abs_tol=1e-3):
             del self.pending[name]
         else:

@@ -17,6 +17,7 @@ from dataclasses import dataclass, field
 from mavtwin.link.autopilots import ARDUPILOT, PX4, Control, fence_params, for_autopilot, mode_name
 from sim_vehicles.wire.codec import FrameCodec
 from sim_vehicles.wire.dialect import mavlink as m
+from sim_vehicles.wire.param_encoding import decode
 from sim_vehicles.wire.signing import Signing
 
 ASKED = (m.MAVLINK_MSG_ID_SYS_STATUS, m.MAVLINK_MSG_ID_GPS_RAW_INT, m.MAVLINK_MSG_ID_BATTERY_STATUS,
@@ -64,8 +65,8 @@ class PreflightProbe:
                 continue
             got += 1
             kind = msg.get_type()
-            if kind == "PARAM_VALUE":
-                self.params[msg.param_id] = msg.param_value
+            if kind == "PARAM_VALUE":  # (PX4 sends an integer's bytes, ArduPilot casts it)
+                self.params[msg.param_id] = decode(msg.param_value, msg.param_type, self.control.bytewise)
             elif kind != "HEARTBEAT" or msg.get_srcComponent() == 1:
                 self.msgs[kind] = msg
         return got
@@ -82,7 +83,7 @@ class PreflightProbe:
     # -- asking ---------------------------------------------------------------------------
     @property
     def wanted_params(self) -> tuple[str, ...]:
-        return tuple(n for n, _ in fence_params(self.control, 0.0, 0.0)) + DEPENDS[self.control.family]
+        return tuple(n for n, _, _ in fence_params(self.control, 0.0, 0.0)) + DEPENDS[self.control.family]
 
     @property
     def complete(self) -> bool:
@@ -122,7 +123,7 @@ class PreflightProbe:
         st, gps, pos = (self.msgs.get(k) for k in ("SYS_STATUS", "GPS_RAW_INT", "GLOBAL_POSITION_INT"))
         if st is None or gps is None:
             return Check("GPS and EKF", False, "no SYS_STATUS or GPS_RAW_INT answered")
-        health = st.onboard_control_sensors_health & st.onboard_control_sensors_present
+        health = st.onboard_control_sensors_health  # (PX4 sets the pre-arm bit healthy without marking it present)
         fix = gps.fix_type >= m.GPS_FIX_TYPE_3D_FIX
         origin = pos is not None and (pos.lat or pos.lon)
         missing = [w for w, ok in (("a 3D fix", fix), ("the position estimate", origin), ("GPS healthy", health & m.MAV_SYS_STATUS_SENSOR_GPS),
@@ -149,7 +150,7 @@ class PreflightProbe:
                                     f"reserve {self.reserve_j / 1000:.1f} kJ" + ("" if go else ": below the reserve"))
 
     def _fence(self) -> Check:
-        names = [n for n, _ in fence_params(self.control, 0.0, 0.0)]
+        names = [n for n, _, _ in fence_params(self.control, 0.0, 0.0)]
         lacking = [n for n in names if self.params.get(n) is None]
         if lacking:
             return Check("fence", False, f"no {', '.join(lacking)}: the twin cannot set the autopilot's fence")

@@ -279,7 +279,7 @@ class VehicleSession:
         elif kind == "PARAM_VALUE" and msg.param_id == self.control.capacity_param:
             self.mirror.capacity_mah = msg.param_value if msg.param_value > 0 else math.nan  # PX4: -1 is unset
         elif kind == "PARAM_VALUE" and self.phase is Phase.FENCE:
-            self.fence.answer(msg.param_id, msg.param_value)
+            self.fence.answer(msg.param_id, msg.param_value, msg.param_type)
         msg_id = msg.msg_id if kind.startswith("UNKNOWN_") else msg.get_msgId()  # an id the dialect lacks: still a stream
         if (self.control.quiet_unasked and kind not in self._wanted and kind not in NEVER_QUIET and kind not in self._quieted
                 and msg_id not in EVENTS):
@@ -334,7 +334,7 @@ class VehicleSession:
                 self._take(now)
                 return
             if self.cfg.fence is not None and self.fence is None:
-                self.fence = FenceSetup(fence_params(ctl, *self.cfg.fence))
+                self.fence = FenceSetup(fence_params(ctl, *self.cfg.fence), bytewise=ctl.bytewise)
                 self._enter(Phase.FENCE, now)
             else:
                 self._enter(Phase.MODE if ctl.mode_before_arm else Phase.ARM, now)
