@@ -31,6 +31,7 @@ nav:
       - Replay a telemetry log: guides/replay.md
       - A K that changes during training: guides/k-schedule.md
       - "Seeds: what one number fixes": guides/seeds.md
+      - Training with real aircraft: guides/real-aircraft.md
       - The tests: guides/tests.md
       - Your own RL library: rl-libraries.md
   - The parts:
