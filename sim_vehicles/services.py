@@ -72,8 +72,8 @@ def param_set(v: VehicleHandle, msg) -> None:
     if i is None:
         return  # as ArduPilot: an unknown name gets no answer
     kind = v.params.specs[i].kind
-    if v.autopilot.px4 and msg.param_type != kind:  # PX4 takes a value only in the parameter's own type
-        v.statustext(f"[pm] param types mismatch param: {name}", m.MAV_SEVERITY_WARNING)
+    if v.autopilot.px4 and msg.param_type != kind:  # PX4 SITL ignores it: no echo, the value kept, nothing said
+        v.ignored["param_set:type_mismatch"] += 1
         return
     why = v.params.set(name, param_encoding.decode(msg.param_value, kind, bytewise=v.autopilot.px4))
     if why:

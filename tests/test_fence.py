@@ -145,5 +145,6 @@ def test_px4_sends_an_integer_parameters_bytes_and_refuses_one_set_in_another_ty
     assert pv.param_type == i32 and decode(pv.param_value, i32, True) == 2 and pv.param_value != 2.0
     v.receive(from_gcs(m.MAVLink_param_set_message(1, 1, b"GF_ACTION", 3.0, real)), S)  # a cast float, the wrong type
     out = v.tick(S)
-    assert v.params["GF_ACTION"] == 2 and not [o for o in out if o.get_type() == "PARAM_VALUE"]
-    assert any(o.get_type() == "STATUSTEXT" and "param types mismatch" in o.text for o in out)
+    # as PX4 SITL does (measured: a REAL32 4.0 for GF_ACTION got no echo and left it as it was)
+    assert v.params["GF_ACTION"] == 2 and not [o for o in out if o.get_type() in ("PARAM_VALUE", "STATUSTEXT")]
+    assert v.ignored["param_set:type_mismatch"] == 1

@@ -48,7 +48,7 @@ class Control:
     from the remaining percentage (PX4 SITL reports no current and no energy)."""
     bytewise: bool = False
     """An integer parameter's value travels as its bytes in the float (PX4), not cast (ArduPilot);
-    and PX4 takes a PARAM_SET only in the parameter's own type (``wire.param_encoding``)."""
+    and PX4 ignores a PARAM_SET in another type than the parameter's (``wire.param_encoding``)."""
 
 
 ARDUPILOT = Control("ArduPilot", "GUIDED", CopterMode.GUIDED, (m.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, CopterMode.GUIDED),

@@ -1,7 +1,8 @@
 """How a parameter's value rides in the float field of PARAM_VALUE and PARAM_SET. ArduPilot
 casts (an integer 3 travels as 3.0); PX4 copies an integer's bytes into the float (3 travels
-as the float whose bits are 3, about 4.2e-45), and refuses a PARAM_SET whose type is not the
-parameter's own. Pure functions, shared by the simulator and the twin."""
+as the float whose bits are 3, about 4.2e-45), and ignores a PARAM_SET whose type is not the
+parameter's own (PX4 SITL: no echo, the value kept). Pure functions, shared by the simulator
+and the twin."""
 
 from __future__ import annotations
 
