@@ -14,12 +14,12 @@ from __future__ import annotations
 
 import math
 from collections import Counter
-from enum import Enum
 from typing import Callable
 
 from mavtwin.link.autopilots import ARDUPILOT, Control, fence_params, for_autopilot, mode_name, setpoint_period_s, takeoff_params
 from mavtwin.link.fence_setup import FenceSetup
 from mavtwin.link.mirror import Mirror, update_mirror
+from mavtwin.link.phases import STEERING, TAKEN_TEXT_S, Phase
 from mavtwin.link.session_config import SessionConfig, settled
 from mavtwin.link.traffic import Traffic
 from sim_vehicles.wire.codec import FrameCodec
@@ -46,29 +46,6 @@ NEVER_QUIET = frozenset({"HEARTBEAT", "COMMAND_ACK", "STATUSTEXT", "PARAM_VALUE"
 
 
 AUTOPILOT = m.MAV_COMP_ID_AUTOPILOT1
-
-
-class Phase(Enum):
-    HEARTBEAT = "waiting for heartbeat"
-    STREAMS = "requesting streams"
-    FENCE = "setting the fence"
-    MODE = "switching to the guided mode"
-    ARM = "arming"
-    TAKEOFF = "taking off"
-    CLIMB = "climbing"
-    READY = "ready"
-    TAKEN = "taken"
-    """Out of the guided mode by someone else's hand (a pilot, another station, a failsafe):
-    sent no set-point and no command that steers, until it is back in the guided mode or
-    handed back (``hand_back``)."""
-    FAILED = "failed"
-
-
-STEERING = frozenset({m.MAV_CMD_DO_SET_MODE, m.MAV_CMD_COMPONENT_ARM_DISARM, m.MAV_CMD_NAV_TAKEOFF, m.MAV_CMD_NAV_LAND,
-                      m.MAV_CMD_NAV_RETURN_TO_LAUNCH, m.MAV_CMD_DO_REPOSITION})
-"""Commands that move or mode a vehicle: never sent to one that is taken."""
-TAKEN_TEXT_S = 10.0
-"""A vehicle's warning this recent may say who took it (a failsafe's name); an older one is not named."""
 
 
 class LinkError(UserError, RuntimeError):
