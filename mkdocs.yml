@@ -36,13 +36,19 @@ nav:
       - Your own RL library: rl-libraries.md
   - The parts:
       - The simulator: simulator.md
+      - What a simulated vehicle does: vehicle.md
       - The twin: twin.md
+      - The link to each vehicle: link.md
       - The trainer: agent.md
+      - Learning: learning.md
+      - Training speed: speed.md
+      - Fleets past four UAVs: fleets.md
       - The experiments: experiments.md
       - The world behind the wire: world.md
   - Vehicles:
       - SITL and real vehicles: sitl.md
       - Parity with the autopilots: parity.md
+      - How the simulator is fitted: parity-model.md
   - Security: hardening.md
   - Results:
       - Where each result comes from: results.md

@@ -8,7 +8,7 @@ heuristic that any policy could reach).
 Default: the paper scenario and its two other user layouts (paper-users1, paper-users2),
 all-physical (K = M, no twin noise), 1M transitions, 128 batched envs, the 'tuned' preset,
 seeds 0-9, two runs at a time of one torch thread each. ``--set key=value`` changes one
-DQNConfig field (repeatable): that is how the ablations in docs/agent.md were run.
+DQNConfig field (repeatable): that is how the ablations in docs/learning.md were run.
 
     .venv/bin/python benchmarks/bench_learning.py [--scenarios paper,paper-users1] [--seeds 0-9]
         [--steps 1000000] [--preset tuned|paper] [--set n_step=1] [--jobs 2] [--horizon 3 --beam 16]

@@ -14,7 +14,7 @@ export MAVTWIN_EXTRAS="${MAVTWIN_EXTRAS:-test}"
 cd "$root"
 # two pytest workers, one per core (pytest-xdist): the suite is mostly integration tests
 # that wait on sockets and simulated time, so two at once took 6 min 45 s to 3 min 45 s.
-# Each worker's torch then gets one thread (docs/agent.md, "Threads"). A later -n wins (-n 0:
+# Each worker's torch then gets one thread (docs/speed.md, "Threads"). A later -n wins (-n 0:
 # one process); a MAVTWIN_THREADS already set wins too.
 export MAVTWIN_THREADS="${MAVTWIN_THREADS:-1}"
 # and so does every torch a test starts outside the trainer (an Agent built directly, a child

@@ -7,13 +7,13 @@ from collections import Counter
 from pathlib import Path
 
 from conftest import HOST, connect, wait_msg
+from test_vehicle_core import S, cmd, from_gcs
 
 from sim_vehicles import unasked
 from sim_vehicles.modes import PX4
 from sim_vehicles.vehicle import Vehicle
 from sim_vehicles.wire.codec import FrameCodec
 from sim_vehicles.wire.dialect import mavlink as m
-from test_vehicle_core import S, cmd, from_gcs
 
 ENCODE = FrameCodec(1, 1)
 

@@ -11,8 +11,8 @@ import pytest
 from mavtwin.cli import build_parser as mavtwin_parser
 from sim_vehicles.cli import build_parser as sim_parser
 from sim_vehicles.fit.cli import build_parser as fit_parser
-from sim_vehicles.world.cli import build_parser as world_parser
 from sim_vehicles.wire.urls import parse
+from sim_vehicles.world.cli import build_parser as world_parser
 
 
 def subcommands(p):

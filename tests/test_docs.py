@@ -78,3 +78,12 @@ def test_every_repository_path_the_docs_name_exists():
     missing = [(str(page.relative_to(ROOT)), path) for page in pages for path in pat.findall(page.read_text())
                if not (list(ROOT.glob(path)) if "*" in path else (ROOT / path).exists())]
     assert not missing, missing
+
+
+def test_no_hand_written_page_is_past_300_lines():
+    """A guide or reference page past 300 lines is split by what it holds (cli.md, generated
+    from the parsers, is the one exception; the results pages are generated and shorter)."""
+    pages = [p for p in (ROOT / "docs").rglob("*.md") if p.name != "cli.md"]
+    assert len(pages) > 20
+    long = {str(p.relative_to(ROOT)): n for p in pages if (n := len(p.read_text().splitlines())) > 300}
+    assert not long, long

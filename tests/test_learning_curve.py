@@ -6,9 +6,9 @@ import numpy as np
 
 from mavtwin.agent.dqn import DQNConfig, RunConfig, train
 from mavtwin.envs.batched import BatchedMixedFleet
-from mavtwin.oracle.truth import random_headings, truth_of
 from mavtwin.model.calibration import TwinChannel
 from mavtwin.model.scenario import load
+from mavtwin.oracle.truth import random_headings, truth_of
 
 
 def test_the_curve_is_the_physical_space_and_the_training_basis_is_kept_apart(tmp_path):

@@ -3,7 +3,6 @@
 import os
 import time
 
-import pytest
 from conftest import HOST, free_port
 from mavproxy_client import MavProxy, needs_mavproxy
 

@@ -7,8 +7,8 @@ from conftest import quick_vehicle
 from test_vehicle_core import S, cmd, from_gcs
 
 from sim_vehicles import response
-from sim_vehicles.modes import PX4
 from sim_vehicles.fleet_config import FleetConfig
+from sim_vehicles.modes import PX4
 from sim_vehicles.vehicle import Vehicle
 from sim_vehicles.wire.dialect import TYPEMASK_VELOCITY, Px4Mode
 from sim_vehicles.wire.dialect import mavlink as m

@@ -36,7 +36,7 @@ def fly(speedup: float) -> dict:
 
 # slow, both: at 20x on a loaded 2-core machine the twin's wall latency before the homing
 # set-point is flown by the vehicle, and homing then ends one sample later (about 1 run in 4,
-# +0.6 kJ): a known gap, in docs/twin.md, not a pass to hide in the default run
+# +0.6 kJ): a known gap, in docs/link.md, not a pass to hide in the default run
 @pytest.mark.slow
 @pytest.mark.parametrize("speedups", [(5, 20), (1, 5, 20)])
 def test_free_running_flight_is_the_same_at_any_speedup(speedups):

@@ -10,11 +10,11 @@ import pytest
 from conftest import QUICK_BOOT_PARAMS
 from sim_in_thread import ThreadFleet
 
-from mavtwin.oracle.truth import truth_of
 from mavtwin.envs.worlds import MixedWorlds
 from mavtwin.link.session import VehicleSession
 from mavtwin.model import channel
 from mavtwin.model.scenario import load
+from mavtwin.oracle.truth import truth_of
 from mavtwin.twin.launch import free_udp_range
 from mavtwin.twin.physical import PhysicalUAVs
 from sim_vehicles.fleet_config import FleetConfig

@@ -129,7 +129,7 @@ def flush_denormals():
 
 def bf16_is_fast() -> bool:
     """Whether this CPU multiplies bfloat16 natively (AVX512-BF16 or AMX), where the bf16 step
-    pays (1.6x the fp32 one on a 2-core AMD EPYC with AVX512-BF16, docs/agent.md); elsewhere
+    pays (1.6x the fp32 one on a 2-core AMD EPYC with AVX512-BF16, docs/speed.md); elsewhere
     it is slower than fp32."""
     try:
         with open("/proc/cpuinfo") as f:

@@ -3,7 +3,7 @@
 Why pin it: torch's default pool is as large as the machine, and the trainer's tensors are
 small (batch 256, width 256), so extra threads mostly wait on each other; two runs side by
 side, or a run beside its own lockstep fleet, then oversubscribe the cores. The default (1)
-and its measurements are in docs/agent.md ("Threads").
+and its measurements are in docs/speed.md ("Threads").
 """
 
 from __future__ import annotations

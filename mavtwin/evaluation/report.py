@@ -44,8 +44,8 @@ def _verdict(ret: float, heuristic: float, steps: int) -> list[str]:
     """One sentence where the trained policy is below the heuristic, and the likely reason."""
     if ret >= heuristic:
         return [f"The trained policy beats the fly-to-placement heuristic by {ret - heuristic:.0f} over the episode.", ""]
-    why = (f"the run was short ({steps:,} transitions; the learning results in docs/agent.md are at 1M)"
-           if steps < 1_000_000 else "this seed or configuration did not learn past it (see the learning results in docs/agent.md)")
+    why = (f"the run was short ({steps:,} transitions; the learning results in docs/learning.md are at 1M)"
+           if steps < 1_000_000 else "this seed or configuration did not learn past it (see the learning results in docs/learning.md)")
     return [f"**The trained policy is below the fly-to-placement heuristic** ({ret:.0f} against {heuristic:.0f}, "
             f"{ret - heuristic:+.0f}). Most likely {why}.", ""]
 

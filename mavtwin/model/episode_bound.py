@@ -17,7 +17,7 @@ placements gives the lower side: where the two meet, the per-slot maximum is exa
 shipped layouts they meet to within 1e-4 of the bound.
 
 What it leaves out: the path. Slot t and slot t + 1 may use placements that no one move
-joins. The measured cost of that relaxation is small (docs/agent.md, "Learning quality").
+joins. The measured cost of that relaxation is small (docs/learning.md).
 """
 
 from __future__ import annotations
