@@ -17,6 +17,7 @@ from . import kinematics as kin
 from .authority import may_control, needs_control
 from .autopilot import ACCEPTED, SUBSTEP_US, Autopilot
 from .geo import Home
+from .ground_crew import GroundCrew
 from .modes import ARDUPILOT, Flavour
 from .params import ParamTable
 from .rc_switch import ModeSwitch
@@ -67,13 +68,13 @@ class Vehicle:
         allow: frozenset[int] | None = None,
         world=None,
     ) -> None:
+        self.crew = GroundCrew()  # swaps a flown pack after SIM_BATT_SWAP_S on the ground
         if not 1 <= sysid <= 255:
             raise ValueError(f"system id must be in [1, 255], got {sysid}")
         self.sysid = sysid
         self.home = home
         self.epoch_unix_us = epoch_unix_us
-        self.allow = allow
-        """System ids that may fly it; None: the one that armed it."""
+        self.allow = allow  # system ids that may fly it; None: the one that armed it
         self.owner: int | None = None
         self.world = world
         """The radio world this vehicle measures (``sim_vehicles.world.World``), or None: then
@@ -195,7 +196,8 @@ class Vehicle:
 
     def _flight_event_us(self) -> float:
         return min(self.autopilot.next_event_us(self.now_us), self.mode_switch.next_event_us(),
-                   battery_failsafe.next_us(self.battery_watch, self.params, self.autopilot.px4, self.now_us))
+                   battery_failsafe.next_us(self.battery_watch, self.params, self.autopilot.px4, self.now_us),
+                   self.crew.next_us(self.params["SIM_BATT_SWAP_S"]))
 
     # -- time ------------------------------------------------------------------------------
     def _advance(self, now_us: int) -> None:
@@ -223,6 +225,9 @@ class Vehicle:
                 self.statustext(text, m.MAV_SEVERITY_WARNING if warn else m.MAV_SEVERITY_INFO)
             self._read_mode_switch()
             self._watch_battery()
+            if self.crew.watch(self.params["SIM_BATT_SWAP_S"], self.autopilot.armed, not self.autopilot.landed, self.now_us):
+                self.swap_pack()
+                self.statustext("Ground crew: new pack fitted", m.MAV_SEVERITY_INFO)
             self._mode_heartbeat(mode)
             s = self.state
             if (self.autopilot.landed and self.autopilot.takeoff_alt is None and s.vz >= 0.0 and s.z != 0.0

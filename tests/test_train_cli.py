@@ -56,7 +56,8 @@ def test_resume_refuses_a_different_experiment(tmp_path):
     lines = [ln for ln in first.stderr.splitlines() if ln.startswith("train: ")]
     assert "\r" not in first.stderr and 5 <= len(lines) <= 12, first.stderr
     run_cfg = json.loads((tmp_path / "r" / "run_config.json").read_text())
-    assert run_cfg == {"vehicles": [], "clock": None, "signing_key": None, "rejoin_s": 60.0, "warm_start": None, "threads": DEFAULT_THREADS}
+    assert run_cfg == {"vehicles": [], "clock": None, "signing_key": None, "rejoin_s": 60.0, "swap_s": 1800.0, "sim_params": [],
+                       "warm_start": None, "threads": DEFAULT_THREADS}
     r = subprocess.run([sys.executable, "-m", "mavtwin", "train", *ARGS[:-2], "--seed", "6", "--out", str(tmp_path / "r"), "--resume"],
                        capture_output=True, text=True, timeout=120)
     assert r.returncode == 1 and "config field seed" in r.stderr

@@ -172,7 +172,12 @@ def test_a_pilot_who_takes_two_vehicles_keeps_them_until_the_operator_hands_them
             p.close()
     back = subprocess.run([sys.executable, "-m", "mavtwin", "hand-back", str(run)], capture_output=True, text=True, timeout=60)
     assert back.returncode == 0 and "handed back" in back.stdout, back.stderr
-    proc.wait(timeout=240)
+    try:
+        proc.wait(timeout=240)
+    except subprocess.TimeoutExpired:
+        proc.kill()
+        reader.join(timeout=10)
+        raise AssertionError("the run never finished after the hand-back: " + "".join(said)[-3000:]) from None
     reader.join(timeout=10)
     assert proc.returncode == 0, "".join(said)[-2000:]
     assert any("the vehicles are back" in s for s in said)

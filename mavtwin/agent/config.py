@@ -29,14 +29,14 @@ PRESETS = {
               "state": "positions"},
 }
 """'tuned': the defaults. 'quality': twice the gradient steps per transition and a snapshot
-rollout every 10k transitions, the best return measured at 1M transitions (docs/agent.md, "The
+rollout every 10k transitions, the best return measured at 1M transitions (docs/learning.md, "The
 learning recipe"), for about twice the compute. 'fleet': 'quality' with each UAV learning
 from its own marginal gain, half its exploration along the heuristic's flight and epsilon
-decaying over 60 % of the run, the best measured past M = 4 (docs/agent.md, "Fleets past the paper's four UAVs"). 'best-m4':
+decaying over 60 % of the run, the best measured past M = 4 (docs/fleets.md). 'best-m4':
 'fleet' with epsilon over 30 % of the run and 6 gradient steps per batched step, the best
-measured at M = 4 (docs/agent.md, "The learning recipe"), for about three times 'tuned''s compute.
+measured at M = 4 (docs/learning.md, "The learning recipe"), for about three times 'tuned''s compute.
 'fleet-imitate': 'fleet' with a weak pull toward the heuristic's headings (``imitate``), the
-only recipe measured above the heuristic at M = 16 (docs/agent.md, "Fleets past the paper's four UAVs").
+only recipe measured above the heuristic at M = 16 (docs/fleets.md).
 'paper': the paper's plain DQN."""
 
 
@@ -98,7 +98,7 @@ class DQNConfig:
     sampled state, each UAV's heuristic heading (toward its slot of the static placement)
     should be worth ``imitate_margin`` more than any other heading. The weight sets who wins
     where the TD targets disagree: at 1e-3 and above the greedy policy became the heuristic
-    itself; at 3e-4 the TD targets moved it off in places (docs/agent.md, "Fleets past the paper's
+    itself; at 3e-4 the TD targets moved it off in places (docs/fleets.md, "Fleets past the paper's
     four UAVs"). 0: off."""
     imitate_margin: float = 0.001
     """The margin of ``imitate``, in the scaled reward's units (a slot at the static bound
@@ -114,7 +114,7 @@ class DQNConfig:
     precision: str = "fp32"
     """'fp32', or 'bf16': the gradient steps' hidden-layer products in bfloat16, by a gradient
     derived by hand (agent/td_step.py). Faster where the CPU has AMX or AVX512-BF16, slower
-    where it has neither; the parameters, Adam, the loss and acting stay fp32 (docs/agent.md, "Speed
+    where it has neither; the parameters, Adam, the loss and acting stay fp32 (docs/speed.md, "Speed
     against Stable-Baselines3")."""
     state: str = "positions"
     """What the Q-network sees: 'positions' (the observation), 'rates' (the positions, and each
@@ -237,6 +237,13 @@ class DQNConfig:
 
 
 
+def _is_number(text: str) -> bool:
+    try:
+        return math.isfinite(float(text))
+    except ValueError:
+        return False
+
+
 @dataclass(frozen=True)
 class RunConfig:
     """How a training run reaches its physical UAVs; saved with the run (``run_config.json``)."""
@@ -251,10 +258,15 @@ class RunConfig:
     never saved."""
     rejoin_s: float = 60.0
     """After a lost vehicle, wait this long for it to come back (0: stop at once)."""
+    swap_s: float = 1800.0
+    """After landing a vehicle for a new pack, wait this long for one; then save and stop."""
+    sim_params: tuple[str, ...] = ()
+    """Parameter overrides (NAME=VALUE) for the fleet the run launches, as sim-vehicles --param:
+    BATT_CAPACITY=800 gives a small pack, so that swaps come within a short run."""
     warm_start: str | None = None
     """Put logged transitions (replay --to-transitions) in the replay buffer first."""
     threads: int = DEFAULT_THREADS
-    """CPU threads for torch while training (the measured best on a 2-core machine is 1; see docs/agent.md, "Threads")."""
+    """CPU threads for torch while training (the measured best on a 2-core machine is 1; see docs/speed.md, "Threads")."""
 
     def __post_init__(self) -> None:
         """Checked before a run writes anything: a bad argument leaves no run directory behind."""
@@ -262,6 +274,15 @@ class RunConfig:
             raise ConfigError(f"bad RunConfig value: threads={self.threads!r} (must be in [1, 1024])")
         if not (self.rejoin_s >= 0 and math.isfinite(self.rejoin_s)):
             raise ConfigError(f"bad RunConfig value: rejoin_s={self.rejoin_s!r}")
+        if not (self.swap_s >= 0 and math.isfinite(self.swap_s)):
+            raise ConfigError(f"bad RunConfig value: swap_s={self.swap_s!r}")
+        for p in self.sim_params:
+            name, eq, value = p.partition("=")
+            if not (name and eq) or not _is_number(value):
+                raise ConfigError(f"bad RunConfig value: sim_params {p!r} (want NAME=VALUE, the value a number)")
+        if self.sim_params and self.vehicles:
+            raise ConfigError("--sim-params sets the parameters of the fleet a run launches; with --vehicles, set them "
+                              "on those vehicles")
         if self.clock is not None and not self.vehicles:
             raise ConfigError("--clock names the lockstep clock of the fleet given with --vehicles: give --vehicles too")
         for u in self.vehicles:

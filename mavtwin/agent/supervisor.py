@@ -17,6 +17,7 @@ from typing import Callable
 from mavtwin.envs.worlds import MixedWorlds
 from mavtwin.errors import UserError
 from mavtwin.link.session import LinkError
+from mavtwin.twin.pack_swaps import SwapNeverCame
 
 
 class TrainingStopped(UserError, RuntimeError):
@@ -31,8 +32,8 @@ class FleetSupervisor:
 
     def recover(self, exc: LinkError, steps: int) -> bool:
         """True once every vehicle is back and home; False if they did not come in time."""
-        if self.env.uavs is None or self.rejoin_s <= 0:
-            return False
+        if self.env.uavs is None or self.rejoin_s <= 0 or isinstance(exc, SwapNeverCame):
+            return False  # (no new pack came in its own, longer wait: save and stop)
         self.say(f"step {steps}: {exc}; waiting up to {self.rejoin_s:.0f} s for the vehicles to come back")
         deadline = time.monotonic() + self.rejoin_s
         while True:  # on a lossy link the homing flight can lose them again: keep trying
@@ -50,4 +51,6 @@ class FleetSupervisor:
 
     @staticmethod
     def stopped(exc: LinkError, steps: int, where: str) -> TrainingStopped:
+        if isinstance(exc, SwapNeverCame):
+            return TrainingStopped(f"training stopped at step {steps}: {exc}; {where}")
         return TrainingStopped(f"training stopped at step {steps}: a physical vehicle was lost ({exc}); {where}")

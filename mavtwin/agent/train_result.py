@@ -73,4 +73,4 @@ def cost_record(cfg: DQNConfig, k_transitions: dict, final: dict) -> dict:
     return {"training_traffic_bytes": final["traffic_bytes"], "training_energy_j": final["energy_j"],
             **training_pricing(cfg, k_transitions, final), "training_cost_phases": final["phases"],
             "training_staleness": final["staleness"], "training_energy_unreported": final["unreported"],
-            "training_energy_estimated": final["estimated"]}
+            "training_energy_estimated": final["estimated"], "training_packs": final.get("packs", [])}

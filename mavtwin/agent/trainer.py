@@ -197,7 +197,7 @@ class Trainer:
         self.log.episode(loop.history[-1], self.losses)
         self.losses = []
         loop.episode_done()
-        self._home()  # the worlds auto-reset: fly the vehicles back to the hangar
+        self._home(swaps=loop.steps < self.cfg.steps)  # the worlds auto-reset: fly the vehicles back to the hangar
 
     def learn(self, out) -> None:
         """Gradient steps, then whatever is due at this step."""
@@ -224,7 +224,8 @@ class Trainer:
         if self.rd is not None:
             logs = self.rd.path / "tlog" / ("train" if k == cfg.physical and not steps else f"train-K{k}-from-{steps}")
         self.env.uavs = PhysicalUAVs(self.sc, cfg.mavlink_worlds, k, urls or None, run.clock, log_dir=logs,
-                                     signing_key_file=run.signing_key)
+                                     signing_key_file=run.signing_key, swap_s=run.swap_s, sim_params=run.sim_params,
+                                     say=lambda line: self.log.note(f"step {self.loop.steps}: {line}"))
 
     def _follow_schedule(self, steps: int) -> None:
         """At an episode end: where the K schedule has moved on, land the vehicles of the
@@ -245,9 +246,10 @@ class Trainer:
             self._home()
         self.select.twin = self.env.twin_view(self.cfg.select_episodes)
 
-    def _home(self) -> None:
+    def _home(self, swaps: bool = True) -> None:
+        """Over the hangar for the next episode, with the pack swaps it needs (none after the last)."""
         try:
-            self.env.home()
+            self.env.home(swaps)
         except LinkError as exc:
             self._lost(exc)
 
@@ -288,7 +290,8 @@ class Trainer:
         last = self.env.measured() if self.env.uavs is not None or self.retired is None else self.retired
         final = {**self._measured(), "phases": self._phases(), "staleness": last["staleness"],
                  "unreported": last.get("energy_unreported", []),
-                 "estimated": last.get("energy_estimated", {})}  # after the closing NAV_LAND and its ACK
+                 "estimated": last.get("energy_estimated", {}),
+                 "packs": last.get("packs", [])}  # after the closing NAV_LAND and its ACK
         selected = self.select.finish(self.agent.qnet, steps)
         phys = physical_return(self.agent.qnet, self.space, cfg.eval_episodes)
         t0 = self.t0

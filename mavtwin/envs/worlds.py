@@ -91,10 +91,11 @@ class MixedWorlds:
         self.core.model, row = self.calibrator.episode_end(self.core.model)
         return row
 
-    def home(self) -> None:
-        """Fly the MAVLink vehicles back over the hangar (the worlds' new episodes start there)."""
+    def home(self, swaps: bool = True) -> None:
+        """Fly the MAVLink vehicles back over the hangar (the worlds' new episodes start there),
+        and with ``swaps`` swap the packs that cannot fly the next episode."""
         if self.uavs is not None:
-            self.uavs.home()
+            self.uavs.home(swaps)
 
     def totals(self) -> tuple[int, float]:
         """(traffic bytes, energy J) measured so far on the MAVLink vehicles."""

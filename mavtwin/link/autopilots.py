@@ -44,15 +44,17 @@ class Control:
     loss_param: str | None = None
     """The parameter that says how soon set-points are missed."""
     capacity_param: str | None = None
-    """The battery capacity parameter (mAh), asked for where energy may have to be estimated
-    from the remaining percentage (PX4 SITL reports no current and no energy)."""
+    """The battery capacity parameter (mAh): what the pack holds, for the reserve and the swaps
+    (``twin.pack_swaps``), and where energy must be estimated from the remaining percentage
+    (PX4 SITL reports no current and no energy)."""
     bytewise: bool = False
     """An integer parameter's value travels as its bytes in the float (PX4), not cast (ArduPilot);
     and PX4 ignores a PARAM_SET in another type than the parameter's (``wire.param_encoding``)."""
 
 
 ARDUPILOT = Control("ArduPilot", "GUIDED", CopterMode.GUIDED, (m.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, CopterMode.GUIDED),
-                    mode_before_arm=True, takeoff_amsl=False, stream_setpoints=False, quiet_unasked=False)
+                    mode_before_arm=True, takeoff_amsl=False, stream_setpoints=False, quiet_unasked=False,
+                    capacity_param="BATT_CAPACITY")
 PX4 = Control("PX4", "OFFBOARD", Px4Mode.OFFBOARD, (m.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, Px4Mode.OFFBOARD >> 16, 0),
               mode_before_arm=False, takeoff_amsl=True, stream_setpoints=True, quiet_unasked=True, loss_param="COM_OF_LOSS_T",
               capacity_param="BAT1_CAPACITY", bytewise=True)

@@ -36,3 +36,12 @@ def model_power_w(p: PowerModel, armed: bool, vel_ned: tuple[float, float, float
 def from_percentage(pct0: int, pct: int, capacity_mah: float, voltage_v: float) -> float:
     """Energy used between two remaining-percentage readings, J."""
     return max(0, pct0 - pct) / 100.0 * capacity_mah * 3.6 * voltage_v
+
+
+def pack_left_j(pct: int, capacity_mah: float, voltage_v: float) -> float:
+    """Energy left in the pack, J: the remaining share of its capacity at the pack voltage
+    (NaN where the share or the capacity is unknown). The voltage sags as the pack empties,
+    so this errs low, the safe side for a reserve."""
+    if pct < 0 or not capacity_mah > 0:
+        return float("nan")
+    return capacity_mah * 3.6 * voltage_v * pct / 100.0

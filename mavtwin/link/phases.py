@@ -20,6 +20,9 @@ class Phase(Enum):
     """Out of the guided mode by someone else's hand (a pilot, another station, a failsafe):
     sent no set-point and no command that steers, until it is back in the guided mode or
     handed back (``hand_back``)."""
+    LANDING = "landing for a new pack"
+    """Landed by the twin itself (``land_for_pack``): its LAND mode is no one's take; on the
+    ground it waits for a swap, then ``relaunch`` brings it up again."""
     FAILED = "failed"
 
 

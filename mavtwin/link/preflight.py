@@ -15,6 +15,7 @@ import math
 from dataclasses import dataclass, field
 
 from mavtwin.link.autopilots import ARDUPILOT, PX4, Control, fence_params, for_autopilot, mode_name
+from mavtwin.link.energy_estimate import pack_left_j
 from sim_vehicles.wire.codec import FrameCodec
 from sim_vehicles.wire.dialect import mavlink as m
 from sim_vehicles.wire.param_encoding import decode
@@ -144,7 +145,7 @@ class PreflightProbe:
             name = DEPENDS[self.control.family][0]
             return Check("battery", False, f"{b.battery_remaining} % at {volts:.2f} V, but {name} is unset ({cap:g}): set the "
                                            "pack's capacity so that the reserve can be checked")
-        left_j = cap / 1000.0 * 3600.0 * volts * b.battery_remaining / 100.0
+        left_j = pack_left_j(b.battery_remaining, cap, volts)
         go = left_j > self.reserve_j
         return Check("battery", go, f"{b.battery_remaining} % of {cap:.0f} mAh at {volts:.2f} V: {left_j / 1000:.1f} kJ, "
                                     f"reserve {self.reserve_j / 1000:.1f} kJ" + ("" if go else ": below the reserve"))

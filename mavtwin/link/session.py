@@ -175,6 +175,19 @@ class VehicleSession:
         """Taken out of the guided mode by someone else (a pilot, another station, a failsafe)."""
         return self.phase is Phase.TAKEN
 
+    def land_for_pack(self, now: float) -> None:
+        """Land here for a new pack: no more set-points, NAV_LAND, and the LAND mode that
+        follows is the twin's own, not a take."""
+        self._sp = None
+        self._enter(Phase.LANDING, now)
+        self.command(m.MAV_CMD_NAV_LAND)
+
+    def relaunch(self, now: float) -> None:
+        """On the ground with a new pack: the bring-up from the streams on (the fence is kept)."""
+        if self.phase is Phase.LANDING:
+            self._enter(Phase.STREAMS, now)
+            self._advance(now)
+
     def hand_back(self, now: float) -> None:
         """The operator's word that a taken vehicle is the twin's again: bring it up from where
         it is (the guided mode is then commanded, as at a first bring-up)."""
@@ -351,7 +364,7 @@ class VehicleSession:
             p = self.cfg.heartbeat_period_s  # on a grid: checks between messages do not stretch it
             self._next_hb = self._next_hb + p if now - self._next_hb < p else now + p
             self.send(m.MAVLink_heartbeat_message(m.MAV_TYPE_GCS, m.MAV_AUTOPILOT_INVALID, 0, 0, 0, m.MAV_STATE_STANDBY))
-        if self.phase in (Phase.READY, Phase.FAILED, Phase.HEARTBEAT, Phase.CLIMB, Phase.TAKEN) or now < self._next_try:
+        if self.phase in (Phase.READY, Phase.FAILED, Phase.HEARTBEAT, Phase.CLIMB, Phase.TAKEN, Phase.LANDING) or now < self._next_try:
             return
         if self.phase is Phase.ARM and now - self._phase_since > self.cfg.arm_timeout_s and self._arm_tries >= self.cfg.arm_tries_to_fail:
             self.phase = Phase.FAILED

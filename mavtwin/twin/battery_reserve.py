@@ -18,3 +18,16 @@ def home_reserve_j(sc: Scenario, power: PowerModel = PowerModel(), factor: float
     cruise = model_power_w(power, True, (sc.uavs.speed_mps, 0.0, 0.0)) * far / sc.uavs.speed_mps
     descent = model_power_w(power, True, (0.0, 0.0, DESCENT_MPS)) * sc.uavs.height_m / DESCENT_MPS
     return factor * (cruise + descent)
+
+
+def episode_model_j(sc: Scenario, power: PowerModel = PowerModel()) -> float:
+    """An episode's energy on the power model, all of it at cruise speed: the need before any
+    episode has been measured."""
+    return model_power_w(power, True, (sc.uavs.speed_mps, 0.0, 0.0)) * sc.episode.slots * sc.episode.tau_s
+
+
+def swaps_due(left_j: list[float], episode_j: list[float], reserve_j: float) -> list[int]:
+    """The vehicles, over home between episodes, whose pack cannot fly one more episode and
+    still keep the reserve. An unknown charge (NaN: no capacity or share reported) is never
+    due: preflight says no-go for such a pack, and the twin cannot judge it."""
+    return [i for i, (left, need) in enumerate(zip(left_j, episode_j)) if left == left and left < need + reserve_j]

@@ -1,4 +1,4 @@
-"""Where the measured costs went: bring-up, slots, homing and landing, per vehicle (sans-IO).
+"""Where the measured costs went: bring-up, slots, homing, landing and pack swaps, per vehicle (sans-IO).
 
 The paper prices the sync traffic and battery energy of the physical UAVs as if every byte and
 joule served the slots. A real flight also spends them getting ready (streams, mode, arming,
@@ -12,9 +12,12 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-PHASES = ("bring_up", "slots", "homing", "landing")
+PHASES = ("bring_up", "slots", "homing", "landing", "swap")
 """bring_up: first contact to ready over home; slots: the flown slots; homing: back over the
-hangar between episodes; landing: the closing exchange (REQUEST_MESSAGE, NAV_LAND, answers)."""
+hangar between episodes; landing: the closing exchange (REQUEST_MESSAGE, NAV_LAND, answers);
+swap: pack swaps between episodes (landing for one, the wait, the bring-up after), the rest
+of the fleet holding over home meanwhile."""
+_ZERO = {"traffic_bytes": 0, "energy_j": 0.0}
 
 
 @dataclass
@@ -70,10 +73,12 @@ def split_table(splits: dict[str, dict | None]) -> list[str]:
         return []
     lines = ["| phase | " + " | ".join(named) + " |", "| --- |" + " --- |" * len(named)]
     for p in (*PHASES, "total"):
+        if p == "swap" and not any(sp.get(p, _ZERO)["traffic_bytes"] for sp in named.values()):
+            continue  # no swap in any of them (and splits written before swaps had no such phase)
         cells = []
         for sp in named.values():
-            b = sum(v["traffic_bytes"] for v in sp.values()) if p == "total" else sp[p]["traffic_bytes"]
-            e = sum(v["energy_j"] for v in sp.values()) if p == "total" else sp[p]["energy_j"]
+            b = sum(v["traffic_bytes"] for v in sp.values()) if p == "total" else sp.get(p, _ZERO)["traffic_bytes"]
+            e = sum(v["energy_j"] for v in sp.values()) if p == "total" else sp.get(p, _ZERO)["energy_j"]
             cells.append(f"{b / 1000:.1f} kB, {e / 1000:.2f} kJ")
         lines.append(f"| {p.replace('_', '-')} | " + " | ".join(cells) + " |")
     return lines

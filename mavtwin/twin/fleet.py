@@ -14,25 +14,25 @@ asked for there.
 from __future__ import annotations
 
 import asyncio
-import math
 import sys
 import time
 from pathlib import Path
 
 from mavtwin.errors import ConfigError
 from mavtwin.link.lockstep import LockstepClock
-from mavtwin.link.session import LinkError, Phase, SessionConfig, VehicleSession, settled
+from mavtwin.link.session import LinkError, Phase, SessionConfig, VehicleSession
 from mavtwin.link.udp import Link, open_link
 from mavtwin.link.vehicle_clock import VehicleClock
 from mavtwin.twin.cost_phases import CostLedger
 from mavtwin.twin.fence import guard
+from mavtwin.twin.homing import Homing
 from mavtwin.twin.loop_host import LoopHost
 from mavtwin.twin.lost_vehicles import LostVehicles
+from mavtwin.twin.pack_swaps import PackSwaps
 from mavtwin.twin.setpoint_stream import SetpointStream
 from mavtwin.twin.slot_sync import SlotSync
 from sim_vehicles.wire.datagram import CallbackDatagrams
 from sim_vehicles.wire.dialect import mavlink as m
-from sim_vehicles.wire.rate_report import RATE_COMPID, RATES
 from sim_vehicles.wire.signing import Signing
 from sim_vehicles.wire.spin_wait import default_spin_us
 from sim_vehicles.wire.tlog_write import TlogWriter
@@ -48,7 +48,7 @@ def _check_urls(urls: list[str], clock_url: str | None) -> None:
         parse(clock_url, ("udpout",), "clock URL")
 
 
-class PhysicalFleet(LostVehicles):
+class PhysicalFleet(LostVehicles, PackSwaps, Homing):
     def __init__(
         self,
         urls: list[str],
@@ -89,6 +89,8 @@ class PhysicalFleet(LostVehicles):
         self.clocks = [None if self.lockstep else VehicleClock(time.monotonic()) for _ in urls]
         self.ledger = CostLedger(len(urls))
         self.stream = SetpointStream(len(urls))
+        self.packs = [1] * len(urls)
+        """Packs each vehicle has flown on, the first included (``PackSwaps``)."""
         self._energy_before = [0.0] * len(urls)
         """Energy that earlier sessions of each vehicle measured (before a restart)."""
         self.logs: list[TlogWriter] = self._open_logs(log_dir, log_prefix) if log_dir is not None else []
@@ -269,66 +271,6 @@ class PhysicalFleet(LostVehicles):
                                 lambda s, b: s.traffic.by_type_in["BATTERY_STATUS"] > b and not s.unanswered,
                                 4 * self.sample_grace_s if self.lockstep else 1.0)
         self.ledger.switch(phase, self.readings())
-
-    def go_home(self, alt_m: float, tol_m: float = 0.5, timeout_s: float = 120.0) -> None:
-        """Fly every vehicle back over home (the hangar) at ``alt_m`` and wait until it holds."""
-        self._call(self._go_home(alt_m, tol_m, timeout_s))
-
-    async def _go_home(self, alt_m: float, tol_m: float, timeout_s: float) -> None:
-        t0 = time.monotonic()
-
-        def home() -> bool:
-            return all(math.hypot(*s.mirror.ned[:2]) < tol_m and math.hypot(*s.mirror.vel[:2]) < 0.3 and settled(s.mirror, alt_m, s.cfg)
-                       for s in self.sessions)
-
-        if home():
-            return
-        for s, link in zip(self.sessions, self._links):  # on the way first: the mark's round trip is flown
-            s.send_position(0.0, 0.0, -alt_m)
-            link.flush()
-        await self._mark("homing")
-        while not home():
-            self._check_alive()
-            if time.monotonic() - t0 > timeout_s:
-                raise LinkError("vehicles did not return home in time")
-            for s, link in zip(self.sessions, self._links):
-                s.send_position(0.0, 0.0, -alt_m)
-                link.flush()
-            self._stream(fresh=True)
-            if self.lockstep:  # whole slots: the aligned position samples land on their ends
-                await self._advance_slot(round(self.tau_s * 1000))
-                self._flush_all()
-                end = self.clock.time_ms
-                await self._until(lambda: all(s.mirror.position_ms >= end for s in self.sessions), self.sample_grace_s)
-            else:  # whole slots of each vehicle's time: its next sample, one per slot
-                ends = [s.mirror.position_ms + 1 for s in self.sessions]
-                await self._until(lambda: all(s.mirror.position_ms >= e or gone
-                                              for s, e, gone in zip(self.sessions, ends, self._lost())), self._free_wait_s())
-        self.sync.realign()
-        await self._mark("slots")
-
-    def _free_wait_s(self) -> float:
-        """Free-running: the longest wait for a slot's sample, in wall time (the speedup is unknown)."""
-        cfg = self.sessions[0].cfg
-        return self.tau_s + cfg.heartbeat_period_s * cfg.lost_after_periods + 1.0
-
-    def align_streams(self, timeout_s: float = 2.0) -> None:
-        """Lockstep: restart the position stream now, so its samples land on slot ends. It waits
-        for each vehicle's ACK (lockstep vehicles answer at once): the fleet's drain-before-step
-        barrier sees only datagrams already at its sockets, not ones a router or relay still holds."""
-        if not self.lockstep:
-            return
-        hz = self.sessions[0].cfg.position_hz
-        cmd = m.MAV_CMD_SET_MESSAGE_INTERVAL
-
-        reports = bool(self.sessions[0].cfg.report_users)
-
-        def ask(s) -> None:
-            s.command(cmd, m.MAVLINK_MSG_ID_LOCAL_POSITION_NED, 1e6 / hz)
-            if reports:  # the rate reports ride with the position samples: restarted with them
-                s.command(cmd, RATES, 1e6 / hz, component=RATE_COMPID)
-
-        self._call(self._ask_all(ask, lambda s: s.acks[cmd], lambda s, b: s.acks[cmd] >= b + 1 + reports, timeout_s))
 
     # -- the slot ------------------------------------------------------------------------------
     def step(self, velocities_ned: list[tuple[float, float, float]]) -> None:

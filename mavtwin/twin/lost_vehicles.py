@@ -9,6 +9,7 @@ import asyncio
 import time
 from typing import Callable
 
+from mavtwin.link.phases import Phase
 from mavtwin.link.session import LinkError, VehicleSession
 from sim_vehicles.wire.signing import Signing
 
@@ -25,7 +26,11 @@ class LostVehicles:
         lost = [s.name for s, gone in zip(self.sessions, self._lost()) if gone]
         if lost:
             raise VehicleLost(f"{', '.join(lost)} silent for {self.sessions[0].cfg.lost_after_periods:g} heartbeat periods: flagged lost")
-        left = [s for s in self.sessions if s.left_guided]
+        self._check_taken(self.sessions)
+
+    @staticmethod
+    def _check_taken(sessions) -> None:
+        left = [s for s in sessions if s.left_guided]
         if left:  # a pilot, another station or a failsafe took it: it is theirs until handed back
             raise VehicleLost("; ".join(f"{s.name} was taken out of {s.control.guided_name}: now in {s.taken_by}" for s in left)
                               + ". The twin sends it nothing that steers until it is back in the guided mode (the pilot's "
@@ -74,7 +79,8 @@ class LostVehicles:
             for i, sess in enumerate(self.sessions):
                 if sess.lost(self.session_now(i)) or sess.mirror.mode is None:
                     continue
-                if sess.mirror.rebooted or (sess.ready and not sess.mirror.armed):
+                on_ground = (sess.ready or sess.phase is Phase.LANDING) and not sess.mirror.armed
+                if sess.mirror.rebooted or on_ground:  # (LANDING: lost mid-swap; the next homing swaps again if due)
                     self._renew(i)  # answering, but it restarted or is on the ground: bring it up again
             if all(sess.ready for sess in self.sessions) and not any(self._lost()):
                 self.sync.realign()

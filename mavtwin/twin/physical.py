@@ -10,16 +10,25 @@ World w's K physical UAVs are vehicles ``w*K .. w*K+K-1``, world-major.
 
 from __future__ import annotations
 
+import sys
+from typing import Callable
+
 import numpy as np
 
 from mavtwin.errors import ConfigError
-from mavtwin.link.session import SessionConfig
+from mavtwin.link.session import LinkError, SessionConfig
 from mavtwin.model.plane import ned_to_plane, plane_to_ne
 from mavtwin.model.scenario import Scenario
+from mavtwin.twin.battery_reserve import episode_model_j, home_reserve_j, swaps_due
 from mavtwin.twin.fence import fence_for
 from mavtwin.twin.fleet import PhysicalFleet
 from sim_vehicles.wire.dialect import mavlink as m
 from sim_vehicles.wire.signing import read_key
+
+
+class PackLow(LinkError):
+    """A physical vehicle's pack fell below the reserve mid-episode: the episode ends, and the
+    homing that follows swaps it."""
 
 
 def session_config(sc: Scenario) -> SessionConfig:
@@ -54,13 +63,25 @@ class PhysicalUAVs:
     """``PhysicalUAVs(sc, worlds, k, vehicles=None, clock=None)``; ``fly(intended)`` per slot."""
 
     def __init__(self, sc: Scenario, worlds: int, k: int, vehicles: list[str] | None = None, clock: str | None = None,
-                 log_dir=None, signing_key_file: str | None = None) -> None:
+                 log_dir=None, signing_key_file: str | None = None, swap_s: float = 1800.0,
+                 sim_params: tuple[str, ...] = (), say: Callable[[str], None] | None = None) -> None:
+        """``swap_s``: how long to wait for a new pack after landing for one (``SwapNeverCame``
+        then); ``sim_params``: NAME=VALUE overrides for a fleet it launches; ``say``: where the
+        swaps' lines go (stderr)."""
         if worlds < 1 or k < 1:
             raise ConfigError(f"MAVLink worlds need worlds >= 1 and K >= 1, got worlds={worlds}, K={k}")
         self.sc, self.worlds, self.k = sc, worlds, k
         self.hangar = sc.hangar
         self.process = None
-        self._launch_args = ["--lockstep", *(["--signing-key", signing_key_file] if signing_key_file else []), *world_args(sc)]
+        self.swap_s = swap_s
+        self.say = say or (lambda line: print(f"mavtwin: {line}", file=sys.stderr, flush=True))
+        self.reserve_j = home_reserve_j(sc)
+        self._at_home_j: list[float] | None = None
+        """Each vehicle's energy reading when it last left home, and the slots flown since:
+        what an episode costs, measured."""
+        self._slots_flown = 0
+        self._launch_args = ["--lockstep", *(["--signing-key", signing_key_file] if signing_key_file else []), *world_args(sc),
+                             *(["--param", ",".join(sim_params)] if sim_params else [])]
         if vehicles is None:
             self.process = self._launch()
             vehicles, clock = self.process.urls, self.process.clock_url
@@ -103,6 +124,11 @@ class PhysicalUAVs:
         vel = np.where(speed > v, vel * v / np.maximum(speed, 1e-9), vel)
         down = np.clip(-h - ned[:, 2], -1.0, 1.0)  # corrects toward the scenario height (P-law, <= 1 m/s)
         self.fleet.step(np.column_stack([plane_to_ne(vel), down]).tolist())
+        self._slots_flown += 1
+        low = [s.name for s, left in zip(self.fleet.sessions, self.fleet.pack_left_j()) if left < self.reserve_j]
+        if low:  # a pack drained faster than the episodes before it did: home now, not at the episode's end
+            raise PackLow(f"{', '.join(low)}: pack below the reserve of {self.reserve_j / 1000:.1f} kJ (enough to come home "
+                          "from the area's far corner) mid-episode: the episode ends here, the vehicles fly home for a swap")
         return self.xy()
 
     def rates(self) -> np.ndarray:
@@ -113,10 +139,25 @@ class PhysicalUAVs:
                 for mir in self.fleet.mirrors]
         return np.array(rows, dtype=float).reshape(self.worlds, self.k, n)
 
-    def home(self) -> None:
-        """Back over the hangar at the scenario's height, streams re-aligned to slot ends."""
+    def home(self, swaps: bool = True) -> None:
+        """Back over the hangar at the scenario's height, streams re-aligned to slot ends; then
+        a swap for each pack that cannot fly the next episode and keep the reserve (between
+        episodes, so that no transition is lost or counted twice)."""
         self.fleet.align_streams()  # before homing, which then advances whole slots
         self.fleet.go_home(self.sc.uavs.height_m)
+        now = [e for _, e in self.fleet.readings()]
+        last, flown, slots = self._at_home_j, self._slots_flown, self.sc.episode.slots
+        # what the next episode will cost: as measured since the last homing (its own homing included)
+        # per slot flown, times an episode's slots (an episode cut short by a loss counts as long); else the power model
+        need = ([max(n - b, 0.0) * slots / flown for n, b in zip(now, last)] if last is not None and flown
+                else [episode_model_j(self.sc)] * len(now))
+        due = swaps_due(self.fleet.pack_left_j(), need, self.reserve_j) if swaps else []
+        if due:
+            self.fleet.swap_packs(due, [n + self.reserve_j for n in need], self.swap_s, say=self.say)
+            self.fleet.align_streams()
+            self.fleet.go_home(self.sc.uavs.height_m)
+            now = [e for _, e in self.fleet.readings()]
+        self._at_home_j, self._slots_flown = now, 0
 
     def rejoin(self, timeout_s: float, handed_back=None, say=None) -> None:
         """After a loss: relaunch a fleet of ours that died (same ports), then wait for all
@@ -126,6 +167,8 @@ class PhysicalUAVs:
             self.process.stop()
             self.process = self._launch(base_port=port)
         self.fleet.rejoin(timeout_s, handed_back, say)
+        # what the wait cost (a pilot's hover, a restart) is no slot's: the next need is the power model's
+        self._at_home_j, self._slots_flown = None, 0
 
     # -- what they cost --------------------------------------------------------------------------
     def totals(self) -> tuple[int, float]:
@@ -152,6 +195,7 @@ class PhysicalUAVs:
                 "phases": self.fleet.cost_split(),
                 "energy_unreported": [s.name for s in sessions if s.mirror.energy0_j is None],
                 "energy_estimated": {s.name: s.mirror.energy_source for s in sessions if s.mirror.energy_estimated},
+                "packs": list(self.fleet.packs),
                 "staleness": staleness}
 
     def traffic(self) -> list[dict]:

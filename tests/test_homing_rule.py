@@ -1,0 +1,63 @@
+"""Homing ends on a rule that a centimetre cannot move by a whole slot: position samples come
+``HOMING_SAMPLES`` times a slot while homing (worst case on this overshoot: 0.75 s). Checked on an overshoot like ArduCopter SITL's
+(it passes over home, peaks about the 0.5 m tolerance a slot later, and comes back), and on
+the simulator's fleet over UDP, which asks for the faster stream and restores it after."""
+
+import math
+
+import numpy as np
+
+from mavtwin.model.scenario import load
+from mavtwin.twin.homing import HOME_SPEED_MPS, HOMING_SAMPLES, at_home
+from mavtwin.twin.physical import PhysicalUAVs
+
+TOL = 0.5
+
+
+def _overshoot(peak_m: float, t: float) -> tuple[float, float]:
+    """Distance past home and speed: in at 1 m/s, over home at 7 s, out to ``peak_m`` at 8 s, back."""
+    if t < 7.0:
+        return 7.0 - t, -1.0
+    u = t - 7.0
+    return peak_m * u * math.exp(1.0 - u), peak_m * (1.0 - u) * math.exp(1.0 - u)
+
+
+def _end_s(peak_m: float, per_slot: int) -> float:
+    for k in range(1, 40 * per_slot):
+        t = k / per_slot
+        x, v = _overshoot(peak_m, t)
+        if at_home((x, 0.0, 0.0), (v, 0.0, 0.0), TOL):
+            return t
+    raise AssertionError("never home")
+
+
+def test_one_sample_a_slot_flips_by_a_whole_slot_on_a_centimetre_and_the_homing_rate_does_not():
+    assert _end_s(0.495, 1) == 8.0 and _end_s(0.505, 1) == 9.0  # the knife edge: ArduCopter's 0.49-0.52 m
+    assert HOMING_SAMPLES >= 4 and HOME_SPEED_MPS == 0.3
+    flips = [abs(_end_s(p - 0.005, HOMING_SAMPLES) - _end_s(p + 0.005, HOMING_SAMPLES)) for p in np.linspace(0.2, 0.8, 601)]
+    # where the peak itself sits on the tolerance the vehicle lingers within a centimetre of it
+    # for about 0.4 s, so the end can move by that plus a sample period: never by a whole slot
+    assert max(flips) < 1.0, max(flips)
+    assert np.mean(np.array(flips) > 0) < 0.2  # and most centimetres move it not at all
+
+
+def test_homing_asks_for_the_faster_stream_and_restores_one_sample_a_slot():
+    u = PhysicalUAVs(load("paper"), 1, 1, say=lambda line: None)
+    try:
+        u.home()
+        for t in range(6):
+            u.fly(u.xy() + np.array([8.0, 0.0]))
+        s = u.fleet.sessions[0]
+        before = s.traffic.by_type_in["LOCAL_POSITION_NED"]
+        u.home()
+        during = s.traffic.by_type_in["LOCAL_POSITION_NED"] - before
+        assert abs(math.hypot(*s.mirror.ned[:2])) < TOL
+        t0 = s.mirror.position_ms
+        u.fly(u.xy())
+        # one sample a slot again, on the slot's end (lockstep: the clock's time after the advance)
+        assert s.mirror.position_ms == u.fleet.clock.time_ms and s.mirror.position_ms - t0 == 1000
+        phases = u.measured()["phases"]
+        assert phases["homing"]["traffic_bytes"] > 0
+        assert during >= 3 * 6  # 48 m out at up to 8 m/s: about 6 s of homing at 4 a second, not 6 samples
+    finally:
+        u.close()
