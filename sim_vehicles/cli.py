@@ -96,7 +96,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="MAVLink 2 signing: obey only frames signed with this key (a 0600 file; 'mavtwin keygen FILE')")
     p.add_argument("--world", default=None, metavar="SCENARIO",
                    help="host the radio world of this scenario (a packaged name or a .toml path): each vehicle's payload "
-                        "component (191) reports its users' true rates as DEBUG_FLOAT_ARRAY when asked (default: none)")
+                        "component (191) reports its users' true rates when asked, as TUNNEL (compact) or DEBUG_FLOAT_ARRAY "
+                        "(float), whichever is asked for (default: none)")
     p.add_argument("--spin-us", type=int, default=None, metavar="US",
                    help="lockstep: poll the sockets this long before sleeping, 0 to sleep at once "
                    "(default: $MAVTWIN_SPIN_US, else 1000); it keeps the core awake for the next advance")

@@ -80,13 +80,19 @@ def mutate(rng: random.Random, frame: bytes) -> bytes:
 
 def rate_report_frames(rng: random.Random, n: int, sysid: int, n_users: int) -> list[bytes]:
     """``n`` rate-report chunks from ``sysid``'s payload component that parse as reports
-    (name, format) but carry hostile contents: NaN, infinities, negative rates, a wrong user
+    (name, format; or TUNNEL of the compact type) but carry hostile contents: NaN, infinities, negative rates, a wrong user
     count, indices off the chunk grid or out of range, stamps from any time."""
+    from sim_vehicles.wire import compact_report as cr
     from sim_vehicles.wire import rate_report as rr
 
     codec = FrameCodec(sysid, rr.RATE_COMPID)
     out = []
     for _ in range(n):
+        if rng.random() < 0.5:  # the compact format: a header of any values, any length, any levels
+            raw = list(rng.randbytes(cr.PAYLOAD_MAX))
+            raw[4:6] = list(int(n_users).to_bytes(2, "little")) if rng.random() < 0.5 else raw[4:6]
+            out.append(codec.encode(m.MAVLink_tunnel_message(0, 0, cr.PAYLOAD_TYPE, rng.randrange(256), raw)))
+            continue
         data = [_value(rng, "float") for _ in range(rr.SLOTS)]
         if rng.random() < 0.5:  # a plausible header, so the checks of the rates themselves are reached
             data[0], data[1] = float(n_users), float(rr.PER_CHUNK * rng.randrange(-1, n_users // rr.PER_CHUNK + 2))

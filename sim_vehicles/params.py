@@ -53,6 +53,7 @@ SPECS: tuple[ParamSpec, ...] = (
     ParamSpec("SIM_ACCEL_W", 37.15, 0, 1000, REAL32, "Extra power per m/s/s of upward acceleration, W"),
     ParamSpec("SIM_IDLE_W", 0, 0, 500, REAL32, "Power while disarmed, W"),
     ParamSpec("SIM_BATT_CELLS", 3, 1, 14, INT32, "Pack cells in series (4.2 V full, 3.5 V empty)"),
+    ParamSpec("SIM_RPT_BITS", 4, 4, 8, INT32, "Bits per rate in a compact (TUNNEL) rate report: 4, or 8 (5 to 8 give 8)"),
     ParamSpec("SIM_BATT_SWAP_S", 30, 0, 3600, REAL32, "The ground crew swaps a flown pack this long after landing and disarm, s (0: never)"),
     ParamSpec("SIM_EKF_ORIGIN_S", 18, 0, 600, REAL32, "Time after boot until the EKF's origin and home exist, s"),
     ParamSpec("SIM_PREARM_S", 41.5, 0, 600, REAL32, "Time after boot until pre-arm checks pass (GPS in use), s"),

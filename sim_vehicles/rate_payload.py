@@ -17,7 +17,8 @@ def report(v) -> list[m.MAVLink_message]:
     if not v.autopilot.local_ready(v.now_us):
         return []
     s = v.state
-    out = rate_report.encode(v.now_us, v.world.rates_at_ned(s.x, s.y, s.z))
+    v.rates.bits = 4 if v.params["SIM_RPT_BITS"] <= 4 else 8
+    out = v.rates.encode(v.now_us, v.world.rates_at_ned(s.x, s.y, s.z))
     for msg in out:
         msg.sender_compid = rate_report.RATE_COMPID
     return out

@@ -1,14 +1,15 @@
 """Homing ends on a rule that a centimetre cannot move by a whole slot: position samples come
 ``HOMING_SAMPLES`` times a slot while homing (worst case on this overshoot: 0.75 s). Checked on an overshoot like ArduCopter SITL's
 (it passes over home, peaks about the 0.5 m tolerance a slot later, and comes back), and on
-the simulator's fleet over UDP, which asks for the faster stream and restores it after."""
+the simulator's fleet over UDP, which asks for the faster stream for the approach and
+restores it after."""
 
 import math
 
 import numpy as np
 
 from mavtwin.model.scenario import load
-from mavtwin.twin.homing import HOME_SPEED_MPS, HOMING_SAMPLES, at_home
+from mavtwin.twin.homing import HOME_SPEED_MPS, HOMING_SAMPLES, NEAR_SLOTS, at_home
 from mavtwin.twin.physical import PhysicalUAVs
 
 TOL = 0.5
@@ -48,9 +49,10 @@ def test_homing_asks_for_the_faster_stream_and_restores_one_sample_a_slot():
         for t in range(6):
             u.fly(u.xy() + np.array([8.0, 0.0]))
         s = u.fleet.sessions[0]
-        before = s.traffic.by_type_in["LOCAL_POSITION_NED"]
+        before, t_before = s.traffic.by_type_in["LOCAL_POSITION_NED"], u.fleet.clock.time_ms
         u.home()
         during = s.traffic.by_type_in["LOCAL_POSITION_NED"] - before
+        slots = (u.fleet.clock.time_ms - t_before) / 1000
         assert abs(math.hypot(*s.mirror.ned[:2])) < TOL
         t0 = s.mirror.position_ms
         u.fly(u.xy())
@@ -58,6 +60,7 @@ def test_homing_asks_for_the_faster_stream_and_restores_one_sample_a_slot():
         assert s.mirror.position_ms == u.fleet.clock.time_ms and s.mirror.position_ms - t0 == 1000
         phases = u.measured()["phases"]
         assert phases["homing"]["traffic_bytes"] > 0
-        assert during >= 3 * 6  # 48 m out at up to 8 m/s: about 6 s of homing at 4 a second, not 6 samples
+        # 48 m out at up to 10 m/s: the way in at one sample a slot, the last two slots' approach at four
+        assert slots + HOMING_SAMPLES <= during <= slots + HOMING_SAMPLES * (NEAR_SLOTS + 2), (during, slots)
     finally:
         u.close()

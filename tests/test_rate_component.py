@@ -8,7 +8,7 @@ import pytest
 from conftest import quick_vehicle
 
 from mavtwin.model.scenario import packaged_dir
-from sim_vehicles.wire import rate_report
+from sim_vehicles.wire import compact_report, rate_report
 from sim_vehicles.wire.codec import FrameCodec
 from sim_vehicles.wire.dialect import command_long
 from sim_vehicles.wire.dialect import mavlink as m
@@ -90,6 +90,21 @@ def test_the_simulators_payload_and_the_relay_answer_as_one(args, result):
     want = (result, n_chunks if args[0] == REQ and result == A else 0)
     assert _sim_answers(args) == want
     assert _relay_answers(args) == want
+
+
+def test_a_station_that_asks_for_the_compact_format_gets_one_tunnel_frame_addressed_to_it():
+    """Either end answers in the format asked for last: TUNNEL asked, TUNNEL sent, to the asker."""
+    tunnel = compact_report.REPORT
+    assert _sim_answers((REQ, tunnel, 0)) == (A, 1) and _relay_answers((REQ, tunnel, 0)) == (A, 1)
+    c = RateComponent()
+    assert c.command(_cmd(SET, tunnel, 1e6), list).result == A and c.msg_id == tunnel and c.target == (255, 190)
+    frame = c.encode(3_000_000, [2.0, 4.0, 8.0])[0]
+    assert cr_target(frame) == (255, 190) and compact_report.decode(frame)[:3] == (3000, 3, 0)
+    assert c.command(_cmd(SET, RATES, 1e6), list).result == A and c.encode(0, [1.0])[0].get_type() == "DEBUG_FLOAT_ARRAY"
+
+
+def cr_target(frame) -> tuple[int, int]:
+    return frame.target_system, frame.target_component
 
 
 def test_a_report_past_the_user_limit_is_refused_on_both_ends():

@@ -3,6 +3,7 @@ MAVLink and radio-world beside any other vehicle, and replaying what was logged.
 
 import subprocess
 import sys
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -18,7 +19,7 @@ from mavtwin.oracle.truth import truth_of
 from mavtwin.twin.launch import free_udp_range
 from mavtwin.twin.physical import PhysicalUAVs
 from sim_vehicles.fleet_config import FleetConfig
-from sim_vehicles.wire import rate_report
+from sim_vehicles.wire import compact_report, rate_report
 from sim_vehicles.wire.codec import FrameCodec
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -72,8 +73,18 @@ def rate_report_cfg():
     return SessionConfig(report_users=100)
 
 
-def test_reported_rates_over_mavlink_are_the_worlds_at_the_vehicles_true_positions(tmp_path):
+def _close_to(got, truth, fmt: str) -> None:
+    """Float reports are the world's rates as float32; compact ones within their documented bound."""
+    if fmt == "float":
+        np.testing.assert_allclose(got, truth, rtol=1e-6)
+    else:
+        assert np.abs(np.asarray(got) - truth).max() <= compact_report.error_bound(truth, 4) * (1 + 1e-3)
+
+
+@pytest.mark.parametrize("fmt", ["float", "compact"])
+def test_reported_rates_over_mavlink_are_the_worlds_at_the_vehicles_true_positions(tmp_path, fmt):
     sc = load("paper-shadowed")
+    sc = replace(sc, twin=replace(sc.twin, report_format=fmt))
     w = truth_of(sc)
     base = free_udp_range(2)
     sim = ThreadFleet(FleetConfig(count=2, base_port=base, lockstep=True, params=tuple(QUICK_BOOT_PARAMS.items()), world=str(sc.source)))
@@ -89,7 +100,7 @@ def test_reported_rates_over_mavlink_are_the_worlds_at_the_vehicles_true_positio
             for k in (1, 2):
                 v = sim.vehicle(k)
                 truth = w.rates_at_ned(v.state.x, v.state.y, v.state.z)  # the simulator's own state
-                np.testing.assert_allclose(uavs.rates()[0, k - 1], truth, rtol=1e-6)
+                _close_to(uavs.rates()[0, k - 1], truth, fmt)
             xy_phys, phys = env.core.measured
             # MAVLink world 0 trains on its reports; in-process worlds measure the same world at theirs
             np.testing.assert_allclose(phys[0], uavs.rates()[0])
@@ -104,13 +115,14 @@ def test_reported_rates_over_mavlink_are_the_worlds_at_the_vehicles_true_positio
     from mavtwin.tlog.replay import load_logs, summarise
 
     s, fl, g = summarise(load_logs([tmp_path / "vehicle-01.tlog", tmp_path / "vehicle-02.tlog"]), sc)
-    assert s["types"]["DEBUG_FLOAT_ARRAY"] >= 2 * 2 * 6 and g.reported == 2 * len(g.sum_rate) > 0
+    assert s["types"]["DEBUG_FLOAT_ARRAY" if fmt == "float" else "TUNNEL"] >= 2 * (2 if fmt == "float" else 1) * 6
+    assert g.reported == 2 * len(g.sum_rate) > 0
     for v in fl.vehicles.values():  # each logged report is the world at the position logged at its time
         pos = {ms: (n, e, d) for _, ms, n, e, d in v.pos}
         times, rep = v.whole_reports()
         assert len(times) >= 6 and all(t in pos for t in times)
         for t, r in zip(times, rep):
-            np.testing.assert_allclose(r, w.rates_at_ned(*pos[t]), rtol=1e-6)
+            _close_to(r, w.rates_at_ned(*pos[t]), fmt)
     truth = channel.sum_rate(w.rates(g.xy[1:]))  # the world at the slot grid's positions (a few ms off the reports')
     model = channel.sum_rate_noiseless(g.xy[1:], sc.user_xy(), sc.uavs.height_m, sc.channel)
     np.testing.assert_allclose(g.sum_rate, truth, rtol=0.02)
@@ -155,9 +167,9 @@ def test_the_radio_world_relay_gives_any_vehicle_a_payload_the_twin_trains_on():
             env.step(np.array([[1, 0, 2, 3]]))
             for k in (1, 2):
                 v = sim.vehicle(k)
-                np.testing.assert_allclose(uavs.rates()[0, k - 1], w.rates_at_ned(v.state.x, v.state.y, v.state.z), rtol=1e-6)
+                _close_to(uavs.rates()[0, k - 1], w.rates_at_ned(v.state.x, v.state.y, v.state.z), "compact")
         assert uavs.measured()["staleness"]["stale_reports"] == [0, 0]
-        assert all(s.traffic.by_type_in["DEBUG_FLOAT_ARRAY"] >= 8 for s in uavs.fleet.sessions)
+        assert all(s.traffic.by_type_in["TUNNEL"] >= 4 for s in uavs.fleet.sessions)  # the default: compact, one frame a report
     finally:
         if uavs is not None:
             uavs.close(land=False)

@@ -144,5 +144,5 @@ def update_mirror(mir: Mirror, msg, now: float) -> None:
         mir.last_text = (mir.last_text + msg.text if chunked else msg.text).strip()
         mir.last_text_at = now
         mir._text_id = getattr(msg, "id", 0)
-    elif kind == "DEBUG_FLOAT_ARRAY" and mir.reports is not None and is_report(msg):
+    elif kind in ("DEBUG_FLOAT_ARRAY", "TUNNEL") and mir.reports is not None and is_report(msg):
         mir.report_dropped = mir.reports.add(msg, mir.time_boot_ms) or ""

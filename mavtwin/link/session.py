@@ -34,7 +34,7 @@ from sim_vehicles.wire.dialect import (
 )
 from sim_vehicles.wire.dialect import mavlink as m
 from sim_vehicles.wire.errors import UserError
-from sim_vehicles.wire.rate_report import RATE_COMPID, RATES, ReportAssembler
+from sim_vehicles.wire.rate_report import RATE_COMPID, ReportAssembler
 from sim_vehicles.wire.signing import Signing
 
 #: Never switched off: the protocol's own messages, not telemetry streams.
@@ -123,7 +123,7 @@ class VehicleSession:
         """The streams to ask for: the config's, and with rate reports, theirs at the position's rate."""
         if not self.cfg.report_users:
             return self.cfg.streams_hz
-        return (*self.cfg.streams_hz, (RATES, self.cfg.position_hz or 1.0))
+        return (*self.cfg.streams_hz, (self.cfg.report_msg, self.cfg.position_hz or 1.0))
 
     @property
     def ready(self) -> bool:
@@ -206,9 +206,10 @@ class VehicleSession:
                     "or handed back")
         if self.phase is Phase.STREAMS:
             missing = [m.mavlink_map[i].msgname for i, _ in self._streams if m.mavlink_map[i].msgname not in self.mirror.seen]
-            if RATES in dict(self._streams) and "DEBUG_FLOAT_ARRAY" in missing:
-                missing[missing.index("DEBUG_FLOAT_ARRAY")] = (
-                    f"rate reports (DEBUG_FLOAT_ARRAY from component {RATE_COMPID}: does the vehicle measure a world? "
+            report = m.mavlink_map[self.cfg.report_msg].msgname
+            if self.cfg.report_users and report in missing:
+                missing[missing.index(report)] = (
+                    f"rate reports ({report} from component {RATE_COMPID}: does the vehicle measure a world? "
                     "sim-vehicles --world SCENARIO, or the radio-world process beside SITL)")
             return f"{self.phase.value}, none yet of {', '.join(missing)}" if missing else self.phase.value
         return self.phase.value
@@ -379,7 +380,7 @@ class VehicleSession:
                 if now - self._requested.get(msg_id, -math.inf) < max(self.cfg.retry_s, self.cfg.silent_intervals / hz):
                     continue
                 self._requested[msg_id] = now
-                if msg_id == RATES:  # the payload component's, not the autopilot's
+                if self.cfg.report_users and msg_id == self.cfg.report_msg:  # the payload component's, not the autopilot's
                     self.command(m.MAV_CMD_SET_MESSAGE_INTERVAL, msg_id, 1e6 / hz, component=RATE_COMPID)
                     continue
                 self.command(m.MAV_CMD_SET_MESSAGE_INTERVAL, msg_id, 1e6 / hz)

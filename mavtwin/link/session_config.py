@@ -7,6 +7,7 @@ from dataclasses import dataclass
 
 from mavtwin.link.mirror import Mirror
 from sim_vehicles.wire.dialect import mavlink as m
+from sim_vehicles.wire.rate_report import RATES
 
 
 @dataclass(frozen=True)
@@ -39,6 +40,9 @@ class SessionConfig:
     report_users: int = 0
     """Users in each rate report (``wire.rate_report``) that the payload component streams at the
     position's rate; 0: no rate reports are asked for."""
+    report_msg: int = RATES
+    """The report's format, as the message id asked for: ``RATES`` (DEBUG_FLOAT_ARRAY, float32
+    rates) or ``compact_report.REPORT`` (TUNNEL, quantized: ``wire.compact_report``)."""
     backoff_start_s: float = 0.5
     """The first wait after a refused arm; it doubles up to ``backoff_max_s``."""
     disarmed_after_s: float = 2.0

@@ -22,6 +22,7 @@ from sim_vehicles.wire.scenario_file import ScenarioFileError, read_tables, reso
 
 NOISE_MODELS = ("per_pair", "reward")
 PHYSICAL_RATES = ("model", "reported")
+REPORT_FORMATS = ("compact", "float")
 BEHIND_THE_WIRE = "world"
 """The section the twin never reads: the true radio world, for the simulator (and the
 in-process stand-in for the vehicles) alone. The twin notes only that it is there."""
@@ -82,6 +83,10 @@ class Twin:
     """Where a physical UAV's rates come from: "model", the paper's assumption (the twin's
     channel at the UAV's mirrored position: the model is the truth), or "reported", what the
     UAV measured and reported over MAVLink (the world behind the wire)."""
+    report_format: str = "compact"
+    """How a reporting UAV sends its rates: "compact", quantized in one TUNNEL frame (4 bits a
+    rate by default, about 81 B at 100 users), or "float", float32 in DEBUG_FLOAT_ARRAY chunks
+    (about 482 B at 100 users). The twin asks for it; a vehicle answers in what was asked."""
 
 
 @dataclass(frozen=True)
@@ -203,6 +208,7 @@ def validate(s: Scenario) -> None:
     _check(s.twin.noise_model in NOISE_MODELS, "twin.noise_model", f"must be one of {NOISE_MODELS}")
     _check(s.twin.delta >= 0, "twin.delta", "is a variance: must be >= 0")
     _check(s.twin.physical_rates in PHYSICAL_RATES, "twin.physical_rates", f"must be one of {PHYSICAL_RATES}")
+    _check(s.twin.report_format in REPORT_FORMATS, "twin.report_format", f"must be one of {REPORT_FORMATS}")
     _check(not s.has_world or s.twin.physical_rates == "reported", "twin.physical_rates",
            "the scenario has a [world] section, which a twin that takes its rates from its model never sees: "
            "set physical_rates = \"reported\"")

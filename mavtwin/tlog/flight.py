@@ -17,11 +17,11 @@ import numpy as np
 
 from sim_vehicles.wire.dialect import IGNORE_ACCEL, IGNORE_POSITION
 from sim_vehicles.wire.dialect import mavlink as m
-from sim_vehicles.wire.rate_report import BadReport, chunk, is_report
+from sim_vehicles.wire.rate_report import BadReport, chunk, claimed_users, is_report
 from sim_vehicles.wire.tlog_read import Tlog
 
 DECODE = {"HEARTBEAT", "LOCAL_POSITION_NED", "GLOBAL_POSITION_INT", "BATTERY_STATUS", "SYS_STATUS",
-          "SET_POSITION_TARGET_LOCAL_NED", "DEBUG_FLOAT_ARRAY"}
+          "SET_POSITION_TARGET_LOCAL_NED", "DEBUG_FLOAT_ARRAY", "TUNNEL"}
 VELOCITY_ONLY_IGNORES = IGNORE_POSITION | IGNORE_ACCEL  # a velocity set-point, whatever it says of yaw
 
 
@@ -78,12 +78,13 @@ class VehicleTrack:
         return np.array([t for t, _ in whole]), np.stack([r for _, r in whole])
 
     def add_report_chunk(self, msg) -> None:
+        n = claimed_users(msg)
         try:
-            t_us, first, vals = chunk(msg, int(msg.data[0]) if math.isfinite(msg.data[0]) and msg.data[0] > 0 else 0)
+            t_us, first, vals = chunk(msg, n)
         except (BadReport, ValueError, OverflowError):
             self.bad_reports += 1
             return
-        buf = self.reports.setdefault(t_us // 1000, np.full(int(msg.data[0]), np.nan))
+        buf = self.reports.setdefault(t_us // 1000, np.full(n, np.nan))
         buf[first:first + len(vals)] = vals
 
     def path_m(self) -> float:
@@ -135,7 +136,7 @@ def rebuild(log: Tlog) -> Flight:
                 v.energy_hj = msg.energy_consumed
             elif kind == "SYS_STATUS" and msg.current_battery >= 0:
                 v.sys_status.append((v.boot_ms, msg.voltage_battery / 1000, msg.current_battery / 100))
-            elif kind == "DEBUG_FLOAT_ARRAY" and is_report(msg):
+            elif kind in ("DEBUG_FLOAT_ARRAY", "TUNNEL") and is_report(msg):
                 v.add_report_chunk(msg)
             continue
         if msg is None and "target_system" in m.mavlink_map[f.msgid].fieldnames:

@@ -2,13 +2,15 @@
 and the position stream re-aligned to slot ends after it (``Homing``, mixed into
 ``PhysicalFleet``, whose sessions, links, clock and marks it uses).
 
-While homing, position samples come ``HOMING_SAMPLES`` times a slot and the rate reports,
-which no slot reads there, not at all. Homing ends at the first sample on which every
-vehicle is within the tolerance of home, slow, and settled at the height. At one sample a
-slot that rule sat on a knife edge: ArduCopter SITL passes over home at one sample and
-overshoots to 0.49–0.52 m at the next, about the 0.5 m tolerance, so a centimetre moved the
-end by a whole slot (and its energy by about 300 J). At four a slot, a centimetre moves it
-by a quarter slot at most.
+While homing the rate reports, which no slot reads there, are off, and once every vehicle is
+``NEAR_SLOTS`` slots from home the position samples come ``HOMING_SAMPLES`` times a slot.
+Homing ends at the first of those fast samples on which every vehicle is within the
+tolerance of home, slow, and settled at the height. At one sample a slot that rule sat on a
+knife edge: ArduCopter SITL passes over home at one sample and overshoots to 0.49–0.52 m at
+the next, about the 0.5 m tolerance, so a centimetre moved the end by a whole slot (and its
+energy by about 300 J). At four a slot, a centimetre moves it by a quarter slot at most. The
+way in is sampled once a slot: at four a slot, with 256 vehicles in lockstep, homing took
+as long as 58 training slots.
 """
 
 from __future__ import annotations
@@ -18,10 +20,12 @@ import time
 
 from mavtwin.link.session import LinkError, settled
 from sim_vehicles.wire.dialect import mavlink as m
-from sim_vehicles.wire.rate_report import RATE_COMPID, RATES
+from sim_vehicles.wire.rate_report import RATE_COMPID
 
 HOMING_SAMPLES = 4
 """Position samples per slot while homing."""
+NEAR_SLOTS = 2
+"""Homing samples fast once every vehicle is this many slots from home; one a slot before."""
 HOME_SPEED_MPS = 0.3
 """Home: below this horizontal speed (and within the tolerance, settled at the height)."""
 
@@ -48,14 +52,19 @@ class Homing:
             s.send_position(0.0, 0.0, -alt_m)
             link.flush()
         await self._mark("homing")
-        await self._position_rate(HOMING_SAMPLES, reports=False)
-        piece_ms = round(self.tau_s * 1000 / HOMING_SAMPLES)
+        per_slot = HOMING_SAMPLES if self._near(tol_m) else 1
+        await self._position_rate(per_slot, reports=False)
         samples = 0
-        while not home():
+        while per_slot == 1 or not home():  # the end is only ever decided on the fast samples
             self._check_alive()
             if time.monotonic() - t0 > timeout_s:
                 raise LinkError("vehicles did not return home in time")
-            fresh = samples % HOMING_SAMPLES == 0
+            if per_slot == 1 and self._near(tol_m):
+                per_slot, samples = HOMING_SAMPLES, 0
+                await self._position_rate(per_slot, reports=False)
+                continue
+            piece_ms = round(self.tau_s * 1000 / per_slot)
+            fresh = samples % per_slot == 0
             if fresh:  # the position set-point once a slot, as before (PX4's stream resends it between)
                 for s, link in zip(self.sessions, self._links):
                     s.send_position(0.0, 0.0, -alt_m)
@@ -75,6 +84,14 @@ class Homing:
         self.sync.realign()
         await self._mark("slots")
 
+    def _near(self, tol_m: float) -> bool:
+        """Every vehicle within ``NEAR_SLOTS`` slots of home at its speed now (at least 1 m/s):
+        from here homing samples fast. A vehicle slows as it comes in, so its speed now is the
+        most it flies, and a centimetre that moves this switch by a slot still leaves the end
+        to the fast samples."""
+        return all(math.hypot(*s.mirror.ned[:2]) < tol_m + NEAR_SLOTS * self.tau_s * max(math.hypot(*s.mirror.vel[:2]), 1.0)
+                   for s in self.sessions)
+
     async def _position_rate(self, per_slot: int, reports: bool, timeout_s: float = 2.0) -> None:
         """Ask every vehicle for ``per_slot`` position samples a slot from now (the stream
         restarts, so in lockstep they land on the ends of each slot's pieces), and for its rate
@@ -86,7 +103,7 @@ class Homing:
         def ask(s) -> None:
             s.command(cmd, m.MAVLINK_MSG_ID_LOCAL_POSITION_NED, 1e6 / hz)
             if with_reports:
-                s.command(cmd, RATES, 1e6 / self.sessions[0].cfg.position_hz if reports else -1, component=RATE_COMPID)
+                s.command(cmd, s.cfg.report_msg, 1e6 / s.cfg.position_hz if reports else -1, component=RATE_COMPID)
 
         await self._ask_all(ask, lambda s: s.acks[cmd], lambda s, b: s.acks[cmd] >= b + 1 + with_reports, timeout_s)
 
@@ -109,6 +126,6 @@ class Homing:
         def ask(s) -> None:
             s.command(cmd, m.MAVLINK_MSG_ID_LOCAL_POSITION_NED, 1e6 / hz)
             if reports:  # the rate reports ride with the position samples: restarted with them
-                s.command(cmd, RATES, 1e6 / hz, component=RATE_COMPID)
+                s.command(cmd, s.cfg.report_msg, 1e6 / hz, component=RATE_COMPID)
 
         self._call(self._ask_all(ask, lambda s: s.acks[cmd], lambda s, b: s.acks[cmd] >= b + 1 + reports, timeout_s))

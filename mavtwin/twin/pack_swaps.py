@@ -78,14 +78,16 @@ class PackSwaps:
             failed = [s.error for s in self.sessions if s.phase is Phase.FAILED]
             if failed:
                 raise LinkError("after a pack swap: " + "; ".join(failed))
-            if self.lockstep:
+            if self.lockstep:  # a slot at a time while only the crew is awaited: its wait is vehicle time
                 self._stream()
-                await self._advance(100)
+                waiting = all(v == "waiting for a new pack" or (v == "up" and self.sessions[i].ready) for i, v in stage.items())
+                await self._advance(round(self.tau_s * 1000) if waiting else 100)
                 self._flush_all()
                 await self._answers()
             else:
                 await asyncio.sleep(0.1)
             silent = self._check_holders(stage, silent)
+            left = self.pack_left_j()  # once a pass: each is a sum over the fleet
             for i, st in stage.items():
                 s = self.sessions[i]
                 if st == "landing" and not s.mirror.armed and -s.mirror.ned[2] < s.cfg.airborne_m:
@@ -97,21 +99,21 @@ class PackSwaps:
                     stage[i] = "up"
                     self.packs[i] += 1
                     say(f"{s.name}: came back from a restart: brought up again on pack {self.packs[i]}")
-                elif st == "waiting for a new pack" and self.pack_left_j()[i] >= need_j[i]:
+                elif st == "waiting for a new pack" and left[i] >= need_j[i]:
                     s.relaunch(self.session_now(i))
                     self._links[i].flush()
                     stage[i] = "up"
                     self.packs[i] += 1
-                    say(f"{s.name}: new pack at {s.mirror.battery_pct} % ({self.pack_left_j()[i] / 1000:.1f} kJ): "
+                    say(f"{s.name}: new pack at {s.mirror.battery_pct} % ({left[i] / 1000:.1f} kJ): "
                         f"taking off on pack {self.packs[i]}")
                 elif st == "waiting for a new pack" and s.mirror.battery_pct >= FULL_PCT:  # full, and still short
-                    raise SwapNeverCame(f"{s.name}: a full pack holds {self.pack_left_j()[i] / 1000:.1f} kJ, below the "
+                    raise SwapNeverCame(f"{s.name}: a full pack holds {left[i] / 1000:.1f} kJ, below the "
                                         f"{need_j[i] / 1000:.1f} kJ that an episode and the reserve need: fit a larger pack "
                                         "or shorten the episode; the run saves here")
                 elif (st == "waiting for a new pack" and s.mirror.battery_pct > landed_pct[i] + 5
                       and told_short.get(i) != s.mirror.battery_pct):  # a pack came, but not one that flies an episode
                     told_short[i] = s.mirror.battery_pct
-                    say(f"{s.name}: the new pack at {s.mirror.battery_pct} % holds {self.pack_left_j()[i] / 1000:.1f} kJ, below "
+                    say(f"{s.name}: the new pack at {s.mirror.battery_pct} % holds {left[i] / 1000:.1f} kJ, below "
                         f"the {need_j[i] / 1000:.1f} kJ needed for an episode and the reserve: waiting for another")
         self.sync.realign()
         await self._mark("slots")

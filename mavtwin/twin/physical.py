@@ -22,7 +22,9 @@ from mavtwin.model.scenario import Scenario
 from mavtwin.twin.battery_reserve import episode_model_j, home_reserve_j, swaps_due
 from mavtwin.twin.fence import fence_for
 from mavtwin.twin.fleet import PhysicalFleet
+from sim_vehicles.wire import compact_report
 from sim_vehicles.wire.dialect import mavlink as m
+from sim_vehicles.wire.rate_report import RATES
 from sim_vehicles.wire.signing import read_key
 
 
@@ -40,6 +42,7 @@ def session_config(sc: Scenario) -> SessionConfig:
         takeoff_alt_m=sc.uavs.height_m,
         fence=fence_for(sc),
         report_users=sc.users.count if sc.twin.physical_rates == "reported" else 0,
+        report_msg=compact_report.REPORT if sc.twin.report_format == "compact" else RATES,
         streams_hz=(
             (m.MAVLINK_MSG_ID_LOCAL_POSITION_NED, 1.0 / tau),
             (m.MAVLINK_MSG_ID_GLOBAL_POSITION_INT, 0.2 / tau),

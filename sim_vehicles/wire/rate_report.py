@@ -1,4 +1,6 @@
-"""The rate report: what a physical UAV measured of its users' links, over MAVLink.
+"""The rate report: what a physical UAV measured of its users' links, over MAVLink. This is
+its float format; ``compact_report`` is the same measurement quantized into one TUNNEL frame,
+and the assembler below takes either.
 
 Message: common DEBUG_FLOAT_ARRAY (id 350), sent by the vehicle's payload component
 (``RATE_COMPID``, 191: the onboard computer) at the rate a ground station asks for with
@@ -22,6 +24,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from . import compact_report
 from .dialect import mavlink as m
 
 RATE_COMPID = m.MAV_COMP_ID_ONBOARD_COMPUTER
@@ -60,6 +63,9 @@ class BadReport(ValueError):
 
 
 def is_report(msg) -> bool:
+    """A rate report of either format: this module's DEBUG_FLOAT_ARRAY, or ``compact_report``'s TUNNEL."""
+    if compact_report.is_compact(msg):
+        return True
     if msg.get_msgId() != m.MAVLINK_MSG_ID_DEBUG_FLOAT_ARRAY:
         return False
     name = msg.name.encode() if isinstance(msg.name, str) else bytes(msg.name)
@@ -70,7 +76,10 @@ def chunk(msg, n_users: int) -> tuple[int, int, list[float]]:
     """(time_us, first user, rates) of one chunk, checked against the twin's N users;
     ``BadReport`` for NaN or infinite values, a negative rate, the wrong user count or an
     index out of range. Plain Python on the chunk's list: a twin takes one a UAV-slot per 56
-    users, and numpy's per-call cost on 56 numbers was most of the check."""
+    users, and numpy's per-call cost on 56 numbers was most of the check. A compact report's
+    chunk is decoded first (``compact_report``; its levels cannot be negative or NaN)."""
+    if compact_report.is_compact(msg):
+        return _compact_chunk(msg, n_users)
     d = msg.data
     n, first = d[0], d[1]
     if not (math.isfinite(n) and math.isfinite(first)):
@@ -92,6 +101,25 @@ def chunk(msg, n_users: int) -> tuple[int, int, list[float]]:
     if min(vals) < 0:
         raise BadReport("negative rate", f"{min(vals):g}, users {first}..{first + len(vals) - 1}")
     return int(msg.time_usec), first, vals
+
+
+def claimed_users(msg) -> int:
+    """The user count a chunk of either format claims (0 where it claims none that makes sense):
+    what a reader that does not know the scenario (a log replay) checks the chunk against."""
+    if compact_report.is_compact(msg):
+        return compact_report.claimed_users(msg)
+    n = msg.data[0]
+    return int(n) if math.isfinite(n) and 0 < n <= MAX_USERS else 0
+
+
+def _compact_chunk(msg, n_users: int) -> tuple[int, int, list[float]]:
+    try:
+        t_ms, n, first, vals = compact_report.decode(msg)
+    except ValueError as exc:
+        raise BadReport("compact chunk malformed", str(exc)) from None
+    if n != n_users:
+        raise BadReport("wrong user count", f"reports {n} users, the scenario has {n_users}")
+    return t_ms * 1000, first, vals
 
 
 @dataclass
@@ -122,11 +150,11 @@ class ReportAssembler:
         if t_ms <= self.time_ms:
             return None
         if t_ms not in self._pending:
-            self._pending[t_ms] = (np.empty(self.n_users), set())
+            self._pending[t_ms] = (np.empty(self.n_users), {})
         buf, firsts = self._pending[t_ms]
         buf[first:first + len(vals)] = vals
-        firsts.add(first)
-        if len(firsts) == -(-self.n_users // PER_CHUNK):  # every chunk of it came
+        firsts[first] = len(vals)
+        if sum(firsts.values()) == self.n_users:  # every chunk of it came (chunks of one format lie on one grid)
             self.time_ms, self.rates = t_ms, buf
             self._pending = {t: b for t, b in self._pending.items() if t > t_ms}
         elif len(self._pending) > 8:  # chunks of reports that never completed (a lost chunk)

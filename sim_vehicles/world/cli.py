@@ -72,7 +72,7 @@ class Relay:
 def build_parser() -> argparse.ArgumentParser:
     p = OneLineParser(prog="radio-world",
                       description="Relays each vehicle's MAVLink to the twin unchanged and adds its users' true rates "
-                                  "(DEBUG_FLOAT_ARRAY from component 191), as measured at the vehicle's own position in "
+                                  "(TUNNEL or DEBUG_FLOAT_ARRAY from component 191, as asked), as measured at the vehicle's own position in "
                                   "the scenario's [world].",
                       epilog="example, for ArduCopter SITL started with --serial0 udpclient:127.0.0.1:14550:\n"
                              "  radio-world --world paper-shadowed --vehicles udpin:127.0.0.1:14550 --base-port 14650\n"

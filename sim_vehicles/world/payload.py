@@ -55,7 +55,7 @@ class RatePayload:
         return self._tx
 
     def _measure(self, pos) -> list:
-        return rate_report.encode(pos.time_boot_ms * 1000, self.world.rates_at_ned(pos.x, pos.y, pos.z))
+        return self.component.encode(pos.time_boot_ms * 1000, self.world.rates_at_ned(pos.x, pos.y, pos.z))
 
     def from_vehicle(self, data: bytes) -> Relayed:
         out = Relayed(to_twin=[data])
