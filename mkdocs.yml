@@ -32,6 +32,9 @@ nav:
       - A K that changes during training: guides/k-schedule.md
       - "Seeds: what one number fixes": guides/seeds.md
       - Training with real aircraft: guides/real-aircraft.md
+      - What a run directory holds: guides/output-files.md
+      - Troubleshooting: guides/troubleshooting.md
+      - CPU and GPU: guides/cpu-gpu.md
       - The tests: guides/tests.md
       - Your own RL library: rl-libraries.md
   - The parts:

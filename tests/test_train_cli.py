@@ -97,6 +97,26 @@ def test_evaluate_flies_the_policy_over_mavlink_and_prices_it(tmp_path):
     terms = out["performance"] - out["twin"] - out["physical"] - out["traffic"] - out["energy"]
     assert out["utility"] == pytest.approx(terms)
     assert out["physical"] == 2 * 50.0 and out["twin"] == pytest.approx(100 * 2.718281828 ** (-0.001 * 0.8), rel=1e-6)
+    _every_output_is_documented(tmp_path / "e")
+
+
+def _every_output_is_documented(run) -> None:
+    """docs/guides/output-files.md names every file this run directory holds and every field they write."""
+    import csv
+    import re
+    from pathlib import Path
+
+    page = (Path(__file__).resolve().parents[1] / "docs" / "guides" / "output-files.md").read_text()
+    names = set(re.findall(r"`([^`]+)`", page))
+    fields = {*json.loads((run / "result.json").read_text()), *json.loads((run / "run_config.json").read_text()),
+              *json.loads((run / "evaluation.json").read_text())}
+    for table in ("episodes.csv", "curve.csv"):
+        with open(run / table) as f:
+            fields |= set(next(csv.reader(f)))
+    words = {w for n in names for w in re.split(r"[\s,`]+", n)}
+    assert not fields - words, f"fields written but not on the page: {sorted(fields - words)}"
+    files = {p.name for p in run.iterdir() if not p.name.startswith("events.out.tfevents")}
+    assert not {f for f in files if not any(n == f or n.startswith(f + "/") for n in names)}, files
 
 
 def test_paper_preset_is_the_plain_dqn(tmp_path):
