@@ -32,6 +32,7 @@ nav:
       - A K that changes during training: guides/k-schedule.md
       - "Seeds: what one number fixes": guides/seeds.md
       - Training with real aircraft: guides/real-aircraft.md
+      - Your own scenario: guides/your-scenario.md
       - What a run directory holds: guides/output-files.md
       - Troubleshooting: guides/troubleshooting.md
       - CPU and GPU: guides/cpu-gpu.md

@@ -11,14 +11,16 @@ cannot drift from the paper's constants.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field, fields
+from dataclasses import asdict, dataclass, field, fields, replace
 from importlib import resources
 from pathlib import Path
 
 import numpy as np
 
 from mavtwin.errors import ConfigError
-from sim_vehicles.wire.scenario_file import ScenarioFileError, read_tables, resolve, uniform_users
+from sim_vehicles.wire import user_layout
+from sim_vehicles.wire.errors import BadValue
+from sim_vehicles.wire.scenario_file import ScenarioFileError, read_tables, resolve
 
 NOISE_MODELS = ("per_pair", "reward")
 PHYSICAL_RATES = ("model", "reported")
@@ -37,6 +39,15 @@ class Users:
     count: int = 100
     seed: int = 0
     layout: str = "uniform"
+    """"uniform", or "hotspots" (``sim_vehicles/wire/user_layout.py``: the rule both sides share)."""
+    hotspots: int = 0
+    """Hotspot centres (layout "hotspots")."""
+    spread_m: float = 0.0
+    """Each hotspot's Gaussian spread per axis, m."""
+    share_uniform: float = 0.0
+    """The share of users spread uniformly over the area instead (layout "hotspots")."""
+    positions: str = ""
+    """A CSV of the users (x_m,y_m[,weight]), relative to the scenario file; the count is its rows'."""
 
 
 @dataclass(frozen=True)
@@ -116,10 +127,14 @@ class Scenario:
     """The file it was read from (None: built in code); the simulator reads its ``[world]``."""
     has_world: bool = field(default=False, compare=False)
     """The file has a ``[world]`` section (which the twin never reads)."""
+    users_xy: tuple = ()
+    """The users of a ``positions`` file, read once at load ((x, y) pairs, m); empty otherwise."""
 
     def user_xy(self) -> np.ndarray:
-        """(N, 2) user positions in metres, drawn from ``users.seed``."""
-        return uniform_users(self.users.count, self.users.seed, self.size_m)
+        """(N, 2) user positions in metres: the layout's, or the file's."""
+        if self.users_xy:
+            return np.array(self.users_xy, dtype=float)
+        return user_layout.layout(asdict(self.users), self.size_m)
 
     @property
     def hangar(self) -> np.ndarray:
@@ -191,7 +206,13 @@ def _check(cond: bool, key: str, why: str) -> None:
 
 def validate(s: Scenario) -> None:
     _check(1 <= s.users.count <= 100_000, "users.count", "must be in [1, 100000]")
-    _check(s.users.layout == "uniform", "users.layout", "only 'uniform' is supported")
+    _check(s.users.layout in user_layout.LAYOUTS, "users.layout", f"must be one of {user_layout.LAYOUTS}")
+    if s.users.layout == "hotspots":
+        _check(1 <= s.users.hotspots <= s.users.count, "users.hotspots", "must be in [1, users.count] for layout 'hotspots'")
+        _check(s.users.spread_m > 0, "users.spread_m", "must be positive for layout 'hotspots'")
+    else:
+        _check(s.users.hotspots == 0 and s.users.spread_m == 0, "users.hotspots", "only layout 'hotspots' takes hotspots and spread_m")
+    _check(0 <= s.users.share_uniform <= 1, "users.share_uniform", "must be in [0, 1]")
     _check(1 <= s.uavs.count <= 1000, "uavs.count", "must be in [1, 1000]")
     _check(s.uavs.height_m > 0, "uavs.height_m", "must be positive")
     _check(s.uavs.speed_mps > 0, "uavs.speed_mps", "must be positive")
@@ -235,7 +256,18 @@ def from_dict(name: str, data: dict, source: Path | None = None) -> Scenario:
             raise ScenarioError(f"{sec}.{sorted(extra)[0]}: unknown key")
         defaults = cls()
         parts[sec] = cls(**{k: _coerce(sec, k, v, getattr(defaults, k)) for k, v in raw.items()})
-    s = Scenario(name, **parts, source=source, has_world=has_world)
+    xy: tuple = ()
+    users = parts["users"]
+    if users.positions:
+        if users.layout != "uniform":  # (the count is the file's rows, whatever a base scenario says)
+            raise ScenarioError("users.positions: a users file is its own layout: leave users.layout out")
+        try:
+            rows = user_layout.from_file(Path(users.positions), (parts["area"].width_m, parts["area"].height_m))
+        except BadValue as exc:
+            raise ScenarioError(str(exc)) from None
+        xy = tuple(map(tuple, rows.tolist()))
+        parts["users"] = replace(users, count=len(xy))
+    s = Scenario(name, **parts, source=source, has_world=has_world, users_xy=xy)
     validate(s)
     return s
 

@@ -69,12 +69,15 @@ def read_tables(name_or_path: str | Path, packaged: Path | None = None, depth: i
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise ScenarioFileError(f"scenario {path.stem}: not valid TOML: {exc}") from None
+    users = data.get("users")
+    if isinstance(users, dict) and isinstance(users.get("positions"), str) and users["positions"]:
+        users["positions"] = str((path.parent / users["positions"]).resolve())  # relative to the file that names it
     return path.stem, _merged(data, path.stem, path.parent, packaged, depth)
 
 
 def uniform_users(count: int, seed: int, size_m: tuple[float, float]):
-    """(N, 2) user positions, drawn uniformly over the area from ``seed``: the one layout rule,
-    so the twin and the world behind the wire place every user in the same spot."""
-    import numpy as np
+    """(N, 2) user positions, drawn uniformly over the area from ``seed`` (``user_layout``'s
+    default layout, which the twin and the world behind the wire share)."""
+    from .user_layout import uniform
 
-    return np.random.default_rng(seed).uniform((0.0, 0.0), size_m, size=(count, 2))
+    return uniform(count, seed, size_m)

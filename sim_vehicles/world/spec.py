@@ -13,6 +13,7 @@ import math
 from dataclasses import dataclass, field, fields
 from pathlib import Path
 
+from ..wire import user_layout
 from ..wire.errors import BadValue
 from ..wire.scenario_file import read_tables
 
@@ -61,6 +62,8 @@ class Shared:
 
     users: int = 100
     users_seed: int = 0
+    user_xy: tuple = ()
+    """Every user's (x, y), m, by ``wire.user_layout`` (empty: the default uniform layout)."""
     size_m: tuple[float, float] = (200.0, 200.0)
     hangar_xy_m: tuple[float, float] = (0.0, 0.0)
     height_m: float = 5.0
@@ -137,9 +140,11 @@ def _shared(tables: dict) -> Shared:
     """The shared sections' values the world needs (the twin validates them; here only read)."""
     u, a, v, c = (tables.get(k, {}) for k in ("users", "area", "uavs", "channel"))
     d = Shared()
+    size = (float(a.get("width_m", d.size_m[0])), float(a.get("height_m", d.size_m[1])))
+    xy = user_layout.layout(u, size)
     return Shared(
-        users=int(u.get("count", d.users)), users_seed=int(u.get("seed", d.users_seed)),
-        size_m=(float(a.get("width_m", d.size_m[0])), float(a.get("height_m", d.size_m[1]))),
+        users=len(xy), users_seed=int(u.get("seed", d.users_seed)), user_xy=tuple(map(tuple, xy.tolist())),
+        size_m=size,
         hangar_xy_m=tuple(float(x) for x in v.get("hangar_xy_m", d.hangar_xy_m)), height_m=float(v.get("height_m", d.height_m)),
         **{k: float(c.get(k, getattr(d, k))) for k in ("bandwidth_hz", "g0_db", "l0_m", "theta", "power_w", "noise_dbm_per_hz")},
     )

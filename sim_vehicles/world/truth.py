@@ -43,7 +43,7 @@ class World:
     @classmethod
     def of(cls, wf: WorldFile) -> World:
         s, w = wf.shared, wf.spec
-        users = uniform_users(s.users, s.users_seed, s.size_m)
+        users = np.array(s.user_xy, dtype=float).reshape(-1, 2) if s.user_xy else uniform_users(s.users, s.users_seed, s.size_m)
         grid = Grid.over(s.size_m, w.grid_m)
         g0 = s.g0_db if w.g0_db is None else w.g0_db
         return cls(wf.name, users, s.height_m, s.hangar_xy_m, s.theta if w.theta is None else w.theta,
