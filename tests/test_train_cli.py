@@ -97,6 +97,10 @@ def test_evaluate_flies_the_policy_over_mavlink_and_prices_it(tmp_path):
     terms = out["performance"] - out["twin"] - out["physical"] - out["traffic"] - out["energy"]
     assert out["utility"] == pytest.approx(terms)
     assert out["physical"] == 2 * 50.0 and out["twin"] == pytest.approx(100 * 2.718281828 ** (-0.001 * 0.8), rel=1e-6)
+    fair = out["fairness"]  # from the flown positions, in the physical space: its sum is the flight's R
+    assert fair["sum_rate"] == pytest.approx(out["sum_rate"], rel=1e-6)
+    assert 0 < fair["min_user_rate"] <= fair["p5_user_rate"] < fair["sum_rate"] / 100 and 0.01 < fair["jain_index"] <= 1
+    assert f"Jain's index {fair['jain_index']:.3f}" in json.loads((tmp_path / "e" / "evaluation.json").read_text())["report"]
     _every_output_is_documented(tmp_path / "e")
 
 

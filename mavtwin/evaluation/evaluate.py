@@ -22,8 +22,9 @@ from mavtwin.agent.rollout import rollout
 from mavtwin.envs.worlds import MixedWorlds
 from mavtwin.errors import UserError
 from mavtwin.link.session import LinkError
-from mavtwin.model import costs
+from mavtwin.model import channel, costs, fairness
 from mavtwin.model.scenario import Scenario, load
+from mavtwin.oracle.truth import truth_of
 from mavtwin.run.dir import RunDir
 from mavtwin.twin.physical import PhysicalUAVs
 
@@ -48,6 +49,14 @@ def training_costs(trained: dict) -> dict:
             "measured": {"traffic_bytes": trained["training_traffic_bytes"], "energy_j": trained["training_energy_j"],
                          "uav_slots": trained["training_measured_uav_slots"],
                          "priced_uav_slots": trained["training_physical_uav_slots"]}}
+
+
+def physical_rates(sc: Scenario, xy: np.ndarray) -> np.ndarray:
+    """(slots, N, M) rates in the physical space at UAV positions (slots, M, 2): the world's
+    where the UAVs measure one, else the model's (which is then the truth)."""
+    if sc.twin.physical_rates == "reported":
+        return truth_of(sc).rates(xy)
+    return channel.rates(xy, sc.user_xy(), sc.uavs.height_m, sc.channel)
 
 
 def evaluate_run(run: str | Path, vehicles: list[str] | None = None, clock: str | None = None,
@@ -76,6 +85,7 @@ def evaluate_run(run: str | Path, vehicles: list[str] | None = None, clock: str 
     size = np.array(sc.size_m)
     track = [(o[0].reshape(-1, 2) * size).tolist() for o in flown.track_obs]
     slots = sc.episode.slots
+    fair = fairness.summary(physical_rates(sc, np.array(track[1:])))  # the slot ends' positions, as the rewards had them
     trained = rd.read_result()
     rep = costs.report(sc.costs, flown.physical / slots, cfg["physical"], cfg["delta"], m, **training_costs(trained))
     out = {"run": str(run), "tlog_dir": str(logs), "slots": slots, "return": flown.physical, **rep.as_dict(),
@@ -83,7 +93,9 @@ def evaluate_run(run: str | Path, vehicles: list[str] | None = None, clock: str 
            "evaluation_cost_phases": measured["phases"], "training_cost_phases": trained.get("training_cost_phases"),
            "evaluation_energy_unreported": measured.get("energy_unreported", []),
            "evaluation_energy_estimated": measured.get("energy_estimated", {}),
-           "staleness": measured["staleness"], "report": rep.format()}
+           "staleness": measured["staleness"], "fairness": fair,
+           "report": rep.format() + f"\nfairness: 5th-percentile user {fair['p5_user_rate']:.2f} bit/s/Hz, worst "
+                                    f"{fair['min_user_rate']:.2f}, Jain's index {fair['jain_index']:.3f} (R {fair['sum_rate']:.1f})"}
     text = json.dumps({**out, "trajectory_xy_m": track}) + "\n"
     (logs / "evaluation.json").write_text(text)  # each evaluation's own, beside its logs
     (run / "evaluation.json").write_text(text)  # the newest, which the report reads
