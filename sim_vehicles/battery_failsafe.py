@@ -75,3 +75,19 @@ def text(lv: int, px4: bool, volts: float, used_mah: float) -> str:
     if px4:
         return f"{NAMES[lv].capitalize()} battery level! Battery failsafe"
     return f"Battery 1 is {NAMES[lv]} {volts:.2f}V used {used_mah:.0f} mAh"  # (ArduCopter's form, under 50 bytes)
+
+
+def watch(v) -> None:
+    """The battery failsafe of vehicle ``v``: each level said once, and acted on while flying."""
+    from . import battery as bat
+    from .wire.dialect import mavlink as m
+
+    bp, b, ap = v.battery_params, v.battery, v.autopilot
+    volts = bat.voltage_v(bp, b)
+    lv = level(v.battery_watch, v.params, ap.px4, volts, bp.capacity_mah - b.charge_mah, bat.remaining_fraction(bp, b), v.now_us)
+    if lv <= v.battery_watch.level:
+        return
+    v.battery_watch.level = lv
+    severity = m.MAV_SEVERITY_CRITICAL if lv >= CRITICAL else m.MAV_SEVERITY_WARNING
+    v.statustext(text(lv, ap.px4, volts, b.charge_mah), severity)
+    ap.failsafe(action(v.params, ap.px4, lv), v.state)

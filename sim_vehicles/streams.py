@@ -104,3 +104,16 @@ class StreamSchedule:
                 # A stream that fell a whole interval behind restarts instead of bursting.
                 self._due[msg_id] = nxt if nxt > now_us else now_us + iv
         return out
+
+
+def link_template(flavour, p, heartbeat_us: int) -> StreamSchedule:
+    """The streams a new link starts with: PX4's unasked ones; ArduPilot's heartbeat alone until asked."""
+    from .telemetry_px4 import ONBOARD_HZ
+
+    defaults = {HEARTBEAT: heartbeat_us}
+    if flavour.name == "px4":  # PX4 streams on its own; ArduPilot sends only heartbeats until asked
+        defaults |= {k: int(1e6 / hz) for k, hz in ONBOARD_HZ.items()}
+    template = StreamSchedule(defaults)
+    if flavour.name == "px4":  # PX4's MAVLink instance starts 1.76 s after boot, its heartbeat about 1 s later
+        template.start_at(int(p["SIM_MAVLINK_S"] * 1e6), {HEARTBEAT: int((p["SIM_MAVLINK_S"] + 1.0) * 1e6)})
+    return template

@@ -113,3 +113,10 @@ class Schedule:
             if isinstance(what, str):
                 self._push(t + self._periodic[what], what)
         return out
+
+
+def schedule_for(flavour, p) -> "Schedule":
+    """What the autopilot says unasked, and when (boot, EKF origin, GPS lock; periodic news)."""
+    if flavour.name == "ardupilot":
+        return Schedule(ARDUPILOT, {BOOT: 0.0, ORIGIN: p["SIM_EKF_ORIGIN_S"], GPS: p["SIM_PREARM_S"]}, ARDUPILOT_PERIODIC)
+    return Schedule(PX4, {BOOT: 0.0}, PX4_PERIODIC)

@@ -22,8 +22,7 @@ from .modes import ARDUPILOT, Flavour
 from .params import ParamTable
 from .rc_switch import ModeSwitch
 from .services import DISPATCH
-from .streams import HEARTBEAT, StreamSchedule
-from .telemetry_px4 import ONBOARD_HZ
+from .streams import StreamSchedule, link_template
 from .wire import rate_report, upstream_ids
 from .wire.dialect import mavlink as m
 from .wire.rate_component import RateComponent
@@ -35,24 +34,6 @@ DEFAULT_LINK = "default"
 """The link of an in-process caller that never names one (the server names each peer)."""
 kin_ground_m = 0.05
 """A landed vehicle this close to the ground is on it (the shaped descent eases in, not out)."""
-
-
-def _link_template(flavour: Flavour, p: ParamTable) -> StreamSchedule:
-    defaults = {HEARTBEAT: HEARTBEAT_US}
-    if flavour.name == "px4":  # PX4 streams on its own; ArduPilot sends only heartbeats until asked
-        defaults |= {k: int(1e6 / hz) for k, hz in ONBOARD_HZ.items()}
-    template = StreamSchedule(defaults)
-    if flavour.name == "px4":  # PX4's MAVLink instance starts 1.76 s after boot, its heartbeat about 1 s later
-        template.start_at(int(p["SIM_MAVLINK_S"] * 1e6), {HEARTBEAT: int((p["SIM_MAVLINK_S"] + 1.0) * 1e6)})
-    return template
-
-
-def _unasked_schedule(flavour: Flavour, p: ParamTable) -> unasked.Schedule:
-    """What the autopilot says unasked, and when (boot, EKF origin, GPS lock; periodic news)."""
-    if flavour.name == "ardupilot":
-        return unasked.Schedule(unasked.ARDUPILOT, {unasked.BOOT: 0.0, unasked.ORIGIN: p["SIM_EKF_ORIGIN_S"],
-                                                    unasked.GPS: p["SIM_PREARM_S"]}, unasked.ARDUPILOT_PERIODIC)
-    return unasked.Schedule(unasked.PX4, {unasked.BOOT: 0.0}, unasked.PX4_PERIODIC)
 
 
 class Vehicle:
@@ -90,10 +71,10 @@ class Vehicle:
         self.noise = estimate_noise.EstimateNoise(self._seed)
         """The estimate's error process: stepped by vehicle time, so no link's questions change
         what another link is told."""
-        self._template = _link_template(flavour, self.params)
+        self._template = link_template(flavour, self.params, HEARTBEAT_US)
         """The streams a new link starts with (PX4's unasked ones; ArduPilot's heartbeat), on the
         phase they have had since boot; never popped itself."""
-        self.unasked = _unasked_schedule(flavour, self.params)
+        self.unasked = unasked.schedule_for(flavour, self.params)
         self.rates = RateComponent()
         """The payload component's protocol state (with a world)."""
         self.mode_switch = ModeSwitch()  # the pilot's flight-mode switch (RC_CHANNELS_OVERRIDE on FLTMODE_CH)
@@ -240,17 +221,7 @@ class Vehicle:
                     self.statustext("Takeoff detected\t", m.MAV_SEVERITY_INFO)
 
     def _watch_battery(self) -> None:
-        """The battery failsafe: each level said once, and acted on while flying (``battery_failsafe.py``)."""
-        bp, b, ap = self.battery_params, self.battery, self.autopilot
-        volts = bat.voltage_v(bp, b)
-        lv = battery_failsafe.level(self.battery_watch, self.params, ap.px4, volts, bp.capacity_mah - b.charge_mah,
-                                    bat.remaining_fraction(bp, b), self.now_us)
-        if lv <= self.battery_watch.level:
-            return
-        self.battery_watch.level = lv
-        severity = m.MAV_SEVERITY_CRITICAL if lv >= battery_failsafe.CRITICAL else m.MAV_SEVERITY_WARNING
-        self.statustext(battery_failsafe.text(lv, ap.px4, volts, b.charge_mah), severity)
-        ap.failsafe(battery_failsafe.action(self.params, ap.px4, lv), self.state)
+        battery_failsafe.watch(self)
 
     def swap_pack(self, share: float = 1.0) -> None:
         """A new pack (MAV_CMD_BATTERY_RESET on the ground): charge and failsafe levels afresh."""

@@ -31,3 +31,23 @@ STEERING = frozenset({m.MAV_CMD_DO_SET_MODE, m.MAV_CMD_COMPONENT_ARM_DISARM, m.M
 """Commands that move or mode a vehicle: never sent to one that is taken."""
 TAKEN_TEXT_S = 10.0
 """A vehicle's warning this recent may say who took it (a failsafe's name); an older one is not named."""
+
+
+def status_line(sess) -> str:
+    """A session's phase in words, with its guided mode named, and the streams still missing."""
+    from sim_vehicles.wire.rate_report import RATE_COMPID
+
+    if sess.phase is Phase.MODE:
+        return f"switching to {sess.control.guided_name}"
+    if sess.phase is Phase.TAKEN:
+        return (f"taken: in {sess.taken_by}; sent nothing that steers until it is back in {sess.control.guided_name} "
+                "or handed back")
+    if sess.phase is Phase.STREAMS:
+        missing = [m.mavlink_map[i].msgname for i, _ in sess._streams if m.mavlink_map[i].msgname not in sess.mirror.seen]
+        report = m.mavlink_map[sess.cfg.report_msg].msgname
+        if sess.cfg.report_users and report in missing:
+            missing[missing.index(report)] = (
+                f"rate reports ({report} from component {RATE_COMPID}: does the vehicle measure a world? "
+                "sim-vehicles --world SCENARIO, or the radio-world process beside SITL)")
+        return f"{sess.phase.value}, none yet of {', '.join(missing)}" if missing else sess.phase.value
+    return sess.phase.value

@@ -19,7 +19,7 @@ from typing import Callable
 from mavtwin.link.autopilots import ARDUPILOT, Control, fence_params, for_autopilot, mode_name, setpoint_period_s, takeoff_params
 from mavtwin.link.fence_setup import FenceSetup
 from mavtwin.link.mirror import Mirror, update_mirror
-from mavtwin.link.phases import STEERING, TAKEN_TEXT_S, Phase
+from mavtwin.link.phases import STEERING, TAKEN_TEXT_S, Phase, status_line
 from mavtwin.link.session_config import SessionConfig, settled
 from mavtwin.link.traffic import Traffic
 from sim_vehicles.wire.codec import FrameCodec
@@ -198,21 +198,8 @@ class VehicleSession:
 
     @property
     def status(self) -> str:
-        """The phase in words, with this vehicle's guided mode named, and the streams still missing."""
-        if self.phase is Phase.MODE:
-            return f"switching to {self.control.guided_name}"
-        if self.phase is Phase.TAKEN:
-            return (f"taken: in {self.taken_by}; sent nothing that steers until it is back in {self.control.guided_name} "
-                    "or handed back")
-        if self.phase is Phase.STREAMS:
-            missing = [m.mavlink_map[i].msgname for i, _ in self._streams if m.mavlink_map[i].msgname not in self.mirror.seen]
-            report = m.mavlink_map[self.cfg.report_msg].msgname
-            if self.cfg.report_users and report in missing:
-                missing[missing.index(report)] = (
-                    f"rate reports ({report} from component {RATE_COMPID}: does the vehicle measure a world? "
-                    "sim-vehicles --world SCENARIO, or the radio-world process beside SITL)")
-            return f"{self.phase.value}, none yet of {', '.join(missing)}" if missing else self.phase.value
-        return self.phase.value
+        """The phase in words (``phases.status_line``)."""
+        return status_line(self)
 
     def command(self, cmd: int, *p: float, component: int = AUTOPILOT) -> None:
         if self.phase is Phase.TAKEN and cmd in STEERING:
