@@ -224,3 +224,26 @@ def test_a_report_that_never_comes_is_a_stale_slot_and_the_last_one_stands_in():
         np.testing.assert_array_equal(s.mirror.reports.rates, held)
     st = sync.staleness([0])
     assert st["stale_reports"] == [1] and st["stale_slots"] == [0]  # the position came: only the report is stale
+
+
+def test_bring_up_sees_the_reports_come_then_turns_them_off_until_the_first_slot():
+    sc = load("paper-shadowed")
+    base = free_udp_range(1)
+    sim = ThreadFleet(FleetConfig(count=1, base_port=base, lockstep=True, params=tuple(QUICK_BOOT_PARAMS.items()), world=str(sc.source)))
+    uavs = None
+    try:
+        uavs = PhysicalUAVs(sc, 1, 1, [f"udpout:127.0.0.1:{base}"], f"udpout:127.0.0.1:{base - 1}")
+        s = uavs.fleet.sessions[0]
+        up_s = uavs.fleet.clock.time_ms / 1000
+        at_bring_up = s.traffic.by_type_in["TUNNEL"]
+        # the one that showed they come, and at most one in flight when the off went out; a
+        # report a second over the takeoff's seconds before
+        assert 1 <= at_bring_up <= 2 and up_s > 8, (at_bring_up, up_s)
+        for _ in range(3):
+            uavs.fly(uavs.xy() + np.array([5.0, 0.0]))
+        assert s.traffic.by_type_in["TUNNEL"] - at_bring_up == 3  # one a slot again, from the first slot
+        assert uavs.measured()["staleness"]["stale_reports"] == [0]
+    finally:
+        if uavs is not None:
+            uavs.close(land=False)
+        sim.close()

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from enum import Enum
 
+from mavtwin.link.autopilots import mode_name
 from sim_vehicles.wire.dialect import mavlink as m
 
 
@@ -51,3 +52,9 @@ def status_line(sess) -> str:
                 "sim-vehicles --world SCENARIO, or the radio-world process beside SITL)")
         return f"{sess.phase.value}, none yet of {', '.join(missing)}" if missing else sess.phase.value
     return sess.phase.value
+
+
+def who_took(control, mirror, now: float) -> str:
+    """Who took a vehicle, as far as it says: the mode it is in, and its last text if recent."""
+    recent = mirror.last_text and now - mirror.last_text_at <= TAKEN_TEXT_S
+    return mode_name(control, mirror.mode) + (f", last text {mirror.last_text!r}" if recent else "")

@@ -6,8 +6,8 @@ arrival) -> GUIDED (confirmed by heartbeat) -> arm, retried with bounded back-of
 pre-arm checks fail -> takeoff right after the arm ACK -> climb -> READY; then it mirrors
 telemetry and sends velocity set-points. A PX4 vehicle (``autopilots.PX4``, picked from its
 heartbeat) goes arm -> takeoff -> climb -> OFFBOARD instead, with its set-point streaming
-from before the switch. ``now`` is the driver's clock in seconds: lockstep time, or the
-vehicle's clock when free-running.
+from before the switch. Rate reports, once seen to come, are off until the first slot.
+``now`` is the driver's clock in seconds: lockstep time, or the vehicle's clock when free-running.
 """
 
 from __future__ import annotations
@@ -16,10 +16,10 @@ import math
 from collections import Counter
 from typing import Callable
 
-from mavtwin.link.autopilots import ARDUPILOT, Control, fence_params, for_autopilot, mode_name, setpoint_period_s, takeoff_params
+from mavtwin.link.autopilots import ARDUPILOT, Control, fence_params, for_autopilot, setpoint_period_s, takeoff_params
 from mavtwin.link.fence_setup import FenceSetup
 from mavtwin.link.mirror import Mirror, update_mirror
-from mavtwin.link.phases import STEERING, TAKEN_TEXT_S, Phase, status_line
+from mavtwin.link.phases import STEERING, Phase, status_line, who_took
 from mavtwin.link.session_config import SessionConfig, settled
 from mavtwin.link.traffic import Traffic
 from sim_vehicles.wire.codec import FrameCodec
@@ -43,8 +43,6 @@ EVENTS = frozenset({MSG_ID_EVENT, MSG_ID_CURRENT_EVENT_SEQUENCE, MSG_ID_REQUEST_
 streams, so they cannot be switched off; they are counted, never argued with."""
 NEVER_QUIET = frozenset({"HEARTBEAT", "COMMAND_ACK", "STATUSTEXT", "PARAM_VALUE", "AUTOPILOT_VERSION", "MISSION_COUNT",
                          "FILE_TRANSFER_PROTOCOL", "PROTOCOL_VERSION", "MISSION_ACK"})
-
-
 AUTOPILOT = m.MAV_COMP_ID_AUTOPILOT1
 
 
@@ -77,6 +75,8 @@ class VehicleSession:
         self._wanted = {m.mavlink_map[i].msgname for i, _ in self._streams}
         if cfg.report_users:
             self.mirror.reports = ReportAssembler(cfg.report_users)
+        self._report = m.mavlink_map[cfg.report_msg].msgname if cfg.report_users else None
+        self._reports_off = False
         self.acks: Counter = Counter()
         """COMMAND_ACKs addressed to us, by command: what a driver waits on."""
         self.sent: Counter = Counter()
@@ -197,8 +197,7 @@ class VehicleSession:
             self._advance(now)
 
     @property
-    def status(self) -> str:
-        """The phase in words (``phases.status_line``)."""
+    def status(self) -> str:  # the phase in words
         return status_line(self)
 
     def command(self, cmd: int, *p: float, component: int = AUTOPILOT) -> None:
@@ -250,6 +249,9 @@ class VehicleSession:
         if reports is not None and len(reports.bad) > kinds and self.on_note is not None:
             self.on_note(f"{self.name}: rate report dropped: {self.mirror.report_dropped} (such chunks are counted, the rest kept)")
         kind = msg.get_type()
+        if self.phase is Phase.STREAMS and kind == self._report and not self._reports_off:
+            self._reports_off = True  # they come: off until the first slot turns them on (no bring-up reads them)
+            self.command(m.MAV_CMD_SET_MESSAGE_INTERVAL, self.cfg.report_msg, -1, component=RATE_COMPID)
         if kind == "COMMAND_ACK":
             self._on_ack(msg, now)
         elif kind == "PARAM_VALUE" and msg.param_id == self.control.loss_param:
@@ -292,6 +294,7 @@ class VehicleSession:
     # -- the bring-up state machine --------------------------------------------------------
     def _enter(self, phase: Phase, now: float) -> None:
         self.phase = phase
+        self._reports_off = self._reports_off and phase is not Phase.STREAMS
         self._phase_since = now
         self._next_try = -math.inf
         self._arm_tries = 0
@@ -340,9 +343,7 @@ class VehicleSession:
     def _take(self, now: float) -> None:
         self._enter(Phase.TAKEN, now)
         self._sp = None  # PX4's stream ends here too: nothing is sent that could fight the pilot
-        recent = self.mirror.last_text and now - self.mirror.last_text_at <= TAKEN_TEXT_S
-        text = f", last text {self.mirror.last_text!r}" if recent else ""
-        self.taken_by = f"{mode_name(self.control, self.mirror.mode)}{text}"
+        self.taken_by = who_took(self.control, self.mirror, now)
 
     def _takeoff(self) -> None:
         self.command(m.MAV_CMD_NAV_TAKEOFF, *takeoff_params(self.control, self.cfg.takeoff_alt_m, self.mirror.home_alt_m))

@@ -229,8 +229,7 @@ class PhysicalFleet(LostVehicles, PackSwaps, Homing):
                 await self._answers()
             else:
                 await self._until(lambda: all(s.ready for s in self.sessions), 0.1)
-        self.sync.realign()
-        await self._mark("slots")
+        await self._begin_slots()
 
     async def _answers(self, grace_s: float | None = None) -> None:
         """Lockstep: wait for the answers to what was just sent (the vehicles answer at once, at
@@ -257,6 +256,14 @@ class PhysicalFleet(LostVehicles, PackSwaps, Homing):
         for s in sessions:
             s.forget_unanswered()
         return False
+
+    async def _begin_slots(self) -> None:
+        """Slots begin (after bring-up, homing or a rejoin): the position stream restarted at one
+        a slot, so its samples land on the next slots' ends, with the rate reports that bring-up
+        and homing turned off (no slot of theirs reads them)."""
+        await self._position_rate(1, reports=True)
+        self.sync.realign()
+        await self._mark("slots")
 
     # -- costs by phase ----------------------------------------------------------------------
     def readings(self) -> list[tuple[float, float]]:

@@ -80,9 +80,7 @@ class Homing:
                 ends = [s.mirror.position_ms + 1 for s in self.sessions]
                 await self._until(lambda: all(s.mirror.position_ms >= e or gone
                                               for s, e, gone in zip(self.sessions, ends, self._lost())), self._free_wait_s())
-        await self._position_rate(1, reports=True)  # one a slot again, restarted here: on the next slots' ends
-        self.sync.realign()
-        await self._mark("slots")
+        await self._begin_slots()
 
     def _near(self, tol_m: float) -> bool:
         """Every vehicle within ``NEAR_SLOTS`` slots of home at its speed now (at least 1 m/s):

@@ -83,8 +83,7 @@ class LostVehicles:
                 if sess.mirror.rebooted or on_ground:  # (LANDING: lost mid-swap; the next homing swaps again if due)
                     self._renew(i)  # answering, but it restarted or is on the ground: bring it up again
             if all(sess.ready for sess in self.sessions) and not any(self._lost()):
-                self.sync.realign()
-                await self._mark("slots")
+                await self._begin_slots()  # a renewed session's bring-up turned its reports off
                 return
 
     def _renew(self, i: int) -> None:

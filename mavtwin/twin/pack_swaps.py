@@ -65,6 +65,7 @@ class PackSwaps:
     async def _swap(self, which: list[int], need_j: list[float], timeout_s: float, say) -> None:
         t0 = time.monotonic()
         await self._mark("swap")
+        await self._position_rate(1, reports=False)  # no slot reads them until the swap's end turns them on
         stage = {i: "landing" for i in which}
         landed_pct: dict[int, int] = {}
         told_short: dict[int, int] = {}
@@ -115,5 +116,4 @@ class PackSwaps:
                     told_short[i] = s.mirror.battery_pct
                     say(f"{s.name}: the new pack at {s.mirror.battery_pct} % holds {left[i] / 1000:.1f} kJ, below "
                         f"the {need_j[i] / 1000:.1f} kJ needed for an episode and the reserve: waiting for another")
-        self.sync.realign()
-        await self._mark("slots")
+        await self._begin_slots()  # a relaunched vehicle's bring-up turned its reports off
