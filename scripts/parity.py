@@ -335,7 +335,9 @@ def main(argv: list[str] | None = None) -> int:
         finally:
             side.stop()
     if a.json:
-        print(json.dumps({"autopilot": ap, "sim": sim, "speedup": a.speedup, "logs": str(base)}))
+        from mavtwin.run.provenance import stamp  # the code and machine that measured it, as every result file
+
+        print(json.dumps({**stamp(), "autopilot": ap, "sim": sim, "speedup": a.speedup, "logs": str(base)}))
     else:
         print(table(ap, sim, a.speedup))
         print(f"logs: {base}")

@@ -47,7 +47,21 @@ def _check_outputs(out: Path, seeds: int) -> tuple[str, dict]:
         per_point.setdefault((r["physical"], r["delta"], r["noise_model"]), set()).add(r["seed"])
     assert all(s == set(range(seeds)) for s in per_point.values())  # every point under every seed: the pairing
     assert m["measured_costs"]["kbyte_per_uav_slot"] > 0.05 and m["measured_costs"]["kjoule_per_uav_slot"] > 0.1
+    _check_facts(json.loads((out / "summary.json").read_text()), summary, rows, seeds)
     return summary, m
+
+
+def _check_facts(f: dict, summary: str, rows: list[str], seeds: int) -> None:
+    """summary.json states what summary.md does: the same commit, margins, verdicts and G check."""
+    assert f"Made by commit `{f['commit']}` on {f['cpu']}." in summary
+    ph = f["past_heuristic"]
+    assert len(ph["per_seed"]) == seeds and ", ".join(f"{x:+.1f}" for x in ph["per_seed"]) in summary
+    assert len(f["claims"]) == len(rows)
+    for c, row in zip(f["claims"], rows):
+        assert c["statement"] in row and f"**{c['verdict']}**" in row and f"{c['mean']:+.2f}" in row
+    g = f["g_check"]
+    assert f"measurably worse than a measured point of its space at {len(g['worse_at'])} of {g['weights']} weights" in summary
+    assert f"At the measured price G's K is {f['price']['g_k_at_measured_price']}." in summary
 
 
 @pytest.mark.slow

@@ -26,6 +26,7 @@ from mavtwin.model import channel, costs, fairness
 from mavtwin.model.scenario import Scenario, load
 from mavtwin.oracle.truth import truth_of
 from mavtwin.run.dir import RunDir
+from mavtwin.run.provenance import stamp
 from mavtwin.twin.physical import PhysicalUAVs
 
 
@@ -88,7 +89,7 @@ def evaluate_run(run: str | Path, vehicles: list[str] | None = None, clock: str 
     fair = fairness.summary(physical_rates(sc, np.array(track[1:])))  # the slot ends' positions, as the rewards had them
     trained = rd.read_result()
     rep = costs.report(sc.costs, flown.physical / slots, cfg["physical"], cfg["delta"], m, **training_costs(trained))
-    out = {"run": str(run), "tlog_dir": str(logs), "slots": slots, "return": flown.physical, **rep.as_dict(),
+    out = {**stamp(), "run": str(run), "tlog_dir": str(logs), "slots": slots, "return": flown.physical, **rep.as_dict(),
            "evaluation_traffic_bytes": measured["traffic_bytes"], "evaluation_energy_j": measured["energy_j"],
            "evaluation_cost_phases": measured["phases"], "training_cost_phases": trained.get("training_cost_phases"),
            "evaluation_energy_unreported": measured.get("energy_unreported", []),

@@ -202,6 +202,14 @@ def _cost_sections(d: ReportData) -> list[str]:
     return lines
 
 
+def _made_by(result: dict, ev: dict | None) -> str:
+    """The code and machine of the training (result.json) and of the evaluation (evaluation.json)."""
+    line = f"Trained by commit `{result.get('commit', 'unknown')}` on {result.get('cpu', 'an unnamed CPU')}"
+    if ev is not None:
+        line += f"; evaluated by commit `{ev.get('commit', 'unknown')}` on {ev.get('cpu', 'an unnamed CPU')}"
+    return line + "."
+
+
 def write_report(run: str | Path) -> Path:
     d = gather(run)
     cfg, result, sc = d.cfg, d.result, d.sc
@@ -214,6 +222,8 @@ def write_report(run: str | Path) -> Path:
         f"Scenario `{sc.name}`: N={sc.users.count}, M={sc.uavs.count}, {sc.episode.slots} slots. Trained with K={cfg['physical']} "
         f"noiseless and {sc.uavs.count - cfg['physical']} virtual UAVs at delta={cfg['delta']:g} ({cfg['noise_model']} noise), "
         f"{result['steps']} transitions, seed {cfg['seed']}, head `{cfg['head']}`, {result['seconds']:.1f} s.",
+        "",
+        _made_by(result, d.ev),
         "",
         _physical_line(cfg, result),
         "",

@@ -26,6 +26,7 @@ from mavtwin.experiments.claims import Results
 from mavtwin.experiments.design import PER_PAIR, QUICK, REWARD, Plan, full_plan
 from mavtwin.experiments.measurements import Measurements
 from mavtwin.experiments.summary import write_summary
+from mavtwin.experiments.summary_facts import write_facts
 from mavtwin.experiments.tolerance import tolerance
 from mavtwin.model.baselines import heuristic_return
 from mavtwin.model.costs import MeasuredCosts, Weights, planned_utility
@@ -169,6 +170,7 @@ def reproduce(out: str | Path, quick: bool = False, workers: int | None = None, 
     (out / "figures.json").write_text(json.dumps(res.choices_json()) + "\n")
     seconds = time.perf_counter() - t0
     summary = write_summary(out, res, seconds, ray_address, kept=runs.kept)
+    write_facts(out, res, seconds)
     log(f"reproduce: {len(files)} figure files and {summary.name} in {out} ({seconds:.0f} s)")
     if res.world:
         from mavtwin.experiments.world_value import world_experiment

@@ -14,6 +14,7 @@ from dataclasses import asdict
 from pathlib import Path
 
 from mavtwin.errors import UserError
+from mavtwin.run.provenance import stamp
 
 COLUMNS = ["step", "train_return", "train_basis_return", "epsilon", "traffic_bytes", "energy_j",
            "twin_residual_var", "twin_residual_mean", "twin_theta", "twin_g0_db"]
@@ -138,4 +139,4 @@ class RunDir:
         return self._read_json("result.json", "has no result.json: train it to the end (or --resume it) first")
 
     def write_result(self, result: dict) -> None:
-        self._write_json("result.json", result)
+        self._write_json("result.json", {**stamp(), **result})  # the code and machine that trained it

@@ -1,0 +1,142 @@
+"""Write the docs' generated result blocks from the committed result files, as
+``cli_reference.py`` writes docs/cli.md from the parsers.
+
+A page holds a block between ``<!-- results:NAME -->`` and ``<!-- /results:NAME -->``; this
+script rewrites each block from its sources under docs/results/ (a reproduce's
+``summary.json`` and ``measurements.json``, the main job's ``result.json`` and
+``evaluation.json``, parity's JSON), and every figure names the commit and CPU that made it,
+as its file says. ``tests/test_results_pages.py`` fails when a page and its sources disagree.
+
+    .venv/bin/python scripts/results_pages.py          # rewrite the blocks
+    .venv/bin/python scripts/results_pages.py --check  # exit 1 if a block is stale
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import re
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+RESULTS = ROOT / "docs" / "results"
+PAGES = (ROOT / "README.md", ROOT / "docs" / "experiments.md")
+BLOCK = re.compile(r"(<!-- results:(?P<name>[\w-]+) -->\n)(?P<body>.*?)(<!-- /results:(?P=name) -->)", re.S)
+
+
+def _json(rel: str) -> dict:
+    path = RESULTS / rel
+    if not path.is_file():
+        raise SystemExit(f"results_pages: {path.relative_to(ROOT)} is missing: the block that quotes it cannot be written")
+    return json.loads(path.read_text())
+
+
+def _by(f: dict) -> str:
+    return f"commit `{f['commit']}`, {f['cpu']}"
+
+
+def _pm(p: dict) -> str:
+    return f"{p['mean']:+.1f} ± {p['half']:.1f}"
+
+
+def main_job_row() -> str:
+    r, e = _json("main-job/result.json"), _json("main-job/evaluation.json")
+    share = 100 * e["return"] / r["bound_return"]
+    return (f"| the main job (K = 2, δ = 0.8, {r['steps']:,} transitions) | {share:.2f} % of the static bound, flown by 4 MAVLink "
+            f"vehicles: R = {e['sum_rate']:,.1f} per slot, Jain's index {e['fairness']['jain_index']:.3f} ({_by(r)}) "
+            "| [report](docs/results/main-job/report.md) |")
+
+
+def paper_rows() -> list[str]:
+    f = _json("reproduce-paper/summary.json")
+    ph, g, n = f["past_heuristic"], f["g_check"], len(f["seeds"])
+    above = sum(x > 0 for x in ph["per_seed"])
+    fig2 = next(c for c in f["claims"] if c["key"].startswith("fig2"))
+    link = "[summary](docs/results/reproduce-paper/summary.md)"
+    return [f"| the paper's world, all-physical ({f['preset']} {f['precision']}, {f['steps']:,} transitions) | R − heuristic "
+            f"{_pm(ph)} per slot over {n} seeds, above it on {above} of {n} ({_by(f)}) | {link} |",
+            f"| the paper's claims there | fig 2 (virtual UAVs cost R): **{fig2['verdict']}**, {fig2['mean']:+.2f} "
+            f"[{fig2['lo']:.2f}, {fig2['hi']:.2f}]; G measurably worse than a measured point at {len(g['worse_at'])} of "
+            f"{g['weights']} weights ({_by(f)}) | {link} |"]
+
+
+def world_row(scenario: str = "paper-urban") -> str:
+    """All-physical against all-virtual at the paper's δ, paired over seeds, from the runs."""
+    from mavtwin.experiments.stats import paired
+
+    m = _json(f"reproduce-{scenario}/measurements.json")
+    d0 = m["plan"]["paper_delta"]
+    R = {}
+    for r in m["runs"]:
+        if r["noise_model"] == "per_pair":
+            R.setdefault((r["physical"], r["delta"]), {})[r["seed"]] = r["sum_rate"]
+    allp, virt = R[(max(k for k, _ in R), 0.0)], R[(0, d0)]
+    seeds = sorted(set(allp) & set(virt))
+    p = paired([allp[s] for s in seeds], [virt[s] for s in seeds])
+    return (f"| the world behind the wire (`{scenario}`) | judged in the true world: all-physical beats all-virtual (δ = {d0:g}) "
+            f"by {p.mean:+.2f} per slot [{p.lo:.2f}, {p.hi:.2f}] over {len(seeds)} seeds ({_by(m)}) "
+            f"| [summary](docs/results/reproduce-{scenario}/summary.md) |")
+
+
+def parity_row() -> str:
+    f = _json("parity-arducopter.json")
+    ap, sim = f["autopilot"], f["sim"]
+
+    def off(key: str) -> str:
+        return f"{100 * (sim[key] - ap[key]) / ap[key]:+.1f} %"
+
+    return (f"| parity with {ap['autopilot']} SITL ({f['speedup']:g}×) | the simulator against it: 10 s leg {off('north_10s_m')}, "
+            f"takeoff {off('takeoff_s')}, homing {off('homing_s')}, slot traffic {off('slot_traffic_b')} ({_by(f)}) "
+            "| [parity](docs/parity.md) |")
+
+
+def headline() -> list[str]:
+    return ["| result | figure | where |", "| --- | --- | --- |", main_job_row(), *paper_rows(), world_row(), parity_row()]
+
+
+def default_budget() -> list[str]:
+    """experiments.md: the fp32 paper reproduce's all-physical arm per seed, from its summary."""
+    f = _json("reproduce-paper/summary.json")
+    ph = f["past_heuristic"]
+    return [f"Made by {_by(f)}: {f['preset']} in {f['precision']}, {f['steps']:,} transitions, seeds {f['seeds']}. Static bound "
+            f"{f['bound']:.1f}, fly-to-placement heuristic {f['heuristic']:.1f}, random headings {f['random_headings']:.1f} per slot.",
+            "", "| seed | " + " | ".join(str(s) for s in f["seeds"]) + " | mean ± 95 % |",
+            "| --- |" + " --- |" * (len(f["seeds"]) + 1),
+            "| R − heuristic | " + " | ".join(f"{x:+.1f}" for x in ph["per_seed"]) + f" | {_pm(ph)} |", ""]
+
+
+BUILDERS = {"headline": headline, "default-budget": default_budget}
+
+
+def render(text: str) -> str:
+    def one(mt: re.Match) -> str:
+        name = mt.group("name")
+        if name not in BUILDERS:
+            raise SystemExit(f"results_pages: no builder for the block {name!r}")
+        return mt.group(1) + "\n".join(BUILDERS[name]()) + "\n" + mt.group(4)
+
+    return BLOCK.sub(one, text)
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--check", action="store_true", help="only check that every block is current (exit 1 if not)")
+    args = ap.parse_args(argv)
+    stale = []
+    for page in PAGES:
+        text = page.read_text()
+        new = render(text)
+        if new != text:
+            stale.append(page.relative_to(ROOT))
+            if not args.check:
+                page.write_text(new)
+    if args.check and stale:
+        print(f"stale result blocks in {', '.join(map(str, stale))}: run scripts/results_pages.py", file=sys.stderr)
+        return 1
+    print(("rewrote " + ", ".join(map(str, stale))) if stale and not args.check else "every result block is current")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
