@@ -40,14 +40,20 @@ def _physical_line(cfg: dict, result: dict) -> str:
                                                                               result.get("training_energy_estimated"))))
 
 
-def _verdict(ret: float, heuristic: float, steps: int) -> list[str]:
-    """One sentence where the trained policy is below the heuristic, and the likely reason."""
+def _verdict(ret: float, heuristic: float, steps: int, flown: float | None = None) -> list[str]:
+    """The trained policy against the heuristic in the physical space, in-process and, where
+    it was flown, over MAVLink (the vehicles' own dynamics, which the in-process rule lacks)."""
+    over = "" if flown is None else (
+        f" Flown by MAVLink vehicles it {'beats it too, by' if flown >= heuristic else 'falls below it, by'} "
+        f"{abs(flown - heuristic):.0f}: the vehicles' acceleration and braking cost {ret - flown:+.0f} against the "
+        "in-process rule the policy trained on.")
     if ret >= heuristic:
-        return [f"The trained policy beats the fly-to-placement heuristic by {ret - heuristic:.0f} over the episode.", ""]
+        return [f"The trained policy beats the fly-to-placement heuristic by {ret - heuristic:.0f} over the episode "
+                f"in-process.{over}", ""]
     why = (f"the run was short ({steps:,} transitions; the learning results in docs/learning.md are at 1M)"
            if steps < 1_000_000 else "this seed or configuration did not learn past it (see the learning results in docs/learning.md)")
     return [f"**The trained policy is below the fly-to-placement heuristic** ({ret:.0f} against {heuristic:.0f}, "
-            f"{ret - heuristic:+.0f}). Most likely {why}.", ""]
+            f"{ret - heuristic:+.0f}, in-process). Most likely {why}.{over}", ""]
 
 
 def _world_lines(result: dict, wb: dict) -> str:
@@ -227,7 +233,7 @@ def write_report(run: str | Path) -> Path:
         "",
         _physical_line(cfg, result),
         "",
-        *_verdict(result["physical_return"], d.heuristic, result["steps"]),
+        *_verdict(result["physical_return"], d.heuristic, result["steps"], None if d.ev is None else d.ev["return"]),
         *_policy_table(d),
         "", "![convergence](convergence.png)", "",
         *_cost_sections(d),
