@@ -45,8 +45,8 @@ def _verdict(ret: float, heuristic: float, steps: int, flown: float | None = Non
     it was flown, over MAVLink (the vehicles' own dynamics, which the in-process rule lacks)."""
     over = "" if flown is None else (
         f" Flown by MAVLink vehicles it {'beats it too, by' if flown >= heuristic else 'falls below it, by'} "
-        f"{abs(flown - heuristic):.0f}: the vehicles' acceleration and braking cost {ret - flown:+.0f} against the "
-        "in-process rule the policy trained on.")
+        f"{abs(flown - heuristic):.0f}: the vehicles' acceleration and braking {'cost' if ret >= flown else 'gained'} "
+        f"{abs(ret - flown):.0f} against the in-process rule that most of its worlds trained on.")
     if ret >= heuristic:
         return [f"The trained policy beats the fly-to-placement heuristic by {ret - heuristic:.0f} over the episode "
                 f"in-process.{over}", ""]
