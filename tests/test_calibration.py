@@ -104,3 +104,44 @@ def test_a_crashed_run_resumes_to_the_same_calibration_and_the_same_episodes(tmp
     assert resumed.physical_return == whole.physical_return
     assert (tmp_path / "cut" / "episodes.csv").read_text() == (tmp_path / "whole" / "episodes.csv").read_text()
     assert "twin_theta" in (tmp_path / "whole" / "episodes.csv").read_text().splitlines()[0]
+
+
+def _links(rng, moving: bool, slots: int = 200, worlds: int = 8, k: int = 4, n: int = 100):
+    """Distances (dB) of ``worlds`` x ``k`` UAVs to ``n`` users over ``slots``: hovering within
+    a metre of a placement each, or flying anywhere over the 500 m area; (slots, worlds, k, n)."""
+    users = rng.uniform(0, 500, (n, 2))
+    base = rng.uniform(100, 400, (worlds, k, 2))
+    step = rng.uniform(-250, 250, (slots, worlds, k, 2)) if moving else rng.uniform(-1, 1, (slots, worlds, k, 2))
+    xy = np.clip(base + step, 0, 500)
+    d2 = ((xy[..., None, :] - users) ** 2).sum(-1) + 100.0 ** 2
+    return distance_db(d2, 1.0), d2
+
+
+def test_hovering_flights_cannot_tell_the_exponent_so_it_stays_the_models_and_g0_is_fitted():
+    rng = np.random.default_rng(3)
+    x, d2 = _links(rng, moving=False)
+    link = np.arange(x[0].size).reshape(x[0].shape)
+    # the world: exponent 2.15, and a building on every link longer than 350 m (-15 dB) that a
+    # hovering UAV never flies out of: fixed per link, so to a line through them, distance
+    y = 60.0 - 2.15 * x - 15.0 * (d2 > 350.0 ** 2) + rng.normal(0, 1.0, x.shape)
+    before, after = ChannelFit(), ChannelFit()
+    before.add(x, y)  # every pair one line, as the fit was: the buildings read as a steeper exponent
+    after.add(x, y, link)
+    a0, theta0 = before.line()
+    a1, theta1 = after.line(prior_theta=2.0)
+    assert theta0 - 2.15 > 0.2, theta0  # biased by the buildings (measured: 2.39)
+    # the jitter's centimetres still say something (measured: a share of 0.53), not enough to decide it
+    assert abs(theta1 - 2.0) < 0.1 and after.share < 0.9 and not after.identifiable, (theta1, after.share)
+    # g0 alone carries the fit: right on the clear links (the buildings are the residual map's, by cell)
+    clear = d2 <= 350.0 ** 2
+    assert abs(np.mean((y - (a1 - theta1 * x))[clear])) < 0.5
+
+
+def test_flights_over_the_area_decide_the_exponent_themselves():
+    rng = np.random.default_rng(4)
+    x, _ = _links(rng, moving=True)
+    y = 60.0 - 2.6 * x + rng.normal(0, 4.0, x.shape)  # shadowing, independent per sample
+    fit = ChannelFit()
+    fit.add(x, y, np.arange(x[0].size).reshape(x[0].shape))
+    _, theta = fit.line(prior_theta=2.0)
+    assert abs(theta - 2.6) < 0.05 and fit.share > 0.99 and fit.identifiable, (theta, fit.share)

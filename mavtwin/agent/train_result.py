@@ -50,7 +50,7 @@ def twin_error(env: MixedWorlds, cfg: DQNConfig) -> dict:
     ch = env.core.model.ch
     return {"twin_calibration": {"calibrated": cfg.calibrate, "theta": ch.theta, "g0_db": ch.g0_db,
                                  "residual_var": cal.last.get("twin_residual_var"), "residual_mean": cal.last.get("twin_residual_mean"),
-                                 "delta_given": cfg.delta}}
+                                 "delta_given": cfg.delta, "theta_share": cal.fit.share, "theta_identifiable": cal.fit.identifiable}}
 
 
 def training_pricing(cfg: DQNConfig, k_transitions: dict, measured: dict) -> dict:

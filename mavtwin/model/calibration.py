@@ -34,6 +34,23 @@ def distance_db(l2: np.ndarray, l0_m: float) -> np.ndarray:
     return 5.0 * np.log10(l2 / (l0_m * l0_m))
 
 
+PRIOR_SD = 0.5
+"""How far the exponent may be from the model's before the flights must show it: the prior's
+standard deviation on theta. Path-loss exponents lie between about 2 and 4."""
+IDENTIFIABLE = 0.9
+"""The exponent is the flights' (not the model's) where their share of it is at least this:
+UAVs hovering within a metre of their placements give about half (1 dB of noise per sample)."""
+
+
+def shrink(slope: float, precision: float, prior: float, prior_sd: float = PRIOR_SD) -> tuple[float, float]:
+    """The data's slope, of ``precision`` (the inverse of its variance: the within-user sum of
+    squares of x over the residual variance), pulled toward ``prior`` of standard deviation
+    ``prior_sd`` as a normal prior would; returns (slope, the data's share of it)."""
+    lam = 1.0 / prior_sd ** 2
+    share = precision / (precision + lam)
+    return share * slope + (1.0 - share) * prior, share
+
+
 @dataclass
 class ChannelFit:
     """The line y = a - theta * x (x: distance dB, y: SNR dB) through what was measured,
@@ -42,7 +59,14 @@ class ChannelFit:
     run; 50,000 pairs pin the exponent to about 0.01 under 10 dB of independent shadowing).
     Why robust: a blocked link is a 20 dB outlier, mostly on long links, and plain least
     squares reads it as a steeper exponent (measured: 5.6 for the true 2.0 in paper-urban);
-    shadowing alone is symmetric in dB, where Huber's line is least squares' line."""
+    shadowing alone is symmetric in dB, where Huber's line is least squares' line.
+
+    The slope is read from each link's own spread of distances (a link: one vehicle to one
+    user; its pairs less their means), so the offset of a link that never moved (a building
+    between a hovering UAV and a user) is not taken for distance, and shrunk toward the model's
+    exponent by how little that spread says (``shrink``): UAVs that hover near one point see
+    each user at one distance, so the exponent stays the model's and g0 alone is fitted.
+    ``share`` says how much of the exponent the flights decided."""
 
     capacity: int = 50_000
     seed: int = 0
@@ -51,56 +75,79 @@ class ChannelFit:
     def __post_init__(self) -> None:
         self.x = np.empty(0)
         self.y = np.empty(0)
+        self.u = np.empty(0, dtype=np.int64)
+        self.share = float("nan")
         self._rng = np.random.default_rng(self.seed)
 
-    def add(self, x: np.ndarray, y: np.ndarray) -> None:
+    def add(self, x: np.ndarray, y: np.ndarray, groups: np.ndarray | None = None) -> None:
+        """Pairs (x, y), each of link ``groups`` (one vehicle's to one user; the same shape as
+        x, or broadcast to it; None: all one link)."""
+        u = np.zeros(np.size(x), dtype=np.int64) if groups is None else np.ravel(np.broadcast_to(groups, np.shape(x))).astype(np.int64)
         x, y = np.ravel(x).astype(float), np.ravel(y).astype(float)
         room = self.capacity - len(self.x)
         if room > 0:
             self.x, self.y = np.concatenate([self.x, x[:room]]), np.concatenate([self.y, y[:room]])
+            self.u = np.concatenate([self.u, u[:room]])
             self.seen += min(room, len(x))
-            x, y = x[room:], y[room:]
+            x, y, u = x[room:], y[room:], u[room:]
         if len(x):  # each new pair takes a random place with probability capacity / seen
             idx = self.seen + np.arange(1, len(x) + 1)
             j = (self._rng.random(len(x)) * idx).astype(np.int64)
             keep = j < self.capacity
-            self.x[j[keep]], self.y[j[keep]] = x[keep], y[keep]
+            self.x[j[keep]], self.y[j[keep]], self.u[j[keep]] = x[keep], y[keep], u[keep]
             self.seen += len(x)
 
-    def line(self, iters: int = 20, tol: float = 1e-7) -> tuple[float, float] | None:
-        """(a, theta) of the Huber line; None: too few pairs or too little spread in distance."""
+    def _within(self, v: np.ndarray, w: np.ndarray) -> np.ndarray:
+        """v less its link's weighted mean."""
+        n = int(self.u.max()) + 1
+        mean = np.bincount(self.u, w * v, n) / np.maximum(np.bincount(self.u, w, n), 1e-300)
+        return v - mean[self.u]
+
+    def line(self, prior_theta: float | None = None, iters: int = 20, tol: float = 1e-7) -> tuple[float, float] | None:
+        """(a, theta) of the Huber line, theta shrunk toward ``prior_theta`` (None: the data's
+        alone) and ``share`` set; None: too few pairs, or (without a prior) no spread in distance."""
         x, y = self.x, self.y
-        if len(x) < 3 or x.std() < 1e-3:
+        if len(x) < 3:
             return None
         w = np.ones_like(x)
         slope = np.inf
         for _ in range(iters):
-            xm, ym = np.average(x, weights=w), np.average(y, weights=w)
-            new = np.average((x - xm) * (y - ym), weights=w) / np.average((x - xm) ** 2, weights=w)
-            a = ym - new * xm
+            xd, yd = self._within(x, w), self._within(y, w)
+            info = float(np.sum(w * xd * xd))
+            if prior_theta is None and info < 1e-6 * len(x):
+                return None
+            data = float(np.sum(w * xd * yd)) / info if info > 0 else 0.0
+            r = yd - data * xd
+            scale = 1.4826 * float(np.median(np.abs(r - np.median(r)))) + 1e-9
+            new, self.share = (data, 1.0) if prior_theta is None else shrink(data, info / scale ** 2, -prior_theta)
             if abs(new - slope) < tol:  # the weights have settled
                 slope = new
                 break
             slope = new
-            r = y - a - slope * x
-            scale = 1.4826 * np.median(np.abs(r - np.median(r))) + 1e-9
-            w = np.minimum(1.0, 1.345 * scale / np.maximum(np.abs(r), 1e-12))
-        return float(a), float(-slope)
+            a = np.average(y - slope * x, weights=w)
+            w = np.minimum(1.0, 1.345 * scale / np.maximum(np.abs(y - a - slope * x), 1e-12))
+        return float(np.average(y - slope * x, weights=w)), float(-slope)
 
     def solve(self, ch: Channel) -> Channel | None:
         """The channel with the fitted exponent and g0 (None: no line, or a non-positive exponent)."""
-        fit = self.line()
+        fit = self.line(ch.theta)
         if fit is None or not fit[1] > 0:
             return None
         a, theta = fit
         offset = 10.0 * np.log10(ch.snr_at_l0) - ch.g0_db  # p / sigma^2 in dB: g0 is what the fit moves
         return replace(ch, theta=theta, g0_db=float(a - offset))
 
+    @property
+    def identifiable(self) -> bool:
+        """Whether the flights, more than the model, decided the exponent."""
+        return bool(self.share >= IDENTIFIABLE)
+
     def state(self) -> dict:
-        return {"x": self.x.copy(), "y": self.y.copy(), "seen": self.seen, "rng": self._rng.bit_generator.state}
+        return {"x": self.x.copy(), "y": self.y.copy(), "u": self.u.copy(), "seen": self.seen, "rng": self._rng.bit_generator.state}
 
     def load_state(self, st: dict) -> None:
         self.x, self.y, self.seen = np.array(st["x"]), np.array(st["y"]), int(st["seen"])
+        self.u = np.array(st.get("u", np.zeros(len(self.x))), dtype=np.int64)
         self._rng.bit_generator.state = st["rng"]
 
 

@@ -43,8 +43,8 @@ class Calibrator:
         self._d[2] += d.size
         x = distance_db(channel.distance_sq_by_uav(xy, self.users, self.h), self.base.l0_m)  # (S, K, N)
         y = snr_db(r)
-        self.fit.add(x, y)
         n = x.shape[-1]
+        self.fit.add(x, y, np.arange(x.size).reshape(x.shape))  # each pair's link: the exponent is read from how far each moved
         self.map.add(xy.reshape(-1, 2), x.reshape(-1, n), y.reshape(-1, n))
 
     def episode_end(self, model: TwinChannel) -> tuple[TwinChannel, dict]:
