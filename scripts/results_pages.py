@@ -21,7 +21,7 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 RESULTS = ROOT / "docs" / "results"
-PAGES = (ROOT / "README.md", ROOT / "docs" / "experiments.md")
+PAGES = (ROOT / "README.md", ROOT / "docs" / "experiments.md", ROOT / "docs" / "getting-started.md")
 BLOCK = re.compile(r"(<!-- results:(?P<name>[\w-]+) -->\n)(?P<body>.*?)(<!-- /results:(?P=name) -->)", re.S)
 
 
@@ -42,9 +42,9 @@ def _pm(p: dict) -> str:
 
 def main_job_row() -> str:
     r, e = _json("main-job/result.json"), _json("main-job/evaluation.json")
-    share = 100 * e["return"] / r["bound_return"]
-    return (f"| the main job (K = 2, δ = 0.8, {r['steps']:,} transitions) | {share:.2f} % of the static bound, flown by 4 MAVLink "
-            f"vehicles: R = {e['sum_rate']:,.1f} per slot, Jain's index {e['fairness']['jain_index']:.3f} ({_by(r)}) "
+    return (f"| the main job (K = 2, δ = 0.8, {r['steps']:,} transitions) | flown by 4 MAVLink vehicles: "
+            f"{100 * e['return'] / r['bound_return']:.1f} % of the static bound, R = {e['sum_rate']:,.1f} per slot "
+            f"({100 * r['share_of_bound']:.1f} % in-process), Jain's index {e['fairness']['jain_index']:.3f} ({_by(e)}) "
             "| [report](docs/results/main-job/report.md) |")
 
 
@@ -106,7 +106,21 @@ def default_budget() -> list[str]:
             "| R − heuristic | " + " | ".join(f"{x:+.1f}" for x in ph["per_seed"]) + f" | {_pm(ph)} |", ""]
 
 
-BUILDERS = {"headline": headline, "default-budget": default_budget}
+def main_job_output() -> list[str]:
+    """getting-started.md: the committed main job's figures and its printed cost report."""
+    r, e = _json("main-job/result.json"), _json("main-job/evaluation.json")
+    kb = lambda p: f"{p['traffic_bytes'] / 1000:.1f} kB, {p['energy_j'] / 1000:.2f} kJ"  # noqa: E731
+    rows = [f"| {name.replace('_', '-')} | {kb(r['training_cost_phases'][name])} | {kb(e['evaluation_cost_phases'].get(name, {'traffic_bytes': 0, 'energy_j': 0.0}))} |"
+            for name in r["training_cost_phases"]]
+    return [f"The committed run ([its report](results/main-job/report.md)), trained by {_by(r)}: {r['steps']:,} transitions in "
+            f"{r['seconds']:.0f} s of training, each physical vehicle on {max(r['training_packs'])} packs. In-process, the "
+            f"physical space gives {r['physical_return']:.0f} ({100 * r['share_of_bound']:.1f} % of the static bound × "
+            f"{e['slots']} slots); flown by 4 MAVLink vehicles, {e['return']:.0f} ({100 * e['return'] / r['bound_return']:.1f} %), "
+            f"R = {e['sum_rate']:.1f} per slot. Its cost report, as printed:", "", "```", e["report"], "```", "",
+            "| phase | training (measured) | the evaluation flight (not priced) |", "| --- | --- | --- |", *rows]
+
+
+BUILDERS = {"headline": headline, "default-budget": default_budget, "main-job-output": main_job_output}
 
 
 def render(text: str) -> str:
