@@ -9,10 +9,11 @@ import math
 import numpy as np
 
 from mavtwin.model.scenario import load
-from mavtwin.twin.homing import HOME_SPEED_MPS, HOMING_SAMPLES, NEAR_SLOTS, at_home
+from mavtwin.twin.homing import HOME_SPEED_MPS, HOME_TOL_M, HOMING_SAMPLES, NEAR_SLOTS, at_home
 from mavtwin.twin.physical import PhysicalUAVs
 
-TOL = 0.5
+TOL = HOME_TOL_M
+OLD_TOL = 0.5  # the tolerance that sat on ArduCopter's overshoot
 
 
 def _overshoot(peak_m: float, t: float) -> tuple[float, float]:
@@ -23,23 +24,26 @@ def _overshoot(peak_m: float, t: float) -> tuple[float, float]:
     return peak_m * u * math.exp(1.0 - u), peak_m * (1.0 - u) * math.exp(1.0 - u)
 
 
-def _end_s(peak_m: float, per_slot: int) -> float:
+def _end_s(peak_m: float, per_slot: int, tol: float = TOL) -> float:
     for k in range(1, 40 * per_slot):
         t = k / per_slot
         x, v = _overshoot(peak_m, t)
-        if at_home((x, 0.0, 0.0), (v, 0.0, 0.0), TOL):
+        if at_home((x, 0.0, 0.0), (v, 0.0, 0.0), tol):
             return t
     raise AssertionError("never home")
 
 
-def test_one_sample_a_slot_flips_by_a_whole_slot_on_a_centimetre_and_the_homing_rate_does_not():
-    assert _end_s(0.495, 1) == 8.0 and _end_s(0.505, 1) == 9.0  # the knife edge: ArduCopter's 0.49-0.52 m
-    assert HOMING_SAMPLES >= 4 and HOME_SPEED_MPS == 0.3
+def test_a_tolerance_on_the_overshoot_flips_by_a_whole_slot_on_a_centimetre_and_the_homing_rule_does_not():
+    assert _end_s(0.495, 1, OLD_TOL) == 8.0 and _end_s(0.505, 1, OLD_TOL) == 9.0  # the knife edge: ArduCopter's 0.49-0.52 m
+    assert HOMING_SAMPLES >= 4 and HOME_SPEED_MPS == 0.3 and HOME_TOL_M == 1.0
+    # the old tolerance at four samples a slot: where the peak sits on it the vehicle lingers
+    # within a centimetre of it for about 0.4 s, so the end still moves by that and a sample
+    old = [abs(_end_s(p - 0.005, HOMING_SAMPLES, OLD_TOL) - _end_s(p + 0.005, HOMING_SAMPLES, OLD_TOL)) for p in np.linspace(0.2, 0.8, 601)]
+    assert 0.25 <= max(old) < 1.0, max(old)
+    # the rule: a tolerance above any overshoot of this size ends at its turn (below the speed),
+    # which a centimetre of overshoot moves by one sample at most, and mostly not at all
     flips = [abs(_end_s(p - 0.005, HOMING_SAMPLES) - _end_s(p + 0.005, HOMING_SAMPLES)) for p in np.linspace(0.2, 0.8, 601)]
-    # where the peak itself sits on the tolerance the vehicle lingers within a centimetre of it
-    # for about 0.4 s, so the end can move by that plus a sample period: never by a whole slot
-    assert max(flips) < 1.0, max(flips)
-    assert np.mean(np.array(flips) > 0) < 0.2  # and most centimetres move it not at all
+    assert max(flips) <= 1.0 / HOMING_SAMPLES and np.mean(np.array(flips) > 0) < 0.05, (max(flips), np.mean(np.array(flips) > 0))
 
 
 def test_homing_asks_for_the_faster_stream_and_restores_one_sample_a_slot():

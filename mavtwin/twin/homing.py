@@ -4,13 +4,14 @@ and the position stream re-aligned to slot ends after it (``Homing``, mixed into
 
 While homing the rate reports, which no slot reads there, are off, and once every vehicle is
 ``NEAR_SLOTS`` slots from home the position samples come ``HOMING_SAMPLES`` times a slot.
-Homing ends at the first of those fast samples on which every vehicle is within the
-tolerance of home, slow, and settled at the height. At one sample a slot that rule sat on a
-knife edge: ArduCopter SITL passes over home at one sample and overshoots to 0.49–0.52 m at
-the next, about the 0.5 m tolerance, so a centimetre moved the end by a whole slot (and its
-energy by about 300 J). At four a slot, a centimetre moves it by a quarter slot at most. The
-way in is sampled once a slot: at four a slot, with 256 vehicles in lockstep, homing took
-as long as 58 training slots.
+Homing ends at the first of those fast samples on which every vehicle is within
+``HOME_TOL_M`` of home, slower than ``HOME_SPEED_MPS``, and settled at the height. Two things
+keep that end off a knife edge. ArduCopter SITL overshoots home to 0.49–0.52 m: with a
+tolerance of 0.5 m, a centimetre of overshoot moved the end from its turn to its creep back
+(a whole slot at one sample a slot, about 300 J); the tolerance of 1 m ends it at the turn.
+And at four samples a slot the turn is caught within a quarter slot. The way in is sampled
+once a slot: at four a slot, with 256 vehicles in lockstep, homing took as long as 58
+training slots.
 """
 
 from __future__ import annotations
@@ -28,6 +29,10 @@ NEAR_SLOTS = 2
 """Homing samples fast once every vehicle is this many slots from home; one a slot before."""
 HOME_SPEED_MPS = 0.3
 """Home: below this horizontal speed (and within the tolerance, settled at the height)."""
+HOME_TOL_M = 1.0
+"""Home: within this of it, horizontally. Above ArduCopter's overshoot of home (0.49-0.52 m
+in SITL), so homing ends where that overshoot turns (a centimetre more of it moves the end by
+a centimetre's time), not where it creeps back inside a line drawn through its turn."""
 
 
 def at_home(ned, vel, tol_m: float) -> bool:
@@ -36,7 +41,7 @@ def at_home(ned, vel, tol_m: float) -> bool:
 
 
 class Homing:
-    def go_home(self, alt_m: float, tol_m: float = 0.5, timeout_s: float = 120.0) -> None:
+    def go_home(self, alt_m: float, tol_m: float = HOME_TOL_M, timeout_s: float = 120.0) -> None:
         """Fly every vehicle back over home (the hangar) at ``alt_m`` and wait until it holds."""
         self._call(self._go_home(alt_m, tol_m, timeout_s))
 
