@@ -60,11 +60,12 @@ class XyLaw:
 
 PX4_LAW = XyLaw()
 """PX4's: arrives without overshoot."""
-ARDUPILOT_LAW = XyLaw(gain=8.0, share=0.45, lead=-0.25)
+ARDUPILOT_LAW = XyLaw(gain=3.0, share=0.6, lead=0.0)
 """ArduCopter 4.5.2 SITL's, fitted to its homing from 20 m at 4 position samples a second
-(speed against distance to go, 12 points, and the overshoot): it brakes late, at about
-1.5 m/s^2, and overshoots home by 0.49 m, where the law that stops on the target crept in
-over its last metre and was 1.3 s slower home."""
+(speed against distance to go, 12 points, and the overshoot), among the laws that settle a
+hold without a limit cycle: it brakes late, at about 1.5 m/s^2, and overshoots home by
+0.49 m, where the law that stops on the target crept in over its last metre and was 1.3 s
+slower home."""
 
 
 def _law_xy(ex: float, ey: float, s: kin.State, r: response.Response, vmax: float, law: XyLaw = PX4_LAW) -> tuple[float, float]:
