@@ -164,6 +164,7 @@ FLAVOUR_DEFAULTS: dict[str, dict[str, float]] = {
                   "PSC_VELZ_P": 8.0, "MOT_SPOOL_TIME": 0.7},  # (the spool-up: 4.5.2 SITL's current ramps to hover's in 0.7 s)
     # PX4 SITL (SIH quad): estimator valid ~34 s after boot, checks pass (health all OK) ~36 s
     "px4": {"SIM_EKF_ORIGIN_S": 34, "SIM_PREARM_S": 36, "SIM_LOCAL_POS_S": 1.9, "SIM_TKOFF_DELAY_S": 4.3,
+            "COM_OF_LOSS_T": 0.5,  # PX4 SITL's own, read back at 1x: the twin's set-point stream is 8 Hz on both
             # fitted as for ArduPilot, to PX4 SITL (SIH) at 5x: SIH's dragged airframe and PX4's PI velocity loop;
             # PX4 smooths only its own modes' set-points, so offboard velocity fits a shaper that barely acts
             "MPC_ACC_HOR": 12.58, "MPC_ACC_UP_MAX": 13.86, "MPC_JERK_AUTO": 51.97, "MPC_XY_VEL_P_ACC": 2.847, "MPC_XY_VEL_I_ACC": 1.028,

@@ -118,7 +118,8 @@ def test_heartbeat_flags_and_system_status_progress_as_px4s():
     assert (hb.base_mode, hb.custom_mode, hb.system_status) == (157, Px4Mode.AUTO_TAKEOFF, m.MAV_STATE_ACTIVE)
     setpoint(v, 38 * S)
     assert cmd(v, 38 * S, m.MAV_CMD_DO_SET_MODE, 1, OFFBOARD_MAIN, NAN)[0].result == m.MAV_RESULT_ACCEPTED
-    setpoint(v, 38 * S + 500_000)
+    for k in (1, 2, 3):  # at 4 Hz: within PX4 SITL's COM_OF_LOSS_T of 0.5 s
+        setpoint(v, 38 * S + k * 250_000)
     hb = last(v.tick(39 * S), "HEARTBEAT")  # (the heartbeat's phase: 0.76 s, from its start at 2.76 s)
     assert (hb.base_mode, hb.custom_mode) == (145, 393216)
 
@@ -134,8 +135,8 @@ def test_setpoints_are_kept_silently_and_offboard_needs_the_stream():
     assert not [o for o in out if o.get_type() == "COMMAND_ACK"]  # kept, not answered
     assert v.autopilot.mode.name == "AUTO.LOITER" and v.state.vx == 0.0
     assert cmd(v, now, m.MAV_CMD_DO_SET_MODE, 1, OFFBOARD_MAIN)[0].result == m.MAV_RESULT_ACCEPTED
-    for k in range(1, 11):  # 5 s at 2 Hz: the stream holds OFFBOARD
-        setpoint(v, now + k * 500_000, vn=2.0)
+    for k in range(1, 21):  # 5 s at 4 Hz: the stream holds OFFBOARD (COM_OF_LOSS_T: 0.5 s)
+        setpoint(v, now + k * 250_000, vn=2.0)
     # flown as PX4's velocity loop flies 2 m/s from a hover (fitted to SITL: SIH's drag, the PI loop), 5 s of it
     (flown, *_), *_ = response.advance((0.0, 0.0, 0.0), (0.0, 0.0, 0.0), (0.0, 0.0, 0.0), (0.0, 0.0, 0.0), (2.0, 0.0, 0.0),
                                        response.for_flavour(v.params, True), 5.0)
@@ -150,9 +151,10 @@ def test_offboard_loss_is_a_failsafe(action, mode):
     v.tick(now)
     setpoint(v, now, vn=1.0)
     cmd(v, now, m.MAV_CMD_DO_SET_MODE, 1, OFFBOARD_MAIN)
-    out = v.tick(now + 900_000)
+    loss_us = round(v.params["COM_OF_LOSS_T"] * 1e6)  # PX4 SITL's 0.5 s
+    out = v.tick(now + loss_us * 9 // 10)
     assert v.autopilot.mode.name == "OFFBOARD"
-    out = v.tick(now + 1_100_000)  # COM_OF_LOSS_T = 1 s after the last set-point
+    out = v.tick(now + loss_us * 11 // 10)  # COM_OF_LOSS_T after the last set-point
     assert v.autopilot.mode.name == mode
     assert any("offboard control lost" in o.text for o in out if o.get_type() == "STATUSTEXT")
 
