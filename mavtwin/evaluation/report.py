@@ -41,19 +41,20 @@ def _physical_line(cfg: dict, result: dict) -> str:
 
 
 def _verdict(ret: float, heuristic: float, steps: int, flown: float | None = None) -> list[str]:
-    """The trained policy against the heuristic in the physical space, in-process and, where
-    it was flown, over MAVLink (the vehicles' own dynamics, which the in-process rule lacks)."""
+    """The trained policy against the heuristic in the physical space in-process (both on one
+    basis), and, where it was flown, what MAVLink vehicles made of it (a basis the heuristic's
+    figure does not share, so not set against it)."""
     over = "" if flown is None else (
-        f" Flown by MAVLink vehicles it {'beats it too, by' if flown >= heuristic else 'falls below it, by'} "
-        f"{abs(flown - heuristic):.0f}: the vehicles' acceleration and braking {'cost' if ret >= flown else 'gained'} "
-        f"{abs(ret - flown):.0f} against the in-process rule that most of its worlds trained on.")
+        f" Flown by MAVLink vehicles it returned {flown:.0f}, {abs(ret - flown):.0f} {'less' if ret >= flown else 'more'} than "
+        "in-process: the vehicles' acceleration and braking, which the in-process rule (the heuristic's, and that of most "
+        "of the worlds the policy trained in) does not have.")
     if ret >= heuristic:
-        return [f"The trained policy beats the fly-to-placement heuristic by {ret - heuristic:.0f} over the episode "
-                f"in-process.{over}", ""]
+        return [f"In-process, the trained policy beats the fly-to-placement heuristic by {ret - heuristic:.0f} over the "
+                f"episode.{over}", ""]
     why = (f"the run was short ({steps:,} transitions; the learning results in docs/learning.md are at 1M)"
            if steps < 1_000_000 else "this seed or configuration did not learn past it (see the learning results in docs/learning.md)")
-    return [f"**The trained policy is below the fly-to-placement heuristic** ({ret:.0f} against {heuristic:.0f}, "
-            f"{ret - heuristic:+.0f}, in-process). Most likely {why}.{over}", ""]
+    return [f"**In-process, the trained policy is below the fly-to-placement heuristic** ({ret:.0f} against {heuristic:.0f}, "
+            f"{ret - heuristic:+.0f}). Most likely {why}.{over}", ""]
 
 
 def _world_lines(result: dict, wb: dict) -> str:
