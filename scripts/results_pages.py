@@ -21,7 +21,7 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 RESULTS = ROOT / "docs" / "results"
-PAGES = (ROOT / "README.md", ROOT / "docs" / "experiments.md", ROOT / "docs" / "getting-started.md")
+PAGES = (ROOT / "README.md", ROOT / "docs" / "experiments.md", ROOT / "docs" / "getting-started.md", ROOT / "docs" / "parity.md")
 BLOCK = re.compile(r"(<!-- results:(?P<name>[\w-]+) -->\n)(?P<body>.*?)(<!-- /results:(?P=name) -->)", re.S)
 
 
@@ -79,16 +79,83 @@ def world_row(scenario: str = "paper-urban") -> str:
             f"| [summary](docs/results/reproduce-{scenario}/summary.md) |")
 
 
+PARITY_ROWS = (("north_10s_m", "distance flown north, 10 s from the first set-point", "m"),
+               ("takeoff_s", "takeoff: NAV_TAKEOFF ACK to 4.5 m", "s"),
+               ("homing_s", "homing time", "s"), ("homing_energy_j", "homing energy", "J"),
+               ("home_error_m", "home error after homing", "m"),
+               ("bring_up_energy_j", "bring-up energy", "J"), ("bring_up_traffic_b", "bring-up traffic", "B"),
+               ("slot_traffic_b", "slot traffic per UAV-slot (`fly_sitl`)", "B"),
+               ("eval_return", "evaluation: return R, one 10-slot episode", ""),
+               ("eval_bring_up_traffic_b", "evaluation: bring-up traffic", "B"),
+               ("eval_slot_traffic_b", "evaluation: slot traffic per UAV-slot", "B"),
+               ("eval_slot_energy_j", "evaluation: slot energy per UAV-slot", "J"),
+               ("mavsdk_takeoff_s", "MAVSDK: takeoff to 4.5 m", "s"), ("mavsdk_leg_m", "MAVSDK: 5 s offboard leg at 2 m/s", "m"),
+               ("mavsdk_overshoot_m", "MAVSDK: overshoot after the leg", "m"))
+REPEATS = 0.05
+"""A row the autopilot repeats: its runs' spread (max - min) within this share of their median."""
+
+
+def _parity_runs(name: str) -> list[dict]:
+    files = sorted((RESULTS / "parity").glob(f"{name}-*.json"), key=lambda p: int(p.stem.rsplit("-", 1)[1]))  # by run number
+    runs = [json.loads(p.read_text()) for p in files]
+    if not runs:
+        raise SystemExit(f"results_pages: no docs/results/parity/{name}-*.json: the block that quotes them cannot be written")
+    return runs
+
+
+def _median(xs: list[float]) -> float:
+    import statistics
+
+    return statistics.median(xs)
+
+
+def _cell(xs: list[float], unit: str) -> str:
+    fmt = (lambda x: f"{x:,.0f}") if max(abs(x) for x in xs) >= 1000 else (lambda x: f"{x:.2f}")
+    one = fmt(_median(xs)) + (f" {unit}" if unit else "")
+    return one if len(set(xs)) == 1 else f"{one} ({fmt(min(xs))}–{fmt(max(xs))})"
+
+
+SIM_SINCE = {"px4-1x": (5, "the px4 flavour took PX4 SITL's `COM_OF_LOSS_T` of 0.5 s")}
+"""Runs whose simulator side is the simulator as it is: from this run number on, and why."""
+
+
+def parity_table(name: str) -> list[str]:
+    """The median of each row over the runs, with its range, the simulator's (over the runs of
+    the simulator as it is, ``SIM_SINCE``) against the autopilot's, and whether the autopilot
+    repeats the row within ``REPEATS``."""
+    runs = _parity_runs(name)
+    first, why = SIM_SINCE.get(name, (1, ""))
+    sims = runs[first - 1:]
+    commits = sorted({r["commit"] for r in runs})
+    out = [f"{len(runs)} runs at {runs[0]['speedup']:g}× (commit{'s' if len(commits) > 1 else ''} "
+           f"{', '.join(f'`{c}`' for c in commits)}, {runs[0]['cpu']}): median (range)"
+           + (f"; the simulator's column from runs {first}–{len(runs)}, since {why}." if first > 1 else "."), "",
+           f"| quantity | {runs[0]['autopilot']['autopilot']} SITL | simulator | difference of the medians | SITL repeats it (spread ≤ {100 * REPEATS:g} %) |",
+           "| --- | ---: | ---: | ---: | --- |"]
+    for key, label, unit in PARITY_ROWS:
+        ap = [r["autopilot"][key] for r in runs if isinstance(r["autopilot"].get(key), (int, float))]
+        sim = [r["sim"][key] for r in sims if isinstance(r["sim"].get(key), (int, float))]
+        if not ap or not sim:
+            continue
+        ma, ms = _median(ap), _median(sim)
+        diff = f"{ms - ma:+.2f} {unit}" if unit == "m" and key == "home_error_m" else (f"{100 * (ms - ma) / ma:+.1f} %" if ma else "—")
+        spread = (max(ap) - min(ap)) / abs(ma) if ma else 0.0
+        out.append(f"| {label} | {_cell(ap, unit)} | {_cell(sim, unit)} | {diff} | {'yes' if spread <= REPEATS else f'no ({100 * spread:.0f} %)'} |")
+    return out
+
+
 def parity_row() -> str:
-    f = _json("parity-arducopter.json")
-    ap, sim = f["autopilot"], f["sim"]
+    runs = _parity_runs("arducopter")
+    med = {k: (_median([r["autopilot"][k] for r in runs]), _median([r["sim"][k] for r in runs]))
+           for k in ("north_10s_m", "takeoff_s", "homing_s", "slot_traffic_b")}
 
     def off(key: str) -> str:
-        return f"{100 * (sim[key] - ap[key]) / ap[key]:+.1f} %"
+        a, s = med[key]
+        return f"{100 * (s - a) / a:+.1f} %"
 
-    return (f"| parity with {ap['autopilot']} SITL ({f['speedup']:g}×) | the simulator against it: 10 s leg {off('north_10s_m')}, "
-            f"takeoff {off('takeoff_s')}, homing {off('homing_s')}, slot traffic {off('slot_traffic_b')} ({_by(f)}) "
-            "| [parity](docs/parity.md) |")
+    return (f"| parity with {runs[0]['autopilot']['autopilot']} SITL ({runs[0]['speedup']:g}×, median of {len(runs)}) | the "
+            f"simulator against it: 10 s leg {off('north_10s_m')}, takeoff {off('takeoff_s')}, homing {off('homing_s')}, slot "
+            f"traffic {off('slot_traffic_b')} ({_by(runs[-1])}) | [parity](docs/parity.md) |")
 
 
 def headline() -> list[str]:
@@ -120,7 +187,8 @@ def main_job_output() -> list[str]:
             "| phase | training (measured) | the evaluation flight (not priced) |", "| --- | --- | --- |", *rows]
 
 
-BUILDERS = {"headline": headline, "default-budget": default_budget, "main-job-output": main_job_output}
+BUILDERS = {"headline": headline, "default-budget": default_budget, "main-job-output": main_job_output,
+            "parity-arducopter": lambda: parity_table("arducopter"), "parity-px4": lambda: parity_table("px4-1x")}
 
 
 def render(text: str) -> str:
