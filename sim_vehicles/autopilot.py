@@ -60,12 +60,13 @@ class XyLaw:
 
 PX4_LAW = XyLaw()
 """PX4's: arrives without overshoot."""
-ARDUPILOT_LAW = XyLaw(gain=3.0, share=0.6, lead=0.0)
-"""ArduCopter 4.5.2 SITL's, fitted to its homing from 20 m at 4 position samples a second
-(speed against distance to go, 12 points, and the overshoot), among the laws that settle a
-hold without a limit cycle: it brakes late, at about 1.5 m/s^2, and overshoots home by
-0.49 m, where the law that stops on the target crept in over its last metre and was 1.3 s
-slower home."""
+ARDUPILOT_LAW = XyLaw()
+"""ArduCopter's, for now the same. ArduCopter 4.5.2 SITL brakes later (about 1.5 m/s^2) and
+overshoots home by 0.49 m, turning there slowly; the laws of this family that brake as late
+and hold without a limit cycle turn sharply and rebound (at 4 samples a second their speed
+near the turn stays above 0.3 m/s on some phases, so homing ended 6.0 or 8.1 s on the same
+flight), so the law that stops on the target stays, and homing is about 10 % slower than
+ArduCopter's (docs/parity.md)."""
 
 
 def _law_xy(ex: float, ey: float, s: kin.State, r: response.Response, vmax: float, law: XyLaw = PX4_LAW) -> tuple[float, float]:
