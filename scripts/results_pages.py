@@ -115,7 +115,8 @@ def _cell(xs: list[float], unit: str) -> str:
     return one if len(set(xs)) == 1 else f"{one} ({fmt(min(xs))}–{fmt(max(xs))})"
 
 
-SIM_SINCE = {"px4-1x": (5, "the px4 flavour took PX4 SITL's `COM_OF_LOSS_T` of 0.5 s")}
+SIM_SINCE = {"px4-1x": (5, "the px4 flavour took PX4 SITL's `COM_OF_LOSS_T` of 0.5 s"),
+             "arducopter": (4, "the ArduPilot flavour went back to the law that stops on the target")}
 """Runs whose simulator side is the simulator as it is: from this run number on, and why."""
 
 
@@ -146,7 +147,8 @@ def parity_table(name: str) -> list[str]:
 
 def parity_row() -> str:
     runs = _parity_runs("arducopter")
-    med = {k: (_median([r["autopilot"][k] for r in runs]), _median([r["sim"][k] for r in runs]))
+    sims = runs[SIM_SINCE["arducopter"][0] - 1:]
+    med = {k: (_median([r["autopilot"][k] for r in runs]), _median([r["sim"][k] for r in sims]))
            for k in ("north_10s_m", "takeoff_s", "homing_s", "slot_traffic_b")}
 
     def off(key: str) -> str:
