@@ -133,7 +133,8 @@ def run(frames: int, seed: int = 0, min_seconds: float = 5.0) -> dict:
     got = [0, 0]
     cmds = [_Commander(c) for c in clients]
     raw = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-    time.sleep(1.0)
+    time.sleep(1.0)  # the first report has come: the session turned them off, as a bring-up does
+    twin.begin_slots()  # and on, as the first slot does
     mirror0 = twin.sessions[0].mirror.position_ms
     report0 = twin.sessions[0].mirror.report_ms
     for c in clients:

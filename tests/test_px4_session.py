@@ -40,7 +40,7 @@ def test_the_session_flies_px4_in_offboard():
     assert s.mirror.mode == Px4Mode.OFFBOARD and v.autopilot.mode.name == "OFFBOARD"
     assert -v.state.z == pytest.approx(5.0, abs=0.25)  # param7 was AMSL: home + 5 m
     assert s.mirror.home_alt_m == pytest.approx(v.home.alt_m, abs=0.01)
-    assert s.setpoint_period == pytest.approx(0.25)  # a quarter of COM_OF_LOSS_T, read from the vehicle
+    assert s.setpoint_period == pytest.approx(0.125)  # a quarter of COM_OF_LOSS_T (PX4 SITL's 0.5 s), read from the vehicle
     quiet = s.traffic.by_type_in["HIGHRES_IMU"]
     fly(s, v, 5)
     assert s.traffic.by_type_in["HIGHRES_IMU"] == quiet  # switched off: the twin does not read it

@@ -28,7 +28,7 @@ def test_a_figure_edited_by_hand_is_caught_and_each_names_its_commit_and_cpu():
     pages = _pages()
     readme = (ROOT / "README.md").read_text()
     body = pages.BLOCK.search(readme).group("body")
-    rows = [ln for ln in body.splitlines() if ln.startswith("| ") and not ln.startswith("| result")]
+    rows = [ln for ln in body.splitlines() if ln.startswith("| ") and not ln.startswith(("| result", "| ---"))]
     assert len(rows) >= 4
     for row in rows:
         assert re.search(r"commit `[0-9a-f]{12}`, [^)]+ cores\)", row), row

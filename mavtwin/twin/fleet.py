@@ -257,6 +257,10 @@ class PhysicalFleet(LostVehicles, PackSwaps, Homing):
             s.forget_unanswered()
         return False
 
+    def begin_slots(self) -> None:
+        """Streams as slots want them (``_begin_slots``), for a caller that only mirrors."""
+        self._call(self._begin_slots())
+
     async def _begin_slots(self) -> None:
         """Slots begin (after bring-up, homing or a rejoin): the position stream restarted at one
         a slot, so its samples land on the next slots' ends, with the rate reports that bring-up
