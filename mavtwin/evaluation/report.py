@@ -40,14 +40,21 @@ def _physical_line(cfg: dict, result: dict) -> str:
                                                                               result.get("training_energy_estimated"))))
 
 
-def _verdict(ret: float, heuristic: float, steps: int) -> list[str]:
-    """One sentence where the trained policy is below the heuristic, and the likely reason."""
+def _verdict(ret: float, heuristic: float, steps: int, flown: float | None = None) -> list[str]:
+    """The trained policy against the heuristic in the physical space in-process (both on one
+    basis), and, where it was flown, what MAVLink vehicles made of it (a basis the heuristic's
+    figure does not share, so not set against it)."""
+    over = "" if flown is None else (
+        f" Flown by MAVLink vehicles it returned {flown:.0f}, {abs(ret - flown):.0f} {'less' if ret >= flown else 'more'} than "
+        "in-process: the vehicles' acceleration and braking, which the in-process rule (the heuristic's, and that of most "
+        "of the worlds the policy trained in) does not have.")
     if ret >= heuristic:
-        return [f"The trained policy beats the fly-to-placement heuristic by {ret - heuristic:.0f} over the episode.", ""]
+        return [f"In-process, the trained policy beats the fly-to-placement heuristic by {ret - heuristic:.0f} over the "
+                f"episode.{over}", ""]
     why = (f"the run was short ({steps:,} transitions; the learning results in docs/learning.md are at 1M)"
            if steps < 1_000_000 else "this seed or configuration did not learn past it (see the learning results in docs/learning.md)")
-    return [f"**The trained policy is below the fly-to-placement heuristic** ({ret:.0f} against {heuristic:.0f}, "
-            f"{ret - heuristic:+.0f}). Most likely {why}.", ""]
+    return [f"**In-process, the trained policy is below the fly-to-placement heuristic** ({ret:.0f} against {heuristic:.0f}, "
+            f"{ret - heuristic:+.0f}). Most likely {why}.{over}", ""]
 
 
 def _world_lines(result: dict, wb: dict) -> str:
@@ -202,6 +209,14 @@ def _cost_sections(d: ReportData) -> list[str]:
     return lines
 
 
+def _made_by(result: dict, ev: dict | None) -> str:
+    """The code and machine of the training (result.json) and of the evaluation (evaluation.json)."""
+    line = f"Trained by commit `{result.get('commit', 'unknown')}` on {result.get('cpu', 'an unnamed CPU')}"
+    if ev is not None:
+        line += f"; evaluated by commit `{ev.get('commit', 'unknown')}` on {ev.get('cpu', 'an unnamed CPU')}"
+    return line + "."
+
+
 def write_report(run: str | Path) -> Path:
     d = gather(run)
     cfg, result, sc = d.cfg, d.result, d.sc
@@ -215,9 +230,11 @@ def write_report(run: str | Path) -> Path:
         f"noiseless and {sc.uavs.count - cfg['physical']} virtual UAVs at delta={cfg['delta']:g} ({cfg['noise_model']} noise), "
         f"{result['steps']} transitions, seed {cfg['seed']}, head `{cfg['head']}`, {result['seconds']:.1f} s.",
         "",
+        _made_by(result, d.ev),
+        "",
         _physical_line(cfg, result),
         "",
-        *_verdict(result["physical_return"], d.heuristic, result["steps"]),
+        *_verdict(result["physical_return"], d.heuristic, result["steps"], None if d.ev is None else d.ev["return"]),
         *_policy_table(d),
         "", "![convergence](convergence.png)", "",
         *_cost_sections(d),
