@@ -64,6 +64,7 @@ nav:
       - World experiment on paper-shadowed: results/reproduce-paper-shadowed/world.md
       - K schedules on paper-shadowed: results/reproduce-paper-shadowed/schedules.md
       - Reproduce on paper: results/reproduce-paper/summary.md
+      - K schedules on paper: results/reproduce-paper/schedules.md
       - The main job's run: results/main-job/report.md
       - "Earlier code: world, best-m4 at 1M": results/world-best-m4/paper-shadowed/world.md
   - Reference:
