@@ -47,35 +47,16 @@ def _law(err: float, accel: float, lo: float, hi: float) -> float:
     return max(lo, min(hi, response.sqrt_controller(err, Z_GAIN, Z_LAW_ACCEL * accel)))
 
 
-@dataclass(frozen=True, slots=True)
-class XyLaw:
-    """The horizontal position law of a flavour: the square-root law's gain near the target
-    (1/s) and its share of the shaper's acceleration, and how much of the airframe's lag it
-    leads the error by (1: all of it, so the vehicle stops on the target; less brakes later)."""
-
-    gain: float = GAIN
-    share: float = XY_LAW_ACCEL
-    lead: float = 1.0
-
-
-PX4_LAW = XyLaw()
-"""PX4's: arrives without overshoot."""
-ARDUPILOT_LAW = XyLaw()
-"""ArduCopter's, for now the same. ArduCopter 4.5.2 SITL brakes later (about 1.5 m/s^2) and
-overshoots home by 0.49 m, turning there slowly; the laws of this family that brake as late
-and hold without a limit cycle turn sharply and rebound (at 4 samples a second their speed
-near the turn stays above 0.3 m/s on some phases, so homing ended 6.0 or 8.1 s on the same
-flight), so the law that stops on the target stays, and homing is about 10 % slower than
-ArduCopter's (docs/parity.md)."""
-
-
-def _law_xy(ex: float, ey: float, s: kin.State, r: response.Response, vmax: float, law: XyLaw = PX4_LAW) -> tuple[float, float]:
-    """The same toward a horizontal offset, along it, at most ``vmax``."""
-    ex, ey = ex - s.vx * r.lag_s * law.lead, ey - s.vy * r.lag_s * law.lead
+def _law_xy(ex: float, ey: float, s: kin.State, r: response.Response, vmax: float) -> tuple[float, float]:
+    """The same toward a horizontal offset, along it, at most ``vmax``. Both flavours stop on
+    the target: ArduCopter brakes later and overshoots home by 0.49 m, but the laws of this
+    form that brake as late and hold without a limit cycle turn sharply and rebound
+    (docs/parity.md, "Homing")."""
+    ex, ey = ex - s.vx * r.lag_s, ey - s.vy * r.lag_s
     e = math.hypot(ex, ey)
     if e == 0.0:
         return 0.0, 0.0
-    speed = min(vmax, response.sqrt_controller(e, law.gain, law.share * r.accel_xy))
+    speed = min(vmax, response.sqrt_controller(e, GAIN, XY_LAW_ACCEL * r.accel_xy))
     return ex / e * speed, ey / e * speed
 
 
@@ -84,7 +65,6 @@ class Autopilot:
         self.flavour = flavour
         self.params = params
         self.px4 = flavour.name == "px4"
-        self.xy_law = PX4_LAW if self.px4 else ARDUPILOT_LAW
         self._takeoff_us = 0
         self._flew = False
         """Airborne since arming: PX4 times a disarm on the ground by COM_DISARM_LAND, else PRFLT."""
@@ -264,13 +244,13 @@ class Autopilot:
                 up = p["MPC_TKO_SPEED"] * (min(1.0, max(climbing_us, 0.0) / ramp) if ramp > 0 else 1.0)
             err = -self.takeoff_alt - s.z
             vz = -max(0.3 if err < -0.5 else 0.0, min(up, -_law(err, r.accel_z, -up, dn)))
-            return (*_law_xy(hx - s.x, hy - s.y, s, r, vmax, self.xy_law), vz), True
+            return (*_law_xy(hx - s.x, hy - s.y, s, r, vmax), vz), True
         behaviour = self.mode.behaviour
         if behaviour == GUIDED and self.setpoint is not None:
             sp = self.setpoint
             if sp.position is not None:
                 tx, ty, tz = sp.position
-                return (*_law_xy(tx - s.x, ty - s.y, s, r, vmax, self.xy_law), _law(tz - s.z, r.accel_z, -up, dn)), True
+                return (*_law_xy(tx - s.x, ty - s.y, s, r, vmax), _law(tz - s.z, r.accel_z, -up, dn)), True
             if now_us - sp.t_us < self._sp_timeout_s() * 1e6:
                 return sp.velocity, False
         if behaviour == LAND:
@@ -279,20 +259,20 @@ class Autopilot:
                 rate = p["MPC_LAND_SPEED"] if -s.z < 5.0 else dn
             else:
                 rate = p["LAND_SPEED"] / 100.0 if -s.z < 10.0 else dn
-            return (*_law_xy(hx - s.x, hy - s.y, s, r, vmax, self.xy_law), rate), True
+            return (*_law_xy(hx - s.x, hy - s.y, s, r, vmax), rate), True
         if behaviour == RTL:
             return self._rtl_target(s, r, vmax, up, dn), True
         hx, hy, hz = self.hold or (s.x, s.y, s.z)
-        return (*_law_xy(hx - s.x, hy - s.y, s, r, vmax, self.xy_law), _law(hz - s.z, r.accel_z, -up, dn)), True
+        return (*_law_xy(hx - s.x, hy - s.y, s, r, vmax), _law(hz - s.z, r.accel_z, -up, dn)), True
 
     def _rtl_target(self, s: kin.State, r: response.Response, vmax: float, up: float, dn: float) -> tuple[float, float, float]:
         rtl_alt = max(self.params["RTL_ALT"] / 100.0, 0.0)
         dist = math.hypot(s.x, s.y)
         if dist <= 1.0:
-            return (*_law_xy(-s.x, -s.y, s, r, vmax, self.xy_law), self.params["LAND_SPEED"] / 100.0)
+            return (*_law_xy(-s.x, -s.y, s, r, vmax), self.params["LAND_SPEED"] / 100.0)
         if -s.z < rtl_alt - 0.5:
             return (0.0, 0.0, -up)
-        return (*_law_xy(-s.x, -s.y, s, r, vmax, self.xy_law), _law(-rtl_alt - s.z, r.accel_z, -up, dn))
+        return (*_law_xy(-s.x, -s.y, s, r, vmax), _law(-rtl_alt - s.z, r.accel_z, -up, dn))
 
     # -- transitions ---------------------------------------------------------------------
     def update(self, now_us: int, s: kin.State) -> list[str]:
