@@ -16,6 +16,7 @@ from __future__ import annotations
 import argparse
 import json
 import re
+import statistics
 import sys
 from pathlib import Path
 
@@ -103,15 +104,9 @@ def _parity_runs(name: str) -> list[dict]:
     return runs
 
 
-def _median(xs: list[float]) -> float:
-    import statistics
-
-    return statistics.median(xs)
-
-
 def _cell(xs: list[float], unit: str) -> str:
     fmt = (lambda x: f"{x:,.0f}") if max(abs(x) for x in xs) >= 1000 else (lambda x: f"{x:.2f}")
-    one = fmt(_median(xs)) + (f" {unit}" if unit else "")
+    one = fmt(statistics.median(xs)) + (f" {unit}" if unit else "")
     return one if len(set(xs)) == 1 else f"{one} ({fmt(min(xs))}–{fmt(max(xs))})"
 
 
@@ -138,8 +133,8 @@ def parity_table(name: str) -> list[str]:
         sim = [r["sim"][key] for r in sims if isinstance(r["sim"].get(key), (int, float))]
         if not ap or not sim:
             continue
-        ma, ms = _median(ap), _median(sim)
-        diff = f"{ms - ma:+.2f} {unit}" if unit == "m" and key == "home_error_m" else (f"{100 * (ms - ma) / ma:+.1f} %" if ma else "—")
+        ma, ms = statistics.median(ap), statistics.median(sim)
+        diff = f"{ms - ma:+.2f} {unit}" if key == "home_error_m" else (f"{100 * (ms - ma) / ma:+.1f} %" if ma else "—")
         spread = (max(ap) - min(ap)) / abs(ma) if ma else 0.0
         out.append(f"| {label} | {_cell(ap, unit)} | {_cell(sim, unit)} | {diff} | {'yes' if spread <= REPEATS else f'no ({100 * spread:.0f} %)'} |")
     return out
@@ -148,7 +143,7 @@ def parity_table(name: str) -> list[str]:
 def parity_row() -> str:
     runs = _parity_runs("arducopter")
     sims = runs[SIM_SINCE["arducopter"][0] - 1:]
-    med = {k: (_median([r["autopilot"][k] for r in runs]), _median([r["sim"][k] for r in sims]))
+    med = {k: (statistics.median([r["autopilot"][k] for r in runs]), statistics.median([r["sim"][k] for r in sims]))
            for k in ("north_10s_m", "takeoff_s", "homing_s", "slot_traffic_b")}
 
     def off(key: str) -> str:

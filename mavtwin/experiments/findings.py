@@ -69,3 +69,8 @@ def past_heuristic(R, heuristic: float, seeds, who: str = "All-physical") -> tup
 def corner(k: int, delta: float, m: int, delta_range: tuple[float, float]) -> bool:
     """Whether (K, δ) is a corner of G's space: all-physical, or all-virtual at an end of the δ span."""
     return k == m or (k == 0 and any(np.isclose(delta, e, rtol=0.02) for e in delta_range))
+
+
+def chosen_at_price(break_even: dict) -> dict:
+    """The break-even row G takes at the measured price: the best utility there."""
+    return max(break_even["rows"], key=lambda r: r["u_at_price"])

@@ -183,7 +183,7 @@ def price_section(res: Results) -> list[str]:
         whole = "—" if whole is None else (f"{whole[0]:.1f} ({whole[1]:.1f} to {whole[2]:.1f})" if whole[0] > 0 else
                                            f"never: loses at any price ({whole[0]:.1f})")
         out.append(f"| {r['k']} | {r['delta']:g} | {r['u_at_price']:.1f} | {rng} | {tie} | {whole} |")
-    now = max(be["rows"], key=lambda r: r["u_at_price"])
+    now = findings.chosen_at_price(be)
     out += ["", f"At the measured price G's K is {now['k']}. The figure `fig7_break_even.png` draws G's K against the price.", ""]
     return out
 

@@ -11,6 +11,7 @@ from pathlib import Path
 import numpy as np
 
 from mavtwin.agent.td_step import resolve_precision
+from mavtwin.experiments import findings
 from mavtwin.experiments.claims import Results
 from mavtwin.experiments.stats import DISAGREES, paired
 from mavtwin.run.provenance import stamp
@@ -40,8 +41,7 @@ def price(res: Results) -> dict:
     be = res.break_even()
     allp = next((r for r in be["rows"] if r["k"] == res.m), None)
     tie = None if allp is None else allp.get("tie_per_uav")
-    now = max(be["rows"], key=lambda r: r["u_at_price"])
-    return {"per_uav_now": be["per_uav_now"], "g_k_at_measured_price": now["k"],
+    return {"per_uav_now": be["per_uav_now"], "g_k_at_measured_price": findings.chosen_at_price(be)["k"],
             "all_physical_pays_below": None if tie is None else [_num(t) for t in tie]}
 
 
