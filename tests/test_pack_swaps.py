@@ -55,6 +55,17 @@ def test_the_twins_own_landing_is_not_a_takeover_and_a_new_pack_brings_it_up_aga
     assert s.phase is Phase.READY and v.autopilot.armed
 
 
+def test_a_landing_command_lost_on_the_way_is_sent_again_until_acknowledged():
+    # a 20 %-loss link lost the one NAV_LAND: the swap then waited for a landing that never came
+    s, v = VehicleSession(name="uav0"), Vehicle(1)
+    run(s, v, 15)
+    t = v.now_us / 1e6
+    s.land_for_pack(t)
+    assert s.datagrams_to_send(t)  # the NAV_LAND, lost: the vehicle never sees it
+    run(s, v, 20)
+    assert s.sent[m.MAV_CMD_NAV_LAND] == 2 and s.acks[m.MAV_CMD_NAV_LAND] == 1  # once again, then no more
+    assert s.phase is Phase.LANDING and not v.autopilot.armed
+
 def _fly_episode(u: PhysicalUAVs) -> None:
     for t in range(u.sc.episode.slots):
         u.fly(u.xy() + np.array([8.0 if (t // 10) % 2 == 0 else -8.0, 0.0]))

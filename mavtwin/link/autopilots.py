@@ -106,3 +106,12 @@ def setpoint_period_s(loss_s: float, ceiling_s: float) -> float:
     if not math.isfinite(loss_s) or loss_s <= 0:
         loss_s = PX4_LOSS_DEFAULT_S
     return max(0.02, min(ceiling_s, loss_s / 4))
+
+
+DATA_STREAM_GROUP = {
+    # REQUEST_DATA_STREAM's group for a stream, for autopilots without SET_MESSAGE_INTERVAL
+    m.MAVLINK_MSG_ID_LOCAL_POSITION_NED: m.MAV_DATA_STREAM_POSITION,
+    m.MAVLINK_MSG_ID_GLOBAL_POSITION_INT: m.MAV_DATA_STREAM_POSITION,
+    m.MAVLINK_MSG_ID_BATTERY_STATUS: m.MAV_DATA_STREAM_EXTRA3,
+    m.MAVLINK_MSG_ID_SYSTEM_TIME: m.MAV_DATA_STREAM_EXTRA3,
+}

@@ -16,7 +16,7 @@ import math
 from collections import Counter
 from typing import Callable
 
-from mavtwin.link.autopilots import ARDUPILOT, Control, fence_params, for_autopilot, setpoint_period_s, takeoff_params
+from mavtwin.link.autopilots import ARDUPILOT, DATA_STREAM_GROUP, Control, fence_params, for_autopilot, setpoint_period_s, takeoff_params
 from mavtwin.link.fence_setup import FenceSetup
 from mavtwin.link.mirror import Mirror, update_mirror
 from mavtwin.link.phases import STEERING, Phase, status_line, who_took
@@ -180,6 +180,7 @@ class VehicleSession:
         follows is the twin's own, not a take."""
         self._sp = None
         self._enter(Phase.LANDING, now)
+        self._land_acks, self._next_try = self.acks[m.MAV_CMD_NAV_LAND], now + self.cfg.retry_s
         self.command(m.MAV_CMD_NAV_LAND)
 
     def relaunch(self, now: float) -> None:
@@ -353,7 +354,7 @@ class VehicleSession:
             p = self.cfg.heartbeat_period_s  # on a grid: checks between messages do not stretch it
             self._next_hb = self._next_hb + p if now - self._next_hb < p else now + p
             self.send(m.MAVLink_heartbeat_message(m.MAV_TYPE_GCS, m.MAV_AUTOPILOT_INVALID, 0, 0, 0, m.MAV_STATE_STANDBY))
-        if self.phase in (Phase.READY, Phase.FAILED, Phase.HEARTBEAT, Phase.CLIMB, Phase.TAKEN, Phase.LANDING) or now < self._next_try:
+        if self.phase in (Phase.READY, Phase.FAILED, Phase.HEARTBEAT, Phase.CLIMB, Phase.TAKEN) or now < self._next_try:
             return
         if self.phase is Phase.ARM and now - self._phase_since > self.cfg.arm_timeout_s and self._arm_tries >= self.cfg.arm_tries_to_fail:
             self.phase = Phase.FAILED
@@ -373,7 +374,7 @@ class VehicleSession:
                     continue
                 self.command(m.MAV_CMD_SET_MESSAGE_INTERVAL, msg_id, 1e6 / hz)
                 if self._fallback:
-                    self.send(m.MAVLink_request_data_stream_message(self._sysid, AUTOPILOT, _GROUP.get(msg_id, 0), max(1, round(hz)), 1))
+                    self.send(m.MAVLink_request_data_stream_message(self._sysid, AUTOPILOT, DATA_STREAM_GROUP.get(msg_id, 0), max(1, round(hz)), 1))
         elif self.phase is Phase.FENCE:
             for msg in self.fence.messages(self._sysid, AUTOPILOT):
                 self.send(msg)
@@ -390,11 +391,6 @@ class VehicleSession:
             self._next_try = now + max(self._backoff, self.cfg.retry_s)
         elif self.phase is Phase.TAKEOFF:
             self._takeoff()
+        elif self.phase is Phase.LANDING and self.acks[m.MAV_CMD_NAV_LAND] <= self._land_acks and self.mirror.armed:
+            self.command(m.MAV_CMD_NAV_LAND)  # lost on the way (a lossy link): until it is acknowledged
 
-
-_GROUP = {
-    m.MAVLINK_MSG_ID_LOCAL_POSITION_NED: m.MAV_DATA_STREAM_POSITION,
-    m.MAVLINK_MSG_ID_GLOBAL_POSITION_INT: m.MAV_DATA_STREAM_POSITION,
-    m.MAVLINK_MSG_ID_BATTERY_STATUS: m.MAV_DATA_STREAM_EXTRA3,
-    m.MAVLINK_MSG_ID_SYSTEM_TIME: m.MAV_DATA_STREAM_EXTRA3,
-}
