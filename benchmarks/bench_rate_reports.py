@@ -9,7 +9,8 @@ with bring-up and homing), as a ratio to the run without reports (paper: the sam
 streams, nothing reported); the training-basis R per slot over the run (what the reports
 feed); the greedy policy's R in the physical space at the end; and the twin's calibration at
 the end (the fitted exponent against the world's 2.3, g0, and the residual variance against
-the reports).
+the reports). The compact report also at a period (``[twin] report_every``, ``--every``): one
+report every few slots, the twin's model standing in between.
 
     .venv/bin/python benchmarks/bench_rate_reports.py [--steps 8000] [--worlds 8] [--seed 0]
 """
@@ -84,9 +85,14 @@ def training_runs(args) -> dict:
     with tempfile.TemporaryDirectory() as d:
         as_float = Path(d) / "paper-shadowed-float.toml"
         as_float.write_text('base = "paper-shadowed"\n\n[twin]\nreport_format = "float"\n')
-        return {"none (paper)": one("paper", args.steps, args.worlds, args.seed),
+        runs = {"none (paper)": one("paper", args.steps, args.worlds, args.seed),
                 "float": one(str(as_float), args.steps, args.worlds, args.seed),
                 "compact": one("paper-shadowed", args.steps, args.worlds, args.seed)}
+        for every in args.every:
+            sparse = Path(d) / f"paper-shadowed-every{every}.toml"
+            sparse.write_text(f'base = "paper-shadowed"\n\n[twin]\nreport_every = {every}\n')
+            runs[f"compact, every {every} slots"] = one(str(sparse), args.steps, args.worlds, args.seed)
+        return runs
 
 
 def main() -> None:
@@ -96,6 +102,7 @@ def main() -> None:
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--episodes", type=int, default=10, help="episodes of the offline calibration comparison")
     ap.add_argument("--offline-only", action="store_true", help="skip the training runs")
+    ap.add_argument("--every", type=int, nargs="*", default=[2, 5], help="report periods (slots) of the compact runs beside one a slot")
     args = ap.parse_args()
     print(provenance.line())
     sc = load("paper-shadowed")

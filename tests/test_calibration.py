@@ -145,3 +145,31 @@ def test_flights_over_the_area_decide_the_exponent_themselves():
     fit.add(x, y, np.arange(x[0].size).reshape(x[0].shape))
     _, theta = fit.line(prior_theta=2.0)
     assert abs(theta - 2.6) < 0.05 and fit.share > 0.99 and fit.identifiable, (theta, fit.share)
+
+
+def test_a_uav_with_no_report_this_slot_feeds_the_calibration_nothing():
+    from mavtwin.model import channel
+    from mavtwin.model.calibration import TwinChannel
+    from mavtwin.oracle.truth import truth_of
+    from mavtwin.twin.calibrator import Calibrator
+
+    sc = load("paper-shadowed")
+    rng = np.random.default_rng(0)
+    xy = rng.uniform(0, 1, (4, 2, 2)) * np.array(sc.size_m)
+    r = truth_of(sc).rates_by_uav(xy)
+    gaps = r.copy()
+    gaps[1, 0] = gaps[3, 1] = np.nan  # between reports (a report period): NaN, nothing measured
+    full, sparse = Calibrator(sc, worlds=4), Calibrator(sc, worlds=4)
+    model = TwinChannel(sc.channel)
+    keep = np.ones((4, 2), bool)
+    keep[1, 0] = keep[3, 1] = False
+    full.fit.add(distance_db(channel.distance_sq_by_uav(xy, sc.user_xy(), sc.uavs.height_m),
+                             sc.channel.l0_m)[keep], snr_db(r)[keep], np.arange(r.size).reshape(r.shape)[keep])
+    sparse.observe(model, xy, gaps)
+    assert len(sparse.fit.x) == 6 * sc.users.count and np.isfinite(sparse.fit.x).all() and np.isfinite(sparse.fit.y).all()
+    np.testing.assert_array_equal(sparse.fit.x, full.fit.x)
+    np.testing.assert_array_equal(sparse.fit.u, full.fit.u)  # each pair keeps its link's id
+    assert sparse.map.counts.sum() == 6 * sc.users.count
+    none = Calibrator(sc, worlds=4)
+    none.observe(model, xy, np.full_like(r, np.nan))  # a slot with no report at all
+    assert len(none.fit.x) == 0 and np.isnan(none.episode_end(model)[1]["twin_residual_mean"])

@@ -247,3 +247,36 @@ def test_bring_up_sees_the_reports_come_then_turns_them_off_until_the_first_slot
         if uavs is not None:
             uavs.close(land=False)
         sim.close()
+
+
+def test_a_report_period_sends_one_report_every_few_slots_and_the_model_stands_in_between():
+    sc = load("paper-shadowed")
+    sc = replace(sc, twin=replace(sc.twin, report_every=3))
+    base = free_udp_range(1)
+    sim = ThreadFleet(FleetConfig(count=1, base_port=base, lockstep=True, params=tuple(QUICK_BOOT_PARAMS.items()), world=str(sc.source)))
+    uavs = None
+    try:
+        uavs = PhysicalUAVs(sc, 1, 1, [f"udpout:127.0.0.1:{base}"], f"udpout:127.0.0.1:{base - 1}")
+        s = uavs.fleet.sessions[0]
+        before = s.traffic.by_type_in["TUNNEL"]
+        fresh = []
+        for _ in range(6):
+            uavs.fly(uavs.xy() + np.array([5.0, 0.0]))
+            fresh.append(bool(np.isfinite(uavs.rates()).all()))
+        assert fresh == [False, False, True, False, False, True]  # reports on slots 3 and 6, NaN (the model) between
+        assert s.traffic.by_type_in["TUNNEL"] - before == 2
+        assert uavs.measured()["staleness"]["stale_reports"] == [0]  # a slot between reports waits for none
+    finally:
+        if uavs is not None:
+            uavs.close(land=False)
+        sim.close()
+
+
+@pytest.mark.parametrize("bad", [0, -1, 1.5, 51, True])
+def test_a_report_period_must_be_whole_slots_within_an_episode(bad):
+    from mavtwin.errors import ConfigError
+    from mavtwin.model.scenario import validate
+
+    sc = load("paper-shadowed")
+    with pytest.raises(ConfigError, match=r"twin\.report_every.*whole number of slots"):
+        validate(replace(sc, twin=replace(sc.twin, report_every=bad)))

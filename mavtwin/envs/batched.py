@@ -157,14 +157,18 @@ class BatchedMixedFleet:
             return phys
         phys = np.empty((self.n_envs, k, len(self.users)))
         w = 0 if measured is None else len(measured)
-        if w:
-            phys[:w] = measured
-            gap = np.isnan(phys[:w]).any(-1)  # (W, K): a vehicle with no report yet
-            if gap.any():
-                model = self.model.rates_by_uav(self.xy[:w, :k], self.users, self.sc.uavs.height_m)
-                phys[:w] = np.where(gap[..., None], model, phys[:w])
         if k and w < self.n_envs:  # loaded here, not before: a MAVLink-only run never loads the truth
             phys[w:] = truth_of(self.sc).rates_by_uav(self.xy[w:, :k])
+            every = self.sc.twin.report_every
+            if every > 1:  # the in-process UAVs report as the MAVLink ones do: on every every-th slot of the episode
+                phys[w:][(self.slot[w:] + 1) % every != 0] = np.nan
+        if w:
+            phys[:w] = measured
+        gap = np.isnan(phys).any(-1)  # (E, K): no report for this slot (none yet, or between reports)
+        if gap.any():  # calibration sees what was measured (NaN where nothing was), the rewards the model there
+            self.measured = (self.xy[:, :k].copy(), phys.copy())
+            model = self.model.rates_by_uav(self.xy[:, :k], self.users, self.sc.uavs.height_m)
+            return np.where(gap[..., None], model, phys)
         self.measured = (self.xy[:, :k].copy(), phys)  # a copy: an auto-reset moves self.xy back to the hangar
         return phys
 

@@ -41,6 +41,9 @@ class SessionConfig:
     """Users in each rate report (``wire.rate_report``) that the payload component streams at the
     position's rate; 0: no rate reports are asked for."""
     report_msg: int = RATES
+    report_every: int = 1
+    """Slots per rate report in the slots (bring-up asks at the position's rate, to see them
+    come): the report stream runs at ``report_hz``, the position's rate over this."""
     """The report's format, as the message id asked for: ``RATES`` (DEBUG_FLOAT_ARRAY, float32
     rates) or ``compact_report.REPORT`` (TUNNEL, quantized: ``wire.compact_report``)."""
     backoff_start_s: float = 0.5
@@ -60,6 +63,11 @@ class SessionConfig:
     def position_hz(self) -> float | None:
         """The rate of LOCAL_POSITION_NED, the stream the twin mirrors (None: not asked for)."""
         return dict(self.streams_hz).get(m.MAVLINK_MSG_ID_LOCAL_POSITION_NED)
+
+    @property
+    def report_hz(self) -> float:
+        """The rate reports' rate in the slots: one every ``report_every`` position samples."""
+        return (self.position_hz or 1.0) / self.report_every
 
 
 def settled(mir: Mirror, alt_m: float, cfg: SessionConfig) -> bool:

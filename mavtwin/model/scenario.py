@@ -98,6 +98,9 @@ class Twin:
     """How a reporting UAV sends its rates: "compact", quantized in one TUNNEL frame (4 bits a
     rate by default, about 81 B at 100 users), or "float", float32 in DEBUG_FLOAT_ARRAY chunks
     (about 482 B at 100 users). The twin asks for it; a vehicle answers in what was asked."""
+    report_every: int = 1
+    """Slots per rate report (a reporting UAV's radio budget): on the slots between, the twin's
+    calibrated model stands in for a physical UAV's rates, and calibration sees only reports."""
 
 
 @dataclass(frozen=True)
@@ -230,6 +233,8 @@ def validate(s: Scenario) -> None:
     _check(s.twin.delta >= 0, "twin.delta", "is a variance: must be >= 0")
     _check(s.twin.physical_rates in PHYSICAL_RATES, "twin.physical_rates", f"must be one of {PHYSICAL_RATES}")
     _check(s.twin.report_format in REPORT_FORMATS, "twin.report_format", f"must be one of {REPORT_FORMATS}")
+    _check(type(s.twin.report_every) is int and 1 <= s.twin.report_every <= s.episode.slots, "twin.report_every",
+           "must be a whole number of slots in [1, episode.slots]")
     _check(not s.has_world or s.twin.physical_rates == "reported", "twin.physical_rates",
            "the scenario has a [world] section, which a twin that takes its rates from its model never sees: "
            "set physical_rates = \"reported\"")

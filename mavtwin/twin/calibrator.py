@@ -37,6 +37,12 @@ class Calibrator:
         if xy.shape[-2] == 0:
             return
         xy, r = xy[:self.worlds], measured[:self.worlds]
+        links = np.arange(r.size).reshape(r.shape)  # each pair's link: the exponent is read from how far each moved
+        ok = ~np.isnan(r).any(-1)  # (E, K): a UAV with no report this slot measured nothing
+        if not ok.any():
+            return
+        if not ok.all():
+            xy, r, links = xy[ok][None], r[ok][None], links[ok][None]
         d = r - model.rates_by_uav(xy, self.users, self.h)
         self._d[0] += float(d.sum())
         self._d[1] += float((d * d).sum())
@@ -44,7 +50,7 @@ class Calibrator:
         x = distance_db(channel.distance_sq_by_uav(xy, self.users, self.h), self.base.l0_m)  # (S, K, N)
         y = snr_db(r)
         n = x.shape[-1]
-        self.fit.add(x, y, np.arange(x.size).reshape(x.shape))  # each pair's link: the exponent is read from how far each moved
+        self.fit.add(x, y, links)
         self.map.add(xy.reshape(-1, 2), x.reshape(-1, n), y.reshape(-1, n))
 
     def episode_end(self, model: TwinChannel) -> tuple[TwinChannel, dict]:

@@ -77,7 +77,8 @@ class PhysicalFleet(LostVehicles, PackSwaps, Homing):
         self.slot_timeout_s = slot_timeout_s
         self.sample_grace_s = 0.05
         """How long past a slot's end (wall time) to wait for its position sample."""
-        self.sync = SlotSync(len(urls), round(tau_s * 1000), sample_ms=round(1000 / cfg.position_hz), reports=bool(cfg.report_users))
+        self.sync = SlotSync(len(urls), round(tau_s * 1000), sample_ms=round(1000 / cfg.position_hz), reports=bool(cfg.report_users),
+                             report_every=cfg.report_every)
         self.lockstep = clock_url is not None
         self._epoch_us = int(time.time() * 1e6)  # the session clock starts at 0 in lockstep
         if not self.lockstep:

@@ -106,7 +106,7 @@ class Homing:
         def ask(s) -> None:
             s.command(cmd, m.MAVLINK_MSG_ID_LOCAL_POSITION_NED, 1e6 / hz)
             if with_reports:
-                s.command(cmd, s.cfg.report_msg, 1e6 / s.cfg.position_hz if reports else -1, component=RATE_COMPID)
+                s.command(cmd, s.cfg.report_msg, 1e6 / s.cfg.report_hz if reports else -1, component=RATE_COMPID)
 
         await self._ask_all(ask, lambda s: s.acks[cmd], lambda s, b: s.acks[cmd] >= b + 1 + with_reports, timeout_s)
 
@@ -129,6 +129,7 @@ class Homing:
         def ask(s) -> None:
             s.command(cmd, m.MAVLINK_MSG_ID_LOCAL_POSITION_NED, 1e6 / hz)
             if reports:  # the rate reports ride with the position samples: restarted with them
-                s.command(cmd, s.cfg.report_msg, 1e6 / hz, component=RATE_COMPID)
+                s.command(cmd, s.cfg.report_msg, 1e6 / s.cfg.report_hz, component=RATE_COMPID)
 
         self._call(self._ask_all(ask, lambda s: s.acks[cmd], lambda s, b: s.acks[cmd] >= b + 1 + reports, timeout_s))
+        self.sync.realign()  # the report period counts from this restart

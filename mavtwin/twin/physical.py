@@ -43,6 +43,7 @@ def session_config(sc: Scenario) -> SessionConfig:
         fence=fence_for(sc),
         report_users=sc.users.count if sc.twin.physical_rates == "reported" else 0,
         report_msg=compact_report.REPORT if sc.twin.report_format == "compact" else RATES,
+        report_every=sc.twin.report_every,
         streams_hz=(
             (m.MAVLINK_MSG_ID_LOCAL_POSITION_NED, 1.0 / tau),
             (m.MAVLINK_MSG_ID_GLOBAL_POSITION_INT, 0.2 / tau),
@@ -136,8 +137,11 @@ class PhysicalUAVs:
 
     def rates(self) -> np.ndarray:
         """The newest rate report of each vehicle, (W, K, N) in bit/s/Hz; a vehicle with none
-        yet has NaN (the twin's model stands in)."""
+        yet, and every vehicle on a slot between reports (``twin.report_every``), has NaN (the
+        twin's model stands in)."""
         n = self.sc.users.count
+        if not self.fleet.sync.report_due:
+            return np.full((self.worlds, self.k, n), np.nan)
         rows = [mir.reports.rates if mir.reports is not None and mir.reports.rates is not None else np.full(n, np.nan)
                 for mir in self.fleet.mirrors]
         return np.array(rows, dtype=float).reshape(self.worlds, self.k, n)

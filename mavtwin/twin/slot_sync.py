@@ -40,6 +40,13 @@ class SlotSync:
     """The vehicles' rate reports close a slot too (they ride with the position sample)."""
     stale_reports: list[int] = field(default_factory=list)
     """Slots a vehicle went into without that slot's rate report (its last one stood in)."""
+    report_every: int = 1
+    """Slots per rate report: the report stream restarts with the position's, at this period,
+    so a report closes every ``report_every``-th slot after a realign and no other."""
+    since: int = 0
+    """Slots finished since the streams last restarted (``realign``)."""
+    report_due: bool = True
+    """The slot just finished was a report slot (the twin's model stands in for the others)."""
 
     def __post_init__(self) -> None:
         self.stale_slots = self.stale_slots or [0] * self.n
@@ -49,8 +56,8 @@ class SlotSync:
 
     def realign(self) -> None:
         """The next free-running slot anchors on each vehicle's newest sample (after bring-up
-        or homing, which the grid does not cover)."""
-        self.ends = []
+        or homing, which the grid does not cover), and the report period counts from here."""
+        self.ends, self.since = [], 0
 
     def begin_lockstep(self, clock_ms: int) -> None:
         """After the advance: every vehicle's slot ends at the clock's new time."""
@@ -74,18 +81,25 @@ class SlotSync:
         self.ends = ends
 
     def done(self, mirrors, lost: list[bool]) -> bool:
-        """Every vehicle has its end-of-slot sample, or is lost (which the caller raises)."""
-        return all((m.position_ms >= e - self.tol_ms and (not self.reports or m.report_ms >= e - self.tol_ms)) or gone
+        """Every vehicle has its end-of-slot sample (and report, on a report slot), or is lost
+        (which the caller raises)."""
+        report = self.reports and self._due()
+        return all((m.position_ms >= e - self.tol_ms and (not report or m.report_ms >= e - self.tol_ms)) or gone
                    for m, e, gone in zip(mirrors, self.ends, lost))
+
+    def _due(self) -> bool:
+        return (self.since + 1) % self.report_every == 0
 
     def finish(self, mirrors) -> None:
         """Count the slot, and each mirror that goes on with an older sample."""
         self.slots += 1
+        self.report_due = self._due()
+        self.since += 1
         for i, (m, e) in enumerate(zip(mirrors, self.ends)):
             if m.position_ms < e - self.tol_ms:
                 self.stale_slots[i] += 1
                 self.max_stale_ms[i] = max(self.max_stale_ms[i], e - max(m.position_ms, 0))
-            if self.reports and m.report_ms < e - self.tol_ms:
+            if self.reports and self.report_due and m.report_ms < e - self.tol_ms:
                 self.stale_reports[i] += 1
 
     def staleness(self, lost_frames: list[int]) -> dict:
