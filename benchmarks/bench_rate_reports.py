@@ -49,10 +49,11 @@ def one(scenario: str, steps: int, worlds: int, seed: int) -> dict:
             "stale": sum(res["training_staleness"].get("stale_reports", [])), "bad": sum(res["training_staleness"].get("bad_reports", []))}
 
 
-def offline(sc, bits: int | None, episodes: int, seed: int, worlds: int = 8, k: int = 4) -> dict:
-    """The same flights reported as float32 (``bits`` None) or compact: the twin calibrated on
-    them, and its error against the truth at fresh positions (the twin's real delta); and the
-    slot's sum rate (the reward's physical part) from the reports, against the truth's."""
+def offline(sc, bits: int | None, episodes: int, seed: int, worlds: int = 8, k: int = 4, every: int = 1) -> dict:
+    """The same flights reported as float32 (``bits`` None) or compact, one slot in ``every``:
+    the twin calibrated on them, and its error against the truth at fresh positions (the twin's
+    real delta); and the slot's sum rate (the reward's physical part) from the reports, against
+    the truth's."""
     truth, users, h = truth_of(sc), sc.user_xy(), sc.uavs.height_m
     rng = np.random.default_rng(seed)
     size = np.array(sc.size_m)
@@ -60,9 +61,11 @@ def offline(sc, bits: int | None, episodes: int, seed: int, worlds: int = 8, k: 
     xy = rng.uniform(0, 1, (worlds, k, 2)) * size
     sum_err = []
     for _ in range(episodes):
-        for _ in range(sc.episode.slots):  # a random walk at the UAVs' speed, inside the area
+        for t in range(sc.episode.slots):  # a random walk at the UAVs' speed, inside the area
             turn = rng.uniform(0, 2 * np.pi, (worlds, k))
             xy = np.clip(xy + sc.uavs.speed_mps * sc.episode.tau_s * np.stack([np.cos(turn), np.sin(turn)], -1), 0, size)
+            if (t + 1) % every:
+                continue  # no report this slot: nothing to calibrate on
             true = truth.rates_by_uav(xy)
             rep = true.astype(np.float32).astype(float) if bits is None else np.array(
                 [[_as_sent(row, bits) for row in w] for w in true])
@@ -110,8 +113,9 @@ def main() -> None:
           "walks; the twin calibrated on the reports, its error against the world at 500 fresh placements):")
     print("| reports | twin's real delta after calibration | theta | g0 dB | slot sum rate from the reports − the truth's: mean / max |")
     print("| --- | --- | --- | --- | --- |")
-    for name, bits in (("float", None), ("compact, 4 bits", 4), ("compact, 8 bits", 8)):
-        o = offline(sc, bits, args.episodes, args.seed)
+    periods = [(f"compact, 4 bits, every {e} slots", 4, e) for e in args.every]
+    for name, bits, every in (("float", None, 1), ("compact, 4 bits", 4, 1), ("compact, 8 bits", 8, 1), *periods):
+        o = offline(sc, bits, args.episodes, args.seed, every=every)
         print(f"| {name} | {o['delta']:.4f} | {o['theta']:.3f} | {o['g0_db']:.2f} | {o['sum_mean']:.2f} / {o['sum_max']:.2f} |")
     if args.offline_only:
         return
