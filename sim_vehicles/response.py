@@ -150,9 +150,31 @@ def advance(pos, v, cv, ca, t, r: Response, dt: float, i=(0.0, 0.0)):
     (cx, cy), (cax, cay) = (cv[0], cv[1]), (ca[0], ca[1])
     cz, caz = cv[2], ca[2]
     ax = ay = az = 0.0
+    tx, ty, tz = t
+    a_xy, lim = r.accel_xy, r.jerk_xy * h
+    reach = lim * h
     for _ in range(n):
-        (cx, cy), (cax, cay) = _shape_xy((cx, cy), (cax, cay), (t[0], t[1]), r.accel_xy, r.jerk_xy, h)
-        cz, caz = _shape_1d(cz, caz, t[2], r.accel_z, r.jerk_z, h)
+        # _shape_xy inlined, to the bit (256 vehicles in lockstep spend most of a slot here)
+        ex, ey = tx - cx, ty - cy
+        e = math.sqrt(ex * ex + ey * ey)
+        if e <= reach and math.hypot(cax, cay) <= lim:
+            cx, cy, cax, cay = tx, ty, 0.0, 0.0
+        else:
+            allow = min(a_xy, math.sqrt(2.0 * r.jerk_xy * e)) if e > 0 else 0.0
+            dx, dy = (ex / e * allow - cax, ey / e * allow - cay) if e > 0 else (0.0 - cax, 0.0 - cay)
+            d = math.sqrt(dx * dx + dy * dy)
+            if d > lim:
+                dx, dy = dx * lim / d, dy * lim / d
+            nax, nay = cax + dx, cay + dy
+            nx, ny = cx + 0.5 * (cax + nax) * h, cy + 0.5 * (cay + nay) * h
+            if (tx - nx) * ex + (ty - ny) * ey < 0.0:  # passed the target: stop on it
+                cx, cy, cax, cay = tx, ty, 0.0, 0.0
+            else:
+                cx, cy, cax, cay = nx, ny, nax, nay
+        if cz != tz or caz != 0.0:
+            cz, caz = _shape_1d(cz, caz, tz, r.accel_z, r.jerk_z, h)
+        else:
+            cz, caz = tz, 0.0
         if r.integral > 0:
             ix, iy = ix + (cx - vx) * h, iy + (cy - vy) * h
         nvx, nvy = vx + (share * cx + ig * ix - vx) * k, vy + (share * cy + ig * iy - vy) * k

@@ -70,3 +70,20 @@ def test_battery_drains_with_power_and_speed():
     assert b.charge_mah == pytest.approx(180.0 / 16.8 * 60 / 3.6, rel=1e-6)
     assert bat.voltage_v(p, b) < bat.voltage_v(p, bat.BatteryState())
     assert bat.remaining_fraction(p, bat.BatteryState(charge_mah=6000)) == 0.0
+
+
+def test_the_inlined_horizontal_shaper_is_the_shapers_own_step_to_the_bit():
+    import random
+
+    from sim_vehicles import response
+
+    r = response.Response(accel_xy=2.554, jerk_xy=20.0, lag_s=0.3385)
+    rng = random.Random(7)
+    h = 0.02
+    for _ in range(5000):  # commands near and far from their target, accelerating or not
+        cv = (rng.uniform(-12, 12), rng.uniform(-12, 12))
+        ca = rng.choice([(0.0, 0.0), (rng.uniform(-3, 3), rng.uniform(-3, 3))])
+        t = rng.choice([cv, (cv[0] + rng.uniform(-0.01, 0.01), cv[1]), (rng.uniform(-12, 12), rng.uniform(-12, 12))])
+        _, _, c, a, _, _ = response.advance((0.0, 0.0, -30.0), (*cv, 0.0), (*cv, 0.0), (*ca, 0.0), (*t, 0.0), r, h)
+        want_c, want_a = response._shape_xy(cv, ca, t, r.accel_xy, r.jerk_xy, h)
+        assert (c[:2], a[:2]) == (want_c, want_a)

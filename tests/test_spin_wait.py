@@ -97,3 +97,21 @@ def test_only_a_loop_in_the_callers_thread_polls():
     finally:
         host.stop()
         threaded.stop()
+
+
+def test_a_wait_over_many_vehicles_resumes_at_the_first_that_had_not_answered():
+    from mavtwin.twin.loop_host import every
+
+    got, asked = [False] * 5, []
+
+    def ok(i):
+        asked.append(i)
+        return got[i]
+
+    cond = every(5, ok)
+    assert not cond() and asked == [0]
+    got[0] = got[1] = got[3] = True
+    assert not cond() and asked == [0, 0, 1, 2]  # 0 and 1 answered: never asked again
+    got[2] = got[4] = True
+    assert cond() and asked == [0, 0, 1, 2, 2, 3, 4]
+    assert cond() and asked[-1] == 4 and len(asked) == 7  # done: nothing left to ask

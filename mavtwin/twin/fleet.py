@@ -26,7 +26,7 @@ from mavtwin.link.vehicle_clock import VehicleClock
 from mavtwin.twin.cost_phases import CostLedger
 from mavtwin.twin.fence import guard
 from mavtwin.twin.homing import Homing
-from mavtwin.twin.loop_host import LoopHost
+from mavtwin.twin.loop_host import LoopHost, every
 from mavtwin.twin.lost_vehicles import LostVehicles
 from mavtwin.twin.pack_swaps import PackSwaps
 from mavtwin.twin.setpoint_stream import SetpointStream
@@ -214,7 +214,7 @@ class PhysicalFleet(LostVehicles, PackSwaps, Homing):
     async def _bring_up(self, timeout_s: float) -> None:
         t0 = time.monotonic()
         if self.lockstep:  # the first exchange at time 0, before any advance: else it races the clock
-            await self._until(lambda: all(s.mirror.sysid is not None for s in self.sessions), 1.0)
+            await self._until(every(len(self.sessions), lambda i: self.sessions[i].mirror.sysid is not None), 1.0)
             self._flush_all()
             await self._answers(1.0)  # a fleet just launched may take longer than the usual grace
         while not all(s.ready for s in self.sessions):
@@ -236,7 +236,8 @@ class PhysicalFleet(LostVehicles, PackSwaps, Homing):
         """Lockstep: wait for the answers to what was just sent (the vehicles answer at once, at
         this instant of their time), so the next advance never overtakes an ACK: bring-up
         then takes the same vehicle time on every run, whatever the wall clock does."""
-        if await self._until(lambda: not any(s.unanswered for s in self.sessions), grace_s or self.sample_grace_s):
+        ss = self.sessions
+        if await self._until(every(len(ss), lambda i: not ss[i].unanswered), grace_s or self.sample_grace_s):
             await asyncio.sleep(0)  # the slice's telemetry, sent before the ACK, is read in this pass
         else:
             for s in self.sessions:
@@ -252,7 +253,7 @@ class PhysicalFleet(LostVehicles, PackSwaps, Homing):
             if s in sessions:
                 ask(s)
                 link.flush()
-        if await self._until(lambda: all(done(s, b) for s, b in zip(sessions, before)), wait_s):
+        if await self._until(every(len(sessions), lambda i: done(sessions[i], before[i])), wait_s):
             return True
         for s in sessions:
             s.forget_unanswered()
@@ -307,7 +308,8 @@ class PhysicalFleet(LostVehicles, PackSwaps, Homing):
             wall = time.monotonic()
             sync.begin_free(self.mirrors, [int(c.lead(wall) * 1000) for c in self.clocks])
             wait = self._free_wait_s()
-        await self._until(lambda: sync.done(self.mirrors, self._lost()), wait)
+        ss = self.sessions
+        await self._until(every(len(ss), lambda i: sync.sampled(i, ss[i].mirror) or ss[i].lost(self.session_now(i))), wait)
         sync.finish(self.mirrors)
         self._check_alive()
 

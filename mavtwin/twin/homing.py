@@ -20,6 +20,7 @@ import math
 import time
 
 from mavtwin.link.session import LinkError, settled
+from mavtwin.twin.loop_host import every
 from sim_vehicles.wire.dialect import mavlink as m
 from sim_vehicles.wire.rate_report import RATE_COMPID
 
@@ -59,7 +60,7 @@ class Homing:
         await self._mark("homing")
         per_slot = HOMING_SAMPLES if self._near(tol_m) else 1
         await self._position_rate(per_slot, reports=False)
-        samples = 0
+        samples, ss = 0, self.sessions
         while per_slot == 1 or not home():  # the end is only ever decided on the fast samples
             self._check_alive()
             if time.monotonic() - t0 > timeout_s:
@@ -80,11 +81,11 @@ class Homing:
                 await self._advance_slot(piece_ms)
                 self._flush_all()
                 end = self.clock.time_ms
-                await self._until(lambda: all(s.mirror.position_ms >= end for s in self.sessions), self.sample_grace_s)
+                await self._until(every(len(ss), lambda i: ss[i].mirror.position_ms >= end), self.sample_grace_s)
             else:  # each vehicle's next sample
                 ends = [s.mirror.position_ms + 1 for s in self.sessions]
-                await self._until(lambda: all(s.mirror.position_ms >= e or gone
-                                              for s, e, gone in zip(self.sessions, ends, self._lost())), self._free_wait_s())
+                await self._until(every(len(ss), lambda i: ss[i].mirror.position_ms >= ends[i] or ss[i].lost(self.session_now(i))),
+                                  self._free_wait_s())
         await self._begin_slots()
 
     def _near(self, tol_m: float) -> bool:

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import asyncio
 import threading
+from typing import Callable
 
 from sim_vehicles.wire.spin_wait import new_loop
 
@@ -20,6 +21,22 @@ def _loop_running_here() -> bool:
         return True
     except RuntimeError:
         return False
+
+
+def every(n: int, ok: Callable[[int], bool]) -> Callable[[], bool]:
+    """A condition for ``LoopHost.until``: ``ok(i)`` holds for each of n items. ``ok`` must stay
+    true once true within the wait (a sample came, an ACK came), so each check resumes at the
+    first item that did not hold: the input path pokes once a datagram, and checking all n at
+    each poke cost n^2 a slot (65,536 checks at 256 vehicles)."""
+    first = 0
+
+    def cond() -> bool:
+        nonlocal first
+        while first < n and ok(first):
+            first += 1
+        return first == n
+
+    return cond
 
 
 class LoopHost:

@@ -83,9 +83,12 @@ class SlotSync:
     def done(self, mirrors, lost: list[bool]) -> bool:
         """Every vehicle has its end-of-slot sample (and report, on a report slot), or is lost
         (which the caller raises)."""
-        report = self.reports and self._due()
-        return all((m.position_ms >= e - self.tol_ms and (not report or m.report_ms >= e - self.tol_ms)) or gone
-                   for m, e, gone in zip(mirrors, self.ends, lost))
+        return all(self.sampled(i, m) or gone for i, (m, gone) in enumerate(zip(mirrors, lost)))
+
+    def sampled(self, i: int, m) -> bool:
+        """Vehicle i's mirror ``m`` has this slot's end sample (and its report, on a report slot)."""
+        e = self.ends[i] - self.tol_ms
+        return m.position_ms >= e and (not self.reports or m.report_ms >= e or not self._due())
 
     def _due(self) -> bool:
         return (self.since + 1) % self.report_every == 0
