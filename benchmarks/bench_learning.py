@@ -27,6 +27,7 @@ from mavtwin.model.baselines import best_placement, random_return
 from mavtwin.model.episode_bound import episode_bound
 from mavtwin.model.scenario import load
 from mavtwin.model.trajectory_plan import Trajectory
+from mavtwin.run import provenance
 
 
 def _seeds(text: str) -> list[int]:
@@ -66,6 +67,7 @@ def main() -> None:
     args = ap.parse_args()
     over = dict(_override(s) for s in args.set)
     scenarios, seeds = args.scenarios.split(","), _seeds(args.seeds)
+    print(provenance.line())
     print(f"K = M, delta = 0, preset {args.preset}, overrides {over or 'none'}, {args.steps} transitions, 128 envs, seeds {seeds}")
     base, ceiling = {}, {}
     for name in scenarios:
