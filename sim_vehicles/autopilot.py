@@ -15,12 +15,12 @@ from . import fence, response
 from . import kinematics as kin
 from .modes import GUIDED, LAND, RTL, TAKEOFF, Flavour, Mode
 from .params import ParamTable
+from .position_laws import XY_LAW_ACCEL, law_xy, law_xy_for, law_z
 from .wire.dialect import mavlink as m
 
 ACCEPTED, DENIED, FAILED = m.MAV_RESULT_ACCEPTED, m.MAV_RESULT_DENIED, m.MAV_RESULT_FAILED
 TEMPORARILY_REJECTED = m.MAV_RESULT_TEMPORARILY_REJECTED
 FORCE_MAGIC = 21196  # MAV_CMD_COMPONENT_ARM_DISARM param2 that skips checks
-GAIN = 1.0  # 1/s: position error -> velocity; with 0.1 s substeps this is well damped
 SUBSTEP_US = 100_000
 AIRBORNE_M = 0.2
 
@@ -32,39 +32,13 @@ class Setpoint:
     t_us: int
 
 
-XY_LAW_ACCEL = 0.5
-"""The horizontal law's share of the shaper's acceleration: room for its jerk, so it stops on
-the target (also where a lapsed set-point's braking ends)."""
-Z_LAW_ACCEL, Z_GAIN = 0.6, 2.0
-"""The vertical law's share of the shaper's acceleration (no lead for the lag) and its gain
-near the target, 1/s: fitted to ArduCopter 4.5.2 SITL's takeoff to 5 m (position at 10 Hz:
-7.8 cm RMS), which brakes later and harder than the horizontal law, and arrives without the
-creep of a gain of 1."""
-
-
-def _law(err: float, accel: float, lo: float, hi: float) -> float:
-    """Vertical velocity toward an altitude ``err`` away: the stopping-aware square-root law."""
-    return max(lo, min(hi, response.sqrt_controller(err, Z_GAIN, Z_LAW_ACCEL * accel)))
-
-
-def _law_xy(ex: float, ey: float, s: kin.State, r: response.Response, vmax: float) -> tuple[float, float]:
-    """The same toward a horizontal offset, along it, at most ``vmax``. Both flavours stop on
-    the target: ArduCopter brakes later and overshoots home by 0.49 m, but the laws of this
-    form that brake as late and hold without a limit cycle turn sharply and rebound
-    (docs/parity.md, "Homing")."""
-    ex, ey = ex - s.vx * r.lag_s, ey - s.vy * r.lag_s
-    e = math.hypot(ex, ey)
-    if e == 0.0:
-        return 0.0, 0.0
-    speed = min(vmax, response.sqrt_controller(e, GAIN, XY_LAW_ACCEL * r.accel_xy))
-    return ex / e * speed, ey / e * speed
-
-
 class Autopilot:
     def __init__(self, flavour: Flavour, params: ParamTable) -> None:
         self.flavour = flavour
         self.params = params
         self.px4 = flavour.name == "px4"
+        self._to_target = law_xy_for(self.px4)
+        """The horizontal law toward a GUIDED position target (holds, takeoff, LAND and RTL stop on theirs: ``law_xy``)."""
         self._takeoff_us = 0
         self._flew = False
         """Airborne since arming: PX4 times a disarm on the ground by COM_DISARM_LAND, else PRFLT."""
@@ -243,14 +217,14 @@ class Autopilot:
                 ramp, climbing_us = p["MPC_TKO_RAMP_T"] * 1e6, now_us - self._takeoff_us - p["SIM_TKOFF_DELAY_S"] * 1e6
                 up = p["MPC_TKO_SPEED"] * (min(1.0, max(climbing_us, 0.0) / ramp) if ramp > 0 else 1.0)
             err = -self.takeoff_alt - s.z
-            vz = -max(0.3 if err < -0.5 else 0.0, min(up, -_law(err, r.accel_z, -up, dn)))
-            return (*_law_xy(hx - s.x, hy - s.y, s, r, vmax), vz), True
+            vz = -max(0.3 if err < -0.5 else 0.0, min(up, -law_z(err, r.accel_z, -up, dn)))
+            return (*law_xy(hx - s.x, hy - s.y, s, r, vmax), vz), True
         behaviour = self.mode.behaviour
         if behaviour == GUIDED and self.setpoint is not None:
             sp = self.setpoint
             if sp.position is not None:
                 tx, ty, tz = sp.position
-                return (*_law_xy(tx - s.x, ty - s.y, s, r, vmax), _law(tz - s.z, r.accel_z, -up, dn)), True
+                return (*self._to_target(tx - s.x, ty - s.y, s, r, vmax), law_z(tz - s.z, r.accel_z, -up, dn)), True
             if now_us - sp.t_us < self._sp_timeout_s() * 1e6:
                 return sp.velocity, False
         if behaviour == LAND:
@@ -259,20 +233,20 @@ class Autopilot:
                 rate = p["MPC_LAND_SPEED"] if -s.z < 5.0 else dn
             else:
                 rate = p["LAND_SPEED"] / 100.0 if -s.z < 10.0 else dn
-            return (*_law_xy(hx - s.x, hy - s.y, s, r, vmax), rate), True
+            return (*law_xy(hx - s.x, hy - s.y, s, r, vmax), rate), True
         if behaviour == RTL:
             return self._rtl_target(s, r, vmax, up, dn), True
         hx, hy, hz = self.hold or (s.x, s.y, s.z)
-        return (*_law_xy(hx - s.x, hy - s.y, s, r, vmax), _law(hz - s.z, r.accel_z, -up, dn)), True
+        return (*law_xy(hx - s.x, hy - s.y, s, r, vmax), law_z(hz - s.z, r.accel_z, -up, dn)), True
 
     def _rtl_target(self, s: kin.State, r: response.Response, vmax: float, up: float, dn: float) -> tuple[float, float, float]:
         rtl_alt = max(self.params["RTL_ALT"] / 100.0, 0.0)
         dist = math.hypot(s.x, s.y)
         if dist <= 1.0:
-            return (*_law_xy(-s.x, -s.y, s, r, vmax), self.params["LAND_SPEED"] / 100.0)
+            return (*law_xy(-s.x, -s.y, s, r, vmax), self.params["LAND_SPEED"] / 100.0)
         if -s.z < rtl_alt - 0.5:
             return (0.0, 0.0, -up)
-        return (*_law_xy(-s.x, -s.y, s, r, vmax), _law(-rtl_alt - s.z, r.accel_z, -up, dn))
+        return (*law_xy(-s.x, -s.y, s, r, vmax), law_z(-rtl_alt - s.z, r.accel_z, -up, dn))
 
     # -- transitions ---------------------------------------------------------------------
     def update(self, now_us: int, s: kin.State) -> list[str]:
