@@ -111,7 +111,7 @@ def _cell(xs: list[float], unit: str) -> str:
 
 
 SIM_SINCE = {"px4-1x": (5, "the px4 flavour took PX4 SITL's `COM_OF_LOSS_T` of 0.5 s"),
-             "arducopter": (4, "the ArduPilot flavour went back to the law that stops on the target")}
+             "arducopter": (7, "the ardupilot flavour took ArduCopter's approach to a position target")}
 """Runs whose simulator side is the simulator as it is: from this run number on, and why."""
 
 
