@@ -40,6 +40,7 @@ class Autopilot:
         self._to_target = law_xy_for(self.px4)
         """The horizontal law toward a GUIDED position target (holds, takeoff, LAND and RTL stop on theirs: ``law_xy``)."""
         self._takeoff_us = 0
+        self._unstable_said = False
         self._flew = False
         """Airborne since arming: PX4 times a disarm on the ground by COM_DISARM_LAND, else PRFLT."""
         self._touchdown_us: int | None = None
@@ -91,6 +92,10 @@ class Autopilot:
             if self.px4:
                 return TEMPORARILY_REJECTED, "Arming denied: Resolve system health failures first\t"  # (PX4 ends its texts with a tab)
             return FAILED, "Arm: Need Position Estimate"
+        if not force and now_us < (self.params["SIM_PREARM_S"] + self.params["SIM_ARM_UNSTABLE_S"]) * 1e6:
+            first, self._unstable_said = not self._unstable_said, True  # PX4 names the failed check once
+            return TEMPORARILY_REJECTED, ("Preflight Fail: horizontal velocity unstable\n" if first else "") + \
+                "Arming denied: Resolve system health failures first\t"
         if not force and not self.mode.armable:
             return FAILED, f"Arm: Mode {self.mode.name} not armable"
         self.armed = True

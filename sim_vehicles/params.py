@@ -57,6 +57,8 @@ SPECS: tuple[ParamSpec, ...] = (
     ParamSpec("SIM_BATT_SWAP_S", 30, 0, 3600, REAL32, "The ground crew swaps a flown pack this long after landing and disarm, s (0: never)"),
     ParamSpec("SIM_EKF_ORIGIN_S", 18, 0, 600, REAL32, "Time after boot until the EKF's origin and home exist, s"),
     ParamSpec("SIM_PREARM_S", 41.5, 0, 600, REAL32, "Time after boot until pre-arm checks pass (GPS in use), s"),
+    ParamSpec("SIM_ARM_UNSTABLE_S", 0, 0, 60, REAL32,
+              "After the pre-arm checks pass, arming is denied this long (PX4: horizontal velocity unstable), s"),
     ParamSpec("SIM_LOCAL_POS_S", 41.5, 0, 600, REAL32,
               "Time after boot until LOCAL_POSITION_NED (ArduCopter SITL: once its EKF uses GPS; PX4 SIH: 1.9 s), s"),
     ParamSpec("SIM_GPS_NOISE", 0.3, 0, 10, REAL32, "Std of raw GPS position noise, m"),
@@ -164,6 +166,9 @@ FLAVOUR_DEFAULTS: dict[str, dict[str, float]] = {
                   "PSC_VELZ_P": 8.0, "MOT_SPOOL_TIME": 0.7},  # (the spool-up: 4.5.2 SITL's current ramps to hover's in 0.7 s)
     # PX4 SITL (SIH quad): estimator valid ~34 s after boot, checks pass (health all OK) ~36 s
     "px4": {"SIM_EKF_ORIGIN_S": 34, "SIM_PREARM_S": 36, "SIM_LOCAL_POS_S": 1.9, "SIM_TKOFF_DELAY_S": 4.3,
+            # PX4 SITL denied the first arm "Preflight Fail: horizontal velocity unstable", and the next, in 7 of 7 runs
+            # at 1x: armed 1.6 s after the first try, its checks passed
+            "SIM_ARM_UNSTABLE_S": 1.2,
             "COM_OF_LOSS_T": 0.5,  # PX4 SITL's own, read back at 1x: the twin's set-point stream is 8 Hz on both
             # fitted as for ArduPilot, to PX4 SITL (SIH) at 5x: SIH's dragged airframe and PX4's PI velocity loop;
             # PX4 smooths only its own modes' set-points, so offboard velocity fits a shaper that barely acts

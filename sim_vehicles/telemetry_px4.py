@@ -83,7 +83,8 @@ def position_target_global_int(v: VehicleState) -> m.MAVLink_message | None:
 
 def attitude_target(v: VehicleState) -> m.MAVLink_message:
     roll, pitch = kin.tilt(v.state, v.yaw, bat.G)
-    thrust = min(1.0, 0.5 * v.power_w / max(v.battery_params.hover_w, 1.0)) if v.autopilot.armed else 0.0
+    # disarmed, PX4 SITL reports an idle thrust of 0.001 (so its frame is never cut short)
+    thrust = min(1.0, 0.5 * v.power_w / max(v.battery_params.hover_w, 1.0)) if v.autopilot.armed else 0.001
     return m.MAVLink_attitude_target_message(v.now_us // 1000, 0, _quaternion(roll, pitch, v.yaw), 0.0, 0.0, 0.0, thrust)
 
 

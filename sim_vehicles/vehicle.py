@@ -394,6 +394,6 @@ class Vehicle:
         self.send(
             m.MAVLink_command_ack_message(command, result, 0, 0, msg.get_srcSystem(), msg.get_srcComponent())
         )
-        if text:
-            self.statustext(text, m.MAV_SEVERITY_INFO if result == ACCEPTED else m.MAV_SEVERITY_CRITICAL)
+        for line in text.split("\n") if text else ():  # (PX4 says a failed check and the refusal in two texts)
+            self.statustext(line, m.MAV_SEVERITY_INFO if result == ACCEPTED else m.MAV_SEVERITY_CRITICAL)
 

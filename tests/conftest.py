@@ -13,7 +13,8 @@ from pymavlink import mavutil  # noqa: E402
 from mavtwin.twin.launch import HOST, FleetProcess, free_udp_range  # noqa: E402, F401  (HOST: for the tests)
 from sim_vehicles.wire.dialect import command_long  # noqa: E402
 
-QUICK_BOOT_PARAMS = {"SIM_EKF_ORIGIN_S": 1.0, "SIM_PREARM_S": 2.0, "SIM_LOCAL_POS_S": 1.0, "SIM_TKOFF_DELAY_S": 0.0}
+QUICK_BOOT_PARAMS = {"SIM_EKF_ORIGIN_S": 1.0, "SIM_PREARM_S": 2.0, "SIM_LOCAL_POS_S": 1.0, "SIM_TKOFF_DELAY_S": 0.0,
+                     "SIM_ARM_UNSTABLE_S": 0.0}
 """Most tests boot and take off quickly; ArduCopter SITL's 18 s, 41.5 s and 41.5 s to origin, checks
 and local position, and its 2.4 s spool-up before a takeoff climbs (the defaults), are tested on
 their own."""

@@ -111,9 +111,12 @@ def test_heartbeat_flags_and_system_status_progress_as_px4s():
     hb = last(v.tick(37 * S), "HEARTBEAT")
     assert hb.system_status == m.MAV_STATE_STANDBY
     v.receive(from_gcs(m.MAVLink_param_set_message(1, 1, b"MIS_TAKEOFF_ALT", 5.0, m.MAV_PARAM_TYPE_REAL32)), 37 * S)
-    _, said = cmd(v, 37 * S, m.MAV_CMD_COMPONENT_ARM_DISARM, 1, *[NAN] * 6)
+    refused, said = cmd(v, 37 * S, m.MAV_CMD_COMPONENT_ARM_DISARM, 1, *[NAN] * 6)  # its velocity still settling
+    assert refused.result == m.MAV_RESULT_TEMPORARILY_REJECTED
+    assert "Preflight Fail: horizontal velocity unstable" in [o.text for o in said if o.get_type() == "STATUSTEXT"]
+    _, said = cmd(v, 37 * S + S // 4, m.MAV_CMD_COMPONENT_ARM_DISARM, 1, *[NAN] * 6)
     assert "Armed by external command\t" in [o.text for o in said if o.get_type() == "STATUSTEXT"]
-    cmd(v, 37 * S, m.MAV_CMD_NAV_TAKEOFF, *[NAN] * 7)
+    cmd(v, 37 * S + S // 4, m.MAV_CMD_NAV_TAKEOFF, *[NAN] * 7)
     hb = last(v.tick(38 * S), "HEARTBEAT")
     assert (hb.base_mode, hb.custom_mode, hb.system_status) == (157, Px4Mode.AUTO_TAKEOFF, m.MAV_STATE_ACTIVE)
     setpoint(v, 38 * S)
@@ -219,3 +222,17 @@ def test_px4_says_takeoff_detected_once_it_lifts_off():
     out = v.tick(now + 20 * S)  # spool-up, the climb, the hold
     texts = [o.text for o in out if o.get_type() == "STATUSTEXT"]
     assert texts == ["Takeoff detected\t"] and -v.state.z > 4.0  # as PX4 SITL's land detector says, once
+
+
+def test_px4_denies_the_first_arms_while_its_velocity_settles_and_says_why_once():
+    v = px4(SIM_ARM_UNSTABLE_S=1.2)  # the px4 flavour's default: PX4 SITL armed 1.6 s after its first try
+    v.tick(2 * S)  # the pre-arm checks pass at SIM_PREARM_S = 2 s
+    ack, out = cmd(v, 2 * S, m.MAV_CMD_COMPONENT_ARM_DISARM, 1)
+    texts = [o.text for o in out if o.get_type() == "STATUSTEXT"]
+    assert ack.result == m.MAV_RESULT_TEMPORARILY_REJECTED and not v.autopilot.armed
+    assert texts[0] == "Preflight Fail: horizontal velocity unstable" and texts[1].startswith("Arming denied")
+    ack, out = cmd(v, 2 * S + S // 2, m.MAV_CMD_COMPONENT_ARM_DISARM, 1)
+    assert ack.result == m.MAV_RESULT_TEMPORARILY_REJECTED
+    assert not any("velocity unstable" in o.text for o in out if o.get_type() == "STATUSTEXT")  # said once
+    assert cmd(v, 2 * S + 13 * S // 10, m.MAV_CMD_COMPONENT_ARM_DISARM, 1)[0].result == m.MAV_RESULT_ACCEPTED
+    assert Vehicle(1).params["SIM_ARM_UNSTABLE_S"] == 0.0  # ArduCopter SITL armed at its first try
