@@ -18,7 +18,7 @@ import sys
 import time
 
 from mavsdk import ComponentType, Configuration, Mavsdk
-from mavsdk.plugins.action import Action
+from mavsdk.plugins.action import Action, ActionError
 from mavsdk.plugins.offboard import Offboard, VelocityNedYaw
 from mavsdk.plugins.telemetry import Telemetry
 
@@ -70,7 +70,15 @@ def fly(url: str, alt: float, speed: float, seconds: float, timeout: float, sett
         # health_all_ok leaves out the pre-arm checks: wait for those too, or arm() may fail
         out["armable_s"] = vt(wait("armable", lambda: tel.health().is_armable, timeout, t0))
         say(step="healthy", t=out["health_all_ok_s"], armable_t=out["armable_s"])
-        action.arm()
+        for tries in range(1, 6):  # PX4 may still refuse for a moment (its velocity settling): again, as a GCS does
+            try:
+                action.arm()
+                break
+            except ActionError as exc:
+                if tries == 5 or "DENIED" not in str(exc):
+                    raise
+                say(step="arm refused", reason=str(exc))
+                time.sleep(0.5 / speedup)
         say(step="armed", t=wait("armed", tel.armed, timeout, time.monotonic()))
         action.set_takeoff_altitude(alt)
         t0 = time.monotonic()

@@ -73,10 +73,6 @@ class Autopilot:
         """Pre-arm checks pass: the EKF uses GPS (ArduCopter refuses to arm before)."""
         return now_us >= self.params["SIM_PREARM_S"] * 1e6
 
-    def settled(self, now_us: int) -> bool:
-        """Ready, and past the SIM_ARM_UNSTABLE_S in which PX4 still finds its velocity unstable."""
-        return now_us >= (self.params["SIM_PREARM_S"] + self.params["SIM_ARM_UNSTABLE_S"]) * 1e6
-
     def position_ready(self, now_us: int) -> bool:
         """The EKF has an origin: home and the global position exist. ArduCopter 4.5.2 SITL
         gets here 18 s after boot, 22 s before it will arm."""
@@ -96,7 +92,7 @@ class Autopilot:
             if self.px4:
                 return TEMPORARILY_REJECTED, "Arming denied: Resolve system health failures first\t"  # (PX4 ends its texts with a tab)
             return FAILED, "Arm: Need Position Estimate"
-        if not force and not self.settled(now_us):
+        if not force and now_us < (self.params["SIM_PREARM_S"] + self.params["SIM_ARM_UNSTABLE_S"]) * 1e6:
             first, self._unstable_said = not self._unstable_said, True  # PX4 names the failed check once
             return TEMPORARILY_REJECTED, ("Preflight Fail: horizontal velocity unstable\n" if first else "") + \
                 "Arming denied: Resolve system health failures first\t"

@@ -51,8 +51,8 @@ def sensor_bits(v: VehicleState) -> tuple[int, int, int]:
     health = present & ~(_XY | _Z) | control | m.MAV_SYS_STATUS_SENSOR_PROXIMITY
     if not ap.position_ready(now):  # the pre-arm bit is healthy before arming is allowed, as on
         health &= ~_PREARM  # ArduCopter, which then still refuses "Need Position Estimate"
-    if ap.px4 and not ap.settled(now):
-        health &= ~_PREARM  # PX4 sets it when its checks pass, its velocity settled (MAVSDK's is_armable follows)
+    if ap.px4 and not ap.ready(now):
+        health &= ~_PREARM  # PX4 sets it when its checks pass (MAVSDK's health_all_ok follows)
     if not ap.position_ready(now):
         health &= ~m.MAV_SYS_STATUS_AHRS
     if not math.isinf(min(fence.limits(v.params, ap.px4))):  # a fence in force: enabled, unhealthy while breached
