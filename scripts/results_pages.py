@@ -110,7 +110,7 @@ def _cell(xs: list[float], unit: str) -> str:
     return one if len(set(xs)) == 1 else f"{one} ({fmt(min(xs))}–{fmt(max(xs))})"
 
 
-SIM_SINCE = {"px4-1x": (5, "the px4 flavour took PX4 SITL's `COM_OF_LOSS_T` of 0.5 s"),
+SIM_SINCE = {"px4-1x": (8, "the px4 flavour took PX4 SITL's idle thrust in ATTITUDE_TARGET and its arming settle window"),
              "arducopter": (7, "the ardupilot flavour took ArduCopter's approach to a position target")}
 """Runs whose simulator side is the simulator as it is: from this run number on, and why."""
 
