@@ -1,6 +1,7 @@
 """The rate report on the wire: chunks and their checks, the simulator's payload over
 MAVLink and radio-world beside any other vehicle, and replaying what was logged."""
 
+import contextlib
 import subprocess
 import sys
 from dataclasses import replace
@@ -226,13 +227,23 @@ def test_a_report_that_never_comes_is_a_stale_slot_and_the_last_one_stands_in():
     assert st["stale_reports"] == [1] and st["stale_slots"] == [0]  # the position came: only the report is stale
 
 
-def test_bring_up_sees_the_reports_come_then_turns_them_off_until_the_first_slot():
-    sc = load("paper-shadowed")
+@contextlib.contextmanager
+def _one_reporting_uav(sc):
+    """One lockstep world-measuring vehicle in a thread, brought up by PhysicalUAVs."""
     base = free_udp_range(1)
     sim = ThreadFleet(FleetConfig(count=1, base_port=base, lockstep=True, params=tuple(QUICK_BOOT_PARAMS.items()), world=str(sc.source)))
     uavs = None
     try:
         uavs = PhysicalUAVs(sc, 1, 1, [f"udpout:127.0.0.1:{base}"], f"udpout:127.0.0.1:{base - 1}")
+        yield uavs
+    finally:
+        if uavs is not None:
+            uavs.close(land=False)
+        sim.close()
+
+
+def test_bring_up_sees_the_reports_come_then_turns_them_off_until_the_first_slot():
+    with _one_reporting_uav(load("paper-shadowed")) as uavs:
         s = uavs.fleet.sessions[0]
         up_s = uavs.fleet.clock.time_ms / 1000
         at_bring_up = s.traffic.by_type_in["TUNNEL"]
@@ -243,20 +254,11 @@ def test_bring_up_sees_the_reports_come_then_turns_them_off_until_the_first_slot
             uavs.fly(uavs.xy() + np.array([5.0, 0.0]))
         assert s.traffic.by_type_in["TUNNEL"] - at_bring_up == 3  # one a slot again, from the first slot
         assert uavs.measured()["staleness"]["stale_reports"] == [0]
-    finally:
-        if uavs is not None:
-            uavs.close(land=False)
-        sim.close()
 
 
 def test_a_report_period_sends_one_report_every_few_slots_and_the_model_stands_in_between():
     sc = load("paper-shadowed")
-    sc = replace(sc, twin=replace(sc.twin, report_every=3))
-    base = free_udp_range(1)
-    sim = ThreadFleet(FleetConfig(count=1, base_port=base, lockstep=True, params=tuple(QUICK_BOOT_PARAMS.items()), world=str(sc.source)))
-    uavs = None
-    try:
-        uavs = PhysicalUAVs(sc, 1, 1, [f"udpout:127.0.0.1:{base}"], f"udpout:127.0.0.1:{base - 1}")
+    with _one_reporting_uav(replace(sc, twin=replace(sc.twin, report_every=3))) as uavs:
         s = uavs.fleet.sessions[0]
         before = s.traffic.by_type_in["TUNNEL"]
         fresh = []
@@ -266,10 +268,6 @@ def test_a_report_period_sends_one_report_every_few_slots_and_the_model_stands_i
         assert fresh == [False, False, True, False, False, True]  # reports on slots 3 and 6, NaN (the model) between
         assert s.traffic.by_type_in["TUNNEL"] - before == 2
         assert uavs.measured()["staleness"]["stale_reports"] == [0]  # a slot between reports waits for none
-    finally:
-        if uavs is not None:
-            uavs.close(land=False)
-        sim.close()
 
 
 @pytest.mark.parametrize("bad", [0, -1, 1.5, 51, True])
