@@ -115,13 +115,18 @@ SIM_SINCE = {"px4-1x": (8, "the px4 flavour took PX4 SITL's idle thrust in ATTIT
 """Runs whose simulator side is the simulator as it is: from this run number on, and why."""
 
 
+def _with_sims(name: str) -> tuple[list[dict], list[dict], int, str]:
+    """Every parity run, the runs of the simulator as it is (``SIM_SINCE``), and from which run on and why."""
+    runs = _parity_runs(name)
+    first, why = SIM_SINCE.get(name, (1, ""))
+    return runs, runs[first - 1:], first, why
+
+
 def parity_table(name: str) -> list[str]:
     """The median of each row over the runs, with its range, the simulator's (over the runs of
     the simulator as it is, ``SIM_SINCE``) against the autopilot's, and whether the autopilot
     repeats the row within ``REPEATS``."""
-    runs = _parity_runs(name)
-    first, why = SIM_SINCE.get(name, (1, ""))
-    sims = runs[first - 1:]
+    runs, sims, first, why = _with_sims(name)
     commits = sorted({r["commit"] for r in runs})
     out = [f"{len(runs)} runs at {runs[0]['speedup']:g}× (commit{'s' if len(commits) > 1 else ''} "
            f"{', '.join(f'`{c}`' for c in commits)}, {runs[0]['cpu']}): median (range)"
@@ -141,8 +146,7 @@ def parity_table(name: str) -> list[str]:
 
 
 def parity_row() -> str:
-    runs = _parity_runs("arducopter")
-    sims = runs[SIM_SINCE["arducopter"][0] - 1:]
+    runs, sims, _, _ = _with_sims("arducopter")
     med = {k: (statistics.median([r["autopilot"][k] for r in runs]), statistics.median([r["sim"][k] for r in sims]))
            for k in ("north_10s_m", "takeoff_s", "homing_s", "slot_traffic_b")}
 

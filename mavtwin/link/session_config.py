@@ -41,11 +41,11 @@ class SessionConfig:
     """Users in each rate report (``wire.rate_report``) that the payload component streams at the
     position's rate; 0: no rate reports are asked for."""
     report_msg: int = RATES
+    """The report's format, as the message id asked for: ``RATES`` (DEBUG_FLOAT_ARRAY, float32
+    rates) or ``compact_report.REPORT`` (TUNNEL, quantized: ``wire.compact_report``)."""
     report_every: int = 1
     """Slots per rate report in the slots (bring-up asks at the position's rate, to see them
     come): the report stream runs at ``report_hz``, the position's rate over this."""
-    """The report's format, as the message id asked for: ``RATES`` (DEBUG_FLOAT_ARRAY, float32
-    rates) or ``compact_report.REPORT`` (TUNNEL, quantized: ``wire.compact_report``)."""
     backoff_start_s: float = 0.5
     """The first wait after a refused arm; it doubles up to ``backoff_max_s``."""
     disarmed_after_s: float = 2.0

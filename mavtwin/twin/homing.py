@@ -122,15 +122,5 @@ class Homing:
         barrier sees only datagrams already at its sockets, not ones a router or relay still holds."""
         if not self.lockstep:
             return
-        hz = self.sessions[0].cfg.position_hz
-        cmd = m.MAV_CMD_SET_MESSAGE_INTERVAL
-
-        reports = bool(self.sessions[0].cfg.report_users)
-
-        def ask(s) -> None:
-            s.command(cmd, m.MAVLINK_MSG_ID_LOCAL_POSITION_NED, 1e6 / hz)
-            if reports:  # the rate reports ride with the position samples: restarted with them
-                s.command(cmd, s.cfg.report_msg, 1e6 / s.cfg.report_hz, component=RATE_COMPID)
-
-        self._call(self._ask_all(ask, lambda s: s.acks[cmd], lambda s, b: s.acks[cmd] >= b + 1 + reports, timeout_s))
+        self._call(self._position_rate(1, reports=True, timeout_s=timeout_s))  # the reports ride with the samples
         self.sync.realign()  # the report period counts from this restart
