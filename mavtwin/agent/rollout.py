@@ -21,7 +21,8 @@ class Rollout:
     train: float
     """Mean over the envs of the twin-reward return (noisy where UAVs are virtual)."""
     physical: float
-    """Mean noiseless (physical-space) return."""
+    """Mean noiseless (physical-space) return of the scenario's objective (the sum rate's,
+    under the paper's reward)."""
     track_obs: list[np.ndarray] = field(default_factory=list)
     """With ``track``: the observation at the start and after each slot, (E, 2M) each."""
 
@@ -36,7 +37,7 @@ def rollout(qnet: QNet, env, seeds, track: bool = False) -> Rollout:
             heads = qnet.greedy(torch.as_tensor(obs)).numpy()
         step = env.step(heads)
         train += step.reward
-        phys += step.sum_rate
+        phys += step.objective
         if track:
             out.track_obs.append(step.final_obs)
         obs = step.obs

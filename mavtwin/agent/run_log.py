@@ -1,7 +1,8 @@
 """The training log: episodes.csv, TensorBoard scalars and the progress display, in one place.
 
 Tags: ``charts/physical_R`` (the learning curve: the greedy policy's per-slot sum rate in
-the physical space), and in the training basis ``charts/train_return`` (the twin's noisy
+the physical space, or its objective's where the scenario sets a weighted or fair one: the
+progress line then says J), and in the training basis ``charts/train_return`` (the twin's noisy
 reward) and ``charts/train_basis_return`` (noiseless; physical UAVs in the truth, virtual
 ones in the twin's model); ``charts/epsilon``, ``costs/traffic_kB``, ``costs/energy_kJ``,
 ``losses/td_loss``, and where physical UAVs report rates ``twin/residual_var`` and
@@ -23,8 +24,10 @@ from mavtwin.run.tb_events import EventWriter
 
 
 class Progress:
-    def __init__(self, total: int, mavlink: bool, stream=None, slots: int = 1) -> None:
+    def __init__(self, total: int, mavlink: bool, stream=None, slots: int = 1, what: str = "R") -> None:
         self.total, self.mavlink, self.slots = total, mavlink, slots
+        self.what = what
+        """What the returns are of: R, the sum rate, or J, a weighted or fair objective."""
         self.stream = stream or sys.stderr
         self.t0 = time.monotonic()
         self.bar = None
@@ -39,8 +42,8 @@ class Progress:
 
     def _fields(self, row: dict) -> str:
         sync = f" sync {row['traffic_bytes'] / 1000:.1f} kB" if self.mavlink else ""
-        phys = f"physical R {self.physical_R:.1f}/slot, " if self.physical_R is not None else ""
-        return f"{phys}train-basis R {row['train_basis_return'] / self.slots:.1f}/slot eps {row['epsilon']:.2f}{sync}"
+        phys = f"physical {self.what} {self.physical_R:.1f}/slot, " if self.physical_R is not None else ""
+        return f"{phys}train-basis {self.what} {row['train_basis_return'] / self.slots:.1f}/slot eps {row['epsilon']:.2f}{sync}"
 
     def episode(self, row: dict) -> None:
         self.last = row
@@ -72,10 +75,10 @@ class RunLog:
     """``episode(row, losses)`` at every episode end; ``note(text)`` for one-line notices."""
 
     def __init__(self, run: RunDir | None, total: int, mavlink: bool, progress: bool = False,
-                 on_episode: Callable[[dict], None] | None = None, slots: int = 1) -> None:
+                 on_episode: Callable[[dict], None] | None = None, slots: int = 1, what: str = "R") -> None:
         self.run = run
         self.tb = EventWriter(run.path) if run is not None else None
-        self.progress = Progress(total, mavlink, slots=slots) if progress else None
+        self.progress = Progress(total, mavlink, slots=slots, what=what) if progress else None
         self.on_episode = on_episode
 
     def episode(self, row: dict, losses: list[float]) -> None:

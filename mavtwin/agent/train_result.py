@@ -15,10 +15,11 @@ from mavtwin.model.costs import priced
 class TrainResult:
     qnet: QNet
     physical_return: float
-    """Greedy policy's noiseless return over one episode (sum of per-slot sum rates)."""
-    bound_return: float
+    """Greedy policy's noiseless return over one episode: its per-slot objective summed (the
+    sum rate's, under the paper's reward)."""
+    bound_return: float | None
     """episode.slots x the static-placement bound of the space it is judged in (the true
-    world's where physical UAVs report rates)."""
+    world's where physical UAVs report rates); None for an objective it does not bound."""
     history: list[dict]
     """Per training episode, in the training basis (``train_return``: the twin's noisy reward;
     ``train_basis_return``: noiseless, physical UAVs in the truth and virtual ones in the twin's model)."""
@@ -37,8 +38,8 @@ class TrainResult:
     """Physical UAV-slots of the training data: K per transition at each K the schedule flew."""
 
     @property
-    def share_of_bound(self) -> float:
-        return self.physical_return / self.bound_return
+    def share_of_bound(self) -> float | None:
+        return None if self.bound_return is None else self.physical_return / self.bound_return
 
 
 def twin_error(env: MixedWorlds, cfg: DQNConfig) -> dict:

@@ -26,6 +26,7 @@ from mavtwin.agent.selection import SnapshotSelector
 from mavtwin.agent.supervisor import FleetSupervisor
 from mavtwin.agent.train_result import TrainResult, cost_record, twin_error
 from mavtwin.agent.warm_start import load_warm_start
+from mavtwin.envs.physical_space import PhysicalSpace
 from mavtwin.envs.worlds import MixedWorlds
 from mavtwin.errors import ConfigError
 from mavtwin.link.session import LinkError
@@ -98,7 +99,8 @@ class Trainer:
         self.rd, saved = _checked(cfg, run, run_dir, resume)
         self.sc = sc = load(cfg.scenario)
         self.k_starts = cfg.schedule.starts(cfg.steps)  # (K, first transition) per phase, resolved once
-        self.scale = 1.0 / best_placement(sc).sum_rate  # rewards learned in about [0, 1]
+        # rewards learned in about [0, 1]: by the static bound's sum rate, or its objective's
+        self.scale = 1.0 / (best_placement(sc).sum_rate if sc.plain_reward else PhysicalSpace(sc).placement_return() / sc.episode.slots)
         self.agent = Agent(cfg, sc)
         self.env = MixedWorlds(sc, cfg.n_envs, physical=cfg.physical, delta=cfg.delta, noise_model=cfg.noise_model,
                                marginal=cfg.credit == "marginal", calibrate=cfg.calibrate, calibrate_every=cfg.calibrate_every)
@@ -113,7 +115,8 @@ class Trainer:
             self._restore(saved)
         if self.rd is not None:
             self.rd.write_config(cfg, run)
-        self.log = RunLog(self.rd, cfg.steps, bool(cfg.mavlink_worlds), progress, on_episode, sc.episode.slots)
+        self.log = RunLog(self.rd, cfg.steps, bool(cfg.mavlink_worlds), progress, on_episode, sc.episode.slots,
+                          "R" if sc.plain_reward else "J")
         self._say_start(resume)
         self.space = self.env.physical_space  # where the policy is judged: the agent sees scores, not the truth
         self.select = SnapshotSelector(cfg, self.env.twin_view(cfg.select_episodes), self.loop.steps, saved.get("best"))
@@ -181,7 +184,7 @@ class Trainer:
         loop.steps += cfg.n_envs
         loop.k_transitions[self.env.physical] = loop.k_transitions.get(self.env.physical, 0) + cfg.n_envs
         loop.ep_train += out.reward
-        loop.ep_phys += out.sum_rate
+        loop.ep_phys += out.objective
         reward = (out.reward if out.marginal is None else out.marginal) * self.scale
         self.agent.record(loop.obs, heads, reward, out.final_obs, out.truncated)
         loop.obs = torch.as_tensor(out.obs)
@@ -302,7 +305,9 @@ class Trainer:
         if self.rd is not None:
             torch.save({"qnet": self.agent.qnet.state_dict(), "obs_dim": 2 * sc.uavs.count, "config": asdict(cfg)},
                        self.rd.path / "policy.pt")
-            self.rd.write_result({"steps": steps, "physical_return": phys, "bound_return": result.bound_return,
+            objective = {} if sc.plain_reward else {"objective": sc.reward.objective, "weighted": bool(sc.users_w),
+                                                    "placement_return": self.space.placement_return()}
+            self.rd.write_result({"steps": steps, "physical_return": phys, "bound_return": result.bound_return, **objective,
                                   "selected_step": selected, "share_of_bound": result.share_of_bound, "seconds": result.seconds,
                                   "curve_every": cfg.curve_every, "curve": self.curve.points, "curve_seconds": self.curve.seconds,
                                   "mavlink_worlds": cfg.mavlink_worlds, "warm_start_transitions": self.warm,

@@ -108,11 +108,16 @@ def _run_train(cfg, run, out: Path, resume: bool):
 
     res = train(cfg, run, run_dir=out, resume=resume, progress=True)
     print(f"run: {out}")
-    print(f"physical-space return (greedy, noiseless): {res.physical_return:.0f} = {100 * res.share_of_bound:.2f} % of "
-          f"the static bound x {res.slots} slots ({res.bound_return:.0f}); {res.seconds:.1f} s")
     import json
 
     result = json.loads((out / "result.json").read_text())
+    if res.share_of_bound is not None:
+        print(f"physical-space return (greedy, noiseless): {res.physical_return:.0f} = {100 * res.share_of_bound:.2f} % of "
+              f"the static bound x {res.slots} slots ({res.bound_return:.0f}); {res.seconds:.1f} s")
+    else:  # a fair or weighted objective: that placement bounds only the unweighted sum rate
+        print(f"physical-space return (greedy, noiseless) of the {result['objective']} objective: {res.physical_return:.1f}; the sum "
+              f"rate's static placement held {res.slots} slots gives {result['placement_return']:.1f} (a reference, not a bound); "
+              f"{res.seconds:.1f} s")
     if result.get("priced_traffic_bytes") is not None:
         print(f"training cost: {result['training_traffic_bytes'] / 1000:.1f} kB and {result['training_energy_j'] / 1000:.1f} kJ "
               f"measured over {result['training_measured_uav_slots']} UAV-slots on MAVLink; priced over all "

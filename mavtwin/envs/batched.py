@@ -26,7 +26,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from mavtwin.errors import ConfigError
-from mavtwin.model import motion, noise
+from mavtwin.model import motion, noise, objectives
 from mavtwin.model.calibration import TwinChannel
 from mavtwin.model.plane import observe
 from mavtwin.model.rewards import measured_rewards, slot_rewards
@@ -48,6 +48,13 @@ class BatchedStep:
     """Observation at the end of each env's slot, before any auto-reset."""
     marginal: np.ndarray | None = None
     """(E, M) each UAV's marginal gain in the twin's view, where the core was asked for it."""
+    objective: np.ndarray | None = None
+    """(E,) the slot's increment of the scenario's objective, noiseless (the physical space's
+    reward): ``sum_rate`` itself under the paper's reward."""
+
+    def __post_init__(self) -> None:
+        if self.objective is None:
+            self.objective = self.sum_rate
 
 
 class BatchedMixedFleet:
@@ -65,6 +72,11 @@ class BatchedMixedFleet:
         if not self.delta >= 0:
             raise ConfigError(f"delta is a variance: must be >= 0, got {delta}")
         self.noise_model = noise_model or sc.twin.noise_model
+        if marginal and not sc.plain_reward:
+            raise ConfigError(f"marginal credit splits the unweighted sum rate; reward.objective is {sc.reward.objective!r}"
+                              + (" with user weights" if sc.users_w else ""))
+        if not sc.plain_reward and self.noise_model != "per_pair":
+            raise ConfigError("a weighted or fair objective needs noise_model 'per_pair' (each user's rate in the twin's view)")
         if marginal and self.noise_model != "per_pair":
             raise ConfigError(f"marginal gains need noise_model 'per_pair' (the {self.noise_model!r} model's noise is on the sum alone)")
         self.marginal = marginal
@@ -83,6 +95,10 @@ class BatchedMixedFleet:
         self.keys = np.zeros(n_envs, dtype=np.uint64)
         self.episode = np.zeros(n_envs, dtype=np.uint64)
         self.slot = np.zeros(n_envs, dtype=np.int64)
+        self.weights = sc.user_weights()
+        self.cum = np.zeros((2, n_envs, len(self.users)))
+        """Each user's rate summed over the episode so far, in the twin's view and noiseless
+        (the fair objectives' state; unused under the paper's reward)."""
         self._intended: np.ndarray | None = None
 
     def set_physical(self, k: int) -> None:
@@ -103,6 +119,7 @@ class BatchedMixedFleet:
     def _restart(self, which: np.ndarray) -> None:
         self.xy[which] = self.hangar
         self.slot[which] = 0
+        self.cum[:, which] = 0.0
 
     def next_episode(self, which: np.ndarray) -> None:
         """Start the next episode of the same noise streams where ``which`` is set."""
@@ -110,10 +127,12 @@ class BatchedMixedFleet:
         self._restart(which)
 
     def state(self) -> dict:
-        return {"xy": self.xy.copy(), "keys": self.keys.copy(), "episode": self.episode.copy(), "slot": self.slot.copy()}
+        return {"xy": self.xy.copy(), "keys": self.keys.copy(), "episode": self.episode.copy(), "slot": self.slot.copy(),
+                "cum": self.cum.copy()}
 
     def load_state(self, st: dict) -> None:
         self.xy, self.keys, self.episode, self.slot = (np.array(st[k]) for k in ("xy", "keys", "episode", "slot"))
+        self.cum = np.array(st["cum"]) if "cum" in st else np.zeros((2, self.n_envs, len(self.users)))  # (older checkpoints: the sum)
 
     def intend(self, headings) -> np.ndarray:
         """Phase 1: headings (E, M) -> where the ideal rule takes each UAV, (E, M, 2)."""
@@ -139,6 +158,7 @@ class BatchedMixedFleet:
                                  self.keys, counters, self.marginal)
         else:
             r = slot_rewards(self.xy, self.users, self.sc, self.virtual, self.delta, self.noise_model, self.keys, counters, self.marginal)
+        reward, objective = self._objective(r)
         self.slot += 1
         truncated = self.slot >= self.sc.episode.slots
         final_obs = observe(self.xy, self.sc)
@@ -146,7 +166,18 @@ class BatchedMixedFleet:
         if truncated.any():
             self.next_episode(truncated)
             obs = observe(self.xy, self.sc)
-        return BatchedStep(obs, r.train, r.sum_rate, r.per_uav, np.zeros(self.n_envs, dtype=bool), truncated, final_obs, r.marginal)
+        return BatchedStep(obs, reward, r.sum_rate, r.per_uav, np.zeros(self.n_envs, dtype=bool), truncated, final_obs, r.marginal,
+                           objective)
+
+    def _objective(self, r) -> tuple[np.ndarray, np.ndarray]:
+        """(the twin's reward, the noiseless objective) of this slot: the sums themselves under
+        the paper's reward, else the scenario's objective's increments (``objectives``)."""
+        if self.sc.plain_reward:
+            return r.train, r.sum_rate
+        rw, t = self.sc.reward, self.sc.episode.slots
+        train, self.cum[0] = objectives.increment(rw.objective, r.train_users, self.cum[0], self.weights, t, rw.rate_floor)
+        phys, self.cum[1] = objectives.increment(rw.objective, r.served, self.cum[1], self.weights, t, rw.rate_floor)
+        return train, phys
 
     def _physical_rates(self, measured: np.ndarray | None) -> np.ndarray:
         """(E, K, N): reported for the first W worlds, the truth's for the rest."""

@@ -5,6 +5,8 @@ never the world's rates: the agent does not import the truth (``mavtwin.oracle``
 
 from __future__ import annotations
 
+import numpy as np
+
 from mavtwin.envs.batched import BatchedMixedFleet
 from mavtwin.model.scenario import Scenario
 from mavtwin.oracle import truth
@@ -18,6 +20,19 @@ class PhysicalSpace:
         """``episodes`` batched worlds with every UAV physical (the in-process stand-in)."""
         return BatchedMixedFleet(self.sc, episodes, physical=self.sc.uavs.count, delta=0.0)
 
-    def bound_return(self) -> float:
-        """episode.slots x the static bound of this space."""
-        return truth.bound_return(self.sc)
+    def bound_return(self) -> float | None:
+        """episode.slots x the static bound of this space; None where the objective is not the
+        unweighted sum rate, which that placement bounds (``placement_return`` then)."""
+        return truth.bound_return(self.sc) if self.sc.plain_reward else None
+
+    def placement_return(self) -> float:
+        """The objective's return of the sum rate's static placement held for an episode: a
+        reference for any objective (the bound itself under the paper's reward), not a bound."""
+        xy = truth.bound_placement(self.sc).xy[None]
+        w = self.worlds(1)
+        w.reset(0)
+        total = 0.0
+        for _ in range(self.sc.episode.slots):
+            w.intend(np.zeros((1, self.sc.uavs.count), dtype=int))
+            total += float(w.commit(xy.copy()).objective[0])  # (the core takes the array as its own)
+        return total

@@ -88,15 +88,19 @@ def evaluate_run(run: str | Path, vehicles: list[str] | None = None, clock: str 
     slots = sc.episode.slots
     fair = fairness.summary(physical_rates(sc, np.array(track[1:])))  # the slot ends' positions, as the rewards had them
     trained = rd.read_result()
-    rep = costs.report(sc.costs, flown.physical / slots, cfg["physical"], cfg["delta"], m, **training_costs(trained))
-    out = {**stamp(), "run": str(run), "tlog_dir": str(logs), "slots": slots, "return": flown.physical, **rep.as_dict(),
+    # U's R is the sum rate whatever the agent maximised; a weighted or fair objective's return is shown beside it
+    r = flown.physical / slots if sc.plain_reward else fair["sum_rate"]
+    rep = costs.report(sc.costs, r, cfg["physical"], cfg["delta"], m, **training_costs(trained))
+    objective = {} if sc.plain_reward else {"objective": sc.reward.objective}
+    out = {**stamp(), "run": str(run), "tlog_dir": str(logs), "slots": slots, "return": flown.physical, **objective, **rep.as_dict(),
            "evaluation_traffic_bytes": measured["traffic_bytes"], "evaluation_energy_j": measured["energy_j"],
            "evaluation_cost_phases": measured["phases"], "training_cost_phases": trained.get("training_cost_phases"),
            "evaluation_energy_unreported": measured.get("energy_unreported", []),
            "evaluation_energy_estimated": measured.get("energy_estimated", {}),
            "staleness": measured["staleness"], "fairness": fair,
            "report": rep.format() + f"\nfairness: 5th-percentile user {fair['p5_user_rate']:.2f} bit/s/Hz, worst "
-                                    f"{fair['min_user_rate']:.2f}, Jain's index {fair['jain_index']:.3f} (R {fair['sum_rate']:.1f})"}
+                                    f"{fair['min_user_rate']:.2f}, Jain's index {fair['jain_index']:.3f} (R {fair['sum_rate']:.1f})"
+                     + ("" if sc.plain_reward else f"\nmaximised: the {sc.reward.objective} objective, J {flown.physical / slots:.2f} a slot")}
     text = json.dumps({**out, "trajectory_xy_m": track}) + "\n"
     (logs / "evaluation.json").write_text(text)  # each evaluation's own, beside its logs
     (run / "evaluation.json").write_text(text)  # the newest, which the report reads

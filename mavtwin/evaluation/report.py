@@ -126,7 +126,8 @@ def gather(run: str | Path) -> ReportData:
     placement = world_placement(sc) if world else best_placement(sc)
     wb = world_baselines(sc) if world else None
     ret = np.array([float(r["train_basis_return"]) for r in rows])
-    return ReportData(run, cfg, result, ev, sc, world, placement, placement.sum_rate * sc.episode.slots, wb,
+    bound = placement.sum_rate * sc.episode.slots if sc.plain_reward else result["placement_return"]  # (the objective's reference)
+    return ReportData(run, cfg, result, ev, sc, world, placement, bound, wb,
                       wb["measured"] if world else named_baselines(sc),
                       np.array([float(p["step"]) for p in curve]),
                       np.array([float(p["physical_R"]) * sc.episode.slots for p in curve]),
@@ -138,10 +139,15 @@ def _draw_convergence(d: ReportData) -> None:
     fig, (ax, bx) = figure(9, 6, rows=2)
     if len(d.curve_steps):
         ax.plot(d.curve_steps, d.curve_return, "o-", ms=2.5, lw=1.2, label="the greedy policy in the physical space (the learning curve)")
-    ax.axhline(d.bound, color="k", ls="--", lw=1, label="upper bound: the static optimum held every slot")
-    ax.axhline(d.heuristic, color="tab:red", ls=":", lw=1.5, label="fly-to-placement heuristic (the baseline to beat)")
+    plain = d.sc.plain_reward
+    if plain:
+        ax.axhline(d.bound, color="k", ls="--", lw=1, label="upper bound: the static optimum held every slot")
+        ax.axhline(d.heuristic, color="tab:red", ls=":", lw=1.5, label="fly-to-placement heuristic (the baseline to beat)")
+    else:  # the bound and the planners are the sum rate's: on this axis only the objective's reference
+        ax.axhline(d.bound, color="k", ls="--", lw=1, label="the sum rate's static optimum held every slot (a reference, not a bound)")
     ax.axhline(d.result["physical_return"], color="tab:green", lw=1.5, label="the kept policy, judged in the physical space")
-    ax.set_ylabel("episode sum rate, physical space\n(bit/s/Hz, summed over slots)")
+    ax.set_ylabel("episode sum rate, physical space\n(bit/s/Hz, summed over slots)" if plain else
+                  f"episode {d.sc.reward.objective} objective J,\nphysical space (summed over slots)")
     legend_outside(ax)
     ax.set_title(f"Convergence: K={cfg['physical']} physical, delta={cfg['delta']:g}, seed {cfg['seed']}")
     bx.plot(d.train_steps, d.train_return, lw=0.8, alpha=0.6, color="tab:gray", label="each training episode (mean over the worlds, noiseless)")
@@ -149,7 +155,7 @@ def _draw_convergence(d: ReportData) -> None:
         bx.plot(d.train_steps[k - 1 :], moving_average(d.train_return, k), lw=2, color="tab:gray",
                 label=f"the same, averaged over {k} episodes")
     bx.set_xlabel("transitions")
-    bx.set_ylabel("episode return, training basis\n(physical UAVs in the truth,\nvirtual in the twin's model)")
+    bx.set_ylabel(f"episode {'return' if plain else 'J'}, training basis\n(physical UAVs in the truth,\nvirtual in the twin's model)")
     legend_outside(bx)
     save(fig, d.run / "convergence.png")
 
@@ -186,6 +192,22 @@ def _policy_table(d: ReportData) -> list[str]:
         lines.append(f"| episode upper bound in the true world (any policy) | {wb['episode_upper_bound']:.0f} | "
                      f"{100 * wb['episode_upper_bound'] / bound:.1f} % |")
         lines += ["", _world_lines(result, wb)]
+    return lines
+
+
+def _objective_table(d: ReportData) -> list[str]:
+    """A weighted or fair objective's figures: the heuristic, the planners and the bound all
+    maximise the unweighted sum rate, so they are no yardstick here; the reference is the sum
+    rate's static optimum, held every slot, scored by this objective."""
+    result, ev, ref = d.result, d.ev, d.bound
+    lines = [f"The agent maximised the {d.sc.reward.objective} objective J" + (" over weighted users" if result.get("weighted") else "")
+             + ". The heuristic, the planners and the static bound maximise the unweighted sum rate, so they bound nothing "
+             "here and are left out; the reference is that bound's placement held every slot, scored by J.", "",
+             "| policy | episode J | against the reference |", "| --- | --- | --- |",
+             f"| the sum rate's static optimum held every slot (reference) | {ref:.1f} | 100.0 % |",
+             f"| trained, greedy, physical space (in-process) | {result['physical_return']:.1f} | {100 * result['physical_return'] / ref:.1f} % |"]
+    if ev is not None:
+        lines.append(f"| trained, greedy, physical space over MAVLink | {ev['return']:.1f} | {100 * ev['return'] / ref:.1f} % |")
     return lines
 
 
@@ -234,8 +256,8 @@ def write_report(run: str | Path) -> Path:
         "",
         _physical_line(cfg, result),
         "",
-        *_verdict(result["physical_return"], d.heuristic, result["steps"], None if d.ev is None else d.ev["return"]),
-        *_policy_table(d),
+        *(_verdict(result["physical_return"], d.heuristic, result["steps"], None if d.ev is None else d.ev["return"])
+          + _policy_table(d) if sc.plain_reward else _objective_table(d)),
         "", "![convergence](convergence.png)", "",
         *_cost_sections(d),
     ]

@@ -24,6 +24,11 @@ class SlotRewards:
     marginal: np.ndarray | None = None
     """(E, M) each UAV's marginal gain in the twin's view: ``train`` less what it would be
     without that UAV (its users fall back to their next best UAV). Only when asked for."""
+    served: np.ndarray | None = None
+    """(E, N) each user's rate from its best UAV, noiseless: ``sum_rate`` user by user."""
+    train_users: np.ndarray | None = None
+    """(E, N) the same as the twin sees it (noisy where UAVs are virtual): ``train`` user by
+    user. None under the "reward" noise model, whose noise is on the sum alone."""
 
 
 def marginal_gains(r: np.ndarray) -> np.ndarray:
@@ -67,8 +72,9 @@ def slot_rewards(
         if noise_model != "per_pair" and n_virtual and delta:
             raise ValueError("marginal gains need the per-pair noise model")
         return _with_marginal(np.ascontiguousarray(l2.swapaxes(-1, -2)), served, per_uav, sc, virtual, delta, keys, counters)
+    users_train = None
     if n_virtual == 0 or delta == 0.0:
-        train = total
+        train, users_train = total, served
     elif noise_model == "reward":
         train = channel.noisy_reward(total, n_virtual, delta, noise.standard_normal(keys, counters, 1)[:, 0])
     else:
@@ -77,10 +83,11 @@ def slot_rewards(
         best_virtual = channel.noisy_per_pair(channel.rate_from_dist_sq(l2[..., virtual, :], ch), delta, std).max(axis=-2)
         if n_virtual < m:
             l2p = l2[..., ~virtual, :].min(axis=-2)
-            train = np.maximum(best_virtual, channel.rate_from_dist_sq(l2p, ch)).sum(-1)
+            users_train = np.maximum(best_virtual, channel.rate_from_dist_sq(l2p, ch))
         else:
-            train = best_virtual.sum(-1)
-    return SlotRewards(train, total, per_uav)
+            users_train = best_virtual
+        train = users_train.sum(-1)
+    return SlotRewards(train, total, per_uav, served=served, train_users=users_train)
 
 
 def _pair_draws(keys: np.ndarray, counters: np.ndarray, n: int, v: int) -> np.ndarray:
@@ -95,7 +102,8 @@ def _with_marginal(l2, served, per_uav, sc, virtual, delta, keys, counters) -> S
     r = channel.rate_from_dist_sq(l2, sc.channel)
     if virtual.any() and delta:
         r[..., virtual] = channel.noisy_per_pair(r[..., virtual], delta, _pair_draws(keys, counters, r.shape[-2], int(virtual.sum())))
-    return SlotRewards(r.max(-1).sum(-1), served.sum(-1), per_uav, marginal_gains(r))
+    best = r.max(-1)
+    return SlotRewards(best.sum(-1), served.sum(-1), per_uav, marginal_gains(r), served=served, train_users=best)
 
 
 def measured_rewards(
@@ -127,16 +135,18 @@ def measured_rewards(
     per_uav = channel.sum_by_uav(served, best, m)
     v = m - k
     if v == 0 or delta == 0.0:
-        return SlotRewards(total, total, per_uav, marginal_gains(np.swapaxes(r, -1, -2)) if marginal else None)
+        return SlotRewards(total, total, per_uav, marginal_gains(np.swapaxes(r, -1, -2)) if marginal else None, served, served)
     if noise_model == "reward":
         if marginal:
             raise ValueError("marginal gains need the per-pair noise model")
-        return SlotRewards(channel.noisy_reward(total, v, delta, noise.standard_normal(keys, counters, 1)[:, 0]), total, per_uav)
+        return SlotRewards(channel.noisy_reward(total, v, delta, noise.standard_normal(keys, counters, 1)[:, 0]), total, per_uav,
+                           served=served)
     # (E, V, N) rates, each pair given the draw it has in the user-major (E, N, V) order
     noisy = channel.noisy_per_pair(r[..., k:, :], delta, _pair_draws(keys, counters, r.shape[-1], v).swapaxes(-1, -2))
     if marginal:
         full = np.swapaxes(np.concatenate([r[..., :k, :], noisy], -2), -1, -2)  # (E, N, M), as marginal_gains takes it
-        return SlotRewards(full.max(-1).sum(-1), total, per_uav, marginal_gains(full))
+        best = full.max(-1)
+        return SlotRewards(best.sum(-1), total, per_uav, marginal_gains(full), served, best)
     best_virtual = noisy.max(axis=-2)
     train = np.maximum(best_virtual, r[..., :k, :].max(axis=-2)) if k else best_virtual
-    return SlotRewards(train.sum(-1), total, per_uav)
+    return SlotRewards(train.sum(-1), total, per_uav, served=served, train_users=train)

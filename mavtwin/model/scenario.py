@@ -23,6 +23,7 @@ from sim_vehicles.wire.errors import BadValue
 from sim_vehicles.wire.scenario_file import ScenarioFileError, read_tables, resolve
 
 NOISE_MODELS = ("per_pair", "reward")
+OBJECTIVES = ("sum", "proportional-fair", "worst-user")
 PHYSICAL_RATES = ("model", "reported")
 REPORT_FORMATS = ("compact", "float")
 BEHIND_THE_WIRE = "world"
@@ -113,7 +114,20 @@ class Costs:
     per_kjoule: float = 0.05
 
 
-SECTIONS = {"users": Users, "uavs": Uavs, "area": Area, "channel": Channel, "episode": Episode, "twin": Twin, "costs": Costs}
+@dataclass(frozen=True)
+class Reward:
+    objective: str = "sum"
+    """What the agent maximises, as a per-slot increment (``mavtwin/model/objectives.py``):
+    "sum", the users' weighted sum rate (the paper's R where every weight is 1);
+    "proportional-fair", the weighted sum of log(1 + mean rate / ``rate_floor``) over the
+    episode; "worst-user", the worst user's mean rate over the episode."""
+    rate_floor: float = 0.01
+    """Proportional fair's rate scale, bit/s/Hz: log(1 + mean / floor), so a user served
+    nothing counts 0, not minus infinity."""
+
+
+SECTIONS = {"users": Users, "uavs": Uavs, "area": Area, "channel": Channel, "episode": Episode, "twin": Twin, "costs": Costs,
+            "reward": Reward}
 
 
 @dataclass(frozen=True)
@@ -126,12 +140,24 @@ class Scenario:
     episode: Episode
     twin: Twin
     costs: Costs
+    reward: Reward = Reward()
     source: Path | None = field(default=None, compare=False)
     """The file it was read from (None: built in code); the simulator reads its ``[world]``."""
     has_world: bool = field(default=False, compare=False)
     """The file has a ``[world]`` section (which the twin never reads)."""
     users_xy: tuple = ()
     """The users of a ``positions`` file, read once at load ((x, y) pairs, m); empty otherwise."""
+    users_w: tuple = ()
+    """Their weights (the file's ``weight`` column); empty where every weight is 1."""
+
+    def user_weights(self) -> np.ndarray | None:
+        """(N,) each user's weight in the reward, or None where all are 1 (the unweighted sum)."""
+        return np.array(self.users_w, dtype=float) if self.users_w else None
+
+    @property
+    def plain_reward(self) -> bool:
+        """The paper's reward: the unweighted sum rate (rewards computed as before, to the bit)."""
+        return self.reward.objective == "sum" and not self.users_w
 
     def user_xy(self) -> np.ndarray:
         """(N, 2) user positions in metres: the layout's, or the file's."""
@@ -176,7 +202,10 @@ class Scenario:
                 raise ScenarioError(f"unknown section {sec!r}")
             parts[sec] = dc_replace(parts[sec], **{fld: value}) if fld else value
         # no longer the file's content: a world behind the wire, read from the file, would not match it
-        s = Scenario(self.name, **parts, source=None, has_world=self.has_world)
+        # a users file's rows stay unless [users] itself is replaced (then its own layout says)
+        kept = not any(k.partition("__")[0] == "users" for k in sections)
+        s = Scenario(self.name, **parts, source=None, has_world=self.has_world, users_xy=self.users_xy if kept else (),
+                     users_w=self.users_w if kept else ())
         validate(s)
         return s
 
@@ -241,6 +270,11 @@ def validate(s: Scenario) -> None:
     _check(s.costs.beta < 0, "costs.beta", "must be < 0 (a noisier twin is cheaper)")
     for k in ("eta", "alpha", "zeta", "per_kbyte", "per_kjoule"):
         _check(getattr(s.costs, k) >= 0, f"costs.{k}", "must be >= 0")
+    _check(s.reward.objective in OBJECTIVES, "reward.objective", f"must be one of {OBJECTIVES}")
+    _check(s.reward.rate_floor > 0, "reward.rate_floor", "must be > 0 bit/s/Hz")
+    _check(s.plain_reward or s.twin.noise_model == "per_pair", "reward.objective",
+           "a weighted or fair objective needs each user's rate in the twin's view: set twin.noise_model = \"per_pair\" "
+           "(the \"reward\" model's noise is on the sum alone)")
 
 
 def from_dict(name: str, data: dict, source: Path | None = None) -> Scenario:
@@ -262,17 +296,19 @@ def from_dict(name: str, data: dict, source: Path | None = None) -> Scenario:
         defaults = cls()
         parts[sec] = cls(**{k: _coerce(sec, k, v, getattr(defaults, k)) for k, v in raw.items()})
     xy: tuple = ()
+    wt: tuple = ()
     users = parts["users"]
     if users.positions:
         if users.layout != "uniform":  # (the count is the file's rows, whatever a base scenario says)
             raise ScenarioError("users.positions: a users file is its own layout: leave users.layout out")
         try:
-            rows = user_layout.from_file(Path(users.positions), (parts["area"].width_m, parts["area"].height_m))
+            rows, w = user_layout.read_users(Path(users.positions), (parts["area"].width_m, parts["area"].height_m))
         except BadValue as exc:
             raise ScenarioError(str(exc)) from None
         xy = tuple(map(tuple, rows.tolist()))
+        wt = tuple(w.tolist()) if (w != 1.0).any() else ()
         parts["users"] = replace(users, count=len(xy))
-    s = Scenario(name, **parts, source=source, has_world=has_world, users_xy=xy)
+    s = Scenario(name, **parts, source=source, has_world=has_world, users_xy=xy, users_w=wt)
     validate(s)
     return s
 

@@ -81,14 +81,17 @@ def world_baselines(sc: Scenario, horizon: int = 3, beam: int = 16) -> dict:
             "value_of_truth": on_truth / model_traj - 1.0}
 
 
-def bound_return(sc: Scenario) -> float:
-    """episode.slots x the static bound of the space the policy is judged in: the true world
-    where physical UAVs report rates, else the twin's model (which is then the truth)."""
+def bound_placement(sc: Scenario):
+    """The static placement that bounds the sum rate in the space the policy is judged in: the
+    true world's where physical UAVs report rates, else the twin's model's (then the truth)."""
     from mavtwin.model.baselines import best_placement
 
-    if sc.twin.physical_rates == "reported":
-        return world_placement(sc).sum_rate * sc.episode.slots
-    return best_placement(sc).sum_rate * sc.episode.slots
+    return world_placement(sc) if sc.twin.physical_rates == "reported" else best_placement(sc)
+
+
+def bound_return(sc: Scenario) -> float:
+    """episode.slots x the static bound of the space the policy is judged in."""
+    return bound_placement(sc).sum_rate * sc.episode.slots
 
 
 def random_headings(sc: Scenario, episodes: int = 200, seed: int = 0) -> np.ndarray:

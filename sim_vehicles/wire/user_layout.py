@@ -10,10 +10,9 @@ Layouts (``layout``):
   uniformly, with a Gaussian of ``spread_m`` per axis, drawn again until it lies inside the
   area (at most 64 draws, then clipped to it). Seeded by ``seed``.
 - ``positions = "users.csv"``: the users of a file, one a row, columns ``x_m,y_m`` and an
-  optional ``weight``; the count is the rows'. The path is relative to the scenario file
-  that names it. Every position must lie inside the area; every weight must be 1 until the
-  weighted reward exists (it is read and checked, so that a file with weights is refused
-  rather than trained on as if they were not there).
+  optional ``weight`` (> 0, default 1: the user's share of the weighted reward, which only
+  the twin reads); the count is the rows'. The path is relative to the scenario file that
+  names it. Every position must lie inside the area.
 """
 
 from __future__ import annotations
@@ -58,6 +57,11 @@ def hotspots(count: int, seed: int, size_m: tuple[float, float], centres: int, s
 
 def from_file(path: Path, size_m: tuple[float, float]) -> np.ndarray:
     """(N, 2) positions of a users file; ``BadValue`` naming the file, the row and the column."""
+    return read_users(path, size_m)[0]
+
+
+def read_users(path: Path, size_m: tuple[float, float]) -> tuple[np.ndarray, np.ndarray]:
+    """((N, 2) positions, (N,) weights) of a users file (weights 1 without the column)."""
     try:
         text = path.read_text()
     except OSError as exc:
@@ -71,7 +75,7 @@ def from_file(path: Path, size_m: tuple[float, float]) -> np.ndarray:
     body = [r for r in rows[1:] if any(c.strip() for c in r)]
     if not body:
         raise BadValue(f"users.positions: {path.name}: no users (a row each after the header)")
-    xy = np.empty((len(body), 2))
+    xy, w = np.empty((len(body), 2)), np.ones(len(body))
     for i, row in enumerate(body, 2):
         if len(row) != len(head):
             raise BadValue(f"users.positions: {path.name} row {i}: {len(row)} values where the header has {len(head)}")
@@ -90,11 +94,10 @@ def from_file(path: Path, size_m: tuple[float, float]) -> np.ndarray:
                            f"[0, {size_m[0]:g}] x [0, {size_m[1]:g}] m")
         if len(vals) == 3 and vals[2] <= 0:
             raise BadValue(f"users.positions: {path.name} row {i}, weight: {vals[2]:g} must be > 0")
-        if len(vals) == 3 and vals[2] != 1:
-            raise BadValue(f"users.positions: {path.name} row {i}, weight: {vals[2]:g}: per-user weights other than 1 "
-                           "need the weighted reward, which is not built yet")
         xy[i - 2] = (x, y)
-    return xy
+        if len(vals) == 3:
+            w[i - 2] = vals[2]
+    return xy, w
 
 
 def layout(users: dict, size_m: tuple[float, float]) -> np.ndarray:
