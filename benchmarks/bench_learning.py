@@ -51,6 +51,8 @@ def _one(job: tuple) -> tuple:
     cfg = DQNConfig.preset(preset, **{"steps": steps, "n_envs": 128, "physical": sc.uavs.count, "delta": 0.0,
                                       "mavlink_worlds": 0, **over, "scenario": scenario, "seed": seed})
     r = train(cfg, RunConfig(threads=1))
+    if r.share_of_bound is None:  # moving users: the static placement is the baselines' reference, not a bound
+        return scenario, seed, 100 * r.physical_return / (best_placement(sc).sum_rate * sc.episode.slots), r.seconds
     return scenario, seed, 100 * r.share_of_bound, r.seconds
 
 
@@ -75,9 +77,12 @@ def main() -> None:
         bound = best_placement(sc).sum_rate * sc.episode.slots
         base[name] = {k: 100 * v / bound for k, v in named_baselines(sc, args.horizon, args.beam).items()}
         base[name]["random"] = 100 * random_return(sc) / bound
-        ceiling[name] = 100 * episode_bound(sc).upper / bound
+        ceiling[name] = None if sc.moving else 100 * episode_bound(sc).upper / bound
         print(f"{name}: M={sc.uavs.count}, users.seed={sc.users.seed}; " + ";  ".join(f"{k} {v:.2f} %" for k, v in base[name].items())
-              + f";  episode upper bound {ceiling[name]:.2f} % (no policy leads the heuristic by more than {ceiling[name] - base[name]['heuristic']:+.2f})")
+              + (f";  episode upper bound {ceiling[name]:.2f} % (no policy leads the heuristic by more than "
+                 f"{ceiling[name] - base[name]['heuristic']:+.2f})" if ceiling[name] is not None else
+                 ";  the users move: every share is of the static placement for where they start (a reference, not a bound); "
+                 "no episode upper bound"))
     jobs = [(name, seed, args.preset, args.steps, over) for name in scenarios for seed in seeds]
     done = {}
     with ProcessPoolExecutor(args.jobs) as pool:
@@ -90,22 +95,23 @@ def main() -> None:
         # the short-horizon planners (greedy, beam) apart from the whole-episode one
         short = {k: v for k, v in b.items() if k not in ("heuristic", "random", Trajectory.name)}
         best_name, traj = max(short, key=short.get), b[Trajectory.name]
-        print(f"\n{name} (share of the static bound, %)")
-        room = ceiling[name] - b["heuristic"]
+        room = None if ceiling[name] is None else ceiling[name] - b["heuristic"]
+        print(f"\n{name} (share of the static {'bound' if room is not None else 'placement for where the users start'}, %)")
         print(f"| seed | DQN | DQN - heuristic ({b['heuristic']:.2f}) | DQN - best short-horizon planner ({best_name}, {short[best_name]:.2f}) "
-              f"| DQN - trajectory planner ({traj:.2f}) | share of the possible lead ({room:+.2f}) | s |")
+              f"| DQN - trajectory planner ({traj:.2f}) | share of the possible lead ({'none known' if room is None else f'{room:+.2f}'}) | s |")
         print("| --- | --- | --- | --- | --- | --- | --- |")
         shares = []
         for seed in seeds:
             share, sec = done[(name, seed)]
             shares.append(share)
+            of_room = "n/a" if room is None else f"{100 * (share - b['heuristic']) / room:.0f} %"
             print(f"| {seed} | {share:.2f} | {share - b['heuristic']:+.2f} | {share - short[best_name]:+.2f} | {share - traj:+.2f} "
-                  f"| {100 * (share - b['heuristic']) / room:.0f} % | {sec:.0f} |")
+                  f"| {of_room} | {sec:.0f} |")
         lead = [s - b["heuristic"] for s in shares]
         print(f"mean {statistics.mean(shares):.2f}, median {statistics.median(shares):.2f}, min {min(shares):.2f}; "
               f"over the heuristic: mean {statistics.mean(lead):+.2f}, worst {min(lead):+.2f}; "
               f"seeds at or above it: {sum(x >= 0 for x in lead)} of {len(lead)}; "
-              f"the upper bound {ceiling[name]:.2f} allows at most {room:+.2f}")
+              + ("no upper bound known (the users move)" if room is None else f"the upper bound {ceiling[name]:.2f} allows at most {room:+.2f}"))
 
 
 if __name__ == "__main__":

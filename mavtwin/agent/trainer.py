@@ -100,7 +100,7 @@ class Trainer:
         self.sc = sc = load(cfg.scenario)
         self.k_starts = cfg.schedule.starts(cfg.steps)  # (K, first transition) per phase, resolved once
         # rewards learned in about [0, 1]: by the static bound's sum rate, or its objective's
-        self.scale = 1.0 / (best_placement(sc).sum_rate if sc.plain_reward else PhysicalSpace(sc).placement_return() / sc.episode.slots)
+        self.scale = 1.0 / (best_placement(sc).sum_rate if sc.has_static_bound else PhysicalSpace(sc).placement_return() / sc.episode.slots)
         self.agent = Agent(cfg, sc)
         self.env = MixedWorlds(sc, cfg.n_envs, physical=cfg.physical, delta=cfg.delta, noise_model=cfg.noise_model,
                                marginal=cfg.credit == "marginal", calibrate=cfg.calibrate, calibrate_every=cfg.calibrate_every)
@@ -305,7 +305,7 @@ class Trainer:
         if self.rd is not None:
             torch.save({"qnet": self.agent.qnet.state_dict(), "obs_dim": 2 * sc.uavs.count, "config": asdict(cfg)},
                        self.rd.path / "policy.pt")
-            objective = {} if sc.plain_reward else {"objective": sc.reward.objective, "weighted": bool(sc.users_w),
+            objective = {} if sc.has_static_bound else {"objective": sc.reward.objective, "weighted": bool(sc.users_w), "moving": sc.moving,
                                                     "placement_return": self.space.placement_return()}
             self.rd.write_result({"steps": steps, "physical_return": phys, "bound_return": result.bound_return, **objective,
                                   "selected_step": selected, "share_of_bound": result.share_of_bound, "seconds": result.seconds,

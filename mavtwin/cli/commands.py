@@ -48,13 +48,21 @@ def _scenario(args) -> int:
           f"h={sc.uavs.height_m:g} m, v={sc.uavs.speed_mps:g} m/s, {sc.episode.slots} slots of {sc.episode.tau_s:g} s")
     print(f"twin: noise model {sc.twin.noise_model}, delta={sc.twin.delta:g};  costs: {asdict(sc.costs)}")
     print(f"start sum rate (all at the hangar):   {figures['start_sum_rate']:9.1f} bit/s/Hz per slot")
-    print(f"static-placement upper bound:         {placement_sum:9.1f} per slot ({figures['static_bound_per_user']:.2f} per user)")
+    label = "static-placement upper bound:" if not sc.moving else "static placement (users at start):"
+    print(f"{label:38}{placement_sum:9.1f} per slot ({figures['static_bound_per_user']:.2f} per user)")
+    if sc.moving:
+        m = sc.mobility
+        print(f"users move ({m.model}, {m.speed_mps:g} m/s, pause {m.pause_s:g} s; the twin knows them {m.known}): every return "
+              "below is flown through the first episode's paths; the static placement is a reference, not a bound")
     labels = {"heuristic": "fly-to-placement heuristic", "greedy": "one-step greedy planner"}
     for name, b in baselines.items():
         print(f"{labels.get(name, name + ' planner') + ':':38}{b['return']:9.0f} per episode = {100 * b['share_of_bound']:.2f} % of "
-              f"{sc.episode.slots} x bound")
-    print(f"{'episode upper bound (any policy):':38}{ceiling:9.0f} per episode = {100 * ceiling / bound:.2f} % "
-          f"(every UAV starts at the hangar, one step a slot)")
+              f"{sc.episode.slots} x {'that placement' if sc.moving else 'bound'}")
+    if ceiling is not None:
+        print(f"{'episode upper bound (any policy):':38}{ceiling:9.0f} per episode = {100 * ceiling / bound:.2f} % "
+              f"(every UAV starts at the hangar, one step a slot)")
+    else:
+        print(f"{'episode upper bound (any policy):':38}  not computed: it takes the users to stand still")
     if world is not None:
         wb = world["bound_return"]
         print(f"in the true world (the physical UAVs report it; the figures above are the twin's model's): static bound "

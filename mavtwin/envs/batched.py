@@ -26,10 +26,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from mavtwin.errors import ConfigError
-from mavtwin.model import motion, noise, objectives
+from mavtwin.model import mobility, motion, noise, objectives
 from mavtwin.model.calibration import TwinChannel
 from mavtwin.model.plane import observe
-from mavtwin.model.rewards import measured_rewards, slot_rewards
+from mavtwin.model.rewards import SlotRewards, measured_rewards, slot_rewards
 from mavtwin.model.scenario import Scenario
 from mavtwin.oracle.truth import truth_of
 
@@ -59,7 +59,7 @@ class BatchedStep:
 
 class BatchedMixedFleet:
     def __init__(self, sc: Scenario, n_envs: int, physical: int = 0, delta: float | None = None, noise_model: str | None = None,
-                 marginal: bool = False, model_only: bool = False) -> None:
+                 marginal: bool = False, model_only: bool = False, first_episode: int = 0) -> None:
         m = sc.uavs.count
         if not 0 <= physical <= m:
             raise ConfigError(f"physical must be in [0, {m}], got {physical}")
@@ -75,6 +75,8 @@ class BatchedMixedFleet:
         if marginal and not sc.plain_reward:
             raise ConfigError(f"marginal credit splits the unweighted sum rate; reward.objective is {sc.reward.objective!r}"
                               + (" with user weights" if sc.users_w else ""))
+        if sc.moving and sc.mobility.known == "episode-start" and self.noise_model != "per_pair":
+            raise ConfigError("users known only from the episode's start need noise_model 'per_pair' (each user rated from each UAV)")
         if not sc.plain_reward and self.noise_model != "per_pair":
             raise ConfigError("a weighted or fair objective needs noise_model 'per_pair' (each user's rate in the twin's view)")
         if marginal and self.noise_model != "per_pair":
@@ -95,6 +97,9 @@ class BatchedMixedFleet:
         self.keys = np.zeros(n_envs, dtype=np.uint64)
         self.episode = np.zeros(n_envs, dtype=np.uint64)
         self.slot = np.zeros(n_envs, dtype=np.int64)
+        self.first_episode = np.uint64(first_episode)
+        """The episode number a reset starts from: moving users walk each episode's own paths,
+        and the physical space judges on ``mobility.JUDGED_EPISODE``, which no training reaches."""
         self.weights = sc.user_weights()
         self.cum = np.zeros((2, n_envs, len(self.users)))
         """Each user's rate summed over the episode so far, in the twin's view and noiseless
@@ -112,7 +117,7 @@ class BatchedMixedFleet:
     def reset(self, seeds) -> np.ndarray:
         seeds = np.broadcast_to(np.asarray(seeds, dtype=np.int64), (self.n_envs,))
         self.keys = np.array([noise.stream_key(int(s)) for s in seeds], dtype=np.uint64)
-        self.episode[:] = 0
+        self.episode[:] = self.first_episode
         self._restart(np.ones(self.n_envs, dtype=bool))
         return observe(self.xy, self.sc)
 
@@ -156,6 +161,8 @@ class BatchedMixedFleet:
             phys = self._physical_rates(measured)
             r = measured_rewards(self.xy, self.users, self.sc.uavs.height_m, self.model, phys, self.delta, self.noise_model,
                                  self.keys, counters, self.marginal)
+        elif self.sc.moving:
+            r = self._moving_rewards(counters)
         else:
             r = slot_rewards(self.xy, self.users, self.sc, self.virtual, self.delta, self.noise_model, self.keys, counters, self.marginal)
         reward, objective = self._objective(r)
@@ -168,6 +175,20 @@ class BatchedMixedFleet:
             obs = observe(self.xy, self.sc)
         return BatchedStep(obs, reward, r.sum_rate, r.per_uav, np.zeros(self.n_envs, dtype=bool), truncated, final_obs, r.marginal,
                            objective)
+
+    def _moving_rewards(self, counters: np.ndarray) -> SlotRewards:
+        """The slot's rewards with the users where they are at its end (``mobility``): one call
+        per (episode, slot) among the envs, which in training all share."""
+        sc, known = self.sc, self.sc.mobility.known
+        at = np.stack([self.episode.astype(np.int64), self.slot], axis=1)
+        groups = [np.flatnonzero((at == key).all(1)) for key in np.unique(at, axis=0)]
+        parts = []
+        for idx in groups:
+            ep, sl = (int(v) for v in at[idx[0]])
+            believed = mobility.users_at(sc, ep, 0) if known == "episode-start" else None
+            parts.append(slot_rewards(self.xy[idx], mobility.users_at(sc, ep, sl + 1), sc, self.virtual, self.delta, self.noise_model,
+                                      self.keys[idx], counters[idx], self.marginal, model_users=believed))
+        return parts[0] if len(parts) == 1 else _gather(parts, groups, self.n_envs)
 
     def _objective(self, r) -> tuple[np.ndarray, np.ndarray]:
         """(the twin's reward, the noiseless objective) of this slot: the sums themselves under
@@ -207,3 +228,18 @@ class BatchedMixedFleet:
         """One slot of all-in-process worlds: intend, then commit where intended."""
         self.intend(headings)
         return self.commit()
+
+
+def _gather(parts: list[SlotRewards], groups: list[np.ndarray], n: int) -> SlotRewards:
+    """One ``SlotRewards`` over every env from the parts computed for each group of them."""
+    out = {}
+    for name in SlotRewards.__dataclass_fields__:
+        if getattr(parts[0], name) is None:
+            out[name] = None
+            continue
+        first = getattr(parts[0], name)
+        arr = np.empty((n, *first.shape[1:]), dtype=first.dtype)
+        for part, idx in zip(parts, groups):
+            arr[idx] = getattr(part, name)
+        out[name] = arr
+    return SlotRewards(**out)

@@ -8,6 +8,7 @@ from __future__ import annotations
 import numpy as np
 
 from mavtwin.envs.batched import BatchedMixedFleet
+from mavtwin.model import mobility
 from mavtwin.model.scenario import Scenario
 from mavtwin.oracle import truth
 
@@ -18,12 +19,13 @@ class PhysicalSpace:
 
     def worlds(self, episodes: int) -> BatchedMixedFleet:
         """``episodes`` batched worlds with every UAV physical (the in-process stand-in)."""
-        return BatchedMixedFleet(self.sc, episodes, physical=self.sc.uavs.count, delta=0.0)
+        return BatchedMixedFleet(self.sc, episodes, physical=self.sc.uavs.count, delta=0.0, first_episode=mobility.JUDGED_EPISODE)
 
     def bound_return(self) -> float | None:
         """episode.slots x the static bound of this space; None where the objective is not the
-        unweighted sum rate, which that placement bounds (``placement_return`` then)."""
-        return truth.bound_return(self.sc) if self.sc.plain_reward else None
+        unweighted sum rate of users who stand still, which alone that placement bounds
+        (``placement_return`` then)."""
+        return truth.bound_return(self.sc) if self.sc.has_static_bound else None
 
     def placement_return(self) -> float:
         """The objective's return of the sum rate's static placement held for an episode: a

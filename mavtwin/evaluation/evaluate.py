@@ -22,7 +22,7 @@ from mavtwin.agent.rollout import rollout
 from mavtwin.envs.worlds import MixedWorlds
 from mavtwin.errors import UserError
 from mavtwin.link.session import LinkError
-from mavtwin.model import channel, costs, fairness
+from mavtwin.model import channel, costs, fairness, mobility
 from mavtwin.model.scenario import Scenario, load
 from mavtwin.oracle.truth import truth_of
 from mavtwin.run.dir import RunDir
@@ -57,6 +57,9 @@ def physical_rates(sc: Scenario, xy: np.ndarray) -> np.ndarray:
     where the UAVs measure one, else the model's (which is then the truth)."""
     if sc.twin.physical_rates == "reported":
         return truth_of(sc).rates(xy)
+    if sc.moving:  # the evaluation's one episode, the physical space's: the users where each slot ends
+        return np.stack([channel.rates(p, mobility.users_at(sc, mobility.JUDGED_EPISODE, t + 1), sc.uavs.height_m, sc.channel)
+                         for t, p in enumerate(xy)])
     return channel.rates(xy, sc.user_xy(), sc.uavs.height_m, sc.channel)
 
 
@@ -75,6 +78,7 @@ def evaluate_run(run: str | Path, vehicles: list[str] | None = None, clock: str 
     logs = rd.new_evaluation_dir()
     uavs = PhysicalUAVs(sc, 1, m, vehicles, clock, log_dir=logs, signing_key_file=signing_key_file)
     env = MixedWorlds(sc, 1, physical=m, delta=0.0, uavs=uavs)
+    env.core.first_episode = np.uint64(mobility.JUDGED_EPISODE)  # moving users: the crowd every policy is judged on
     try:
         env.home()
         flown = rollout(q, env, [cfg["seed"]], track=True)

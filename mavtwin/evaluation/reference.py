@@ -25,8 +25,9 @@ def reference_figures(sc: Scenario, horizon: int = 3, beam: int = 16) -> dict:
         "heuristic_return": baselines["heuristic"],
         "heuristic_share_of_bound": baselines["heuristic"] / bound,
         "baselines": {name: {"return": v, "share_of_bound": v / bound} for name, v in baselines.items()},
-        "episode_upper_bound": (ceiling := episode_bound(sc).upper),
-        "episode_upper_bound_share": ceiling / bound,
+        # the episode upper bound takes the users to stand still: for moving ones it bounds nothing
+        "episode_upper_bound": (ceiling := None if sc.moving else episode_bound(sc).upper),
+        "episode_upper_bound_share": None if ceiling is None else ceiling / bound,
     }
     if sc.twin.physical_rates == "reported":  # an oracle's figures: the true world behind the wire
         from mavtwin.oracle.truth import world_baselines

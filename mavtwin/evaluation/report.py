@@ -126,7 +126,7 @@ def gather(run: str | Path) -> ReportData:
     placement = world_placement(sc) if world else best_placement(sc)
     wb = world_baselines(sc) if world else None
     ret = np.array([float(r["train_basis_return"]) for r in rows])
-    bound = placement.sum_rate * sc.episode.slots if sc.plain_reward else result["placement_return"]  # (the objective's reference)
+    bound = placement.sum_rate * sc.episode.slots if sc.has_static_bound else result["placement_return"]  # (a reference, no bound)
     return ReportData(run, cfg, result, ev, sc, world, placement, bound, wb,
                       wb["measured"] if world else named_baselines(sc),
                       np.array([float(p["step"]) for p in curve]),
@@ -139,7 +139,7 @@ def _draw_convergence(d: ReportData) -> None:
     fig, (ax, bx) = figure(9, 6, rows=2)
     if len(d.curve_steps):
         ax.plot(d.curve_steps, d.curve_return, "o-", ms=2.5, lw=1.2, label="the greedy policy in the physical space (the learning curve)")
-    plain = d.sc.plain_reward
+    plain = d.sc.has_static_bound
     if plain:
         ax.axhline(d.bound, color="k", ls="--", lw=1, label="upper bound: the static optimum held every slot")
         ax.axhline(d.heuristic, color="tab:red", ls=":", lw=1.5, label="fly-to-placement heuristic (the baseline to beat)")
@@ -200,9 +200,12 @@ def _objective_table(d: ReportData) -> list[str]:
     maximise the unweighted sum rate, so they are no yardstick here; the reference is the sum
     rate's static optimum, held every slot, scored by this objective."""
     result, ev, ref = d.result, d.ev, d.bound
+    why = ("The users move, and the heuristic, the planners and the static bound place the UAVs for where the users stand "
+           "when the episode starts" if d.sc.moving else "The heuristic, the planners and the static bound maximise the "
+           "unweighted sum rate")
     lines = [f"The agent maximised the {d.sc.reward.objective} objective J" + (" over weighted users" if result.get("weighted") else "")
-             + ". The heuristic, the planners and the static bound maximise the unweighted sum rate, so they bound nothing "
-             "here and are left out; the reference is that bound's placement held every slot, scored by J.", "",
+             + f". {why}, so they bound nothing here and are left out; the reference is that bound's placement held every "
+             "slot, scored by J.", "",
              "| policy | episode J | against the reference |", "| --- | --- | --- |",
              f"| the sum rate's static optimum held every slot (reference) | {ref:.1f} | 100.0 % |",
              f"| trained, greedy, physical space (in-process) | {result['physical_return']:.1f} | {100 * result['physical_return'] / ref:.1f} % |"]
@@ -257,7 +260,7 @@ def write_report(run: str | Path) -> Path:
         _physical_line(cfg, result),
         "",
         *(_verdict(result["physical_return"], d.heuristic, result["steps"], None if d.ev is None else d.ev["return"])
-          + _policy_table(d) if sc.plain_reward else _objective_table(d)),
+          + _policy_table(d) if sc.has_static_bound else _objective_table(d)),
         "", "![convergence](convergence.png)", "",
         *_cost_sections(d),
     ]

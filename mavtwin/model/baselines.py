@@ -13,7 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 import torch
 
-from mavtwin.model import channel, motion
+from mavtwin.model import channel, mobility, motion
 from mavtwin.model.disk_cache import disk_cached
 from mavtwin.model.scenario import Scenario
 
@@ -127,14 +127,15 @@ def heading_toward(xy: np.ndarray, target: np.ndarray) -> np.ndarray:
 def episode_return(sc: Scenario, policy, judge=None) -> float:
     """Noiseless return of ``policy.headings(xy, slots_left)`` over one episode from the hangar,
     judged by ``judge(xy)`` -> rates (N, M) (default: the twin's model; an oracle passes the
-    true world's, so a policy planned on the model is scored where it really flies)."""
-    users = sc.user_xy()
+    true world's, so a policy planned on the model is scored where it really flies). Moving
+    users are judged where each slot ends in the physical space's episode (``mobility.JUDGED_EPISODE``)."""
     xy = sc.hangar_tiles()
     total = 0.0
     for t in range(sc.episode.slots):
         xy = motion.move(xy, policy.headings(xy, sc.episode.slots - t), sc.step_m, sc.size_m)
         if judge is None:
-            total += float(channel.sum_rate_noiseless(xy, users, sc.uavs.height_m, sc.channel))
+            total += float(channel.sum_rate_noiseless(xy, mobility.users_at(sc, mobility.JUDGED_EPISODE, t + 1), sc.uavs.height_m,
+                                                      sc.channel))
         else:
             total += float(channel.sum_rate(judge(xy)))
     return total
@@ -144,11 +145,12 @@ def random_returns(sc: Scenario, episodes: int = 200, seed: int = 0, judge=None)
     """Noiseless return of uniformly random headings, one per episode, judged by ``judge(xy)``
     -> rates (E, N, M) for UAVs at (E, M, 2) (default: the twin's model; an oracle passes the
     true world's)."""
-    rng, users = np.random.default_rng(seed), sc.user_xy()
+    rng = np.random.default_rng(seed)
     xy = sc.hangar_tiles(episodes)
     total = np.zeros(episodes)
-    for _ in range(sc.episode.slots):
+    for t in range(sc.episode.slots):
         xy = motion.move(xy, rng.integers(0, motion.HEADINGS, (episodes, sc.uavs.count)), sc.step_m, sc.size_m)
+        users = mobility.users_at(sc, mobility.JUDGED_EPISODE, t + 1)  # (moving users: as episode_return judges)
         total += channel.sum_rate_noiseless(xy, users, sc.uavs.height_m, sc.channel) if judge is None else channel.sum_rate(judge(xy))
     return total
 

@@ -56,10 +56,13 @@ def slot_rewards(
     keys: np.ndarray,
     counters: np.ndarray,
     marginal: bool = False,
+    model_users: np.ndarray | None = None,
 ) -> SlotRewards:
     """``virtual`` is an (M,) bool mask; noise for env e is drawn from (keys[e], counters[e]).
     ``marginal`` adds each UAV's marginal gain (per-pair noise model only: the reward model's
-    noise is on the sum alone, so it says nothing of who earned it)."""
+    noise is on the sum alone, so it says nothing of who earned it). ``model_users``: where
+    the twin believes the users are, if not at ``users`` (moving users it knows only from the
+    episode's start): its virtual UAVs rate them there; the noiseless figures stay the truth's."""
     ch, h = sc.channel, sc.uavs.height_m
     l2 = channel.distance_sq_by_uav(xy, users, h)  # (E, M, N): reductions over M run along rows
     best, nearest = channel.nearest_uav(l2)
@@ -68,11 +71,21 @@ def slot_rewards(
     m = xy.shape[-2]
     per_uav = channel.sum_by_uav(served, best, m)
     n_virtual = int(virtual.sum())
+    seen = l2  # the twin's view of the distances: the virtual UAVs' to where it believes the users are
+    if model_users is not None and n_virtual:
+        seen = l2.copy()
+        seen[..., virtual, :] = channel.distance_sq_by_uav(xy[..., virtual, :], model_users, h)
     if marginal:
         if noise_model != "per_pair" and n_virtual and delta:
             raise ValueError("marginal gains need the per-pair noise model")
-        return _with_marginal(np.ascontiguousarray(l2.swapaxes(-1, -2)), served, per_uav, sc, virtual, delta, keys, counters)
+        return _with_marginal(np.ascontiguousarray(seen.swapaxes(-1, -2)), served, per_uav, sc, virtual, delta, keys, counters)
     users_train = None
+    if seen is not l2:  # the twin's noiseless view differs from the truth's: per pair, even at delta 0
+        std = _pair_draws(keys, counters, served.shape[-1], n_virtual).swapaxes(-1, -2)
+        view = channel.rate_from_dist_sq(seen, ch)
+        view[..., virtual, :] = channel.noisy_per_pair(view[..., virtual, :], delta, std)
+        users_train = view.max(axis=-2)
+        return SlotRewards(users_train.sum(-1), total, per_uav, served=served, train_users=users_train)
     if n_virtual == 0 or delta == 0.0:
         train, users_train = total, served
     elif noise_model == "reward":

@@ -18,6 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from mavtwin.errors import ConfigError
+from mavtwin.model import mobility
 from sim_vehicles.wire import user_layout
 from sim_vehicles.wire.errors import BadValue
 from sim_vehicles.wire.scenario_file import ScenarioFileError, read_tables, resolve
@@ -49,6 +50,23 @@ class Users:
     """The share of users spread uniformly over the area instead (layout "hotspots")."""
     positions: str = ""
     """A CSV of the users (x_m,y_m[,weight]), relative to the scenario file; the count is its rows'."""
+
+
+@dataclass(frozen=True)
+class Mobility:
+    """``[users.mobility]``: how the users move within an episode (``mavtwin/model/mobility.py``)."""
+
+    model: str = "static"
+    """"static" (they stand where the layout puts them), or "random-waypoint"."""
+    speed_mps: float = 1.5
+    """Walking speed, m/s."""
+    pause_s: float = 0.0
+    """Pause at each waypoint, s."""
+    seed: int = 0
+    """The waypoints' draw (with the episode's number)."""
+    known: str = "every-slot"
+    """What the twin knows: "every-slot" (where they are), or "episode-start" (where they stood
+    when the episode began: its virtual UAVs rate them there; the physical UAVs measure)."""
 
 
 @dataclass(frozen=True)
@@ -127,7 +145,8 @@ class Reward:
 
 
 SECTIONS = {"users": Users, "uavs": Uavs, "area": Area, "channel": Channel, "episode": Episode, "twin": Twin, "costs": Costs,
-            "reward": Reward}
+            "reward": Reward, "mobility": Mobility}
+"""Every table of a scenario; ``mobility`` is written ``[users.mobility]`` in the file."""
 
 
 @dataclass(frozen=True)
@@ -141,6 +160,7 @@ class Scenario:
     twin: Twin
     costs: Costs
     reward: Reward = Reward()
+    mobility: Mobility = Mobility()
     source: Path | None = field(default=None, compare=False)
     """The file it was read from (None: built in code); the simulator reads its ``[world]``."""
     has_world: bool = field(default=False, compare=False)
@@ -158,6 +178,17 @@ class Scenario:
     def plain_reward(self) -> bool:
         """The paper's reward: the unweighted sum rate (rewards computed as before, to the bit)."""
         return self.reward.objective == "sum" and not self.users_w
+
+    @property
+    def moving(self) -> bool:
+        """The users move within an episode."""
+        return self.mobility.model != "static"
+
+    @property
+    def has_static_bound(self) -> bool:
+        """The static placement bounds what the agent maximises: the unweighted sum rate of
+        users who stand still. Else the figures set a policy against a reference, not a bound."""
+        return self.plain_reward and not self.moving
 
     def user_xy(self) -> np.ndarray:
         """(N, 2) user positions in metres: the layout's, or the file's."""
@@ -272,6 +303,15 @@ def validate(s: Scenario) -> None:
         _check(getattr(s.costs, k) >= 0, f"costs.{k}", "must be >= 0")
     _check(s.reward.objective in OBJECTIVES, "reward.objective", f"must be one of {OBJECTIVES}")
     _check(s.reward.rate_floor > 0, "reward.rate_floor", "must be > 0 bit/s/Hz")
+    mob = s.mobility
+    _check(mob.model in mobility.MODELS, "users.mobility.model", f"must be one of {mobility.MODELS}")
+    _check(mob.speed_mps > 0, "users.mobility.speed_mps", "must be positive")
+    _check(mob.pause_s >= 0, "users.mobility.pause_s", "must be >= 0")
+    _check(mob.known in mobility.KNOWN, "users.mobility.known", f"must be one of {mobility.KNOWN}")
+    _check(not s.moving or s.twin.physical_rates == "model", "users.mobility.model",
+           "moving users need twin.physical_rates = \"model\": the world behind the wire keeps no episode clock to move them by")
+    _check(not s.moving or mob.known == "every-slot" or s.twin.noise_model == "per_pair", "users.mobility.known",
+           "\"episode-start\" rates each user from each UAV apart: set twin.noise_model = \"per_pair\"")
     _check(s.plain_reward or s.twin.noise_model == "per_pair", "reward.objective",
            "a weighted or fair objective needs each user's rate in the twin's view: set twin.noise_model = \"per_pair\" "
            "(the \"reward\" model's noise is on the sum alone)")
@@ -280,21 +320,27 @@ def validate(s: Scenario) -> None:
 def from_dict(name: str, data: dict, source: Path | None = None) -> Scenario:
     """Every section but ``[world]``, validated; of ``[world]`` only its presence is kept."""
     has_world = BEHIND_THE_WIRE in data
+    if "mobility" in data:
+        raise ScenarioError("mobility: write it as [users.mobility]")
     data = {k: v for k, v in data.items() if k != BEHIND_THE_WIRE}
+    if isinstance(data.get("users"), dict) and "mobility" in data["users"]:
+        users = dict(data["users"])
+        data = {**data, "users": users, "mobility": users.pop("mobility")}
     unknown = set(data) - set(SECTIONS)
     if unknown:
         raise ScenarioError(f"unknown section(s): {', '.join(sorted(unknown))}")
     parts = {}
     for sec, cls in SECTIONS.items():
         raw = data.get(sec, {})
+        where = "users.mobility" if sec == "mobility" else sec
         if not isinstance(raw, dict):
-            raise ScenarioError(f"{sec}: expected a table")
+            raise ScenarioError(f"{where}: expected a table")
         known = {f.name: f for f in fields(cls)}
         extra = set(raw) - set(known)
         if extra:
-            raise ScenarioError(f"{sec}.{sorted(extra)[0]}: unknown key")
+            raise ScenarioError(f"{where}.{sorted(extra)[0]}: unknown key")
         defaults = cls()
-        parts[sec] = cls(**{k: _coerce(sec, k, v, getattr(defaults, k)) for k, v in raw.items()})
+        parts[sec] = cls(**{k: _coerce(where, k, v, getattr(defaults, k)) for k, v in raw.items()})
     xy: tuple = ()
     wt: tuple = ()
     users = parts["users"]

@@ -9,7 +9,7 @@ import subprocess
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[2]
-CODE = ("mavtwin", "sim_vehicles", "scripts", "pyproject.toml")
+CODE = ("mavtwin", "sim_vehicles", "scripts", "benchmarks", "pyproject.toml")
 """What makes a result: a change here is a change to the code that made it."""
 
 
