@@ -22,7 +22,8 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 RESULTS = ROOT / "docs" / "results"
-PAGES = (ROOT / "README.md", ROOT / "docs" / "experiments.md", ROOT / "docs" / "getting-started.md", ROOT / "docs" / "parity.md")
+PAGES = (ROOT / "README.md", ROOT / "docs" / "experiments.md", ROOT / "docs" / "getting-started.md", ROOT / "docs" / "parity.md",
+         ROOT / "docs" / "benchmarks.md", ROOT / "docs" / "guides" / "your-scenario.md")
 BLOCK = re.compile(r"(<!-- results:(?P<name>[\w-]+) -->\n)(?P<body>.*?)(<!-- /results:(?P=name) -->)", re.S)
 
 
@@ -188,7 +189,37 @@ def main_job_output() -> list[str]:
             "| phase | training (measured) | the evaluation flight (not priced) |", "| --- | --- | --- |", *rows]
 
 
-BUILDERS = {"headline": headline, "default-budget": default_budget, "main-job-output": main_job_output,
+def benchmark_outputs() -> list[str]:
+    """docs/benchmarks.md: each recorded benchmark's own output (``scripts/bench_record.py``),
+    with its command, date, commit and CPU: the page quotes the benchmark, not a hand."""
+    out = []
+    for path in sorted((RESULTS / "benchmarks").glob("*.json")):
+        b = json.loads(path.read_text())
+        cmd = " ".join([f".venv/bin/python benchmarks/{b['benchmark']}.py", *b["args"]])
+        out += [f"### {b['benchmark']}", "", f"`{cmd}`, run on {b['date']} by {_by(b)}:", "", "```text", b["output"].rstrip(), "```", ""]
+    if not out:
+        raise SystemExit("results_pages: no docs/results/benchmarks/*.json: run scripts/bench_record.py first")
+    return out[:-1]
+
+
+def objectives_table(scenario: str = "paper-hotspots") -> list[str]:
+    """guides/your-scenario.md: one policy per objective, judged on every figure (medians over
+    the seeds, ``scripts/compare_objectives.py``)."""
+    f = _json(f"objectives/{scenario}.json")
+    cols = (("sum_rate", "R"), ("p5_user_rate", "5th-percentile user"), ("min_user_rate", "worst user"), ("jain_index", "Jain"),
+            ("J_proportional-fair", "J proportional fair"))
+    seeds = sorted({r["seed"] for r in f["runs"]})
+    out = [f"`{scenario}`, preset {f['preset']}, {f['steps']:,} transitions, all UAVs physical, seeds {seeds[0]}–{seeds[-1]}, "
+           f"medians of {f['episodes']} physical-space episodes each ({_by(f)}; `docs/results/objectives/{scenario}.json`):", "",
+           "| trained on | " + " | ".join(c for _, c in cols) + " |", "| --- |" + " ---: |" * len(cols)]
+    for objective in dict.fromkeys(r["objective"] for r in f["runs"]):
+        rs = [r for r in f["runs"] if r["objective"] == objective]
+        out.append(f"| {objective} | " + " | ".join(f"{statistics.median(r[k] for r in rs):.{3 if k == 'jain_index' else 2}f}"
+                                                  for k, _ in cols) + " |")
+    return out
+
+
+BUILDERS = {"headline": headline, "benchmarks": benchmark_outputs, "objectives": objectives_table, "default-budget": default_budget, "main-job-output": main_job_output,
             "parity-arducopter": lambda: parity_table("arducopter"), "parity-px4": lambda: parity_table("px4-1x")}
 
 
