@@ -23,7 +23,8 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 RESULTS = ROOT / "docs" / "results"
 PAGES = (ROOT / "README.md", ROOT / "docs" / "experiments.md", ROOT / "docs" / "getting-started.md", ROOT / "docs" / "parity.md",
-         ROOT / "docs" / "benchmarks.md", ROOT / "docs" / "guides" / "your-scenario.md")
+         ROOT / "docs" / "benchmarks.md", ROOT / "docs" / "guides" / "your-scenario.md", ROOT / "docs" / "speed.md",
+         ROOT / "docs" / "rl-libraries.md")
 BLOCK = re.compile(r"(<!-- results:(?P<name>[\w-]+) -->\n)(?P<body>.*?)(<!-- /results:(?P=name) -->)", re.S)
 
 
@@ -160,8 +161,28 @@ def parity_row() -> str:
             f"traffic {off('slot_traffic_b')} ({_by(runs[-1])}) | [parity](docs/parity.md) |")
 
 
+def scale_row() -> str:
+    """The most vehicles one simulator core hosts at their full rate, from bench_fleet_rates' table."""
+    b = _json("benchmarks/bench_fleet_rates.json")
+    rows = [tuple(map(float, m.groups())) for m in re.finditer(r"^\s*(\d+)\s+\d+\s+\d+\s+([\d.]+)\s*$", b["output"], re.M)]
+    full = [(n, r) for n, r in rows if r >= 0.99]
+    (n, r), (n2, r2) = max(full), max(rows)
+    return (f"| scale | {n:.0f} vehicles on one simulator core at {r:.3f} of the rate asked (3 streams × 10 Hz each); "
+            f"{n2:.0f} at {r2:.3f} ({_by(b)}) | [benchmarks](docs/benchmarks.md#bench_fleet_rates) |")
+
+
+def vector_row() -> str:
+    """The Gymnasium vector env against the trainer's own step and a SyncVectorEnv, from bench_vector's output."""
+    b = _json("benchmarks/bench_vector.json")
+    ours = re.search(r"^\| Gymnasium vector env \(make_vec\) \| [\d,]+ \| ([\d.]+)x \|", b["output"], re.M).group(1)
+    sync = re.search(r"^vector env / SyncVectorEnv: ([\d.]+)x", b["output"], re.M).group(1)
+    return (f"| every RL library | the Gymnasium vector env at {ours}× the trainer's own throughput, {sync}× a `SyncVectorEnv` "
+            f"({_by(b)}) | [benchmarks](docs/benchmarks.md#bench_vector) |")
+
+
 def headline() -> list[str]:
-    return ["| result | figure | where |", "| --- | --- | --- |", main_job_row(), *paper_rows(), world_row(), parity_row()]
+    return ["| result | figure | where |", "| --- | --- | --- |", main_job_row(), *paper_rows(), world_row(), parity_row(),
+            vector_row(), scale_row()]
 
 
 def default_budget() -> list[str]:
@@ -194,9 +215,7 @@ def benchmark_outputs() -> list[str]:
     with its command, date, commit and CPU: the page quotes the benchmark, not a hand."""
     out = []
     for path in sorted((RESULTS / "benchmarks").glob("*.json")):
-        b = json.loads(path.read_text())
-        cmd = " ".join([f".venv/bin/python benchmarks/{b['benchmark']}.py", *b["args"]])
-        out += [f"### {b['benchmark']}", "", f"`{cmd}`, run on {b['date']} by {_by(b)}:", "", "```text", b["output"].rstrip(), "```", ""]
+        out += [f"### {path.stem}", "", *bench_output(path.stem[len("bench_"):]), ""]
     if not out:
         raise SystemExit("results_pages: no docs/results/benchmarks/*.json: run scripts/bench_record.py first")
     return out[:-1]
@@ -223,9 +242,19 @@ BUILDERS = {"headline": headline, "benchmarks": benchmark_outputs, "objectives":
             "parity-arducopter": lambda: parity_table("arducopter"), "parity-px4": lambda: parity_table("px4-1x")}
 
 
+def bench_output(name: str) -> list[str]:
+    """A ``bench-NAME`` block: that benchmark's recorded output as printed, with its command,
+    date, commit and CPU (``docs/results/benchmarks/bench_NAME.json``)."""
+    b = _json(f"benchmarks/bench_{name.replace('-', '_')}.json")
+    cmd = " ".join([f".venv/bin/python benchmarks/{b['benchmark']}.py", *b["args"]])
+    return [f"`{cmd}`, run on {b['date']} by {_by(b)}:", "", "```text", b["output"].rstrip(), "```"]
+
+
 def render(text: str) -> str:
     def one(mt: re.Match) -> str:
         name = mt.group("name")
+        if name.startswith("bench-"):
+            return mt.group(1) + "\n".join(bench_output(name[len("bench-"):])) + "\n" + mt.group(4)
         if name not in BUILDERS:
             raise SystemExit(f"results_pages: no builder for the block {name!r}")
         return mt.group(1) + "\n".join(BUILDERS[name]()) + "\n" + mt.group(4)
