@@ -162,13 +162,13 @@ def parity_row() -> str:
 
 
 def scale_row() -> str:
-    """The most vehicles one simulator core hosts at their full rate, from bench_fleet_rates' table."""
+    """How much of the rate asked one simulator core delivers at each fleet size, from bench_fleet_rates' table."""
     b = _json("benchmarks/bench_fleet_rates.json")
-    rows = [tuple(map(float, m.groups())) for m in re.finditer(r"^\s*(\d+)\s+\d+\s+\d+\s+([\d.]+)\s*$", b["output"], re.M)]
-    full = [(n, r) for n, r in rows if r >= 0.99]
-    (n, r), (n2, r2) = max(full), max(rows)
-    return (f"| scale | {n:.0f} vehicles on one simulator core at {r:.3f} of the rate asked (3 streams × 10 Hz each); "
-            f"{n2:.0f} at {r2:.3f} ({_by(b)}) | [benchmarks](docs/benchmarks.md#bench_fleet_rates) |")
+    rows = [(int(m.group(1)), float(m.group(2))) for m in re.finditer(r"^\s*(\d+)\s+\d+\s+\d+\s+([\d.]+)\s*$", b["output"], re.M)]
+    if not rows:
+        raise SystemExit("results_pages: docs/results/benchmarks/bench_fleet_rates.json holds no table of fleet sizes")
+    return ("| scale | one simulator core, 3 streams × 10 Hz a vehicle: " + ", ".join(f"{n} vehicles at {r:.3f}" for n, r in rows)
+            + f" of the rate asked ({_by(b)}) | [benchmarks](docs/benchmarks.md#bench_fleet_rates) |")
 
 
 def vector_row() -> str:
@@ -180,9 +180,24 @@ def vector_row() -> str:
             f"({_by(b)}) | [benchmarks](docs/benchmarks.md#bench_vector) |")
 
 
+def sb3_row() -> str:
+    """The trainer against Stable-Baselines3's DQN at matched hyperparameters, from bench_sb3's table."""
+    b = _json("benchmarks/bench_sb3.json")
+
+    def row(agent: str) -> tuple[str, str]:
+        m = re.search(rf"^{re.escape(agent)}\s+\d+\s+([\d.]+)\s+([\d.]+)\s*$", b["output"], re.M)
+        if m is None:
+            raise SystemExit(f"results_pages: bench_sb3.json has no row {agent!r}")
+        return m.group(1), m.group(2)
+
+    (fp32, r32), (bf16, _), (_, r_sb3) = row("mavtwin (matched)"), row("mavtwin (matched, bf16)"), row("SB3, 1 env")
+    return (f"| speed | {fp32}× Stable-Baselines3's DQN (one env) at matched hyperparameters in fp32, {bf16}× in bf16; returns "
+            f"{r32} against SB3's {r_sb3} % of the bound ({_by(b)}) | [speed](docs/speed.md#against-stable-baselines3) |")
+
+
 def headline() -> list[str]:
     return ["| result | figure | where |", "| --- | --- | --- |", main_job_row(), *paper_rows(), world_row(), parity_row(),
-            vector_row(), scale_row()]
+            sb3_row(), vector_row(), scale_row()]
 
 
 def default_budget() -> list[str]:
