@@ -30,11 +30,11 @@ PRESETS = {
 }
 """'tuned': the defaults. 'quality': twice the gradient steps per transition and a snapshot
 rollout every 10k transitions, the best return measured at 1M transitions (docs/learning.md, "The
-learning recipe"), for about twice the compute. 'fleet': 'quality' with each UAV learning
+recipe"), for about twice the compute. 'fleet': 'quality' with each UAV learning
 from its own marginal gain, half its exploration along the heuristic's flight and epsilon
 decaying over 60 % of the run, the best measured past M = 4 (docs/fleets.md). 'best-m4':
 'fleet' with epsilon over 30 % of the run and 6 gradient steps per batched step, the best
-measured at M = 4 (docs/learning.md, "The learning recipe"), for about three times 'tuned''s compute.
+measured at M = 4 (docs/learning.md, "The recipe"), for about three times 'tuned''s compute.
 'fleet-imitate': 'fleet' with a weak pull toward the heuristic's headings (``imitate``), the
 only recipe measured above the heuristic at M = 16 (docs/fleets.md).
 'paper': the paper's plain DQN."""
