@@ -24,7 +24,7 @@ ROOT = Path(__file__).resolve().parents[1]
 RESULTS = ROOT / "docs" / "results"
 PAGES = (ROOT / "README.md", ROOT / "docs" / "experiments.md", ROOT / "docs" / "getting-started.md", ROOT / "docs" / "parity.md",
          ROOT / "docs" / "benchmarks.md", ROOT / "docs" / "guides" / "your-scenario.md", ROOT / "docs" / "speed.md",
-         ROOT / "docs" / "rl-libraries.md")
+         ROOT / "docs" / "rl-libraries.md", ROOT / "docs" / "world.md")
 BLOCK = re.compile(r"(<!-- results:(?P<name>[\w-]+) -->\n)(?P<body>.*?)(<!-- /results:(?P=name) -->)", re.S)
 
 
