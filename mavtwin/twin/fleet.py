@@ -264,10 +264,13 @@ class PhysicalFleet(LostVehicles, PackSwaps, Homing):
         self._call(self._begin_slots())
 
     async def _begin_slots(self) -> None:
-        """Slots begin (after bring-up, homing or a rejoin): the position stream restarted at one
-        a slot, so its samples land on the next slots' ends, with the rate reports that bring-up
-        and homing turned off (no slot of theirs reads them)."""
-        await self._position_rate(1, reports=True)
+        """Slots begin (after bring-up, homing or a rejoin): the position stream at one a slot,
+        with the rate reports that bring-up and homing turned off (no slot of theirs reads
+        them). In lockstep the stream restarts, so its samples land on the next slots' ends.
+        Free-running, the slot grid follows the samples, so a stream already at one a slot is
+        left running: a restart would stretch the first slot by the time since its last sample."""
+        restart = self.lockstep or getattr(self, "_per_slot", 1) != 1
+        await self._position_rate(1, reports=True, position=restart)
         self.sync.realign()
         await self._mark("slots")
 

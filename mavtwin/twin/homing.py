@@ -96,20 +96,27 @@ class Homing:
         return all(math.hypot(*s.mirror.ned[:2]) < tol_m + NEAR_SLOTS * self.tau_s * max(math.hypot(*s.mirror.vel[:2]), 1.0)
                    for s in self.sessions)
 
-    async def _position_rate(self, per_slot: int, reports: bool, timeout_s: float = 2.0) -> None:
+    async def _position_rate(self, per_slot: int, reports: bool, timeout_s: float = 2.0, position: bool = True) -> None:
         """Ask every vehicle for ``per_slot`` position samples a slot from now (the stream
         restarts, so in lockstep they land on the ends of each slot's pieces), and for its rate
-        reports at one a slot, or none. Waits for the ACKs (lockstep vehicles answer at once)."""
+        reports at one a slot, or none; ``position=False`` asks for the reports alone. Waits for
+        the ACKs (lockstep vehicles answer at once)."""
         hz = self.sessions[0].cfg.position_hz * per_slot
         with_reports = bool(self.sessions[0].cfg.report_users)
+        asks = int(position) + with_reports
+        if not asks:
+            return
         cmd = m.MAV_CMD_SET_MESSAGE_INTERVAL
 
         def ask(s) -> None:
-            s.command(cmd, m.MAVLINK_MSG_ID_LOCAL_POSITION_NED, 1e6 / hz)
+            if position:
+                s.command(cmd, m.MAVLINK_MSG_ID_LOCAL_POSITION_NED, 1e6 / hz)
             if with_reports:
                 s.command(cmd, s.cfg.report_msg, 1e6 / s.cfg.report_hz if reports else -1, component=RATE_COMPID)
 
-        await self._ask_all(ask, lambda s: s.acks[cmd], lambda s, b: s.acks[cmd] >= b + 1 + with_reports, timeout_s)
+        if position:
+            self._per_slot = per_slot
+        await self._ask_all(ask, lambda s: s.acks[cmd], lambda s, b: s.acks[cmd] >= b + asks, timeout_s)
 
     def _free_wait_s(self) -> float:
         """Free-running: the longest wait for a slot's sample, in wall time (the speedup is unknown)."""
