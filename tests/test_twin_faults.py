@@ -76,3 +76,31 @@ def test_udpin_link_to_a_streaming_fleet(fleet_factory):
     finally:
         fleet.close()
     assert proc.alive()
+
+
+def test_a_relaunched_lockstep_fleet_is_renewed_not_taken_by_a_pilot(fleet_factory):
+    """The fleet dies between slots and comes back on the same ports before the twin notices:
+    its vehicles answer in their boot mode, which must read as a restart (the clock went back),
+    never as a pilot's take, so that rejoin brings them up again instead of waiting for one."""
+    from mavtwin.twin.lost_vehicles import VehicleLost
+
+    first = fleet_factory(1, "--lockstep")
+    fleet = PhysicalFleet(first.urls, first.clock_url, SessionConfig())
+    try:
+        fleet.bring_up(timeout_s=30)
+        for _ in range(3):
+            fleet.step([(2.0, 0.0, 0.0)])
+        before = fleet.clock.time_ms
+        first.proc.send_signal(signal.SIGKILL)
+        first.proc.wait()
+        fleet_factory(1, "--lockstep", base_port=first.base_port)
+        time.sleep(1.0)  # the new fleet is up: it answers the next advance
+        with pytest.raises(VehicleLost, match=f"clock went back from {before} to"):
+            fleet.step([(2.0, 0.0, 0.0)])
+        assert fleet.fleet_restarted  # (its boot-mode heartbeat may already read as a take: rejoin renews it anyway)
+        fleet.rejoin(timeout_s=60)
+        assert fleet.sessions[0].ready and not fleet.fleet_restarted
+        fleet.step([(2.0, 0.0, 0.0)])
+        assert fleet.clock.time_ms < before  # flying on the new fleet's clock
+    finally:
+        fleet.close(land=False)

@@ -27,7 +27,7 @@ from mavtwin.twin.cost_phases import CostLedger
 from mavtwin.twin.fence import guard
 from mavtwin.twin.homing import Homing
 from mavtwin.twin.loop_host import LoopHost, every
-from mavtwin.twin.lost_vehicles import LostVehicles
+from mavtwin.twin.lost_vehicles import LostVehicles, VehicleLost
 from mavtwin.twin.pack_swaps import PackSwaps
 from mavtwin.twin.setpoint_stream import SetpointStream
 from mavtwin.twin.slot_sync import SlotSync
@@ -72,6 +72,8 @@ class PhysicalFleet(LostVehicles, PackSwaps, Homing):
             raise ConfigError("a physical fleet mirrors LOCAL_POSITION_NED: SessionConfig.streams_hz must ask for it")
         self.urls = list(urls)
         self.tau_s = tau_s
+        self.fleet_restarted = False
+        """Lockstep: the clock went back (a relaunched fleet answered); ``rejoin`` renews every session."""
         self.fence_guarded = 0
         """Velocity set-points scaled down so that the slot ends inside the vehicle's fence."""
         self.slot_timeout_s = slot_timeout_s
@@ -165,10 +167,15 @@ class PhysicalFleet(LostVehicles, PackSwaps, Homing):
             await asyncio.sleep(0.05)
 
     async def _advance(self, dt_ms: float) -> None:
-        n = self.clock.acks
+        n, before = self.clock.acks, self.clock.time_ms
         self._clock_send(self.clock.advance_request(dt_ms))
         if not await self._until(lambda: self.clock.acks > n, self.slot_timeout_s):
             raise LinkError("the lockstep clock did not answer: is the fleet running with --lockstep?")
+        if before is not None and self.clock.time_ms is not None and self.clock.time_ms < before:
+            # a relaunched fleet answered: its vehicles are new, whatever their heartbeats say
+            # (one in its boot mode must not read as taken by a pilot), so rejoin renews them all
+            self.fleet_restarted = True
+            raise VehicleLost(f"the lockstep clock went back from {before} to {self.clock.time_ms} ms: the fleet restarted")
 
     # -- the set-point stream (PX4 leaves OFFBOARD when it stops) -------------------------------
     def _stream(self, fresh: bool = False) -> None:

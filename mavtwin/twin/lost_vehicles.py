@@ -63,7 +63,8 @@ class LostVehicles:
                     continue
                 self._flush_all()
                 await self._answers()
-                if last_ms is not None and self.clock.time_ms < last_ms:  # a new fleet: time began again
+                if self.fleet_restarted or (last_ms is not None and self.clock.time_ms < last_ms):  # a new fleet: time began again
+                    self.fleet_restarted = False
                     for i in range(len(self.sessions)):
                         self._renew(i)
                 last_ms = self.clock.time_ms
