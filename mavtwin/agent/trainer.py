@@ -99,8 +99,10 @@ class Trainer:
         self.rd, saved = _checked(cfg, run, run_dir, resume)
         self.sc = sc = load(cfg.scenario)
         self.k_starts = cfg.schedule.starts(cfg.steps)  # (K, first transition) per phase, resolved once
-        # rewards learned in about [0, 1]: by the static bound's sum rate, or its objective's
-        self.scale = 1.0 / (best_placement(sc).sum_rate if sc.has_static_bound else PhysicalSpace(sc).placement_return() / sc.episode.slots)
+        self.placement_return = None if sc.has_static_bound else PhysicalSpace(sc).placement_return()
+        """Where no static bound applies: the bound's placement held an episode, scored by the objective."""
+        # rewards learned in about [0, 1]: by the static bound's sum rate, or that reference's
+        self.scale = 1.0 / (best_placement(sc).sum_rate if sc.has_static_bound else self.placement_return / sc.episode.slots)
         self.agent = Agent(cfg, sc)
         self.env = MixedWorlds(sc, cfg.n_envs, physical=cfg.physical, delta=cfg.delta, noise_model=cfg.noise_model,
                                marginal=cfg.credit == "marginal", calibrate=cfg.calibrate, calibrate_every=cfg.calibrate_every)
@@ -306,7 +308,7 @@ class Trainer:
             torch.save({"qnet": self.agent.qnet.state_dict(), "obs_dim": 2 * sc.uavs.count, "config": asdict(cfg)},
                        self.rd.path / "policy.pt")
             objective = {} if sc.has_static_bound else {"objective": sc.reward.objective, "weighted": bool(sc.users_w), "moving": sc.moving,
-                                                    "placement_return": self.space.placement_return()}
+                                                    "placement_return": self.placement_return}
             self.rd.write_result({"steps": steps, "physical_return": phys, "bound_return": result.bound_return, **objective,
                                   "selected_step": selected, "share_of_bound": result.share_of_bound, "seconds": result.seconds,
                                   "curve_every": cfg.curve_every, "curve": self.curve.points, "curve_seconds": self.curve.seconds,

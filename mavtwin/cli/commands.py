@@ -53,7 +53,7 @@ def _scenario(args) -> int:
     if sc.moving:
         m = sc.mobility
         print(f"users move ({m.model}, {m.speed_mps:g} m/s, pause {m.pause_s:g} s; the twin knows them {m.known}): every return "
-              "below is flown through the first episode's paths; the static placement is a reference, not a bound")
+              "below is flown through the judged episode's paths; the static placement is a reference, not a bound")
     labels = {"heuristic": "fly-to-placement heuristic", "greedy": "one-step greedy planner"}
     for name, b in baselines.items():
         print(f"{labels.get(name, name + ' planner') + ':':38}{b['return']:9.0f} per episode = {100 * b['share_of_bound']:.2f} % of "

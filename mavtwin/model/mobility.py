@@ -53,15 +53,24 @@ def paths(xy0: np.ndarray, speed_mps: float, pause_s: float, seed: int, episode:
 
 
 @functools.lru_cache(maxsize=8)
+def _start(sc) -> np.ndarray:
+    """The layout's users, drawn once (a hotspot layout is a Python loop): read-only, shared."""
+    xy = sc.user_xy()
+    xy.flags.writeable = False
+    return xy
+
+
+@functools.lru_cache(maxsize=8)
 def _episode(sc, episode: int) -> np.ndarray:
     mob = sc.mobility
-    return paths(sc.user_xy(), mob.speed_mps, mob.pause_s, mob.seed, episode, sc.size_m, sc.episode.slots, sc.episode.tau_s)
+    path = paths(_start(sc), mob.speed_mps, mob.pause_s, mob.seed, episode, sc.size_m, sc.episode.slots, sc.episode.tau_s)
+    path.flags.writeable = False  # shared by every caller of the cache
+    return path
 
 
 def users_at(sc, episode: int, slot_end: int) -> np.ndarray:
-    """(N, 2) the scenario's users at the end of slot ``slot_end`` (0: the episode's start)."""
+    """(N, 2) the scenario's users at the end of slot ``slot_end`` (0: the episode's start);
+    read-only."""
     if sc.mobility.model == "static":
-        return sc.user_xy()
-    path = _episode(sc, int(episode))
-    path.flags.writeable = False  # shared by every caller of the cache
-    return path[slot_end]
+        return _start(sc)
+    return _episode(sc, int(episode))[slot_end]

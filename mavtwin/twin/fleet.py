@@ -74,6 +74,8 @@ class PhysicalFleet(LostVehicles, PackSwaps, Homing):
         self.tau_s = tau_s
         self.fleet_restarted = False
         """Lockstep: the clock went back (a relaunched fleet answered); ``rejoin`` renews every session."""
+        self._per_slot = 1
+        """Position samples a slot as last asked (bring-up asks one; homing more near home)."""
         self.fence_guarded = 0
         """Velocity set-points scaled down so that the slot ends inside the vehicle's fence."""
         self.slot_timeout_s = slot_timeout_s
@@ -276,7 +278,7 @@ class PhysicalFleet(LostVehicles, PackSwaps, Homing):
         them). In lockstep the stream restarts, so its samples land on the next slots' ends.
         Free-running, the slot grid follows the samples, so a stream already at one a slot is
         left running: a restart would stretch the first slot by the time since its last sample."""
-        restart = self.lockstep or getattr(self, "_per_slot", 1) != 1
+        restart = self.lockstep or self._per_slot != 1
         await self._position_rate(1, reports=True, position=restart)
         self.sync.realign()
         await self._mark("slots")

@@ -50,7 +50,6 @@ class LostVehicles:
         t0 = time.monotonic()
         told = {s.name for s in self.sessions if s.left_guided}
         await self._mark("bring_up", fresh=False)  # a vehicle is silent: book what is known
-        last_ms = self.clock.time_ms if self.lockstep else None
         while True:
             if time.monotonic() - t0 > timeout_s:
                 raise VehicleLost(f"vehicles did not come back within {timeout_s:.0f} s: "
@@ -58,16 +57,15 @@ class LostVehicles:
             if self.lockstep:
                 try:
                     await self._advance(100)
-                except LinkError:  # the fleet (and its clock) is still down
+                except LinkError:  # the fleet (and its clock) is still down, or a new one just answered
                     await asyncio.sleep(0.25)
                     continue
                 self._flush_all()
                 await self._answers()
-                if self.fleet_restarted or (last_ms is not None and self.clock.time_ms < last_ms):  # a new fleet: time began again
+                if self.fleet_restarted:  # a new fleet: its clock went back (``_advance``)
                     self.fleet_restarted = False
                     for i in range(len(self.sessions)):
                         self._renew(i)
-                last_ms = self.clock.time_ms
             else:
                 await asyncio.sleep(0.1)
             for sess in self.sessions:
