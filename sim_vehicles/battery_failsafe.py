@@ -19,7 +19,9 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from . import battery as bat
 from .params import ParamTable
+from .wire.dialect import mavlink as m
 
 LOW, CRITICAL, EMERGENCY = 1, 2, 3
 NAMES = {LOW: "low", CRITICAL: "critical", EMERGENCY: "emergency"}
@@ -79,9 +81,6 @@ def text(lv: int, px4: bool, volts: float, used_mah: float) -> str:
 
 def watch(v) -> None:
     """The battery failsafe of vehicle ``v``: each level said once, and acted on while flying."""
-    from . import battery as bat
-    from .wire.dialect import mavlink as m
-
     bp, b, ap = v.battery_params, v.battery, v.autopilot
     volts = bat.voltage_v(bp, b)
     lv = level(v.battery_watch, v.params, ap.px4, volts, bp.capacity_mah - b.charge_mah, bat.remaining_fraction(bp, b), v.now_us)

@@ -187,6 +187,8 @@ class ParamTable:
             if name not in self.index:
                 raise ValueError(f"{name} is not a parameter of the {flavour} flavour")
             self.values[self.index[name]] = float(v)
+        self._by_name = dict(zip(self.index, self.values))
+        """The values by name: a vehicle reads a few on every event, so in one dict lookup."""
         self.version = 0
         """Bumped on every change, so what is derived from the values can be cached."""
 
@@ -194,11 +196,11 @@ class ParamTable:
         return len(self.specs)
 
     def __getitem__(self, name: str) -> float:
-        return self.values[self.index[name]]
+        return self._by_name[name]
 
     def report(self, name: str, value: float) -> None:
         """The vehicle's own update of a value it reports (a read-only statistic)."""
-        self.values[self.index[name]] = float(value)
+        self.values[self.index[name]] = self._by_name[name] = float(value)
         self.version += 1
 
     def set(self, name: str, value: float) -> str | None:
@@ -211,6 +213,6 @@ class ParamTable:
             return f"{name} is read-only"
         if not math.isfinite(value) or not s.lo <= value <= s.hi:
             return f"{name} must be in [{s.lo:g}, {s.hi:g}]"
-        self.values[i] = float(round(value)) if s.kind == INT32 else float(value)
+        self.values[i] = self._by_name[name] = float(round(value)) if s.kind == INT32 else float(value)
         self.version += 1
         return None

@@ -149,20 +149,22 @@ def advance(pos, v, cv, ca, t, r: Response, dt: float, i=(0.0, 0.0)):
     ix, iy = i
     (cx, cy), (cax, cay) = (cv[0], cv[1]), (ca[0], ca[1])
     cz, caz = cv[2], ca[2]
-    ax = ay = az = 0.0
     tx, ty, tz = t
     a_xy, lim = r.accel_xy, r.jerk_xy * h
     reach = lim * h
+    # the loop reads locals only (attribute and module lookups were a third of its time), to the bit
+    jerk_xy, accel_z, jerk_z, integral = r.jerk_xy, r.accel_z, r.jerk_z, r.integral
+    sqrt, hypot, shape_1d = math.sqrt, math.hypot, _shape_1d
     for _ in range(n):
         # _shape_xy inlined, to the bit (256 vehicles in lockstep spend most of a slot here)
         ex, ey = tx - cx, ty - cy
-        e = math.sqrt(ex * ex + ey * ey)
-        if e <= reach and math.hypot(cax, cay) <= lim:
+        e = sqrt(ex * ex + ey * ey)
+        if e <= reach and hypot(cax, cay) <= lim:
             cx, cy, cax, cay = tx, ty, 0.0, 0.0
         else:
-            allow = min(a_xy, math.sqrt(2.0 * r.jerk_xy * e)) if e > 0 else 0.0
+            allow = min(a_xy, sqrt(2.0 * jerk_xy * e)) if e > 0 else 0.0
             dx, dy = (ex / e * allow - cax, ey / e * allow - cay) if e > 0 else (0.0 - cax, 0.0 - cay)
-            d = math.sqrt(dx * dx + dy * dy)
+            d = sqrt(dx * dx + dy * dy)
             if d > lim:
                 dx, dy = dx * lim / d, dy * lim / d
             nax, nay = cax + dx, cay + dy
@@ -172,16 +174,16 @@ def advance(pos, v, cv, ca, t, r: Response, dt: float, i=(0.0, 0.0)):
             else:
                 cx, cy, cax, cay = nx, ny, nax, nay
         if cz != tz or caz != 0.0:
-            cz, caz = _shape_1d(cz, caz, tz, r.accel_z, r.jerk_z, h)
+            cz, caz = shape_1d(cz, caz, tz, accel_z, jerk_z, h)
         else:
             cz, caz = tz, 0.0
-        if r.integral > 0:
+        if integral > 0:
             ix, iy = ix + (cx - vx) * h, iy + (cy - vy) * h
         nvx, nvy = vx + (share * cx + ig * ix - vx) * k, vy + (share * cy + ig * iy - vy) * k
         nvz = vz + (cz - vz) * kz
-        ax, ay, az = (nvx - vx) / h, (nvy - vy) / h, (nvz - vz) / h
         x, y, z = x + 0.5 * (vx + nvx) * h, y + 0.5 * (vy + nvy) * h, z + 0.5 * (vz + nvz) * h
-        vx, vy, vz = nvx, nvy, nvz
+        vx, vy, vz, ovx, ovy, ovz = nvx, nvy, nvz, vx, vy, vz
+    ax, ay, az = (vx - ovx) / h, (vy - ovy) / h, (vz - ovz) / h  # the last substep's acceleration (n >= 1)
     c = (cx, cy, cz)
     vs, hi = steady(c, r), _held(c, r)
     if (c == t and (cax, cay, caz) == (0.0, 0.0, 0.0) and max(abs(vx - vs[0]), abs(vy - vs[1]), abs(vz - vs[2])) < SETTLED

@@ -182,7 +182,8 @@ class Fleet:
     # -- I/O -------------------------------------------------------------------------------
     def _flush(self, slot: Slot, now_us: int) -> None:
         pairs = slot.vehicle.tick_links(now_us)
-        slot.next_us = slot.vehicle.next_event_us()
+        if not self.cfg.lockstep:  # only the real-time loop reads it; lockstep ticks every vehicle at each advance
+            slot.next_us = slot.vehicle.next_event_us()
         if not pairs or slot.endpoint is None or slot.endpoint.transport is None:
             return
         wall = time.monotonic()

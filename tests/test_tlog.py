@@ -225,3 +225,26 @@ def test_replay_prices_a_runs_training_logs_as_evaluate_does(tmp_path):
     assert f"the run's U, with R = {ev['sum_rate']:.1f}" in rp["pricing"]
     r = mavtwin("replay", str(run / "tlog" / "evaluate-001"), "--json")  # not training: priced as measured, and said so
     assert r.returncode == 0 and json.loads(r.stdout)["pricing"].startswith("assumed: the logged flight is all the physical flying")
+
+
+def test_open_logs_reach_the_disk_unclosed_and_share_one_flush_thread(tmp_path):
+    """What a crash keeps: a record is in the file within about a second with the log still
+    open; 64 open logs (every world's vehicles) are flushed by one thread, not 64."""
+    import time
+
+    from sim_vehicles.wire.tlog_write import FLUSH_EVERY_S, TlogWriter, record
+
+    frame = bytes(mavutil.mavlink.MAVLink_heartbeat_message(6, 8, 0, 0, 0, 3).pack(mavutil.mavlink.MAVLink(None, 255, 190)))
+    writers = [TlogWriter(tmp_path / f"v{i}.tlog") for i in range(64)]
+    try:
+        for i, w in enumerate(writers):
+            w.write(1_000_000 + i, frame)
+        assert sum(t.name.startswith("tlog") for t in threading.enumerate()) == 1
+        deadline = time.monotonic() + 4 * FLUSH_EVERY_S + 1.0
+        while time.monotonic() < deadline and any((tmp_path / f"v{i}.tlog").stat().st_size == 0 for i in range(64)):
+            time.sleep(0.05)
+        for i in range(64):
+            assert (tmp_path / f"v{i}.tlog").read_bytes() == record(1_000_000 + i, frame)
+    finally:
+        for w in writers:
+            w.close()

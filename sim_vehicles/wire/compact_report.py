@@ -54,13 +54,14 @@ def quantize(rates, bits: int) -> tuple[float, float, np.ndarray]:
     if bits not in BITS:
         raise ValueError(f"a compact report has {BITS} bits per rate, got {bits}")
     r = np.asarray(rates, dtype=float)
-    if r.size == 0 or not np.isfinite(r).all() or r.min() < 0 or r.max() > F16_MAX:
+    rmin, rmax = (float(r.min()), float(r.max())) if r.size else (math.nan, math.nan)  # a NaN or inf shows in one of them
+    if not (math.isfinite(rmin) and math.isfinite(rmax)) or rmin < 0 or rmax > F16_MAX:
         raise ValueError(f"a compact report holds finite rates in [0, {F16_MAX:g}] bit/s/Hz")
     top = (1 << bits) - 1
-    lo = np.float16(r.min())
-    if float(lo) > r.min():
+    lo = np.float16(rmin)
+    if float(lo) > rmin:
         lo = np.nextafter(lo, np.float16(-1))
-    span = float(r.max()) - float(lo)
+    span = rmax - float(lo)
     step = np.float16(span / top)
     if float(step) * top < span:
         step = np.nextafter(step, np.float16(np.inf))
