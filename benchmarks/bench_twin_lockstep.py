@@ -13,7 +13,10 @@ training episodes at K = 2 on one MAVLink world. Baseline, same run: a
 pymavlink (mavutil) client doing the (a) slot exchange (benchmarks/bench_lockstep.py);
 ratio = twin / baseline.
 
-    .venv/bin/python benchmarks/bench_twin_lockstep.py [--slots 2000] [--repeats 3] [--all-steps 128000]
+    .venv/bin/python benchmarks/bench_twin_lockstep.py [--slots 2000] [--repeats 3] [--all-steps 128000] [--all-repeats 1]
+
+``--all-repeats R`` runs (c) R times on each scenario, the two scenarios taking turns, and
+prints the median with every run's figure: one run on a shared 2-core host moves by a third.
 
 Both sides poll before they sleep in lockstep (``--spin-us``); ``MAVTWIN_SPIN_US=0`` measures
 without it.
@@ -113,6 +116,7 @@ def main() -> None:
     ap.add_argument("--slots", type=int, default=2000)
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--all-steps", type=int, default=128_000, help="transitions of the all-worlds run (0: skip it)")
+    ap.add_argument("--all-repeats", type=int, default=1, help="all-worlds runs per scenario; the median is printed")
     args = ap.parse_args()
     twin = [twin_run(args.slots) for _ in range(args.repeats)]
     base = [mavutil_baseline(4, args.slots) for _ in range(args.repeats)]
@@ -123,14 +127,22 @@ def main() -> None:
     print(f"twin env.step (K=4):     {e:7.0f} slots/s   ratio to mavutil baseline {e / b:.2f}")
     print(f"mavutil baseline:        {b:7.0f} slots/s")
     print(f"twin messages per slot (both directions, 4 vehicles): {median([r['msgs_per_slot'] for r in twin]):.2f}")
-    for scenario in ("paper", "paper-shadowed") if args.all_steps else ():
-        a = all_worlds_run(args.all_steps, scenario)
+    scenarios = ("paper", "paper-shadowed") if args.all_steps else ()
+    runs = {sc: [] for sc in scenarios}
+    for _ in range(args.all_repeats):  # the scenarios take turns, so both see the same spells of the host
+        for scenario in scenarios:
+            runs[scenario].append(all_worlds_run(args.all_steps, scenario))
+    for scenario, rs in runs.items():
+        a = {k: median([r[k] for r in rs]) for k in ("tps", "tps_total", "seconds", "kb", "kj")}
         reports = " with rate reports" if scenario != "paper" else ""
+        each = " (runs: " + ", ".join(f"{r['tps']:.0f}" for r in rs) + ")" if len(rs) > 1 else ""
         print(f"--mavlink-worlds all, {scenario}{reports} (128 worlds x K=2 = 256 vehicles, 2 fleets, {args.all_steps} transitions, "
-              f"{a['seconds']:.0f} s):")
-        print(f"  {a['tps']:7.0f} transitions/s after bring-up ({a['tps_total']:.0f} over the whole run)")
-        print(f"  lost frames {a['lost']}, stale samples or reports {a['stale']} of {a['vehicle_slots']} vehicle-slots")
-        print(f"  measured on every physical UAV: {a['kb']:.1f} kB, {a['kj']:.1f} kJ (priced = measured: {a['priced_equal']})")
+              f"{a['seconds']:.0f} s, median of {len(rs)}):")
+        print(f"  {a['tps']:7.0f} transitions/s after bring-up{each} ({a['tps_total']:.0f} over the whole run)")
+        print(f"  lost frames {sum(r['lost'] for r in rs)}, stale samples or reports {sum(r['stale'] for r in rs)} of "
+              f"{sum(r['vehicle_slots'] for r in rs)} vehicle-slots")
+        print(f"  measured on every physical UAV: {a['kb']:.1f} kB, {a['kj']:.1f} kJ (priced = measured: "
+              f"{all(r['priced_equal'] for r in rs)})")
     print("bytes per UAV-slot, K=2 on one MAVLink world, 2 episodes (slots phase / whole run):")
     for free in (False, True):
         plain, shadowed = report_bytes("paper", free), report_bytes("paper-shadowed", free)
