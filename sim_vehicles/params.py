@@ -182,13 +182,12 @@ class ParamTable:
     def __init__(self, overrides: dict[str, float] | None = None, flavour: str = "ardupilot") -> None:
         self.specs = FLAVOUR_SPECS[flavour]
         self.index = {s.name: i for i, s in enumerate(self.specs)}
-        self.values = [float(s.default) for s in self.specs]
+        self.values = {s.name: float(s.default) for s in self.specs}
+        """By name, in the specs' order: a vehicle reads a few on every event, so in one dict lookup."""
         for name, v in {**FLAVOUR_DEFAULTS.get(flavour, {}), **(overrides or {})}.items():
             if name not in self.index:
                 raise ValueError(f"{name} is not a parameter of the {flavour} flavour")
-            self.values[self.index[name]] = float(v)
-        self._by_name = dict(zip(self.index, self.values))
-        """The values by name: a vehicle reads a few on every event, so in one dict lookup."""
+            self.values[name] = float(v)
         self.version = 0
         """Bumped on every change, so what is derived from the values can be cached."""
 
@@ -196,11 +195,13 @@ class ParamTable:
         return len(self.specs)
 
     def __getitem__(self, name: str) -> float:
-        return self._by_name[name]
+        return self.values[name]
 
     def report(self, name: str, value: float) -> None:
         """The vehicle's own update of a value it reports (a read-only statistic)."""
-        self.values[self.index[name]] = self._by_name[name] = float(value)
+        if name not in self.values:
+            raise KeyError(name)
+        self.values[name] = float(value)
         self.version += 1
 
     def set(self, name: str, value: float) -> str | None:
@@ -213,6 +214,6 @@ class ParamTable:
             return f"{name} is read-only"
         if not math.isfinite(value) or not s.lo <= value <= s.hi:
             return f"{name} must be in [{s.lo:g}, {s.hi:g}]"
-        self.values[i] = self._by_name[name] = float(round(value)) if s.kind == INT32 else float(value)
+        self.values[name] = float(round(value)) if s.kind == INT32 else float(value)
         self.version += 1
         return None

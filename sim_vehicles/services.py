@@ -42,7 +42,7 @@ def set_mode(v: VehicleHandle, msg) -> None:
 
 def _param_value(v: VehicleHandle, i: int) -> m.MAVLink_param_value_message:
     spec = v.params.specs[i]
-    value = param_encoding.encode(v.params.values[i], spec.kind, bytewise=v.autopilot.px4)  # PX4: an integer's bytes
+    value = param_encoding.encode(v.params.values[spec.name], spec.kind, bytewise=v.autopilot.px4)  # PX4: an integer's bytes
     return m.MAVLink_param_value_message(spec.name.encode(), value, spec.kind, len(v.params), i)
 
 
