@@ -118,6 +118,8 @@ def main() -> None:
     ap.add_argument("--all-steps", type=int, default=128_000, help="transitions of the all-worlds run (0: skip it)")
     ap.add_argument("--all-repeats", type=int, default=1, help="all-worlds runs per scenario; the median is printed")
     args = ap.parse_args()
+    if args.all_repeats < 1:
+        ap.error(f"--all-repeats must be at least 1, got {args.all_repeats}")
     twin = [twin_run(args.slots) for _ in range(args.repeats)]
     base = [mavutil_baseline(4, args.slots) for _ in range(args.repeats)]
     f, e, b = median([r["fleet_sps"] for r in twin]), median([r["env_sps"] for r in twin]), median([r["slots_per_s"] for r in base])
