@@ -82,13 +82,14 @@ def wait_msg(conn, mtype, timeout: float = 5.0, cond=None):
     raise TimeoutError(f"no {mtype} within {timeout}s")
 
 
-def command(conn, cmd: int, *params: float, target: int = 1, timeout: float = 3.0):
-    """COMMAND_LONG and its COMMAND_ACK (retried as a GCS does)."""
-    for _ in range(3):
+def command(conn, cmd: int, *params: float, target: int = 1, timeout: float = 3.0, tries: int = 3):
+    """COMMAND_LONG and its COMMAND_ACK (retried as a GCS does; ``tries=1`` for a command that
+    must not be sent twice, such as a pack swap while the twin may arm on the new pack)."""
+    for _ in range(tries):
         conn.mav.send(command_long(target, cmd, *params))
         try:
             # a vehicle sends every ACK to all its peers: take only the one addressed to us
-            return wait_msg(conn, "COMMAND_ACK", timeout / 3, lambda a: a.command == cmd and a.target_system in (0, conn.source_system))
+            return wait_msg(conn, "COMMAND_ACK", timeout / tries, lambda a: a.command == cmd and a.target_system in (0, conn.source_system))
         except TimeoutError:
             continue
     raise TimeoutError(f"no COMMAND_ACK for {cmd}")

@@ -179,10 +179,12 @@ def test_a_pack_too_low_for_an_episode_is_said_and_waited_past(fleet_factory):
     def crew():
         while not any("waiting for a new pack" in x for x in lines):
             time.sleep(0.05)
-        acks.append(command(conn, m.MAV_CMD_BATTERY_RESET, 0, 65).result)
+        # one try each, waited for: a retry after a late ACK met a vehicle that the twin had
+        # already armed on the new pack, and was DENIED (1 run in about 8 under load)
+        acks.append(command(conn, m.MAV_CMD_BATTERY_RESET, 0, 65, tries=1, timeout=5.0).result)
         while not any("the new pack at" in x for x in lines):
             time.sleep(0.05)
-        acks.append(command(conn, m.MAV_CMD_BATTERY_RESET, 0, 100).result)
+        acks.append(command(conn, m.MAV_CMD_BATTERY_RESET, 0, 100, tries=1, timeout=5.0).result)
 
     try:
         u.home()

@@ -288,13 +288,20 @@ class PhysicalFleet(LostVehicles, PackSwaps, Homing):
         """Per vehicle: (sync bytes both ways, battery energy since first contact), cumulative."""
         return [(s.traffic.total_bytes, e0 + s.energy_j) for s, e0 in zip(self.sessions, self._energy_before)]
 
+    def answer_wait_s(self, free_s: float) -> float:
+        """How long to wait for the ACKs of commands just sent. Lockstep vehicles answer at once,
+        at this instant of their time, so past a few graces the command or its ACK was lost:
+        a 2 s wait for each of those, on a link that loses 1 datagram in 5, was most of a
+        lossy run's wall time. Free-running, ``free_s``."""
+        return 4 * self.sample_grace_s if self.lockstep else free_s
+
     async def _mark(self, phase: str, fresh: bool = True) -> None:
         """A phase boundary: ask every vehicle for its battery now and book the phase that ends."""
-        if fresh:  # lockstep vehicles answer at this instant of their time: past a few graces it was lost
+        if fresh:
             await self._ask_all(lambda s: s.command(m.MAV_CMD_REQUEST_MESSAGE, m.MAVLINK_MSG_ID_BATTERY_STATUS),
                                 lambda s: s.traffic.by_type_in["BATTERY_STATUS"],
                                 lambda s, b: s.traffic.by_type_in["BATTERY_STATUS"] > b and not s.unanswered,
-                                4 * self.sample_grace_s if self.lockstep else 1.0)
+                                self.answer_wait_s(1.0))
         self.ledger.switch(phase, self.readings())
 
     # -- the slot ------------------------------------------------------------------------------
