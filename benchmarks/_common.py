@@ -24,3 +24,30 @@ def launch_fleet(count: int, *extra: str, core: int | None = None) -> FleetProce
 
 def median(xs):
     return statistics.median(xs)
+
+
+def cpu_s() -> float:
+    """User and system CPU of this process, all its threads, in seconds."""
+    t = os.times()
+    return t.user + t.system
+
+
+def children_cpu_s(name: str) -> float:
+    """User and system CPU, in seconds, of this process's running children whose command line
+    holds ``name`` (Linux /proc; 0 elsewhere): the simulator a training run launched."""
+    tick, me, total = os.sysconf("SC_CLK_TCK"), os.getpid(), 0.0
+    for pid in os.listdir("/proc") if os.path.isdir("/proc") else ():
+        if not pid.isdigit():
+            continue
+        try:
+            with open(f"/proc/{pid}/stat") as f:
+                fields = f.read().rsplit(")", 1)[1].split()
+            if int(fields[1]) != me:
+                continue
+            with open(f"/proc/{pid}/cmdline", "rb") as f:
+                if name.encode() not in f.read():
+                    continue
+        except (OSError, IndexError, ValueError):
+            continue  # gone meanwhile
+        total += (int(fields[11]) + int(fields[12])) / tick
+    return total

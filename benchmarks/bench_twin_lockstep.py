@@ -17,6 +17,9 @@ ratio = twin / baseline.
 
 ``--all-repeats R`` runs (c) R times on each scenario, the two scenarios taking turns, and
 prints the median with every run's figure: one run on a shared 2-core host moves by a third.
+(c) also prints the CPU each transition took, in the trainer's process (its threads) and in
+the simulator's, over the same window, and the rate that much CPU allows on this machine's
+cores: the bound that no overlap of the two can beat.
 
 Both sides poll before they sleep in lockstep (``--spin-us``); ``MAVTWIN_SPIN_US=0`` measures
 without it.
@@ -32,7 +35,7 @@ import time
 import numpy as np
 
 sys.path.insert(0, os.path.dirname(__file__))
-from _common import launch_fleet, median  # noqa: E402
+from _common import children_cpu_s, cpu_s, launch_fleet, median  # noqa: E402
 from bench_lockstep import run_once as mavutil_baseline  # noqa: E402
 
 from mavtwin.agent.dqn import DQNConfig, train  # noqa: E402
@@ -77,11 +80,14 @@ def all_worlds_run(steps: int, scenario: str = "paper") -> dict:
     with tempfile.TemporaryDirectory() as d:
         cfg = DQNConfig(scenario=scenario, physical=2, delta=0.8, n_envs=128, mavlink_worlds=128, steps=steps, select_every=0,
                         checkpoint_every=10**9)
-        r = train(cfg, run_dir=f"{d}/run", on_episode=lambda row: stamps.append((row["step"], time.perf_counter())))
+        r = train(cfg, run_dir=f"{d}/run", on_episode=lambda row: stamps.append((row["step"], time.perf_counter(), cpu_s(),
+                                                                                 children_cpu_s("sim_vehicles"))))
         res = json.loads(open(f"{d}/run/result.json").read())
-    (s0, t0), (s1, t1) = stamps[0], stamps[-1]
+    (s0, t0, c0, q0), (s1, t1, c1, q1) = stamps[0], stamps[-1]
     st = res["training_staleness"]
-    return {"tps": (s1 - s0) / (t1 - t0), "tps_total": r.steps / r.seconds, "lost": sum(st["lost_frames"]),
+    n = s1 - s0
+    return {"tps": n / (t1 - t0), "tps_total": r.steps / r.seconds, "lost": sum(st["lost_frames"]),
+            "trainer_us": 1e6 * (c1 - c0) / n, "sim_us": 1e6 * (q1 - q0) / n,
             "stale": sum(st["stale_slots"]) + sum(st.get("stale_reports", [])), "vehicle_slots": st["slots"] * 256, "seconds": r.seconds,
             "kb": res["training_traffic_bytes"] / 1000, "kj": res["training_energy_j"] / 1000,
             "priced_equal": res["priced_traffic_bytes"] == res["training_traffic_bytes"]}
@@ -135,12 +141,17 @@ def main() -> None:
         for scenario in scenarios:
             runs[scenario].append(all_worlds_run(args.all_steps, scenario))
     for scenario, rs in runs.items():
-        a = {k: median([r[k] for r in rs]) for k in ("tps", "tps_total", "seconds", "kb", "kj")}
+        a = {k: median([r[k] for r in rs]) for k in ("tps", "tps_total", "seconds", "kb", "kj", "trainer_us", "sim_us")}
         reports = " with rate reports" if scenario != "paper" else ""
         each = " (runs: " + ", ".join(f"{r['tps']:.0f}" for r in rs) + ")" if len(rs) > 1 else ""
         print(f"--mavlink-worlds all, {scenario}{reports} (128 worlds x K=2 = 256 vehicles, 2 fleets, {args.all_steps} transitions, "
               f"{a['seconds']:.0f} s, median of {len(rs)}):")
         print(f"  {a['tps']:7.0f} transitions/s after bring-up{each} ({a['tps_total']:.0f} over the whole run)")
+        cpu_us = a["trainer_us"] + a["sim_us"]
+        polled = f" (with their {default_spin_us()} us polls)" if default_spin_us() else ""
+        print(f"  CPU per transition{polled}: trainer {a['trainer_us']:.0f} us, simulator {a['sim_us']:.0f} us; on {os.cpu_count()} cores "
+              f"that allows at most {os.cpu_count() * 1e6 / cpu_us:.0f} transitions/s, and each single-threaded side alone "
+              f"{1e6 / a['trainer_us']:.0f} and {1e6 / a['sim_us']:.0f}")
         print(f"  lost frames {sum(r['lost'] for r in rs)}, stale samples or reports {sum(r['stale'] for r in rs)} of "
               f"{sum(r['vehicle_slots'] for r in rs)} vehicle-slots")
         print(f"  measured on every physical UAV: {a['kb']:.1f} kB, {a['kj']:.1f} kJ (priced = measured: "
