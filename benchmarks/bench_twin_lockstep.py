@@ -18,8 +18,9 @@ ratio = twin / baseline.
 ``--all-repeats R`` runs (c) R times on each scenario, the two scenarios taking turns, and
 prints the median with every run's figure: one run on a shared 2-core host moves by a third.
 (c) also prints the CPU each transition took, in the trainer's process (its threads) and in
-the simulator's, over the same window, and the rate that much CPU allows on this machine's
-cores: the bound that no overlap of the two can beat.
+the simulator's, over the same window; with ``MAVTWIN_SPIN_US=0`` (no polls, which are
+waiting), also the rate that much CPU allows on this machine's cores, a bound that no
+overlap of the two can beat.
 
 Both sides poll before they sleep in lockstep (``--spin-us``); ``MAVTWIN_SPIN_US=0`` measures
 without it.
@@ -148,10 +149,12 @@ def main() -> None:
               f"{a['seconds']:.0f} s, median of {len(rs)}):")
         print(f"  {a['tps']:7.0f} transitions/s after bring-up{each} ({a['tps_total']:.0f} over the whole run)")
         cpu_us = a["trainer_us"] + a["sim_us"]
-        polled = f" (with their {default_spin_us()} us polls)" if default_spin_us() else ""
-        print(f"  CPU per transition{polled}: trainer {a['trainer_us']:.0f} us, simulator {a['sim_us']:.0f} us; on {os.cpu_count()} cores "
-              f"that allows at most {os.cpu_count() * 1e6 / cpu_us:.0f} transitions/s, and each single-threaded side alone "
-              f"{1e6 / a['trainer_us']:.0f} and {1e6 / a['sim_us']:.0f}")
+        cpu = f"  CPU per transition: trainer {a['trainer_us']:.0f} us, simulator {a['sim_us']:.0f} us"
+        if default_spin_us():  # a poll is waiting, not work: no bound can be read off it
+            print(f"{cpu}, their {default_spin_us()} us polls included (MAVTWIN_SPIN_US=0 measures the work alone)")
+        else:
+            print(f"{cpu}; on {os.cpu_count()} cores that much CPU allows at most {os.cpu_count() * 1e6 / cpu_us:.0f} "
+                  f"transitions/s, and each side alone (one Python thread) {1e6 / a['trainer_us']:.0f} and {1e6 / a['sim_us']:.0f}")
         print(f"  lost frames {sum(r['lost'] for r in rs)}, stale samples or reports {sum(r['stale'] for r in rs)} of "
               f"{sum(r['vehicle_slots'] for r in rs)} vehicle-slots")
         print(f"  measured on every physical UAV: {a['kb']:.1f} kB, {a['kj']:.1f} kJ (priced = measured: "
