@@ -34,20 +34,19 @@ def cpu_s() -> float:
 
 def children_cpu_s(name: str) -> float:
     """User and system CPU, in seconds, of this process's running children whose command line
-    holds ``name`` (Linux /proc; 0 elsewhere): the simulator a training run launched."""
-    tick, me, total = os.sysconf("SC_CLK_TCK"), os.getpid(), 0.0
-    for pid in os.listdir("/proc") if os.path.isdir("/proc") else ():
-        if not pid.isdigit():
-            continue
-        try:
-            with open(f"/proc/{pid}/stat") as f:
-                fields = f.read().rsplit(")", 1)[1].split()
-            if int(fields[1]) != me:
-                continue
-            with open(f"/proc/{pid}/cmdline", "rb") as f:
-                if name.encode() not in f.read():
-                    continue
-        except (OSError, IndexError, ValueError):
-            continue  # gone meanwhile
-        total += (int(fields[11]) + int(fields[12])) / tick
+    holds ``name`` (Linux /proc): the simulator a training run launched."""
+    tick, total = os.sysconf("SC_CLK_TCK"), 0.0
+    for task in os.listdir("/proc/self/task"):
+        with open(f"/proc/self/task/{task}/children") as f:
+            kids = f.read().split()
+        for pid in kids:
+            try:
+                with open(f"/proc/{pid}/cmdline", "rb") as f:
+                    if name.encode() not in f.read():
+                        continue
+                with open(f"/proc/{pid}/stat") as f:
+                    fields = f.read().rsplit(")", 1)[1].split()
+            except OSError:
+                continue  # gone meanwhile
+            total += (int(fields[11]) + int(fields[12])) / tick
     return total

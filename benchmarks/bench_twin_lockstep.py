@@ -148,11 +148,11 @@ def main() -> None:
         print(f"--mavlink-worlds all, {scenario}{reports} (128 worlds x K=2 = 256 vehicles, 2 fleets, {args.all_steps} transitions, "
               f"{a['seconds']:.0f} s, median of {len(rs)}):")
         print(f"  {a['tps']:7.0f} transitions/s after bring-up{each} ({a['tps_total']:.0f} over the whole run)")
-        cpu_us = a["trainer_us"] + a["sim_us"]
-        cpu = f"  CPU per transition: trainer {a['trainer_us']:.0f} us, simulator {a['sim_us']:.0f} us"
-        if default_spin_us():  # a poll is waiting, not work: no bound can be read off it
-            print(f"{cpu}, their {default_spin_us()} us polls included (MAVTWIN_SPIN_US=0 measures the work alone)")
+        cpu, spin = f"  CPU per transition: trainer {a['trainer_us']:.0f} us, simulator {a['sim_us']:.0f} us", default_spin_us()
+        if spin:  # a poll is waiting, not work: no bound can be read off it
+            print(f"{cpu}, their {spin} us polls included (MAVTWIN_SPIN_US=0 measures the work alone)")
         else:
+            cpu_us = a["trainer_us"] + a["sim_us"]
             print(f"{cpu}; on {os.cpu_count()} cores that much CPU allows at most {os.cpu_count() * 1e6 / cpu_us:.0f} "
                   f"transitions/s, and each side alone (one Python thread) {1e6 / a['trainer_us']:.0f} and {1e6 / a['sim_us']:.0f}")
         print(f"  lost frames {sum(r['lost'] for r in rs)}, stale samples or reports {sum(r['stale'] for r in rs)} of "

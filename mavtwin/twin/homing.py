@@ -96,7 +96,7 @@ class Homing:
         return all(math.hypot(*s.mirror.ned[:2]) < tol_m + NEAR_SLOTS * self.tau_s * max(math.hypot(*s.mirror.vel[:2]), 1.0)
                    for s in self.sessions)
 
-    async def _position_rate(self, per_slot: int, reports: bool, timeout_s: float | None = None, position: bool = True) -> None:
+    async def _position_rate(self, per_slot: int, reports: bool, position: bool = True) -> None:
         """Ask every vehicle for ``per_slot`` position samples a slot from now (the stream
         restarts, so in lockstep they land on the ends of each slot's pieces), and for its rate
         reports at one a slot, or none; ``position=False`` asks for the reports alone. Waits for
@@ -116,19 +116,18 @@ class Homing:
 
         if position:
             self._per_slot = per_slot
-        await self._ask_all(ask, lambda s: s.acks[cmd], lambda s, b: s.acks[cmd] >= b + asks,
-                            self.answer_wait_s(2.0) if timeout_s is None else timeout_s)
+        await self._ask_all(ask, lambda s: s.acks[cmd], lambda s, b: s.acks[cmd] >= b + asks, self.answer_wait_s(2.0))
 
     def _free_wait_s(self) -> float:
         """Free-running: the longest wait for a slot's sample, in wall time (the speedup is unknown)."""
         cfg = self.sessions[0].cfg
         return self.tau_s + cfg.heartbeat_period_s * cfg.lost_after_periods + 1.0
 
-    def align_streams(self, timeout_s: float | None = None) -> None:
+    def align_streams(self) -> None:
         """Lockstep: restart the position stream now, so its samples land on slot ends. It waits
-        for each vehicle's ACK (``answer_wait_s``, unless ``timeout_s``): the fleet's drain-before-step
+        for each vehicle's ACK (``answer_wait_s``): the fleet's drain-before-step
         barrier sees only datagrams already at its sockets, not ones a router or relay still holds."""
         if not self.lockstep:
             return
-        self._call(self._position_rate(1, reports=True, timeout_s=timeout_s))  # the reports ride with the samples
+        self._call(self._position_rate(1, reports=True))  # the reports ride with the samples
         self.sync.realign()  # the report period counts from this restart
