@@ -67,3 +67,16 @@ def test_train_takes_k_from_the_vehicle_urls(fleet_factory, tmp_path):
     assert json.loads((tmp_path / "run" / "config.json").read_text())["physical"] == 2
     r = run("evaluate", str(tmp_path / "run"), "--vehicles", f"{fleet.url(1)},{fleet.url(2)}")
     assert r.returncode == 1 and "evaluate flies all M = 4 UAVs" in r.stderr and "leave --vehicles out" in r.stderr, r.stderr
+
+
+def test_help_and_commands_that_train_nothing_load_no_torch(tmp_path):
+    """`mavtwin --help`, `keygen` and `hand-back` answer without importing torch: it was 2.2 s
+    of CPU on every such call (the config read the state names from the torch module)."""
+    code = ("import sys; from mavtwin.cli import main\n"
+            "for argv in (['keygen', sys.argv[1]], ['hand-back', sys.argv[1] + '-no-run']):\n"
+            "    main(argv)\n"
+            "try:\n    main(['--help'])\nexcept SystemExit:\n    pass\n"
+            "print('torch' in sys.modules)")
+    r = subprocess.run([sys.executable, "-c", code, str(tmp_path / "key")], capture_output=True, text=True, timeout=60)
+    assert r.returncode == 0, r.stderr
+    assert r.stdout.strip().splitlines()[-1] == "False"

@@ -11,12 +11,14 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from mavtwin.agent.k_schedule import KSchedule
-from mavtwin.agent.state import STATES
 from mavtwin.agent.threads import DEFAULT_THREADS
 from mavtwin.errors import ConfigError, FieldError
 from sim_vehicles.wire.signing import read_key
 from sim_vehicles.wire.urls import parse as parse_url
 
+STATES = ("positions", "rates", "plan")
+"""What the Q-network reads (``mavtwin.agent.state`` builds each); named here, so that the
+config and the command line check it without loading torch."""
 _QUALITY = {"grad_steps": 4, "select_every": 10_000}
 _FLEET = {**_QUALITY, "credit": "marginal", "guide": 0.5, "eps_fraction": 0.6}
 PRESETS = {

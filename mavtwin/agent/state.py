@@ -20,11 +20,10 @@ import numpy as np
 import torch
 from torch import nn
 
+from mavtwin.agent.config import STATES
 from mavtwin.errors import ConfigError
 from mavtwin.model import channel
 from mavtwin.model.scenario import Scenario
-
-STATES = ("positions", "rates", "plan")
 
 
 def input_dim(state: str, m: int) -> int:

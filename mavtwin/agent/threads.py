@@ -11,8 +11,6 @@ from __future__ import annotations
 import contextlib
 import os
 
-import torch
-
 from mavtwin.errors import ConfigError
 
 
@@ -29,6 +27,7 @@ DEFAULT_THREADS = _default()
 @contextlib.contextmanager
 def torch_threads(n: int):
     """torch.set_num_threads(n) for the block, the earlier count restored after it."""
+    import torch  # here: the config reads DEFAULT_THREADS, and a command that trains nothing loads no torch
     before = torch.get_num_threads()
     torch.set_num_threads(n)
     try:
